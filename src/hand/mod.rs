@@ -1,0 +1,36 @@
+//! The hand model shared by the renderer and (later) the rapier3d model fit.
+//!
+//! - [`model`]: `HandShape` (proportions from ANSUR II and Buchholz et al. 1992, with scale
+//!   and per-finger factors) and the 17 bodies: palm, 15 phalanx capsules, forearm.
+//! - [`pose`]: `HandPose` (wrist position and orientation, 20 joint angles, forearm
+//!   direction) and forward kinematics to the 21 joints in the spec's order and to the
+//!   capsules the renderer casts rays against.
+//! - [`shapes`]: named hand shapes (open, fist, point, cursor, counting) and the 24 static
+//!   ASL letters, as joint angles.
+//!
+//! Hand frame (right hand): origin at the wrist joint, +y along the middle metacarpal
+//! towards the fingers, +x towards the thumb, +z out of the palm. A left hand is the mirror
+//! image (x negated) in the same frame. Millimetres throughout; angles in radians.
+
+pub mod model;
+pub mod pose;
+pub mod shapes;
+
+pub use model::{Body, Capsule, HandShape, BODY_COUNT};
+pub use pose::{HandGeometry, HandPose};
+pub use shapes::{letter_shape, named_shape, Shape, LETTERS, SHAPE_NAMES};
+
+/// Fingers in the spec's order.
+pub const FINGER_NAMES: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];
+
+/// Part labels of the spec: 0 background, 1 forearm, 2 palm, then three per digit.
+pub mod part {
+    pub const BACKGROUND: u8 = 0;
+    pub const FOREARM: u8 = 1;
+    pub const PALM: u8 = 2;
+    /// Label of segment `s` (0 proximal, 1 middle, 2 distal) of finger `f` (thumb = 0).
+    pub const fn digit(f: usize, s: usize) -> u8 {
+        (3 + 3 * f + s) as u8
+    }
+    pub const UNKNOWN: u8 = 255;
+}

@@ -1,0 +1,257 @@
+//! Pose and forward kinematics.
+//!
+//! Joint angles, per digit (radians):
+//! - thumb: `[cmc_flex, cmc_abd, mcp_flex, ip_flex]`;
+//! - fingers: `[mcp_flex, mcp_abd, pip_flex, dip_flex]`.
+//!
+//! Flexion curls towards the palm (+z of the hand frame); abduction is positive towards the
+//! thumb side (for the thumb, away from the index). [`LIMITS`] holds the anatomical ranges
+//! (Lin et al. 2000 static limits, Sancho-Bru abduction and thumb ranges;
+//! `hand-model-facts.md` §3); [`HandPose::clamp_to_limits`] enforces them.
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::model::{Body, Capsule, HandShape, BASE_JOINT};
+use super::part;
+use crate::depth::Side;
+
+const DEG: f32 = std::f32::consts::PI / 180.0;
+
+/// Joint limits in degrees, `[min, max]` per angle of [`HandPose::fingers`].
+pub const LIMITS: [[[f32; 2]; 4]; 5] = [
+    [[-25.0, 60.0], [-30.0, 60.0], [-10.0, 80.0], [-15.0, 80.0]],
+    [[-20.0, 90.0], [-15.0, 42.0], [0.0, 110.0], [-10.0, 90.0]],
+    [[-20.0, 90.0], [-8.0, 35.0], [0.0, 110.0], [-10.0, 90.0]],
+    [[-20.0, 90.0], [-20.0, 14.0], [0.0, 110.0], [-20.0, 90.0]],
+    [[-20.0, 90.0], [-40.0, 30.0], [0.0, 110.0], [-30.0, 90.0]],
+];
+
+/// Rest splay of each finger's MCP frame (deg, + towards the thumb): fingers fan slightly.
+const REST_SPLAY: [f32; 5] = [0.0, 4.0, 0.0, -5.0, -11.0];
+/// The thumb's rest frame: turned `THUMB_OUT` towards +x, then pronated by `THUMB_PRONATION`.
+const THUMB_OUT: f32 = 40.0;
+const THUMB_PRONATION: f32 = -50.0;
+
+/// A hand's pose: where it is, how it is turned, and its joint angles.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HandPose {
+    /// Wrist joint, mm, camera frame.
+    pub wrist_mm: Vector3<f32>,
+    /// `camera_from_hand`.
+    pub orientation: UnitQuaternion<f32>,
+    /// Joint angles (radians), see the module doc.
+    pub fingers: [[f32; 4]; 5],
+    /// Forearm direction in the hand frame: pitch (+ towards the back of the hand) and yaw
+    /// (+ towards the thumb) from straight down the -y axis (radians).
+    pub forearm_pitch: f32,
+    pub forearm_yaw: f32,
+}
+
+impl Default for HandPose {
+    fn default() -> Self {
+        HandPose {
+            wrist_mm: Vector3::new(0.0, 0.0, 500.0),
+            orientation: facing_camera(),
+            fingers: [[0.0; 4]; 5],
+            forearm_pitch: 40.0 * DEG,
+            forearm_yaw: 0.0,
+        }
+    }
+}
+
+/// The neutral orientation: palm towards the camera, fingers up (hand +y = camera -y,
+/// hand +z = camera -z), thumb of a right hand on the image's right (+x, the user's left).
+pub fn facing_camera() -> UnitQuaternion<f32> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f32::consts::PI)
+}
+
+/// `facing_camera` turned by roll (about the camera's z, + turns the fingers from up towards
+/// image +x), pitch (about the camera's x, + tips the fingers away from the camera) and
+/// yaw (about the camera's y), all in degrees.
+pub fn orientation_from_degrees(roll: f32, pitch: f32, yaw: f32) -> UnitQuaternion<f32> {
+    let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll * DEG);
+    let p = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), pitch * DEG);
+    let y = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), yaw * DEG);
+    r * p * y * facing_camera()
+}
+
+/// Everything forward kinematics produces, in the camera frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandGeometry {
+    /// The 21 joints of the spec's order (tips on the surface, others at joint centres).
+    pub joints: [Vector3<f32>; 21],
+    /// Capsules to render: palm pieces, 15 phalanges, forearm.
+    pub capsules: Vec<Capsule>,
+    /// Which body each capsule belongs to.
+    pub bodies: Vec<Body>,
+    /// `extended[f]`: the digit is stretched out, its tip an extremity of the hand.
+    pub extended: [bool; 5],
+    /// Palm centre (mean of the wrist and the four MCPs, lifted to the palm surface).
+    pub palm_centre: Vector3<f32>,
+    /// The elbow end of the forearm.
+    pub elbow: Vector3<f32>,
+}
+
+fn rx(a: f32) -> Rotation3<f32> {
+    Rotation3::from_axis_angle(&Vector3::x_axis(), a)
+}
+fn rz(a: f32) -> Rotation3<f32> {
+    Rotation3::from_axis_angle(&Vector3::z_axis(), a)
+}
+fn ry(a: f32) -> Rotation3<f32> {
+    Rotation3::from_axis_angle(&Vector3::y_axis(), a)
+}
+
+impl HandPose {
+    /// Clamp every joint angle to [`LIMITS`]; non-finite angles become 0.
+    pub fn clamp_to_limits(&mut self) {
+        for f in 0..5 {
+            for k in 0..4 {
+                let [lo, hi] = LIMITS[f][k];
+                let a = self.fingers[f][k];
+                self.fingers[f][k] = if a.is_finite() { a.clamp(lo * DEG, hi * DEG) } else { 0.0 };
+            }
+        }
+    }
+
+    /// Forward kinematics for `shape` and `side`.
+    pub fn geometry(&self, shape: &HandShape, side: Side) -> HandGeometry {
+        let mut g = HandGeometry {
+            joints: [Vector3::zeros(); 21],
+            capsules: Vec::with_capacity(21),
+            bodies: Vec::with_capacity(21),
+            extended: [false; 5],
+            palm_centre: Vector3::zeros(),
+            elbow: Vector3::zeros(),
+        };
+        self.geometry_into(shape, side, &mut g);
+        g
+    }
+
+    /// Forward kinematics into a reused `HandGeometry`.
+    pub fn geometry_into(&self, shape: &HandShape, side: Side, g: &mut HandGeometry) {
+        let hl = shape.hl();
+        let hb = shape.hb();
+        let mirror = if side == Side::Left { -1.0 } else { 1.0 };
+        let to_cam = |p: Vector3<f32>| self.wrist_mm + self.orientation * Vector3::new(mirror * p.x, p.y, p.z);
+        let mut local = [Vector3::zeros(); 21];
+        let mut caps: [(Vector3<f32>, Vector3<f32>, f32, u8, Body); 21] = [(Vector3::zeros(), Vector3::zeros(), 0.0, 0, Body::Palm); 21];
+        let mut nc = 0;
+        let mut push = |a: Vector3<f32>, b: Vector3<f32>, r: f32, p: u8, body: Body| {
+            if nc < caps.len() {
+                caps[nc] = (a, b, r, p, body);
+                nc += 1;
+            }
+        };
+
+        for f in 0..5 {
+            let [ax, rad] = BASE_JOINT[f];
+            let base = if f == 0 { Vector3::new(rad * hb, ax * hl, 0.06 * hb) } else { Vector3::new(rad * hb, ax * hl, 0.0) };
+            let ang = self.fingers[f];
+            let mut frame = if f == 0 {
+                rz(-THUMB_OUT * DEG) * ry(THUMB_PRONATION * DEG) * rz(-ang[1]) * rx(ang[0])
+            } else {
+                rz(-REST_SPLAY[f] * DEG) * rz(-ang[1]) * rx(ang[0])
+            };
+            let flex = [0.0, ang[2], ang[3]];
+            let j0 = if f == 0 { 1 } else { 4 * f + 1 };
+            local[j0] = base;
+            let mut p = base;
+            for s in 0..3 {
+                if s > 0 {
+                    frame *= rx(flex[s]);
+                }
+                let dir = frame * Vector3::y();
+                let len = shape.segment_length(f, s);
+                let r = shape.segment_radius(f, s);
+                let q = p + dir * len;
+                let end = if s == 2 { q - dir * r.min(0.9 * len) } else { q };
+                push(p, end, r, part::digit(f, s), Body::Phalanx { finger: f as u8, seg: s as u8 });
+                local[j0 + s + 1] = q;
+                p = q;
+            }
+            if f > 0 {
+                // Metacarpal inside the palm, from the carpus to the MCP.
+                let carpal = Vector3::new(0.45 * rad * hb, 0.12 * hl, 0.0);
+                push(carpal, base, shape.metacarpal_radius(f), part::PALM, Body::Palm);
+            }
+        }
+        // Carpus: a transverse capsule across the base of the palm.
+        push(Vector3::new(-0.20 * hb, 0.07 * hl, 0.0), Vector3::new(0.16 * hb, 0.07 * hl, 0.0), 0.16 * hb, part::PALM, Body::Palm);
+        // Forearm.
+        let fdir = rx(self.forearm_pitch) * rz(-self.forearm_yaw) * -Vector3::y();
+        let fa = Vector3::new(0.0, 0.02 * hl, 0.0);
+        let fb = fa + fdir * shape.forearm_length_mm();
+        push(fa, fb, shape.forearm_radius(), part::FOREARM, Body::Forearm);
+
+        // Extended: straight digit whose tip stands clear of the palm.
+        let palm_local = (local[0] + local[5] + local[9] + local[13] + local[17]) / 5.0;
+        for f in 0..5 {
+            let a = self.fingers[f];
+            let tip = local[4 + 4 * f];
+            let clear = (tip - palm_local).norm();
+            g.extended[f] = if f == 0 {
+                a[0] < 30.0 * DEG && a[2] + a[3] < 60.0 * DEG && clear > 0.40 * hl
+            } else {
+                a[0] + a[2] + a[3] < 70.0 * DEG && clear > 0.40 * hl
+            };
+        }
+        for (j, p) in local.iter().enumerate() {
+            g.joints[j] = to_cam(*p);
+        }
+        g.capsules.clear();
+        g.bodies.clear();
+        for &(a, b, r, p, body) in &caps[..nc] {
+            g.capsules.push(Capsule { a: to_cam(a), b: to_cam(b), radius: r, part: p });
+            g.bodies.push(body);
+        }
+        let palm_surface = palm_local + Vector3::new(0.0, 0.0, 0.8 * shape.metacarpal_radius(2));
+        g.palm_centre = to_cam(palm_surface);
+        g.elbow = to_cam(fb);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn open_hand_facing_camera_points_up_with_thumb_on_image_right() {
+        let pose = HandPose::default();
+        let g = pose.geometry(&HandShape::default(), Side::Right);
+        let wrist = g.joints[0];
+        let middle_tip = g.joints[12];
+        assert!(middle_tip.y < wrist.y - 150.0, "fingers up: {middle_tip:?}");
+        assert!(g.joints[4].x > wrist.x + 40.0, "right thumb on +x: {:?}", g.joints[4]);
+        assert!(g.palm_centre.z < wrist.z, "palm surface faces the camera");
+        assert_eq!(g.extended, [true; 5]);
+        let left = pose.geometry(&HandShape::default(), Side::Left);
+        assert!(left.joints[4].x < wrist.x - 40.0, "left thumb on -x");
+        assert_eq!(g.capsules.len(), 21);
+    }
+
+    #[test]
+    fn flexion_curls_towards_the_palm_and_limits_hold() {
+        let mut pose = HandPose::default();
+        pose.fingers[1] = [80.0 * DEG, 0.0, 100.0 * DEG, 60.0 * DEG];
+        let g = pose.geometry(&HandShape::default(), Side::Right);
+        let tip = g.joints[8];
+        assert!(tip.z < pose.wrist_mm.z, "curled index tip is on the palm side (towards the camera)");
+        assert!(!g.extended[1] && g.extended[2]);
+        pose.fingers[1] = [3.0, f32::NAN, -1.0, 9.0];
+        pose.clamp_to_limits();
+        assert_eq!(pose.fingers[1], [90.0 * DEG, 0.0, 0.0, 90.0 * DEG]);
+    }
+
+    #[test]
+    fn tip_joint_is_the_capsule_extreme_point() {
+        let g = HandPose::default().geometry(&HandShape::default(), Side::Right);
+        for f in 0..5 {
+            let c = g.capsules.iter().find(|c| c.part == part::digit(f, 2)).expect("distal");
+            let dir = (c.b - c.a).normalize();
+            let extreme = c.b + dir * c.radius;
+            assert!((extreme - g.joints[4 + 4 * f]).norm() < 1e-3);
+        }
+    }
+}

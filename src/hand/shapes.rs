@@ -1,0 +1,184 @@
+//! Named hand shapes and the 24 static ASL fingerspelling letters, as joint angles.
+//!
+//! Letters follow the handshape table of `hand-model-facts.md` §4 (Lifeprint, Wikipedia,
+//! docslib): finger codes E extended, F folded into the palm, C curved, H hooked, plus the
+//! thumb's place, and an extra rotation for letters that differ by orientation (G, H
+//! horizontal; P, Q palm down; C, O seen from the side). The sources give no measured
+//! angles: the angles here are our reading of the descriptions, checked by rendering.
+
+use super::pose::HandPose;
+
+const DEG: f32 = std::f32::consts::PI / 180.0;
+
+/// Names accepted by [`named_shape`].
+pub const SHAPE_NAMES: [&str; 11] = ["open", "fist", "point", "cursor", "one", "two", "three", "four", "five", "flat", "relaxed"];
+
+/// The 24 static letters.
+pub const LETTERS: [char; 24] = ['A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'I', 'K', 'L', 'M', 'N', 'O', 'P', 'Q', 'R', 'S', 'T', 'U', 'V', 'W', 'X', 'Y'];
+
+/// A hand shape: joint angles in degrees and a rotation relative to the hand's orientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shape {
+    /// Degrees, as [`HandPose::fingers`].
+    pub fingers_deg: [[f32; 4]; 5],
+    /// Extra (roll, pitch, yaw) in degrees, applied in the hand's own frame.
+    pub extra_rot_deg: [f32; 3],
+}
+
+impl Shape {
+    /// Joint angles in radians.
+    pub fn angles(&self) -> [[f32; 4]; 5] {
+        self.fingers_deg.map(|a| a.map(|d| d * DEG))
+    }
+
+    /// Apply to a pose (angles only).
+    pub fn apply(&self, pose: &mut HandPose) {
+        pose.fingers = self.angles();
+        pose.clamp_to_limits();
+    }
+}
+
+// Finger codes: [mcp_flex, mcp_abd, pip, dip].
+const E: [f32; 4] = [4.0, 0.0, 4.0, 2.0];
+const F: [f32; 4] = [85.0, 0.0, 100.0, 55.0];
+const C: [f32; 4] = [35.0, 0.0, 50.0, 30.0];
+const H: [f32; 4] = [5.0, 0.0, 95.0, 65.0];
+const DRAPE: [f32; 4] = [70.0, 0.0, 85.0, 40.0];
+const RELAX: [f32; 4] = [18.0, 0.0, 25.0, 12.0];
+
+// Thumb codes: [cmc_flex, cmc_abd, mcp_flex, ip_flex].
+const T_OUT: [f32; 4] = [0.0, 15.0, 5.0, 5.0];
+const T_SIDE: [f32; 4] = [-5.0, 45.0, 0.0, 0.0];
+const T_ALONG: [f32; 4] = [15.0, -28.0, 5.0, 5.0];
+const T_ACROSS: [f32; 4] = [45.0, -15.0, 40.0, 30.0];
+const T_FRONT: [f32; 4] = [40.0, -10.0, 35.0, 25.0];
+const T_TUCK: [f32; 4] = [45.0, -20.0, 55.0, 45.0];
+const T_BETWEEN: [f32; 4] = [35.0, -5.0, 40.0, 10.0];
+const T_OPPOSE: [f32; 4] = [20.0, 10.0, 20.0, 20.0];
+const T_TOUCH: [f32; 4] = [30.0, 0.0, 30.0, 30.0];
+const T_RELAX: [f32; 4] = [10.0, 5.0, 15.0, 15.0];
+
+fn spread(mut f: [f32; 4], abd: f32) -> [f32; 4] {
+    f[1] = abd;
+    f
+}
+
+const fn shape(t: [f32; 4], i: [f32; 4], m: [f32; 4], r: [f32; 4], l: [f32; 4]) -> Shape {
+    Shape { fingers_deg: [t, i, m, r, l], extra_rot_deg: [0.0; 3] }
+}
+
+/// A named shape (see [`SHAPE_NAMES`]), or a single letter `A`-`Y`.
+pub fn named_shape(name: &str) -> Option<Shape> {
+    let open = |n: usize| {
+        let fs = [spread(E, 10.0), spread(E, 2.0), spread(E, -6.0), spread(E, -16.0)];
+        let mut s = shape(T_OUT, F, F, F, F);
+        for k in 0..n.min(4) {
+            s.fingers_deg[k + 1] = fs[k];
+        }
+        s
+    };
+    Some(match name {
+        "open" | "five" => {
+            let mut s = open(4);
+            s.fingers_deg[0] = T_OUT;
+            s
+        }
+        "flat" => shape(T_ALONG, E, E, E, E),
+        "fist" => shape(T_FRONT, F, F, F, F),
+        "point" | "one" => shape(T_FRONT, E, F, F, F),
+        "cursor" => shape(T_SIDE, E, F, F, F),
+        "two" => {
+            let mut s = open(2);
+            s.fingers_deg[0] = T_ACROSS;
+            s
+        }
+        "three" => {
+            let mut s = open(3);
+            s.fingers_deg[0] = T_ACROSS;
+            s
+        }
+        "four" => {
+            let mut s = open(4);
+            s.fingers_deg[0] = T_ACROSS;
+            s
+        }
+        "relaxed" => shape(T_RELAX, RELAX, RELAX, RELAX, RELAX),
+        l if l.len() == 1 => return letter_shape(l.chars().next()?),
+        _ => return None,
+    })
+}
+
+/// The static ASL letter `c` (A-Y without J and Z), right hand.
+pub fn letter_shape(c: char) -> Option<Shape> {
+    let mut s = match c.to_ascii_uppercase() {
+        'A' => shape(T_ALONG, F, F, F, F),
+        'B' => shape(T_ACROSS, E, E, E, E),
+        'C' => shape(T_OPPOSE, C, C, C, C),
+        'D' => shape(T_TOUCH, E, C, C, C),
+        'E' => shape(T_TUCK, [60.0, 0.0, 95.0, 70.0], [60.0, 0.0, 95.0, 70.0], [60.0, 0.0, 95.0, 70.0], [60.0, 0.0, 95.0, 70.0]),
+        'F' => shape(T_TOUCH, [40.0, 0.0, 55.0, 35.0], spread(E, 0.0), spread(E, -6.0), spread(E, -16.0)),
+        'G' => shape(T_SIDE, E, F, F, F),
+        'H' => shape(T_SIDE, E, E, F, F),
+        'I' => shape(T_FRONT, F, F, F, E),
+        'K' => shape(T_BETWEEN, spread(E, 8.0), [40.0, -4.0, 5.0, 2.0], F, F),
+        'L' => shape(T_SIDE, E, F, F, F),
+        'M' => shape([35.0, -25.0, 40.0, 10.0], DRAPE, DRAPE, DRAPE, F),
+        'N' => shape([35.0, -15.0, 40.0, 10.0], DRAPE, DRAPE, F, F),
+        'O' => shape(T_TOUCH, [45.0, 0.0, 60.0, 40.0], [45.0, 0.0, 60.0, 40.0], [45.0, 0.0, 60.0, 40.0], [45.0, 0.0, 60.0, 40.0]),
+        'P' => shape(T_BETWEEN, spread(E, 8.0), [40.0, -4.0, 5.0, 2.0], F, F),
+        'Q' => shape(T_SIDE, E, F, F, F),
+        'R' => shape(T_ACROSS, spread(E, -6.0), spread(E, 8.0), F, F),
+        'S' => shape(T_FRONT, F, F, F, F),
+        'T' => shape(T_BETWEEN, [75.0, 0.0, 85.0, 45.0], F, F, F),
+        'U' => shape(T_ACROSS, spread(E, -2.0), spread(E, 3.0), F, F),
+        'V' => shape(T_ACROSS, spread(E, 12.0), spread(E, -6.0), F, F),
+        'W' => shape(T_ACROSS, spread(E, 12.0), spread(E, 0.0), spread(E, -10.0), F),
+        'X' => shape(T_FRONT, H, F, F, F),
+        'Y' => shape([-5.0, 40.0, 0.0, 0.0], F, F, F, spread(E, -25.0)),
+        _ => return None,
+    };
+    s.extra_rot_deg = match c.to_ascii_uppercase() {
+        'G' | 'H' => [80.0, 0.0, 0.0],
+        'P' => [20.0, 70.0, 0.0],
+        'Q' => [10.0, 100.0, 0.0],
+        'C' | 'O' => [0.0, 0.0, 55.0],
+        _ => [0.0; 3],
+    };
+    Some(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::depth::Side;
+    use crate::hand::HandShape;
+
+    #[test]
+    fn every_name_and_letter_resolves_within_limits() {
+        for n in SHAPE_NAMES {
+            assert!(named_shape(n).is_some(), "{n}");
+        }
+        for l in LETTERS {
+            let s = letter_shape(l).expect("letter");
+            let mut p = HandPose::default();
+            s.apply(&mut p);
+            assert_eq!(p.fingers, s.angles(), "letter {l} is inside the joint limits");
+        }
+        assert!(letter_shape('J').is_none() && letter_shape('Z').is_none());
+    }
+
+    #[test]
+    fn extended_flags_follow_the_shape() {
+        let ext = |name: &str| {
+            let mut p = HandPose::default();
+            named_shape(name).expect("shape").apply(&mut p);
+            p.geometry(&HandShape::default(), Side::Right).extended
+        };
+        assert_eq!(ext("open"), [true; 5]);
+        assert_eq!(ext("fist"), [false; 5]);
+        assert_eq!(ext("point"), [false, true, false, false, false]);
+        assert_eq!(ext("cursor"), [true, true, false, false, false]);
+        assert_eq!(ext("three"), [false, true, true, true, false]);
+        assert_eq!(ext("Y"), [true, false, false, false, true]);
+    }
+}
