@@ -1,0 +1,273 @@
+//! The synthetic renderer: scripted hand motion → depth frames, part labels and exact
+//! ground truth.
+//!
+//! Stages per frame: [`script`] (keyframes → poses) → [`crate::hand`] (forward kinematics →
+//! capsules and joints) → scene (hands, forearms, the users' bodies, wall, table) →
+//! [`render`] (exact ray casting) → [`sensor`] (noise, quantisation, shadows, holes) →
+//! truth (joints, extended and visible tips, letters).
+//! Cost: dominated by ray tests over the primitives' screen bounds; a 320x240 frame with one
+//! hand renders in well under 5 ms on one core (`cargo bench --bench synth`).
+
+pub mod library;
+pub mod render;
+pub mod script;
+pub mod sensor;
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+
+use crate::depth::{FrameTruth, HandTruth, SequenceMeta};
+use crate::hand::{HandGeometry, HandPose};
+use render::{ray_hit, Prim, Renderer, Scene, Table, NO_HAND};
+use script::{Resolved, Script, HOME_Y_MM, REACH_MM};
+use sensor::SensorModel;
+
+/// Renders a resolved script frame by frame.
+pub struct Synth {
+    pub sensor: SensorModel,
+    pub script: Resolved,
+    pub renderer: Renderer,
+    scene: Scene,
+    geometry: Vec<HandGeometry>,
+    rng: rand_pcg::Pcg64Mcg,
+}
+
+impl Synth {
+    pub fn new(script: Script, sensor: SensorModel, seed: u64) -> Result<Self, String> {
+        let script = script.resolve()?;
+        let renderer = Renderer::new(sensor.width, sensor.height, sensor.intrinsics);
+        Ok(Synth { sensor, script, renderer, scene: Scene::default(), geometry: Vec::new(), rng: rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0xde97) })
+    }
+
+    pub fn frames(&self) -> usize {
+        self.script.script.frames()
+    }
+
+    pub fn meta(&self) -> SequenceMeta {
+        let mut m = SequenceMeta::new(self.sensor.width, self.sensor.height, self.sensor.intrinsics, 1.0, self.script.script.fps, self.sensor.description());
+        m.frames = self.frames() as u64;
+        m
+    }
+
+    pub fn time_ms(&self, i: usize) -> f64 {
+        i as f64 * 1000.0 / self.script.script.fps
+    }
+
+    fn body_depth(&self, user: usize) -> f32 {
+        self.script.script.users.get(user).and_then(|u| u.depth_mm).unwrap_or(self.sensor.body_depth_mm)
+    }
+
+    fn user_x(&self, user: usize) -> f32 {
+        self.script.script.users.get(user).map_or(0.0, |u| u.x_mm)
+    }
+
+    /// Where user `u`'s hand positions are measured from.
+    pub fn home(&self, user: usize) -> Vector3<f32> {
+        Vector3::new(self.user_x(user), HOME_Y_MM, self.body_depth(user) - REACH_MM)
+    }
+
+    /// Build the scene at `t_ms` (also fills `self.geometry`); returns which script hands
+    /// are present, with their letters.
+    fn build_scene(&mut self, t_ms: f64, present: &mut Vec<(usize, Option<char>)>) {
+        self.scene.clear();
+        present.clear();
+        let s = &self.script.script;
+        let users = s.users.len().max(1);
+        let opts = s.scene;
+        let mut deepest = 0.0f32;
+        for u in 0..users {
+            let z = self.body_depth(u);
+            deepest = deepest.max(z);
+            if opts.body {
+                let x = self.user_x(u);
+                let body = |a: [f32; 3], b: [f32; 3], r: f32| Prim { a: Vector3::from(a), b: Vector3::from(b), radius: r, part: 0, hand: NO_HAND };
+                // Torso (chest surface ~ 100 mm in front of the spine), shoulders, head.
+                self.scene.prims.push(body([x, 250.0, z + 60.0], [x, -80.0, z + 60.0], 160.0));
+                self.scene.prims.push(body([x - 170.0, -150.0, z + 40.0], [x + 170.0, -150.0, z + 40.0], 65.0));
+                self.scene.prims.push(body([x, -420.0, z + 40.0], [x, -420.0, z + 40.0], 95.0));
+            }
+        }
+        if opts.wall_behind_mm > 0.0 {
+            self.scene.wall_z_mm = Some(deepest + opts.wall_behind_mm);
+        }
+        if opts.table_below_mm > 0.0 {
+            self.scene.table = Some(Table { y_mm: opts.table_below_mm, z_range_mm: (deepest - 700.0, deepest - 50.0), x_range_mm: (-900.0, 900.0) });
+        }
+        let nh = self.script.script.hands.len();
+        self.geometry.resize_with(nh, || HandPose::default().geometry(&Default::default(), crate::depth::Side::Right));
+        for h in 0..nh {
+            let Some(at) = self.script.hand_at(h, t_ms) else { continue };
+            let track = &self.script.script.hands[h];
+            let home = self.home(track.user);
+            let mut pose = at.pose;
+            pose.wrist_mm += home;
+            pose.geometry_into(&track.shape, track.side, &mut self.geometry[h]);
+            let g = &self.geometry[h];
+            for c in &g.capsules {
+                self.scene.prims.push(Prim { a: c.a, b: c.b, radius: c.radius, part: c.part, hand: h as u8 });
+            }
+            if opts.body {
+                // Upper arm from the elbow to the shoulder on the hand's side (the user faces
+                // the camera, so the right shoulder is at the image's -x).
+                let sx = if track.side == crate::depth::Side::Right { -170.0 } else { 170.0 };
+                let z = self.body_depth(track.user);
+                let shoulder = Vector3::new(self.user_x(track.user) + sx, -150.0, z + 40.0);
+                self.scene.prims.push(Prim { a: g.elbow, b: shoulder, radius: 0.9 * track.shape.forearm_radius() + 8.0, part: 0, hand: NO_HAND });
+            }
+            present.push((h, at.letter));
+        }
+    }
+
+    /// Render frame `i`: sensor depth (mm, row-major) and part labels into the caller's
+    /// buffers, and its ground truth.
+    pub fn render_frame(&mut self, i: usize, depth: &mut Vec<u16>, labels: &mut Vec<u8>, present: &mut Vec<(usize, Option<char>)>) -> FrameTruth {
+        let t = self.time_ms(i);
+        self.build_scene(t, present);
+        self.renderer.render(&self.scene);
+        self.sensor.apply(&self.renderer, &self.scene.prims, &mut self.rng, depth, labels);
+        let mut hands = Vec::with_capacity(present.len());
+        for &(h, letter) in present.iter() {
+            let track = &self.script.script.hands[h];
+            let g = &self.geometry[h];
+            let mut visible = [false; 5];
+            for f in 0..5 {
+                visible[f] = self.tip_visible(h, f, g.joints[4 + 4 * f]);
+            }
+            hands.push(HandTruth {
+                id: track.id,
+                side: Some(track.side),
+                joints: Some(g.joints.iter().map(|p| Some([p.x as f64, p.y as f64, p.z as f64])).collect()),
+                extended: Some(g.extended),
+                visible_tips: Some(visible),
+                letter: letter.map(|c| c.to_string()),
+            });
+        }
+        FrameTruth { frame: i as u64, t_ms: t, hands }
+    }
+
+    /// A tip is visible when it projects inside the image, lies in the sensor's range, no
+    /// other surface lies in front of it along its ray (1.5 mm tolerance), and its own
+    /// fingertip cap hides it by at most 0.85·r (the pole at most ~25° past the silhouette,
+    /// as perspective puts it for a finger pointing up or sideways).
+    fn tip_visible(&self, hand: usize, finger: usize, tip: Vector3<f32>) -> bool {
+        let (w, h) = (self.sensor.width as f32, self.sensor.height as f32);
+        let Some([u, v]) = self.sensor.intrinsics.image_from_camera([tip.x, tip.y, tip.z]) else { return false };
+        if !(u >= 1.0 && v >= 1.0 && u <= w - 2.0 && v <= h - 2.0) || tip.z < self.sensor.range_mm.0 || tip.z > self.sensor.range_mm.1 {
+            return false;
+        }
+        self.tip_occlusion(hand, finger, tip).is_some_and(|(own, other)| other < 1.5 && own < 0.85 * self.tip_radius(hand, finger))
+    }
+
+    fn tip_radius(&self, hand: usize, finger: usize) -> f32 {
+        self.script.script.hands.get(hand).map_or(7.0, |t| t.shape.segment_radius(finger, 2))
+    }
+
+    /// How far in front of `tip`, along its ray, the first surface of its own fingertip and
+    /// of anything else lies (mm, 0 when nothing is in front).
+    pub fn tip_occlusion(&self, hand: usize, finger: usize, tip: Vector3<f32>) -> Option<(f32, f32)> {
+        let dist = tip.norm();
+        if dist <= 0.0 {
+            return None;
+        }
+        let dir = tip / dist;
+        let own_part = crate::hand::part::digit(finger, 2);
+        let (mut own, mut other) = (0.0f32, 0.0f32);
+        for p in &self.scene.prims {
+            if let Some(t) = ray_hit(p, dir) {
+                let ahead = (dist - t).max(0.0);
+                if p.hand == hand as u8 && p.part == own_part {
+                    own = own.max(ahead);
+                } else {
+                    other = other.max(ahead);
+                }
+            }
+        }
+        Some((own, other))
+    }
+
+    /// The clean render of the last frame (exact depth, `INFINITY` where nothing was hit).
+    pub fn clean_depth(&self) -> &[f32] {
+        &self.renderer.depth
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::sensor::SensorKind;
+
+    fn synth(name: &str, kind: SensorKind) -> Synth {
+        let sensor = SensorModel::new(kind);
+        let script = library::builtin(name, &sensor).expect("builtin");
+        Synth::new(script, sensor, 7).expect("synth")
+    }
+
+    /// The exactness requirement: the truth tip of every extended, visible finger
+    /// lies on the rendered (clean) surface. The tip is the pole of the fingertip's cap, so
+    /// the nearest pixel sample can sit up to √(2·r·δ) from it by curvature alone, δ the
+    /// lateral offset of the nearest sample (up to a pixel diagonal); at 4× the sensor's
+    /// resolution (δ ≤ 0.6 mm, r ≈ 7 mm) that bound is ≈ 3 mm, and every sampled error must
+    /// fall under it.
+    #[test]
+    fn visible_extended_tips_lie_on_the_rendered_surface() {
+        let mut fine = SensorModel::new(SensorKind::Clean);
+        fine.width *= 4;
+        fine.height *= 4;
+        let k0 = fine.intrinsics;
+        fine.intrinsics = crate::depth::Intrinsics { fx: k0.fx * 4.0, fy: k0.fy * 4.0, cx: k0.cx * 4.0 + 1.5, cy: k0.cy * 4.0 + 1.5 };
+        for name in ["counting", "swipe", "letters"] {
+            let script = library::builtin(name, &SensorModel::new(SensorKind::Clean)).expect("builtin");
+            let mut s = Synth::new(script, fine, 7).expect("synth");
+            let k = s.sensor.intrinsics;
+            let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+            let mut checked = 0;
+            let mut worst = 0.0f32;
+            for i in (0..s.frames()).step_by(9) {
+                let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+                for hand in &truth.hands {
+                    for (f, tip) in hand.scored_tips() {
+                        let [u, v] = k.image_from_camera([tip[0] as f32, tip[1] as f32, tip[2] as f32]).expect("in front");
+                        let mut best = f32::INFINITY;
+                        for dv in -2..=2 {
+                            for du in -2..=2 {
+                                let (pu, pv) = (u.round() as i32 + du, v.round() as i32 + dv);
+                                let idx = pv as usize * s.sensor.width as usize + pu as usize;
+                                let z = s.clean_depth()[idx];
+                                if z.is_finite() {
+                                    let q = k.camera_from_image(pu as f32, pv as f32, z);
+                                    let e = ((q[0] as f64 - tip[0]).powi(2) + (q[1] as f64 - tip[1]).powi(2) + (q[2] as f64 - tip[2]).powi(2)).sqrt();
+                                    best = best.min(e as f32);
+                                }
+                            }
+                        }
+                        // A pole just past the silhouette is hidden by its own cap by `own`.
+                        let (own, _) = s.tip_occlusion(0, f, nalgebra::Vector3::new(tip[0] as f32, tip[1] as f32, tip[2] as f32)).expect("ray");
+                        let bound = 3.0 + own;
+                        assert!(best < bound, "{name} frame {i} finger {f}: nearest surface sample {best} mm from the truth tip (bound {bound})");
+                        worst = worst.max(best);
+                        checked += 1;
+                    }
+                }
+            }
+            assert!(checked > 20, "{name}: only {checked} tips checked");
+            eprintln!("{name}: {checked} tips, worst {worst:.2} mm");
+        }
+    }
+
+    #[test]
+    fn labels_mark_hand_parts_and_depth_is_in_range() {
+        let mut s = synth("swipe", SensorKind::Tof);
+        let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+        let truth = s.render_frame(10, &mut d, &mut l, &mut p);
+        assert_eq!(truth.hands.len(), 1);
+        let palm = l.iter().filter(|&&x| x == 2).count();
+        let fingers = l.iter().filter(|&&x| (3..=17).contains(&x)).count();
+        assert!(palm > 500 && fingers > 200, "palm {palm} px, fingers {fingers} px");
+        assert!(d.iter().all(|&z| z == 0 || (150..=1100).contains(&z)));
+        for (i, &lab) in l.iter().enumerate() {
+            if lab != 0 {
+                assert!(d[i] != 0, "a labelled pixel has depth");
+            }
+        }
+    }
+}

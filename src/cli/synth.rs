@@ -1,0 +1,111 @@
+//! `touchless synth`: render a built-in or file script to a `touchless-seq/1` folder.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use clap::Args;
+
+use touchless::synth::library::{builtin, BUILTIN};
+use touchless::synth::script::Script;
+use touchless::synth::sensor::{SensorKind, SensorModel};
+use touchless::synth::Synth;
+use touchless::depth::SequenceWriter;
+
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// A built-in script name (see --list) or a script file (.toml or .json).
+    #[arg(long, required_unless_present = "list")]
+    pub script: Option<String>,
+    /// Output folder (created; must not hold a sequence already unless --force).
+    #[arg(long, required_unless_present = "list")]
+    pub out: Option<PathBuf>,
+    /// Sensor model.
+    #[arg(long, value_enum, default_value_t = SensorKind::Tof)]
+    pub sensor: SensorKind,
+    /// Draw a randomised variant (proportions, speed, position, noise) from this seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Overall hand scale (1.0 an average adult).
+    #[arg(long)]
+    pub hand_scale: Option<f32>,
+    /// Render only the first N frames.
+    #[arg(long)]
+    pub frames: Option<usize>,
+    /// Do not write part labels.
+    #[arg(long)]
+    pub no_labels: bool,
+    /// Replace an existing sequence in the output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// List the built-in scripts, one per line, name first.
+    #[arg(long)]
+    pub list: bool,
+}
+
+pub fn run(a: SynthArgs) -> anyhow::Result<()> {
+    if a.list {
+        for (name, desc) in BUILTIN {
+            println!("{name:<16} {desc}");
+        }
+        return Ok(());
+    }
+    let (Some(name), Some(out)) = (a.script, a.out) else { bail!("--script and --out are required") };
+    let mut sensor = SensorModel::new(a.sensor);
+    let script = match builtin(&name, &sensor) {
+        Some(s) => s,
+        None => {
+            let text = std::fs::read_to_string(&name).with_context(|| format!("{name}: not a built-in script (see --list) and not a readable file"))?;
+            Script::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {e}"))?
+        }
+    };
+    let script = match a.seed {
+        Some(seed) => {
+            let (s, v) = script.randomised(seed, a.hand_scale);
+            sensor.noise_scale = v.noise_scale;
+            tracing::info!(?v, "randomised variant");
+            s
+        }
+        None => {
+            let mut s = script;
+            if let Some(scale) = a.hand_scale {
+                for h in &mut s.hands {
+                    h.shape.scale = scale;
+                }
+            }
+            s
+        }
+    };
+    if out.join("sequence.json").exists() && !a.force {
+        bail!("{}: already holds a sequence (use --force to replace it)", out.display());
+    }
+    if a.force && out.exists() {
+        for sub in ["depth", "labels"] {
+            let _ = std::fs::remove_dir_all(out.join(sub));
+        }
+        for f in ["truth.jsonl", "gestures.json", "sequence.json"] {
+            let _ = std::fs::remove_file(out.join(f));
+        }
+    }
+    let gestures = script.gestures.clone();
+    let mut synth = Synth::new(script, sensor, a.seed.unwrap_or(0)).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let frames = a.frames.map_or(synth.frames(), |n| n.min(synth.frames()));
+    let mut writer = SequenceWriter::create(&out, synth.meta(), true)?;
+    if let Some(g) = &gestures {
+        writer.write_gestures(g)?;
+    }
+    let bar = indicatif::ProgressBar::new(frames as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, eta {eta})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()).progress_chars("=> "));
+    bar.set_message(format!("synth {name} ({})", sensor.kind.name()));
+    let (mut depth, mut labels, mut present) = (Vec::new(), Vec::new(), Vec::new());
+    let started = std::time::Instant::now();
+    for i in 0..frames {
+        let truth = synth.render_frame(i, &mut depth, &mut labels, &mut present);
+        writer.push(&depth, (!a.no_labels).then_some(&labels[..]), Some(&truth))?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let meta = writer.finish()?;
+    let secs = started.elapsed().as_secs_f64();
+    println!("wrote {} frames ({}x{}, {}) to {} in {:.1} s ({:.0} frames/s including PNG encoding)", meta.frames, meta.width, meta.height, sensor.kind.name(), out.display(), secs, meta.frames as f64 / secs.max(1e-9));
+    Ok(())
+}

@@ -1,0 +1,391 @@
+//! Scripts: keyframed hand motion with the gesture intervals it performs.
+//!
+//! A script is TOML (or JSON) of this shape (docs/synth-scripts.md has the full text):
+//!
+//! ```toml
+//! name = "my-swipe"
+//! duration_ms = 2000
+//! fps = 30
+//! [[users]]            # optional; one user at x = 0 by default
+//! x_mm = 0
+//! [[hands]]
+//! id = 0
+//! side = "right"
+//! user = 0
+//! keys = [
+//!   { t_ms = 0,    pos = [-110, 0, 0], shape = "open" },
+//!   { t_ms = 800,  pos = [-110, 0, 0], shape = "open" },
+//!   { t_ms = 1080, pos = [110, 0, 0],  shape = "open", rot = [0, 0, 0] },
+//! ]
+//! [[gestures]]
+//! kind = "swipe"
+//! direction = "left"
+//! hands = [0]
+//! start_ms = 800
+//! end_ms = 1080
+//! ```
+//!
+//! `pos` is the wrist in millimetres relative to the user's hand home, a point
+//! `REACH_MM` in front of the body (camera axes: x right in the image, y down, z away
+//! from the camera). `rot` is (roll, pitch, yaw) in degrees from palm-towards-camera,
+//! fingers up; + roll turns the fingers towards image +x. Between keys the hand moves on a
+//! smooth-step profile; it exists from its first key to its last, except between two keys
+//! marked `hidden = true`.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::depth::{GestureLabel, Side};
+use crate::hand::pose::orientation_from_degrees;
+use crate::hand::{named_shape, HandPose, HandShape};
+
+/// How far in front of the body the hands' home is.
+pub const REACH_MM: f32 = 380.0;
+/// The home's height below the camera axis (the wrist sits below the image centre so the
+/// whole hand is in view).
+pub const HOME_Y_MM: f32 = 60.0;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Script {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub duration_ms: f64,
+    #[serde(default = "default_fps")]
+    pub fps: f64,
+    #[serde(default)]
+    pub users: Vec<User>,
+    pub hands: Vec<HandTrack>,
+    /// `None`: the script makes no claim about gestures (no `gestures.json` is written).
+    /// `Some([])`: it performs none, so any gesture event is a false positive.
+    #[serde(default)]
+    pub gestures: Option<Vec<GestureLabel>>,
+    #[serde(default)]
+    pub scene: SceneOptions,
+}
+
+fn default_fps() -> f64 {
+    30.0
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SceneOptions {
+    /// A wall this far behind the body (mm); 0 for none.
+    pub wall_behind_mm: f32,
+    /// A table at this height below the camera axis (mm), in front of the body; 0 for none.
+    pub table_below_mm: f32,
+    /// Draw the users' bodies.
+    pub body: bool,
+}
+
+impl Default for SceneOptions {
+    fn default() -> Self {
+        SceneOptions { wall_behind_mm: 900.0, table_below_mm: 0.0, body: true }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default)]
+pub struct User {
+    /// Lateral offset of the body (camera x, mm).
+    pub x_mm: f32,
+    /// Body depth (mm); the sensor model's default when absent.
+    pub depth_mm: Option<f32>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HandTrack {
+    pub id: u32,
+    pub side: Side,
+    #[serde(default)]
+    pub user: usize,
+    #[serde(default)]
+    pub shape: HandShape,
+    /// Amplitude of natural tremor and drift added to the wrist (mm).
+    #[serde(default = "default_jitter")]
+    pub jitter_mm: f32,
+    pub keys: Vec<Key>,
+}
+
+fn default_jitter() -> f32 {
+    1.0
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Key {
+    pub t_ms: f64,
+    pub pos: [f32; 3],
+    #[serde(default)]
+    pub rot: [f32; 3],
+    pub shape: String,
+    #[serde(default)]
+    pub hidden: bool,
+    /// Forearm pitch (degrees, + towards the back of the hand).
+    #[serde(default = "default_forearm")]
+    pub forearm_pitch: f32,
+}
+
+fn default_forearm() -> f32 {
+    40.0
+}
+
+impl Key {
+    pub fn new(t_ms: f64, pos: [f32; 3], rot: [f32; 3], shape: &str) -> Self {
+        Key { t_ms, pos, rot, shape: shape.into(), hidden: false, forearm_pitch: default_forearm() }
+    }
+}
+
+/// A script checked and resolved: shapes looked up, keys sorted.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    pub script: Script,
+    hands: Vec<ResolvedHand>,
+}
+
+#[derive(Debug, Clone)]
+struct ResolvedHand {
+    keys: Vec<ResolvedKey>,
+    phase: [f32; 6],
+}
+
+#[derive(Debug, Clone)]
+struct ResolvedKey {
+    t_ms: f64,
+    pos: Vector3<f32>,
+    orientation: UnitQuaternion<f32>,
+    angles: [[f32; 4]; 5],
+    letter: Option<char>,
+    hidden: bool,
+    forearm_pitch: f32,
+}
+
+/// The state of one hand at a moment.
+#[derive(Debug, Clone, Copy)]
+pub struct HandAt {
+    pub pose: HandPose,
+    /// The letter shown, when the hand holds a letter shape steady.
+    pub letter: Option<char>,
+}
+
+fn smoothstep(x: f64) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    (x * x * (3.0 - 2.0 * x)) as f32
+}
+
+impl Script {
+    /// Parse TOML, or JSON when the text starts with `{`.
+    pub fn parse(text: &str) -> Result<Script, String> {
+        if text.trim_start().starts_with('{') {
+            serde_json::from_str(text).map_err(|e| e.to_string())
+        } else {
+            toml::from_str(text).map_err(|e| e.to_string())
+        }
+    }
+
+    pub fn frames(&self) -> usize {
+        (self.duration_ms * self.fps / 1000.0).floor().max(1.0) as usize
+    }
+
+    /// Check and resolve.
+    pub fn resolve(self) -> Result<Resolved, String> {
+        if !(self.duration_ms.is_finite() && self.duration_ms > 0.0) {
+            return Err(format!("duration_ms {} must be positive", self.duration_ms));
+        }
+        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
+            return Err(format!("fps {} must be in (0, 1000]", self.fps));
+        }
+        if self.hands.len() > 4 {
+            return Err(format!("{} hands: the renderer takes at most 4", self.hands.len()));
+        }
+        let users = self.users.len().max(1);
+        let mut hands = Vec::new();
+        for (hi, h) in self.hands.iter().enumerate() {
+            h.shape.validate().map_err(|e| format!("hand {}: {e}", h.id))?;
+            if h.user >= users {
+                return Err(format!("hand {} belongs to user {} but the script has {users} users", h.id, h.user));
+            }
+            if h.keys.is_empty() {
+                return Err(format!("hand {} has no keys", h.id));
+            }
+            let mut keys = Vec::new();
+            for (ki, k) in h.keys.iter().enumerate() {
+                let s = named_shape(&k.shape).ok_or_else(|| format!("hand {} key {ki}: unknown shape {:?}", h.id, k.shape))?;
+                if ki > 0 && k.t_ms < h.keys[ki - 1].t_ms {
+                    return Err(format!("hand {} key {ki}: t_ms {} goes back in time", h.id, k.t_ms));
+                }
+                let [r, p, y] = k.rot;
+                let e = s.extra_rot_deg;
+                let extra = UnitQuaternion::from_euler_angles(-e[1].to_radians(), e[2].to_radians(), -e[0].to_radians());
+                keys.push(ResolvedKey {
+                    t_ms: k.t_ms,
+                    pos: Vector3::from(k.pos),
+                    orientation: orientation_from_degrees(r, p, y) * extra,
+                    angles: s.angles(),
+                    letter: (k.shape.len() == 1).then(|| k.shape.chars().next()).flatten(),
+                    hidden: k.hidden,
+                    forearm_pitch: k.forearm_pitch.to_radians(),
+                });
+            }
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(0x5eed ^ (hi as u64 * 7919) ^ h.id as u64);
+            let phase = std::array::from_fn(|_| rng.random_range(0.0..std::f32::consts::TAU));
+            hands.push(ResolvedHand { keys, phase });
+        }
+        for g in self.gestures.iter().flatten() {
+            g.validate()?;
+        }
+        Ok(Resolved { script: self, hands })
+    }
+
+    /// A randomised variant: hand proportions, speed, position, roll and noise drawn from
+    /// `seed`. `hand_scale` fixes the overall scale instead of drawing it.
+    pub fn randomised(&self, seed: u64, hand_scale: Option<f32>) -> (Script, Variation) {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0xa11ce);
+        let v = Variation {
+            hand_scale: hand_scale.unwrap_or_else(|| rng.random_range(0.85..1.15)),
+            time_scale: rng.random_range(0.85..1.2),
+            offset_mm: [rng.random_range(-40.0..40.0), rng.random_range(-30.0..30.0), rng.random_range(-60.0..60.0)],
+            roll_deg: rng.random_range(-8.0..8.0),
+            noise_scale: rng.random_range(0.8..1.3),
+            body_depth_offset_mm: rng.random_range(-80.0..80.0),
+        };
+        let mut s = self.clone();
+        s.duration_ms *= v.time_scale as f64;
+        for h in &mut s.hands {
+            h.shape.scale = v.hand_scale;
+            for f in 0..5 {
+                h.shape.finger_length[f] = rng.random_range(0.94..1.06);
+                h.shape.finger_width[f] = rng.random_range(0.92..1.08);
+            }
+            for k in &mut h.keys {
+                k.t_ms *= v.time_scale as f64;
+                for a in 0..3 {
+                    k.pos[a] += v.offset_mm[a];
+                }
+                k.rot[0] += v.roll_deg;
+            }
+        }
+        for g in s.gestures.iter_mut().flatten() {
+            g.start_ms *= v.time_scale as f64;
+            g.end_ms *= v.time_scale as f64;
+        }
+        for u in &mut s.users {
+            u.depth_mm = u.depth_mm.map(|d| d + v.body_depth_offset_mm);
+        }
+        (s, v)
+    }
+}
+
+/// What a randomised variant changed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Variation {
+    pub hand_scale: f32,
+    pub time_scale: f32,
+    pub offset_mm: [f32; 3],
+    pub roll_deg: f32,
+    pub noise_scale: f32,
+    pub body_depth_offset_mm: f32,
+}
+
+impl Resolved {
+    /// Hand `h` at `t_ms`, relative to its user's home; `None` when it is not in the scene.
+    pub fn hand_at(&self, h: usize, t_ms: f64) -> Option<HandAt> {
+        let hand = self.hands.get(h)?;
+        let track = self.script.hands.get(h)?;
+        let keys = &hand.keys;
+        let first = keys.first()?;
+        let last = keys.last()?;
+        if t_ms < first.t_ms || t_ms > last.t_ms {
+            return None;
+        }
+        let n = keys.partition_point(|k| k.t_ms <= t_ms);
+        let (a, b) = (&keys[n.saturating_sub(1)], &keys[n.min(keys.len() - 1)]);
+        if a.hidden && b.hidden {
+            return None;
+        }
+        let span = b.t_ms - a.t_ms;
+        let s = if span > 0.0 { smoothstep((t_ms - a.t_ms) / span) } else { 0.0 };
+        let mut pose = HandPose { wrist_mm: a.pos.lerp(&b.pos, s), orientation: a.orientation.slerp(&b.orientation, s), ..HandPose::default() };
+        for f in 0..5 {
+            for k in 0..4 {
+                pose.fingers[f][k] = a.angles[f][k] + (b.angles[f][k] - a.angles[f][k]) * s;
+            }
+        }
+        pose.forearm_pitch = a.forearm_pitch + (b.forearm_pitch - a.forearm_pitch) * s;
+        // Tremor (a few Hz) and slow drift.
+        let t = (t_ms / 1000.0) as f32;
+        let p = hand.phase;
+        let j = track.jitter_mm;
+        let tau = std::f32::consts::TAU;
+        pose.wrist_mm += Vector3::new(
+            j * ((tau * 3.1 * t + p[0]).sin() * 0.5 + (tau * 0.23 * t + p[3]).sin() * 2.0),
+            j * ((tau * 2.3 * t + p[1]).sin() * 0.5 + (tau * 0.17 * t + p[4]).sin() * 2.0),
+            j * ((tau * 1.7 * t + p[2]).sin() * 0.5 + (tau * 0.11 * t + p[5]).sin() * 2.0),
+        );
+        pose.clamp_to_limits();
+        let letter = match (a.letter, b.letter) {
+            (Some(x), Some(y)) if x == y => Some(x),
+            (Some(x), _) if s == 0.0 => Some(x),
+            _ => None,
+        };
+        Some(HandAt { pose, letter })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = r#"
+name = "t"
+duration_ms = 1000
+[[hands]]
+id = 3
+side = "left"
+keys = [ { t_ms = 0, pos = [0, 0, 0], shape = "open" }, { t_ms = 1000, pos = [100, 0, 0], shape = "V" } ]
+[[gestures]]
+kind = "swipe"
+direction = "left"
+hands = [3]
+start_ms = 0
+end_ms = 1000
+"#;
+
+    #[test]
+    fn parses_toml_and_interpolates_smoothly() {
+        let s = Script::parse(TEXT).expect("parse");
+        assert_eq!(s.frames(), 30);
+        let mut r = s.resolve().expect("resolve");
+        r.script.hands[0].jitter_mm = 0.0;
+        let mid = r.hand_at(0, 500.0).expect("present");
+        assert!((mid.pose.wrist_mm.x - 50.0).abs() < 1e-3);
+        let q = r.hand_at(0, 250.0).expect("present");
+        assert!(q.pose.wrist_mm.x < 25.0, "smooth-step starts slowly");
+        assert!(r.hand_at(0, 1001.0).is_none());
+        assert_eq!(r.hand_at(0, 1000.0).and_then(|h| h.letter), Some('V'));
+        assert_eq!(mid.letter, None);
+    }
+
+    #[test]
+    fn bad_scripts_are_refused_with_reasons() {
+        let bad = TEXT.replace("\"V\"", "\"wave\"");
+        let e = Script::parse(&bad).expect("parse").resolve().expect_err("shape");
+        assert!(e.contains("unknown shape") && e.contains("wave"), "{e}");
+        let bad = TEXT.replace("direction = \"left\"", "direction = \"sideways\"");
+        assert!(Script::parse(&bad).expect("parse").resolve().is_err());
+        assert!(Script::parse("name = 3").is_err());
+    }
+
+    #[test]
+    fn randomised_variants_differ_by_seed_and_repeat() {
+        let s = Script::parse(TEXT).expect("parse");
+        let (a, va) = s.randomised(1, None);
+        let (b, _) = s.randomised(1, None);
+        let (c, vc) = s.randomised(2, Some(0.8));
+        assert_eq!(a, b);
+        assert_ne!(va, vc);
+        assert_eq!(c.hands[0].shape.scale, 0.8);
+        assert!((a.gestures.as_ref().expect("g")[0].end_ms - 1000.0 * va.time_scale as f64).abs() < 1e-6);
+    }
+}
