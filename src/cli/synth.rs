@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use clap::Args;
 
+use touchless::depth::SequenceWriter;
 use touchless::synth::library::{builtin, BUILTIN};
 use touchless::synth::script::Script;
 use touchless::synth::sensor::{SensorKind, SensorModel};
 use touchless::synth::Synth;
-use touchless::depth::SequenceWriter;
 
 #[derive(Debug, Args)]
 pub struct SynthArgs {
@@ -54,7 +54,8 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
     let script = match builtin(&name, &sensor) {
         Some(s) => s,
         None => {
-            let text = std::fs::read_to_string(&name).with_context(|| format!("{name}: not a built-in script (see --list) and not a readable file"))?;
+            let text = std::fs::read_to_string(&name)
+                .with_context(|| format!("{name}: not a built-in script (see --list) and not a readable file"))?;
             Script::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {e}"))?
         }
     };
@@ -94,7 +95,11 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
         writer.write_gestures(g)?;
     }
     let bar = indicatif::ProgressBar::new(frames as u64);
-    bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, eta {eta})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()).progress_chars("=> "));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
     bar.set_message(format!("synth {name} ({})", sensor.kind.name()));
     let (mut depth, mut labels, mut present) = (Vec::new(), Vec::new(), Vec::new());
     let started = std::time::Instant::now();
@@ -106,6 +111,15 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let meta = writer.finish()?;
     let secs = started.elapsed().as_secs_f64();
-    println!("wrote {} frames ({}x{}, {}) to {} in {:.1} s ({:.0} frames/s including PNG encoding)", meta.frames, meta.width, meta.height, sensor.kind.name(), out.display(), secs, meta.frames as f64 / secs.max(1e-9));
+    println!(
+        "wrote {} frames ({}x{}, {}) to {} in {:.1} s ({:.0} frames/s including PNG encoding)",
+        meta.frames,
+        meta.width,
+        meta.height,
+        sensor.kind.name(),
+        out.display(),
+        secs,
+        meta.frames as f64 / secs.max(1e-9)
+    );
     Ok(())
 }

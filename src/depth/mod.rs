@@ -11,8 +11,8 @@
 //! caller's `DepthFrame`, which keeps its buffer between frames.
 
 pub mod datasets;
-pub mod png_io;
 pub mod error;
+pub mod png_io;
 pub mod seq;
 pub mod truth;
 
@@ -42,23 +42,16 @@ impl Intrinsics {
     /// `point_in_camera` (mm) → `point_in_image` (px). `None` behind the camera.
     #[inline]
     pub fn image_from_camera(&self, p: [f32; 3]) -> Option<[f32; 2]> {
-        if !(p[2] > 1e-3) {
+        if p[2].is_nan() || p[2] <= 1e-3 {
             return None;
         }
-        Some([
-            (p[0] as f64 * self.fx / p[2] as f64 + self.cx) as f32,
-            (p[1] as f64 * self.fy / p[2] as f64 + self.cy) as f32,
-        ])
+        Some([(p[0] as f64 * self.fx / p[2] as f64 + self.cx) as f32, (p[1] as f64 * self.fy / p[2] as f64 + self.cy) as f32])
     }
 
     /// Pixel `(u, v)` with depth `z_mm` → `point_in_camera` (mm).
     #[inline]
     pub fn camera_from_image(&self, u: f32, v: f32, z_mm: f32) -> [f32; 3] {
-        [
-            ((u as f64 - self.cx) * z_mm as f64 / self.fx) as f32,
-            ((v as f64 - self.cy) * z_mm as f64 / self.fy) as f32,
-            z_mm,
-        ]
+        [((u as f64 - self.cx) * z_mm as f64 / self.fx) as f32, ((v as f64 - self.cy) * z_mm as f64 / self.fy) as f32, z_mm]
     }
 
     pub fn is_valid(&self) -> bool {
@@ -120,7 +113,7 @@ impl DepthFrame {
                 hi = hi.max(r);
             }
         }
-        (hi != 0).then(|| (lo as f32 * self.scale_mm, hi as f32 * self.scale_mm))
+        (hi != 0).then_some((lo as f32 * self.scale_mm, hi as f32 * self.scale_mm))
     }
 
     pub fn valid_pixels(&self) -> usize {

@@ -120,9 +120,13 @@ fn read_truth(path: &Path, frames: usize) -> Result<Vec<FrameTruth>, SeqError> {
         if line.trim().is_empty() {
             continue;
         }
-        let t: FrameTruth = serde_json::from_str(&line).map_err(|e| SeqError::Json { path: path.into(), line: n + 1, msg: e.to_string() })?;
+        let t: FrameTruth =
+            serde_json::from_str(&line).map_err(|e| SeqError::Json { path: path.into(), line: n + 1, msg: e.to_string() })?;
         if t.frame as usize != out.len() {
-            return Err(SeqError::invalid(path, format!("line {}: frame {} where frame {} was expected (one line per frame, in order)", n + 1, t.frame, out.len())));
+            return Err(SeqError::invalid(
+                path,
+                format!("line {}: frame {} where frame {} was expected (one line per frame, in order)", n + 1, t.frame, out.len()),
+            ));
         }
         if !t.t_ms.is_finite() {
             return Err(SeqError::invalid(path, format!("line {}: t_ms is not a number", n + 1)));
@@ -279,7 +283,12 @@ impl SequenceWriter {
                 out.write_all(b"\n").map_err(|e| SeqError::io(&tp, e))?;
                 out.flush().map_err(|e| SeqError::io(&tp, e))?;
             }
-            (Some(_), None) => return Err(SeqError::invalid(self.dir.join("truth.jsonl"), format!("frame {i} has no truth but the sequence records truth"))),
+            (Some(_), None) => {
+                return Err(SeqError::invalid(
+                    self.dir.join("truth.jsonl"),
+                    format!("frame {i} has no truth but the sequence records truth"),
+                ))
+            }
             (None, _) => {}
         }
         self.meta.frames += 1;
@@ -365,7 +374,14 @@ mod tests {
         FrameTruth {
             frame: 99,
             t_ms: t,
-            hands: vec![HandTruth { id: 4, side: Some(Side::Left), joints: Some(joints), extended: Some([true; 5]), visible_tips: Some([false; 5]), letter: Some("V".into()) }],
+            hands: vec![HandTruth {
+                id: 4,
+                side: Some(Side::Left),
+                joints: Some(joints),
+                extended: Some([true; 5]),
+                visible_tips: Some([false; 5]),
+                letter: Some("V".into()),
+            }],
         }
     }
 
@@ -377,7 +393,15 @@ mod tests {
         let labels: Vec<u8> = (0..48).map(|i| (i % 18) as u8).collect();
         w.push(&depth, Some(&labels), Some(&truth(0.0))).expect("push");
         w.push(&depth, Some(&labels), Some(&truth(33.3))).expect("push");
-        let g = vec![GestureLabel { kind: "zoom".into(), direction: Some("in".into()), shape: None, letter: None, hands: vec![0, 1], start_ms: 0.0, end_ms: 30.0 }];
+        let g = vec![GestureLabel {
+            kind: "zoom".into(),
+            direction: Some("in".into()),
+            shape: None,
+            letter: None,
+            hands: vec![0, 1],
+            start_ms: 0.0,
+            end_ms: 30.0,
+        }];
         w.write_gestures(&g).expect("gestures");
         w.finish().expect("finish");
 
@@ -452,7 +476,8 @@ mod tests {
         let e = w.push(&[1; 48], None, Some(&truth(10.0))).expect_err("same time").to_string();
         assert!(e.contains("truth.jsonl") && e.contains("not after"), "{e}");
         // A file written by another tool with times going backwards.
-        let lines = [serde_json::to_string(&FrameTruth { frame: 0, ..truth(5.0) }), serde_json::to_string(&FrameTruth { frame: 1, ..truth(4.0) })];
+        let lines =
+            [serde_json::to_string(&FrameTruth { frame: 0, ..truth(5.0) }), serde_json::to_string(&FrameTruth { frame: 1, ..truth(4.0) })];
         let text: Vec<String> = lines.into_iter().map(|l| l.expect("json")).collect();
         fs::write(dir.path().join("truth.jsonl"), text.join("\n")).expect("write");
         let mut m = meta();

@@ -42,25 +42,15 @@ impl Default for HandShape {
 
 /// Buchholz table 4: segment lengths × HL, thumb (metacarpal, proximal, distal→tip) and
 /// fingers (proximal, middle, distal→tip).
-pub const SEGMENT_LENGTH: [[f32; 3]; 5] = [
-    [0.251, 0.196, 0.158],
-    [0.245, 0.143, 0.097],
-    [0.266, 0.170, 0.108],
-    [0.244, 0.165, 0.107],
-    [0.204, 0.117, 0.093],
-];
+pub const SEGMENT_LENGTH: [[f32; 3]; 5] =
+    [[0.251, 0.196, 0.158], [0.245, 0.143, 0.097], [0.266, 0.170, 0.108], [0.244, 0.165, 0.107], [0.204, 0.117, 0.093]];
 
 /// Buchholz table 5: base joint (thumb CMC, finger MCPs) as (axial × HL, radial × HB).
 pub const BASE_JOINT: [[f32; 2]; 5] = [[0.073, 0.196], [0.447, 0.251], [0.446, 0.0], [0.409, -0.206], [0.368, -0.402]];
 
 /// Sancho-Bru thickness × HB per segment (thumb: metacarpal, proximal, distal).
-pub const THICKNESS: [[f32; 3]; 5] = [
-    [0.30, 0.229, 0.212],
-    [0.229, 0.198, 0.176],
-    [0.216, 0.197, 0.180],
-    [0.203, 0.182, 0.168],
-    [0.183, 0.165, 0.149],
-];
+pub const THICKNESS: [[f32; 3]; 5] =
+    [[0.30, 0.229, 0.212], [0.229, 0.198, 0.176], [0.216, 0.197, 0.180], [0.203, 0.182, 0.168], [0.183, 0.165, 0.149]];
 
 /// Number of rigid bodies: palm, 15 phalanges, forearm.
 pub const BODY_COUNT: usize = 17;
@@ -70,7 +60,10 @@ pub const BODY_COUNT: usize = 17;
 pub enum Body {
     Palm,
     /// Segment `seg` (0 proximal … 2 distal; thumb 0 = metacarpal) of digit `finger`.
-    Phalanx { finger: u8, seg: u8 },
+    Phalanx {
+        finger: u8,
+        seg: u8,
+    },
     Forearm,
 }
 
@@ -130,7 +123,10 @@ impl HandShape {
 
     /// Check the shape's values.
     pub fn validate(&self) -> Result<(), String> {
-        let all = [self.hand_length_mm, self.hand_breadth_mm, self.scale, self.forearm_length].into_iter().chain(self.finger_length).chain(self.finger_width);
+        let all = [self.hand_length_mm, self.hand_breadth_mm, self.scale, self.forearm_length]
+            .into_iter()
+            .chain(self.finger_length)
+            .chain(self.finger_width);
         for v in all {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("hand shape values must be positive, found {v}"));

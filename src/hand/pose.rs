@@ -136,7 +136,8 @@ impl HandPose {
         let mirror = if side == Side::Left { -1.0 } else { 1.0 };
         let to_cam = |p: Vector3<f32>| self.wrist_mm + self.orientation * Vector3::new(mirror * p.x, p.y, p.z);
         let mut local = [Vector3::zeros(); 21];
-        let mut caps: [(Vector3<f32>, Vector3<f32>, f32, u8, Body); 21] = [(Vector3::zeros(), Vector3::zeros(), 0.0, 0, Body::Palm); 21];
+        type Piece = (Vector3<f32>, Vector3<f32>, f32, u8, Body);
+        let mut caps: [Piece; 21] = [(Vector3::zeros(), Vector3::zeros(), 0.0, 0, Body::Palm); 21];
         let mut nc = 0;
         let mut push = |a: Vector3<f32>, b: Vector3<f32>, r: f32, p: u8, body: Body| {
             if nc < caps.len() {

@@ -14,7 +14,8 @@ const DEG: f32 = std::f32::consts::PI / 180.0;
 pub const SHAPE_NAMES: [&str; 11] = ["open", "fist", "point", "cursor", "one", "two", "three", "four", "five", "flat", "relaxed"];
 
 /// The 24 static letters.
-pub const LETTERS: [char; 24] = ['A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'I', 'K', 'L', 'M', 'N', 'O', 'P', 'Q', 'R', 'S', 'T', 'U', 'V', 'W', 'X', 'Y'];
+pub const LETTERS: [char; 24] =
+    ['A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'I', 'K', 'L', 'M', 'N', 'O', 'P', 'Q', 'R', 'S', 'T', 'U', 'V', 'W', 'X', 'Y'];
 
 /// A hand shape: joint angles in degrees and a rotation relative to the hand's orientation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,9 +73,8 @@ pub fn named_shape(name: &str) -> Option<Shape> {
     let open = |n: usize| {
         let fs = [spread(E, 10.0), spread(E, 2.0), spread(E, -6.0), spread(E, -16.0)];
         let mut s = shape(T_OUT, F, F, F, F);
-        for k in 0..n.min(4) {
-            s.fingers_deg[k + 1] = fs[k];
-        }
+        let n = n.min(4);
+        s.fingers_deg[1..=n].copy_from_slice(&fs[..n]);
         s
     };
     Some(match name {

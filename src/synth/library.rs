@@ -21,7 +21,7 @@
 //! | `idle` | resting, drifting, scratching, counting without gesturing | none |
 //! | `demo` | two users performing the whole vocabulary, for `touchless serve` | all kinds |
 
-use super::script::{HandTrack, Key, Script, SceneOptions, User, HOME_Y_MM, REACH_MM};
+use super::script::{HandTrack, Key, SceneOptions, Script, User, HOME_Y_MM, REACH_MM};
 use super::sensor::SensorModel;
 use crate::depth::{GestureLabel, Side};
 use crate::hand::{HandShape, LETTERS};
@@ -126,7 +126,15 @@ impl Builder {
         &mut self.hands[i]
     }
     fn label(&mut self, kind: &str, extra: (&str, &str), hands: &[u32], start: f64, end: f64) {
-        let mut g = GestureLabel { kind: kind.into(), direction: None, shape: None, letter: None, hands: hands.to_vec(), start_ms: start, end_ms: end };
+        let mut g = GestureLabel {
+            kind: kind.into(),
+            direction: None,
+            shape: None,
+            letter: None,
+            hands: hands.to_vec(),
+            start_ms: start,
+            end_ms: end,
+        };
         match extra.0 {
             "direction" => g.direction = Some(extra.1.into()),
             "shape" => g.shape = Some(extra.1.into()),
@@ -544,7 +552,8 @@ mod tests {
                 assert!(label.validate().is_ok(), "{name}: {label:?}");
             }
         }
-        let kinds: std::collections::HashSet<String> = builtin("vocabulary", &sensor).and_then(|s| s.gestures).expect("g").into_iter().map(|g| g.kind).collect();
+        let kinds: std::collections::HashSet<String> =
+            builtin("vocabulary", &sensor).and_then(|s| s.gestures).expect("g").into_iter().map(|g| g.kind).collect();
         assert_eq!(kinds.len(), 8, "the vocabulary covers every kind: {kinds:?}");
         assert!(builtin("nope", &sensor).is_none());
     }

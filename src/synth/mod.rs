@@ -36,7 +36,14 @@ impl Synth {
     pub fn new(script: Script, sensor: SensorModel, seed: u64) -> Result<Self, String> {
         let script = script.resolve()?;
         let renderer = Renderer::new(sensor.width, sensor.height, sensor.intrinsics);
-        Ok(Synth { sensor, script, renderer, scene: Scene::default(), geometry: Vec::new(), rng: rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0xde97) })
+        Ok(Synth {
+            sensor,
+            script,
+            renderer,
+            scene: Scene::default(),
+            geometry: Vec::new(),
+            rng: rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0xde97),
+        })
     }
 
     pub fn frames(&self) -> usize {
@@ -44,7 +51,14 @@ impl Synth {
     }
 
     pub fn meta(&self) -> SequenceMeta {
-        let mut m = SequenceMeta::new(self.sensor.width, self.sensor.height, self.sensor.intrinsics, 1.0, self.script.script.fps, self.sensor.description());
+        let mut m = SequenceMeta::new(
+            self.sensor.width,
+            self.sensor.height,
+            self.sensor.intrinsics,
+            1.0,
+            self.script.script.fps,
+            self.sensor.description(),
+        );
         m.frames = self.frames() as u64;
         m
     }
@@ -80,7 +94,8 @@ impl Synth {
             deepest = deepest.max(z);
             if opts.body {
                 let x = self.user_x(u);
-                let body = |a: [f32; 3], b: [f32; 3], r: f32| Prim { a: Vector3::from(a), b: Vector3::from(b), radius: r, part: 0, hand: NO_HAND };
+                let body =
+                    |a: [f32; 3], b: [f32; 3], r: f32| Prim { a: Vector3::from(a), b: Vector3::from(b), radius: r, part: 0, hand: NO_HAND };
                 // Torso (chest surface ~ 100 mm in front of the spine), shoulders, head.
                 self.scene.prims.push(body([x, 250.0, z + 60.0], [x, -80.0, z + 60.0], 160.0));
                 self.scene.prims.push(body([x - 170.0, -150.0, z + 40.0], [x + 170.0, -150.0, z + 40.0], 65.0));
@@ -91,7 +106,8 @@ impl Synth {
             self.scene.wall_z_mm = Some(deepest + opts.wall_behind_mm);
         }
         if opts.table_below_mm > 0.0 {
-            self.scene.table = Some(Table { y_mm: opts.table_below_mm, z_range_mm: (deepest - 700.0, deepest - 50.0), x_range_mm: (-900.0, 900.0) });
+            self.scene.table =
+                Some(Table { y_mm: opts.table_below_mm, z_range_mm: (deepest - 700.0, deepest - 50.0), x_range_mm: (-900.0, 900.0) });
         }
         let nh = self.script.script.hands.len();
         self.geometry.resize_with(nh, || HandPose::default().geometry(&Default::default(), crate::depth::Side::Right));
@@ -112,7 +128,13 @@ impl Synth {
                 let sx = if track.side == crate::depth::Side::Right { -170.0 } else { 170.0 };
                 let z = self.body_depth(track.user);
                 let shoulder = Vector3::new(self.user_x(track.user) + sx, -150.0, z + 40.0);
-                self.scene.prims.push(Prim { a: g.elbow, b: shoulder, radius: 0.9 * track.shape.forearm_radius() + 8.0, part: 0, hand: NO_HAND });
+                self.scene.prims.push(Prim {
+                    a: g.elbow,
+                    b: shoulder,
+                    radius: 0.9 * track.shape.forearm_radius() + 8.0,
+                    part: 0,
+                    hand: NO_HAND,
+                });
             }
             present.push((h, at.letter));
         }
@@ -120,7 +142,13 @@ impl Synth {
 
     /// Render frame `i`: sensor depth (mm, row-major) and part labels into the caller's
     /// buffers, and its ground truth.
-    pub fn render_frame(&mut self, i: usize, depth: &mut Vec<u16>, labels: &mut Vec<u8>, present: &mut Vec<(usize, Option<char>)>) -> FrameTruth {
+    pub fn render_frame(
+        &mut self,
+        i: usize,
+        depth: &mut Vec<u16>,
+        labels: &mut Vec<u8>,
+        present: &mut Vec<(usize, Option<char>)>,
+    ) -> FrameTruth {
         let t = self.time_ms(i);
         self.build_scene(t, present);
         self.renderer.render(&self.scene);
@@ -235,15 +263,21 @@ mod tests {
                                 let z = s.clean_depth()[idx];
                                 if z.is_finite() {
                                     let q = k.camera_from_image(pu as f32, pv as f32, z);
-                                    let e = ((q[0] as f64 - tip[0]).powi(2) + (q[1] as f64 - tip[1]).powi(2) + (q[2] as f64 - tip[2]).powi(2)).sqrt();
+                                    let e =
+                                        ((q[0] as f64 - tip[0]).powi(2) + (q[1] as f64 - tip[1]).powi(2) + (q[2] as f64 - tip[2]).powi(2))
+                                            .sqrt();
                                     best = best.min(e as f32);
                                 }
                             }
                         }
                         // A pole just past the silhouette is hidden by its own cap by `own`.
-                        let (own, _) = s.tip_occlusion(0, f, nalgebra::Vector3::new(tip[0] as f32, tip[1] as f32, tip[2] as f32)).expect("ray");
+                        let (own, _) =
+                            s.tip_occlusion(0, f, nalgebra::Vector3::new(tip[0] as f32, tip[1] as f32, tip[2] as f32)).expect("ray");
                         let bound = 3.0 + own;
-                        assert!(best < bound, "{name} frame {i} finger {f}: nearest surface sample {best} mm from the truth tip (bound {bound})");
+                        assert!(
+                            best < bound,
+                            "{name} frame {i} finger {f}: nearest surface sample {best} mm from the truth tip (bound {bound})"
+                        );
                         worst = worst.max(best);
                         checked += 1;
                     }

@@ -77,7 +77,12 @@ impl Renderer {
         let mut rays = Vec::with_capacity(n);
         for v in 0..height {
             for u in 0..width {
-                let d = Vector3::new(((u as f64 - intrinsics.cx) / intrinsics.fx) as f32, ((v as f64 - intrinsics.cy) / intrinsics.fy) as f32, 1.0).normalize();
+                let d = Vector3::new(
+                    ((u as f64 - intrinsics.cx) / intrinsics.fx) as f32,
+                    ((v as f64 - intrinsics.cy) / intrinsics.fy) as f32,
+                    1.0,
+                )
+                .normalize();
                 rays.push([d.x, d.y, d.z]);
             }
         }
@@ -147,7 +152,8 @@ impl Renderer {
             }
         }
         let cu = |x: f32, m: u32| x.clamp(0.0, m as f32) as u32;
-        let (a, b, c, d) = (cu(u0.floor(), self.width), cu(u1.ceil() + 1.0, self.width), cu(v0.floor(), self.height), cu(v1.ceil() + 1.0, self.height));
+        let (a, b, c, d) =
+            (cu(u0.floor(), self.width), cu(u1.ceil() + 1.0, self.width), cu(v0.floor(), self.height), cu(v1.ceil() + 1.0, self.height));
         (a < b && c < d).then_some((a, b, c, d))
     }
 

@@ -306,7 +306,8 @@ impl Resolved {
         }
         let span = b.t_ms - a.t_ms;
         let s = if span > 0.0 { smoothstep((t_ms - a.t_ms) / span) } else { 0.0 };
-        let mut pose = HandPose { wrist_mm: a.pos.lerp(&b.pos, s), orientation: a.orientation.slerp(&b.orientation, s), ..HandPose::default() };
+        let mut pose =
+            HandPose { wrist_mm: a.pos.lerp(&b.pos, s), orientation: a.orientation.slerp(&b.orientation, s), ..HandPose::default() };
         for f in 0..5 {
             for k in 0..4 {
                 pose.fingers[f][k] = a.angles[f][k] + (b.angles[f][k] - a.angles[f][k]) * s;

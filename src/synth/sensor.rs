@@ -59,8 +59,24 @@ const KINECT_BASELINE_MM: f32 = 75.0;
 impl SensorModel {
     pub fn new(kind: SensorKind) -> Self {
         match kind {
-            SensorKind::Tof | SensorKind::Clean => SensorModel { kind, width: 320, height: 240, intrinsics: Intrinsics::TOF_320X240, range_mm: (150.0, 1100.0), noise_scale: 1.0, body_depth_mm: 800.0 },
-            SensorKind::Kinect => SensorModel { kind, width: 640, height: 480, intrinsics: Intrinsics::KINECT_640X480, range_mm: (400.0, 4000.0), noise_scale: 1.0, body_depth_mm: 1450.0 },
+            SensorKind::Tof | SensorKind::Clean => SensorModel {
+                kind,
+                width: 320,
+                height: 240,
+                intrinsics: Intrinsics::TOF_320X240,
+                range_mm: (150.0, 1100.0),
+                noise_scale: 1.0,
+                body_depth_mm: 800.0,
+            },
+            SensorKind::Kinect => SensorModel {
+                kind,
+                width: 640,
+                height: 480,
+                intrinsics: Intrinsics::KINECT_640X480,
+                range_mm: (400.0, 4000.0),
+                noise_scale: 1.0,
+                body_depth_mm: 1450.0,
+            },
         }
     }
 

@@ -11,7 +11,24 @@ use super::{dataset_truth, list_dir, parse_floats, rel};
 use crate::depth::{png_io, DepthFrame, FrameTruth, Intrinsics, SeqError, SequenceMeta, SequenceReader};
 
 /// ICVL joint k (0..16) → spec joint, or `None` for the palm.
-const MAP: [Option<usize>; 16] = [None, Some(2), Some(3), Some(4), Some(5), Some(6), Some(8), Some(9), Some(10), Some(12), Some(13), Some(14), Some(16), Some(17), Some(18), Some(20)];
+const MAP: [Option<usize>; 16] = [
+    None,
+    Some(2),
+    Some(3),
+    Some(4),
+    Some(5),
+    Some(6),
+    Some(8),
+    Some(9),
+    Some(10),
+    Some(12),
+    Some(13),
+    Some(14),
+    Some(16),
+    Some(17),
+    Some(18),
+    Some(20),
+];
 
 pub struct IcvlReader {
     meta: SequenceMeta,
@@ -43,10 +60,15 @@ impl IcvlReader {
             if line.is_empty() {
                 continue;
             }
-            let (img, rest) = line.split_once(char::is_whitespace).ok_or_else(|| SeqError::invalid(&labels, format!("line {}: no joints after the image name", n + 1)))?;
+            let (img, rest) = line
+                .split_once(char::is_whitespace)
+                .ok_or_else(|| SeqError::invalid(&labels, format!("line {}: no joints after the image name", n + 1)))?;
             let vals = parse_floats(&labels, n + 1, rest)?;
             if vals.len() != 48 {
-                return Err(SeqError::invalid(&labels, format!("line {}: {} numbers, ICVL lines have 48 (16 joints × u v d)", n + 1, vals.len())));
+                return Err(SeqError::invalid(
+                    &labels,
+                    format!("line {}: {} numbers, ICVL lines have 48 (16 joints × u v d)", n + 1, vals.len()),
+                ));
             }
             let mut joints = vec![None; 21];
             for (j, m) in MAP.iter().enumerate() {

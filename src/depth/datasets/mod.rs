@@ -19,7 +19,9 @@ pub fn detect(path: &Path) -> Result<&'static str, SeqError> {
     if path.is_file() {
         return match path.extension().and_then(|e| e.to_str()) {
             Some("txt") => Ok("icvl"),
-            Some("json") if path.file_name().is_some_and(|n| n == "sequence.json") => Err(SeqError::invalid(path, "give the sequence's folder, not its sequence.json")),
+            Some("json") if path.file_name().is_some_and(|n| n == "sequence.json") => {
+                Err(SeqError::invalid(path, "give the sequence's folder, not its sequence.json"))
+            }
             _ => Err(SeqError::Undetected { path: path.into() }),
         };
     }
@@ -50,7 +52,11 @@ pub(crate) fn list_dir(path: &Path) -> Result<Vec<String>, SeqError> {
 /// visible (the datasets label hands in view).
 pub(crate) fn dataset_truth(frame: usize, t_ms: f64, joints: Vec<Option<[f64; 3]>>) -> FrameTruth {
     let tips = [4usize, 8, 12, 16, 20].map(|j| joints.get(j).copied().flatten().is_some());
-    FrameTruth { frame: frame as u64, t_ms, hands: vec![HandTruth { id: 0, side: None, joints: Some(joints), extended: Some(tips), visible_tips: Some(tips), letter: None }] }
+    FrameTruth {
+        frame: frame as u64,
+        t_ms,
+        hands: vec![HandTruth { id: 0, side: None, joints: Some(joints), extended: Some(tips), visible_tips: Some(tips), letter: None }],
+    }
 }
 
 pub(crate) fn parse_floats(path: &Path, line_no: usize, text: &str) -> Result<Vec<f64>, SeqError> {

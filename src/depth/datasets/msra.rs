@@ -39,7 +39,10 @@ impl MsraReader {
         if jpath.exists() {
             let text = fs::read_to_string(&jpath).map_err(|e| SeqError::io(&jpath, e))?;
             let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-            let count: usize = lines.next().and_then(|(_, l)| l.trim().parse().ok()).ok_or_else(|| SeqError::invalid(&jpath, "line 1: expected the frame count"))?;
+            let count: usize = lines
+                .next()
+                .and_then(|(_, l)| l.trim().parse().ok())
+                .ok_or_else(|| SeqError::invalid(&jpath, "line 1: expected the frame count"))?;
             for (n, line) in lines {
                 let v = parse_floats(&jpath, n + 1, line)?;
                 if v.len() != 63 {
@@ -53,7 +56,10 @@ impl MsraReader {
                 truth.push(dataset_truth(i, i as f64 * 1000.0 / 30.0, joints));
             }
             if truth.len() != count || count != frames.len() {
-                return Err(SeqError::invalid(&jpath, format!("says {count} frames, has {} joint lines, and the folder has {} .bin files", truth.len(), frames.len())));
+                return Err(SeqError::invalid(
+                    &jpath,
+                    format!("says {count} frames, has {} joint lines, and the folder has {} .bin files", truth.len(), frames.len()),
+                ));
             }
         }
         let mut meta = SequenceMeta::new(320, 240, Intrinsics::TOF_320X240, 1.0, 30.0, "MSRA 2015 (Intel Creative time-of-flight)");
@@ -97,7 +103,13 @@ impl SequenceReader for MsraReader {
         self.bytes = fs::read(path).map_err(|e| SeqError::io(path, e))?;
         decode_bin(path, &self.bytes, out)?;
         if (out.width, out.height) != (self.meta.width, self.meta.height) {
-            return Err(SeqError::WrongSize { path: path.clone(), want_w: self.meta.width, want_h: self.meta.height, got_w: out.width, got_h: out.height });
+            return Err(SeqError::WrongSize {
+                path: path.clone(),
+                want_w: self.meta.width,
+                want_h: self.meta.height,
+                got_w: out.width,
+                got_h: out.height,
+            });
         }
         Ok(())
     }

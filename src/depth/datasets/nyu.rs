@@ -43,7 +43,11 @@ impl NyuReader {
     /// `dir` holds `depth_K_*.png` for one camera K (the lowest K present is used).
     pub fn open(dir: &Path) -> Result<Self, SeqError> {
         let names: Vec<String> = list_dir(dir)?.into_iter().filter(|n| n.starts_with("depth_") && n.ends_with(".png")).collect();
-        let cam = names.first().and_then(|n| n.split('_').nth(1)).ok_or_else(|| SeqError::invalid(dir, "no depth_K_NNNNNNN.png files"))?.to_string();
+        let cam = names
+            .first()
+            .and_then(|n| n.split('_').nth(1))
+            .ok_or_else(|| SeqError::invalid(dir, "no depth_K_NNNNNNN.png files"))?
+            .to_string();
         let prefix = format!("depth_{cam}_");
         let frames: Vec<PathBuf> = names.iter().filter(|n| n.starts_with(&prefix)).map(|n| dir.join(n)).collect();
         let k = Intrinsics::KINECT_640X480;
@@ -63,7 +67,9 @@ impl NyuReader {
                     return Err(SeqError::invalid(&csv, format!("line {}: {} fields, expected 5 (frame,joint,u,v,d)", n + 1, f.len())));
                 };
                 let (fr, j) = (fr as usize, j as usize);
-                let slot = joints.get_mut(fr).ok_or_else(|| SeqError::invalid(&csv, format!("line {}: frame {fr} but there are {} depth PNGs", n + 1, frames.len())))?;
+                let slot = joints.get_mut(fr).ok_or_else(|| {
+                    SeqError::invalid(&csv, format!("line {}: frame {fr} but there are {} depth PNGs", n + 1, frames.len()))
+                })?;
                 if let Some(m) = map_joint(j) {
                     let p = k.camera_from_image(u as f32, v as f32, d as f32);
                     slot[m] = Some([p[0] as f64, p[1] as f64, d]);

@@ -1,0 +1,178 @@
+//! End-to-end tests of the `touchless` binary: synth → info, foreign-written sequences,
+//! and bad input that must fail with a message naming the problem.
+
+use std::fs;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn touchless(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_touchless")).args(args).output().expect("run touchless")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+#[test]
+fn synth_list_prints_every_builtin_name_first() {
+    let o = touchless(&["synth", "--list"]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    let names: Vec<&str> = out.lines().filter_map(|l| l.split_whitespace().next()).collect();
+    for n in ["swipe", "zoom", "push", "select", "grasp", "window", "rotate", "letters", "counting", "two-users", "fast", "edge", "idle"] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+}
+
+#[test]
+fn synth_then_info_round_trip_for_each_sensor() {
+    let dir = tempfile::tempdir().expect("tmp");
+    for sensor in ["tof", "kinect", "clean"] {
+        let out = dir.path().join(sensor);
+        let o = touchless(&[
+            "synth",
+            "--script",
+            "zoom",
+            "--out",
+            out.to_str().expect("utf8"),
+            "--sensor",
+            sensor,
+            "--seed",
+            "5",
+            "--frames",
+            "12",
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        let o = touchless(&["info", out.to_str().expect("utf8"), "--json"]);
+        assert!(o.status.success(), "{}", text(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        assert_eq!(v["frames"], 12);
+        assert_eq!(v["format"], "touchless-seq/1");
+        assert_eq!(v["max_hands"], 2);
+        assert_eq!(v["gestures"], 4);
+        assert_eq!(v["labels"], 12);
+        let w = if sensor == "kinect" { 640 } else { 320 };
+        assert_eq!(v["width"], w);
+    }
+    // Refuses to overwrite without --force.
+    let out = dir.path().join("tof");
+    let o = touchless(&["synth", "--script", "zoom", "--out", out.to_str().expect("utf8"), "--frames", "3"]);
+    assert!(!o.status.success() && text(&o).contains("--force"), "{}", text(&o));
+}
+
+#[test]
+fn a_script_file_renders() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let script = dir.path().join("s.toml");
+    fs::write(
+        &script,
+        r#"name = "file"
+duration_ms = 500
+[[hands]]
+id = 9
+side = "left"
+keys = [ { t_ms = 0, pos = [0, 0, 0], shape = "W" }, { t_ms = 500, pos = [50, 0, -50], shape = "W" } ]
+"#,
+    )
+    .expect("write");
+    let out = dir.path().join("seq");
+    let o = touchless(&["synth", "--script", script.to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    assert!(o.status.success(), "{}", text(&o));
+    let truth = fs::read_to_string(out.join("truth.jsonl")).expect("truth");
+    let first: serde_json::Value = serde_json::from_str(truth.lines().next().expect("line")).expect("json");
+    assert_eq!(first["hands"][0]["id"], 9);
+    assert_eq!(first["hands"][0]["letter"], "W");
+    assert_eq!(first["hands"][0]["side"], "left");
+    assert!(!out.join("gestures.json").exists(), "a script without gestures claims none");
+}
+
+/// A sequence written by another tool: compact JSON with extra fields, 8-bit labels,
+/// depth units of 0.125 mm and truth with unknown joints.
+#[test]
+fn a_foreign_sequence_passes_info() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    fs::create_dir_all(d.join("depth")).expect("mkdir");
+    fs::write(d.join("sequence.json"), r#"{"format":"touchless-seq/1","width":4,"height":3,"intrinsics":{"fx":3.0,"fy":3.0,"cx":2.0,"cy":1.5},"depth_scale_mm":0.125,"fps":15,"frames":2,"sensor":"other","extra":{"x":1}}"#).expect("meta");
+    for i in 0..2 {
+        let depth: Vec<u16> = (0..12).map(|k| 4000 + 8 * k as u16 + i).collect();
+        write_png16(&d.join(format!("depth/{i:06}.png")), 4, 3, &depth);
+    }
+    let mut joints = vec![serde_json::Value::Null; 21];
+    joints[8] = serde_json::json!([1.0, 2.0, 500.0]);
+    let lines: Vec<String> = (0..2)
+        .map(|i| serde_json::json!({"frame": i, "t_ms": 70.0 * i as f64, "hands": [{"id": 0, "side": null, "joints": joints, "extended": [false, true, false, false, false], "visible_tips": [true, true, true, true, true], "letter": null, "note": "x"}]}).to_string())
+        .collect();
+    fs::write(d.join("truth.jsonl"), lines.join("\n") + "\n").expect("truth");
+    let o = touchless(&["info", d.to_str().expect("utf8")]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("500-511 mm") && t.contains("2 scored fingertips") && t.contains("15 fps"), "{t}");
+}
+
+fn write_png16(path: &Path, w: u32, h: u32, data: &[u16]) {
+    let f = fs::File::create(path).expect("create");
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Sixteen);
+    let mut wr = enc.write_header().expect("header");
+    let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_be_bytes()).collect();
+    wr.write_image_data(&bytes).expect("data");
+}
+
+#[test]
+fn bad_sequences_fail_with_a_named_problem_and_no_panic() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let seq = dir.path().join("s");
+    let o = touchless(&["synth", "--script", "swipe", "--out", seq.to_str().expect("utf8"), "--frames", "4"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let s = seq.to_str().expect("utf8");
+
+    let corrupt = |f: &dyn Fn(&Path)| {
+        let copy = dir.path().join("copy");
+        let _ = fs::remove_dir_all(&copy);
+        copy_dir(&seq, &copy);
+        f(&copy);
+        let o = touchless(&["info", copy.to_str().expect("utf8")]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        assert!(!text(&o).contains("panicked"), "{}", text(&o));
+        text(&o)
+    };
+    let t = corrupt(&|c| {
+        let p = c.join("depth/000002.png");
+        let b = fs::read(&p).expect("read");
+        fs::write(&p, &b[..b.len() / 3]).expect("truncate");
+    });
+    assert!(t.contains("000002.png"), "truncated: {t}");
+    let t = corrupt(&|c| fs::remove_file(c.join("depth/000003.png")).expect("rm"));
+    assert!(t.contains("000003.png") && t.contains("missing frame 3"), "missing: {t}");
+    let t = corrupt(&|c| write_png16(&c.join("depth/000001.png"), 10, 10, &[0; 100]));
+    assert!(t.contains("000001.png") && t.contains("10x10"), "size: {t}");
+    let t = corrupt(&|c| {
+        let m = fs::read_to_string(c.join("sequence.json")).expect("meta").replace("touchless-seq/1", "touchless-seq/2");
+        fs::write(c.join("sequence.json"), m).expect("meta");
+    });
+    assert!(t.contains("sequence.json") && t.contains("touchless-seq/2"), "version: {t}");
+    let t = corrupt(&|c| {
+        let lines: Vec<String> = fs::read_to_string(c.join("truth.jsonl")).expect("truth").lines().map(String::from).collect();
+        let swapped = [lines[0].clone(), lines[1].replace("\"t_ms\":33.33", "\"t_ms\":-1.0"), lines[2].clone(), lines[3].clone()];
+        fs::write(c.join("truth.jsonl"), swapped.join("\n")).expect("truth");
+    });
+    assert!(t.contains("truth.jsonl") && t.contains("not after"), "time: {t}");
+    let o = touchless(&["info", &format!("{s}-nope")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("nope"), "{}", text(&o));
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    fs::create_dir_all(to).expect("mkdir");
+    for e in fs::read_dir(from).expect("read_dir") {
+        let e = e.expect("entry");
+        let dst = to.join(e.file_name());
+        if e.path().is_dir() {
+            copy_dir(&e.path(), &dst);
+        } else {
+            fs::copy(e.path(), dst).expect("copy");
+        }
+    }
+}
