@@ -4,5 +4,11 @@
 //! kinematic hand model) → [`synth`] (the renderer that makes depth with ground truth).
 
 pub mod depth;
+pub mod engine;
+pub mod eval;
+pub mod fingertips;
 pub mod hand;
+pub mod protocol;
+pub mod segment;
 pub mod synth;
+pub mod track;

@@ -1,7 +1,9 @@
 //! The `touchless` command line: each subcommand in its own module, `main` only wires them.
 
+pub mod eval;
 pub mod info;
 pub mod synth;
+pub mod track;
 
 use clap::{Parser, Subcommand};
 
@@ -19,11 +21,17 @@ pub enum Command {
     Synth(synth::SynthArgs),
     /// Validate a depth sequence (any supported format) and print a summary.
     Info(info::InfoArgs),
+    /// Track hands and fingertips through a sequence; write touchless-track/1 JSON lines.
+    Track(track::TrackArgs),
+    /// Track a sequence and score it against its ground truth, with stage timings and plots.
+    Eval(eval::EvalArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Synth(a) => synth::run(a),
         Command::Info(a) => info::run(a),
+        Command::Track(a) => track::run(a),
+        Command::Eval(a) => eval::run(a),
     }
 }

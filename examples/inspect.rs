@@ -1,0 +1,109 @@
+//! Draw what the fingertip detector sees on one frame of a sequence:
+//! `cargo run --example inspect -- SEQ FRAME OUT.png`.
+//! Grey: depth; blue tint: blob; red tint: forearm nodes; white ring: palm circle;
+//! candidates: green tip, red fist, blue wrist, magenta forearm, yellow weak, cyan
+//! duplicate; white crosses: truth tips (extended and visible).
+
+use touchless::depth::{self, DepthFrame};
+use touchless::fingertips::{Detector, FingertipConfig, HandObservation, Verdict};
+use touchless::segment::{SegmentConfig, Segmentation, Segmenter};
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    anyhow::ensure!(args.len() == 4, "usage: inspect SEQ FRAME OUT.png");
+    let mut r = depth::open(&args[1])?;
+    let i: usize = args[2].parse()?;
+    let m = r.meta().clone();
+    let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
+    r.read_frame(i, &mut f)?;
+    let k = m.intrinsics;
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut s = Segmentation::default();
+    seg.run(&f, &k, &mut s);
+    let (w, h) = (m.width as usize, m.height as usize);
+    let mut rgb = vec![0u8; w * h * 3];
+    let (lo, hi) = f.depth_range_mm().unwrap_or((0.0, 1.0));
+    for p in 0..w * h {
+        let z = seg.z[p];
+        let g = if z > 0.0 { (255.0 * (1.0 - (z - lo) / (hi - lo).max(1.0))) as u8 } else { 0 };
+        rgb[3 * p..3 * p + 3].copy_from_slice(&[g / 2, g / 2, if z > 0.0 { g / 2 } else { 60 }]);
+    }
+    for &p in &s.pixels {
+        rgb[3 * p as usize + 2] = 220;
+    }
+    let put = |rgb: &mut Vec<u8>, u: f32, v: f32, c: [u8; 3], rad: i32| {
+        for dv in -rad..=rad {
+            for du in -rad..=rad {
+                let (x, y) = (u.round() as i32 + du, v.round() as i32 + dv);
+                if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
+                    let o = 3 * (y as usize * w + x as usize);
+                    rgb[o..o + 3].copy_from_slice(&c);
+                }
+            }
+        }
+    };
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut obs = HandObservation::default();
+    println!("body {:?} cut {} blobs {}", s.body_mm, s.cut_mm, s.blobs.len());
+    for b in s.blobs.clone() {
+        det.run(&s, &seg.z, &k, &b, &mut obs);
+        for (px, fore) in det.debug_nodes() {
+            if fore {
+                put(&mut rgb, px[0], px[1], [200, 40, 40], 0);
+            }
+        }
+        let rp = obs.palm_radius_mm * k.fx as f32 / obs.palm_mm[2].max(1.0);
+        for a in 0..90 {
+            let t = a as f32 / 90.0 * std::f32::consts::TAU;
+            put(&mut rgb, obs.palm_px[0] + rp * t.cos(), obs.palm_px[1] + rp * t.sin(), [255, 255, 255], 0);
+        }
+        put(&mut rgb, obs.palm_px[0], obs.palm_px[1], [255, 255, 255], 1);
+        println!(
+            "blob area {:.0} mm² z {:.0}-{:.0} exits {} palm r {:.1} mm arm {:?}",
+            b.area_mm2,
+            b.z_min_mm,
+            b.z_max_mm,
+            b.exit_range.1 - b.exit_range.0,
+            obs.palm_radius_mm,
+            obs.arm_dir_px
+        );
+        for c in &obs.candidates {
+            let col = match c.verdict {
+                Verdict::Tip => [0, 255, 0],
+                Verdict::Fist => [255, 0, 0],
+                Verdict::Wrist => [0, 120, 255],
+                Verdict::Forearm => [255, 0, 255],
+                Verdict::Weak => [255, 255, 0],
+                Verdict::Duplicate => [0, 255, 255],
+            };
+            put(&mut rgb, c.px[0], c.px[1], col, 1);
+            println!("  {:?} geo {:.0} pen {:.2} at {:?}", c.verdict, c.geodesic_mm, c.wrist_penalty, c.px);
+        }
+        for t in &obs.tips {
+            put(&mut rgb, t.px[0], t.px[1], [0, 255, 0], 0);
+        }
+    }
+    if let Some(t) = r.truth(i) {
+        for hand in &t.hands {
+            for (_, p) in hand.scored_tips() {
+                if let Some([u, v]) = k.image_from_camera([p[0] as f32, p[1] as f32, p[2] as f32]) {
+                    for d in -3..=3 {
+                        put(&mut rgb, u + d as f32, v, [255, 255, 255], 0);
+                        put(&mut rgb, u, v + d as f32, [255, 255, 255], 0);
+                    }
+                }
+            }
+        }
+    }
+    // Upscale 2x for viewing.
+    let (w2, h2) = (2 * w, 2 * h);
+    let mut big = vec![0u8; w2 * h2 * 3];
+    for y in 0..h2 {
+        for x in 0..w2 {
+            let o = 3 * ((y / 2) * w + x / 2);
+            big[3 * (y * w2 + x)..3 * (y * w2 + x) + 3].copy_from_slice(&rgb[o..o + 3]);
+        }
+    }
+    touchless::depth::png_io::write_rgb8(std::path::Path::new(&args[3]), w2 as u32, h2 as u32, &big)?;
+    Ok(())
+}

@@ -1,0 +1,72 @@
+//! `touchless track SEQ --out FILE`: run the tracker over a sequence and write
+//! `touchless-track/1` JSON lines. A corrupt frame stops the run after every frame before
+//! it has been written, and the error names it.
+
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+
+use touchless::depth::{self, DepthFrame};
+use touchless::engine::{Engine, EngineConfig};
+use touchless::protocol::track_json::TrackLine;
+use touchless::track::TrackedFrame;
+
+#[derive(Debug, Args)]
+pub struct TrackArgs {
+    /// The sequence (any supported format; see `touchless info`).
+    pub seq: String,
+    /// Where to write the JSON lines (`-` for standard output).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub config: ConfigArg,
+}
+
+/// `--config FILE`: a TOML file with `[segment]`, `[fingertips]` and `[track]` tables.
+#[derive(Debug, Args, Clone)]
+pub struct ConfigArg {
+    /// Engine configuration (TOML); see docs/configuration.md.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+impl ConfigArg {
+    pub fn load(&self) -> anyhow::Result<EngineConfig> {
+        match &self.config {
+            None => Ok(EngineConfig::default()),
+            Some(p) => {
+                let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+                EngineConfig::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
+            }
+        }
+    }
+}
+
+pub fn run(a: TrackArgs) -> anyhow::Result<()> {
+    let config = a.config.load()?;
+    let mut reader = depth::open(&a.seq).with_context(|| format!("cannot open {}", a.seq))?;
+    let m = reader.meta().clone();
+    let out: Box<dyn Write> = if a.out.as_os_str() == "-" {
+        Box::new(std::io::stdout().lock())
+    } else {
+        Box::new(std::fs::File::create(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?)
+    };
+    let mut out = BufWriter::new(out);
+    let mut engine = Engine::new(config);
+    let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
+    let mut tracked = TrackedFrame::default();
+    for i in 0..reader.len() {
+        if let Err(e) = reader.read_frame(i, &mut frame) {
+            out.flush()?;
+            return Err(anyhow::Error::new(e).context(format!("frame {i}: tracking stopped; frames 0..{i} were written")));
+        }
+        let t = reader.time_ms(i);
+        engine.process(&frame, &m.intrinsics, t, &mut tracked);
+        serde_json::to_writer(&mut out, &TrackLine { frame: i, t_ms: t, tracked: &tracked })?;
+        out.write_all(b"\n")?;
+    }
+    out.flush()?;
+    Ok(())
+}

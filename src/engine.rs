@@ -1,0 +1,134 @@
+//! The engine: one depth frame in, tracked hands out. Wires the stages in frame order —
+//! [`crate::segment`] → [`crate::fingertips`] (per hand) → [`crate::track`] — and times
+//! each one.
+//!
+//! Cost budget (issue target): ≤ 0.25 ms per hand per frame at 320x240 on one core, four
+//! hands at 640x480 within 2 ms. Allocates nothing after warm-up: every stage writes into
+//! buffers it or the caller keeps.
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::depth::{DepthFrame, Intrinsics};
+use crate::fingertips::{Detector, FingertipConfig, HandObservation};
+use crate::segment::{SegmentConfig, Segmentation, Segmenter};
+use crate::track::{TrackConfig, TrackedFrame, Tracker};
+
+/// Everything the engine can be told (the configuration file's `[segment]`,
+/// `[fingertips]` and `[track]` tables).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EngineConfig {
+    pub segment: SegmentConfig,
+    pub fingertips: FingertipConfig,
+    pub track: TrackConfig,
+}
+
+impl EngineConfig {
+    /// Parse a TOML configuration; unknown keys and bad values are refused with the key's
+    /// name.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let c: EngineConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        self.segment.validate()?;
+        self.fingertips.validate()?;
+        self.track.validate()
+    }
+}
+
+/// Time spent per stage in the last frame (ns).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    pub segment_ns: u64,
+    /// Sum over hands.
+    pub fingertips_ns: u64,
+    pub split_ns: u64,
+    pub geodesic_ns: u64,
+    pub reject_ns: u64,
+    pub track_ns: u64,
+    pub total_ns: u64,
+    pub hands: u32,
+}
+
+/// The per-frame pipeline with all its scratch memory.
+pub struct Engine {
+    pub config: EngineConfig,
+    segmenter: Segmenter,
+    detector: Detector,
+    tracker: Tracker,
+    segmentation: Segmentation,
+    observations: Vec<HandObservation>,
+    n_obs: usize,
+    pub times: StageTimes,
+}
+
+impl Engine {
+    pub fn new(config: EngineConfig) -> Self {
+        Engine {
+            config,
+            segmenter: Segmenter::new(config.segment),
+            detector: Detector::new(config.fingertips),
+            tracker: Tracker::new(config.track),
+            segmentation: Segmentation::default(),
+            observations: Vec::new(),
+            n_obs: 0,
+            times: StageTimes::default(),
+        }
+    }
+
+    /// Forget temporal state (a new sequence or a source that restarted).
+    pub fn reset(&mut self) {
+        self.segmenter.reset();
+        self.tracker.reset();
+    }
+
+    /// Process one frame taken at `t_ms`.
+    pub fn process(&mut self, frame: &DepthFrame, k: &Intrinsics, t_ms: f64, out: &mut TrackedFrame) {
+        let t0 = Instant::now();
+        self.segmenter.run(frame, k, &mut self.segmentation);
+        let t1 = Instant::now();
+        let nb = self.segmentation.blobs.len();
+        if self.observations.len() < nb {
+            self.observations.resize_with(nb, HandObservation::default);
+        }
+        let mut times = StageTimes { segment_ns: (t1 - t0).as_nanos() as u64, hands: nb as u32, ..Default::default() };
+        self.n_obs = 0;
+        for b in 0..nb {
+            let blob = self.segmentation.blobs[b];
+            let o = &mut self.observations[self.n_obs];
+            self.detector.run(&self.segmentation, &self.segmenter.z, k, &blob, o);
+            times.split_ns += self.detector.last_ns[0];
+            times.geodesic_ns += self.detector.last_ns[1];
+            times.reject_ns += self.detector.last_ns[2];
+            if o.nodes > 0 {
+                self.n_obs += 1;
+            }
+        }
+        let t2 = Instant::now();
+        self.tracker.update(t_ms, &self.observations[..self.n_obs], k, out);
+        let t3 = Instant::now();
+        times.fingertips_ns = (t2 - t1).as_nanos() as u64;
+        times.track_ns = (t3 - t2).as_nanos() as u64;
+        times.total_ns = (t3 - t0).as_nanos() as u64;
+        self.times = times;
+    }
+
+    /// This frame's per-hand observations (before tracking).
+    pub fn observations(&self) -> &[HandObservation] {
+        &self.observations[..self.n_obs]
+    }
+
+    pub fn segmentation(&self) -> &Segmentation {
+        &self.segmentation
+    }
+
+    /// Filters reset since the start because their state stopped being finite.
+    pub fn filter_resets(&self) -> u64 {
+        self.tracker.resets
+    }
+}

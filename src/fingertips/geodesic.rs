@@ -1,0 +1,147 @@
+//! Geodesic extrema by Dijkstra over the hand grid, with Baak's kept distance map: after
+//! each extremum is found it becomes a zero-distance source and only the nodes it brings
+//! closer are revisited.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use super::Grid;
+
+/// One extremum: its node, its geodesic distance when found (to the nearest earlier
+/// source), and its shortest path (node indices, centre first) in `Geodesic::paths`.
+#[derive(Debug, Clone, Copy)]
+pub struct Extremum {
+    pub node: usize,
+    pub distance_mm: f32,
+    pub path: (u32, u32),
+}
+
+#[derive(Debug, Default)]
+pub struct Geodesic {
+    pub dist: Vec<f32>,
+    /// Distance from the palm centre alone (the first search), kept for the extremity test.
+    pub from_centre: Vec<f32>,
+    pub pred: Vec<u32>,
+    heap: BinaryHeap<Reverse<(u32, u32)>>,
+    pub paths: Vec<u32>,
+}
+
+const NEIGH: [(isize, isize); 8] = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)];
+
+#[inline]
+fn key(d: f32) -> u32 {
+    // Non-negative finite floats order like their bit patterns.
+    d.max(0.0).to_bits()
+}
+
+#[inline]
+fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    (x * x + y * y + z * z).sqrt()
+}
+
+impl Geodesic {
+    /// Find up to `count` extrema from `centre` over the non-forearm nodes of `g`.
+    pub fn run(&mut self, g: &Grid, centre: usize, count: usize, out: &mut Vec<Extremum>) {
+        out.clear();
+        self.paths.clear();
+        let n = g.node_pos.len();
+        self.dist.clear();
+        self.dist.resize(n, f32::INFINITY);
+        self.pred.clear();
+        self.pred.extend(0..n as u32);
+        if centre >= n {
+            return;
+        }
+        self.dist[centre] = 0.0;
+        self.heap.clear();
+        self.heap.push(Reverse((0, centre as u32)));
+        for k in 0..count {
+            self.relax(g);
+            if k == 0 {
+                self.from_centre.clear();
+                self.from_centre.extend_from_slice(&self.dist);
+            }
+            // The furthest reached node.
+            let mut best = None;
+            let mut bd = 0.0f32;
+            for i in 0..n {
+                let d = self.dist[i];
+                if d.is_finite() && d > bd {
+                    bd = d;
+                    best = Some(i);
+                }
+            }
+            let Some(e) = best else { break };
+            let start = self.paths.len() as u32;
+            let mut x = e;
+            let mut guard = 0;
+            loop {
+                self.paths.push(x as u32);
+                let p = self.pred[x] as usize;
+                if p == x || guard > n {
+                    break;
+                }
+                x = p;
+                guard += 1;
+            }
+            self.paths[start as usize..].reverse();
+            out.push(Extremum { node: e, distance_mm: bd, path: (start, self.paths.len() as u32) });
+            self.dist[e] = 0.0;
+            self.pred[e] = e as u32;
+            self.heap.push(Reverse((0, e as u32)));
+        }
+    }
+
+    /// Whether `node` is a local maximum of the distance from the palm centre: no node within
+    /// `radius` grid cells lies geodesically further (a branch's end, not a point along it).
+    pub fn is_extremity(&self, g: &Grid, node: usize, radius: isize) -> bool {
+        let Some(&d) = self.from_centre.get(node) else { return false };
+        let cell = g.node_cell[node] as isize;
+        let (gw, gh) = (g.gw as isize, g.gh as isize);
+        let (cx, cy) = (cell % gw, cell / gw);
+        for y in (cy - radius).max(0)..=(cy + radius).min(gh - 1) {
+            for x in (cx - radius).max(0)..=(cx + radius).min(gw - 1) {
+                let v = g.cell_node[(y * gw + x) as usize];
+                if v >= 0 && self.from_centre[v as usize].is_finite() && self.from_centre[v as usize] > d + 0.5 {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    fn relax(&mut self, g: &Grid) {
+        let (gw, gh) = (g.gw as isize, g.gh as isize);
+        while let Some(Reverse((dk, u))) = self.heap.pop() {
+            let u = u as usize;
+            let du = self.dist[u];
+            if key(du) < dk {
+                continue; // stale entry
+            }
+            let cell = g.node_cell[u] as isize;
+            let (cx, cy) = (cell % gw, cell / gw);
+            let pu = g.node_pos[u];
+            for (dx, dy) in NEIGH {
+                let (nx, ny) = (cx + dx, cy + dy);
+                if nx < 0 || ny < 0 || nx >= gw || ny >= gh {
+                    continue;
+                }
+                let v = g.cell_node[(ny * gw + nx) as usize];
+                if v < 0 {
+                    continue;
+                }
+                let v = v as usize;
+                if g.node_forearm[v] {
+                    continue;
+                }
+                let nd = du + dist3(pu, g.node_pos[v]);
+                if nd < self.dist[v] {
+                    self.dist[v] = nd;
+                    self.pred[v] = u as u32;
+                    self.heap.push(Reverse((key(nd), v as u32)));
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,260 @@
+//! Fingertips (thesis chapter 3): one `Blob` → palm centre and the tips of the extended
+//! fingers, per frame, with no learning.
+//!
+//! Per hand:
+//! 1. **Grid.** The blob is sampled on a grid of about `grid_pitch_mm` (a stride of 1-8
+//!    pixels chosen from its depth), so the cost per hand stays flat whatever its distance.
+//! 2. **Hand and forearm.** The thesis's cut at a quarter of the arm's depth range (eq. 3.2)
+//!    gives a first hand set; its distance-transform maximum is a first palm centre. Then the
+//!    split is made robust to a hand leaning backwards: the arm's direction is taken from
+//!    where it leaves the blob behind the cut plane (or the image border), and every point
+//!    beyond `split_factor` palm radii from the palm centre in that direction is forearm.
+//!    The palm centre is the distance-transform maximum of what remains ([`palm`]).
+//! 3. **Geodesic extrema.** Dijkstra over the 8-connected grid with 3D Euclidean edge costs
+//!    from the palm centre; each further extremum is found by adding the previous one as a
+//!    zero-distance source while keeping the distance map (Baak et al.), `candidates` of
+//!    them, each with its shortest path ([`geodesic`]).
+//! 4. **Rejection.** The wrist ellipse from the covariance of hand and forearm points, with
+//!    the path penalty of eqs. 3.8-3.10 (threshold `wrist_threshold`, 0.3); the fist sphere
+//!    of eq. 3.11 with its radius `fist_factor` × the palm radius measured at run time (so a
+//!    child's hand gets a child's sphere); extrema that point back along the forearm; and
+//!    extrema too close geodesically to an earlier one ([`reject`]).
+//! 5. **Refinement.** Each surviving tip moves to the full-resolution pixel that lies
+//!    furthest along its finger's direction.
+//!
+//! Cost: O(blob pixels) for the grid, O(n log n) Dijkstra over n grid nodes (~1000 for an
+//! adult hand at 3 mm), then O(n) per extremum. Scratch: `Detector`; allocates nothing
+//! after warm-up.
+
+pub mod geodesic;
+pub mod palm;
+pub mod reject;
+
+use serde::{Deserialize, Serialize};
+
+use crate::depth::Intrinsics;
+use crate::segment::{Blob, Segmentation};
+
+/// Fingertip settings (the `[fingertips]` table of the configuration file).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FingertipConfig {
+    /// Spacing of the working grid (mm).
+    pub grid_pitch_mm: f32,
+    /// Geodesic extrema searched per hand (the thesis uses 7).
+    pub candidates: usize,
+    /// Wrist path-penalty threshold θ (eq. 3.10).
+    pub wrist_threshold: f32,
+    /// Fist sphere radius β as a multiple of the palm's inscribed radius (eq. 3.11).
+    pub fist_factor: f32,
+    /// Forearm starts this many palm radii from the palm centre towards the arm.
+    pub split_factor: f32,
+    /// An extremum must lie this many palm radii (geodesically) from every earlier source.
+    pub prominence_factor: f32,
+    /// A path step counts as going deeper when depth grows by more than this (mm).
+    pub depth_rise_mm: f32,
+    /// Tips closer than this are one tip (mm).
+    pub merge_mm: f32,
+    /// An extremum must be the furthest point from the palm centre within this radius (mm).
+    pub extremity_mm: f32,
+}
+
+impl Default for FingertipConfig {
+    fn default() -> Self {
+        FingertipConfig {
+            grid_pitch_mm: 3.0,
+            candidates: 7,
+            wrist_threshold: 0.3,
+            fist_factor: 1.7,
+            split_factor: 1.3,
+            prominence_factor: 0.9,
+            depth_rise_mm: 1.5,
+            merge_mm: 14.0,
+            extremity_mm: 12.0,
+        }
+    }
+}
+
+impl FingertipConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(1..=16).contains(&self.candidates) {
+            return Err(format!("fingertips.candidates {} must be 1..=16", self.candidates));
+        }
+        let v = [
+            self.grid_pitch_mm,
+            self.wrist_threshold,
+            self.fist_factor,
+            self.split_factor,
+            self.prominence_factor,
+            self.depth_rise_mm,
+            self.merge_mm,
+            self.extremity_mm,
+        ];
+        if v.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || self.grid_pitch_mm < 0.5 {
+            return Err("fingertips values must be non-negative numbers, grid_pitch_mm at least 0.5".into());
+        }
+        Ok(())
+    }
+}
+
+/// Why an extremum was or was not kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Tip,
+    Fist,
+    Wrist,
+    Forearm,
+    Weak,
+    Duplicate,
+}
+
+/// One geodesic extremum and its verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Candidate {
+    pub pos_mm: [f32; 3],
+    pub px: [f32; 2],
+    pub geodesic_mm: f32,
+    pub wrist_penalty: f32,
+    pub verdict: Verdict,
+}
+
+/// A detected fingertip.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Tip {
+    pub pos_mm: [f32; 3],
+    pub px: [f32; 2],
+}
+
+/// What the detector found for one blob.
+#[derive(Debug, Clone, Default)]
+pub struct HandObservation {
+    pub palm_mm: [f32; 3],
+    pub palm_px: [f32; 2],
+    /// Inscribed radius of the palm (mm): half the palm width.
+    pub palm_radius_mm: f32,
+    /// Unit image direction from the palm centre towards the forearm, if known.
+    pub arm_dir_px: Option<[f32; 2]>,
+    pub tips: Vec<Tip>,
+    pub candidates: Vec<Candidate>,
+    /// Number of hand pixels (full resolution) and grid nodes.
+    pub pixels: usize,
+    pub nodes: usize,
+}
+
+impl HandObservation {
+    fn clear(&mut self) {
+        self.tips.clear();
+        self.candidates.clear();
+        self.arm_dir_px = None;
+        self.palm_radius_mm = 0.0;
+        self.pixels = 0;
+        self.nodes = 0;
+    }
+}
+
+/// The working grid of one hand.
+#[derive(Debug, Default)]
+pub struct Grid {
+    pub stride: u32,
+    pub u0: u32,
+    pub v0: u32,
+    pub gw: usize,
+    pub gh: usize,
+    /// Node index per cell, or -1.
+    pub cell_node: Vec<i32>,
+    /// Per node: cell index, pixel index, 3D point (mm), image point (px).
+    pub node_cell: Vec<u32>,
+    pub node_pixel: Vec<u32>,
+    pub node_pos: Vec<[f32; 3]>,
+    pub node_px: Vec<[f32; 2]>,
+    /// Per node: distance to the blob's boundary (mm).
+    pub node_radius: Vec<f32>,
+    pub node_forearm: Vec<bool>,
+}
+
+/// The fingertip stage with its scratch memory.
+pub struct Detector {
+    pub config: FingertipConfig,
+    pub(crate) grid: Grid,
+    /// Stamp image: `stamp[p] == current` marks pixels of the blob being processed.
+    stamp: Vec<u32>,
+    current: u32,
+    pub(crate) dt: Vec<f32>,
+    pub(crate) geo: geodesic::Geodesic,
+    extrema: Vec<geodesic::Extremum>,
+    /// Time spent per sub-stage in the last call (grid+split, geodesic, rejection+refine), ns.
+    pub last_ns: [u64; 3],
+}
+
+impl Detector {
+    pub fn new(config: FingertipConfig) -> Self {
+        Detector {
+            config,
+            grid: Grid::default(),
+            stamp: Vec::new(),
+            current: 0,
+            dt: Vec::new(),
+            geo: geodesic::Geodesic::default(),
+            extrema: Vec::new(),
+            last_ns: [0; 3],
+        }
+    }
+
+    /// Detect the palm and fingertips of `blob`.
+    pub fn run(&mut self, seg: &Segmentation, z: &[f32], k: &Intrinsics, blob: &Blob, out: &mut HandObservation) {
+        out.clear();
+        let t0 = std::time::Instant::now();
+        let n = seg.width as usize * seg.height as usize;
+        if self.stamp.len() != n {
+            self.stamp.clear();
+            self.stamp.resize(n, 0);
+            self.current = 0;
+        }
+        self.current = self.current.wrapping_add(1);
+        if self.current == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.current = 1;
+        }
+        let pixels = seg.pixels.get(blob.range.0 as usize..blob.range.1 as usize).unwrap_or(&[]);
+        for &p in pixels {
+            if let Some(s) = self.stamp.get_mut(p as usize) {
+                *s = self.current;
+            }
+        }
+        out.pixels = pixels.len();
+        if pixels.is_empty() || z.len() != n {
+            return;
+        }
+        let exits = seg.exits.get(blob.exit_range.0 as usize..blob.exit_range.1 as usize).unwrap_or(&[]);
+        let Some(split) = palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits) else { return };
+        out.nodes = self.grid.node_pos.len();
+        out.palm_mm = self.grid.node_pos[split.centre];
+        out.palm_px = self.grid.node_px[split.centre];
+        out.palm_radius_mm = split.radius_mm;
+        out.arm_dir_px = split.arm_dir;
+        let t1 = std::time::Instant::now();
+        self.geo.run(&self.grid, split.centre, self.config.candidates, &mut self.extrema);
+        let t2 = std::time::Instant::now();
+        reject::classify(self, &split, z, seg.width, seg.height, k, out);
+        let t3 = std::time::Instant::now();
+        self.last_ns = [(t1 - t0).as_nanos() as u64, (t2 - t1).as_nanos() as u64, (t3 - t2).as_nanos() as u64];
+    }
+
+    /// Image position and forearm flag of every grid node of the last hand (for drawing).
+    pub fn debug_nodes(&self) -> impl Iterator<Item = ([f32; 2], bool)> + '_ {
+        self.grid.node_px.iter().copied().zip(self.grid.node_forearm.iter().copied())
+    }
+
+    pub(crate) fn extrema(&self) -> &[geodesic::Extremum] {
+        &self.extrema
+    }
+
+    #[inline]
+    pub(crate) fn in_blob(&self, p: usize) -> bool {
+        self.stamp.get(p).is_some_and(|&s| s == self.current)
+    }
+}
+
+#[cfg(test)]
+mod tests;

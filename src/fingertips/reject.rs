@@ -1,0 +1,105 @@
+//! Rejecting extrema that are not fingertips, and refining the ones that are.
+
+use super::palm::Split;
+use super::{Candidate, Detector, HandObservation, Tip, Verdict};
+use crate::depth::Intrinsics;
+
+#[inline]
+fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    (x * x + y * y + z * z).sqrt()
+}
+
+/// The wrist penalty of eq. 3.9: the fraction of path vertices inside the wrist ellipse
+/// (Mahalanobis distance below 3, eq. 3.8) whose next vertex lies deeper.
+pub fn wrist_penalty(path: &[u32], pos: &[[f32; 3]], px: &[[f32; 2]], wrist: ([f32; 2], [[f32; 2]; 2]), rise_mm: f32) -> f32 {
+    if path.len() < 2 {
+        return 0.0;
+    }
+    let (c, inv) = wrist;
+    let mut score = 0usize;
+    for w in path.windows(2) {
+        let (a, b) = (w[0] as usize, w[1] as usize);
+        let p = px[a];
+        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+        let m = dx * (inv[0][0] * dx + inv[0][1] * dy) + dy * (inv[1][0] * dx + inv[1][1] * dy);
+        if m < 9.0 && pos[b][2] > pos[a][2] + rise_mm {
+            score += 1;
+        }
+    }
+    score as f32 / path.len() as f32
+}
+
+pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32, height: u32, k: &Intrinsics, out: &mut HandObservation) {
+    let cfg = det.config;
+    let g = &det.grid;
+    let centre = g.node_pos[split.centre];
+    let cpx = g.node_px[split.centre];
+    let r = split.radius_mm.max(5.0);
+    let r_px = r * k.fx as f32 / centre[2].max(1.0);
+    let radius_cells = ((cfg.extremity_mm * k.fx as f32 / centre[2].max(1.0)) / g.stride as f32).ceil().max(1.0) as isize;
+    for ex in det.extrema() {
+        let pos = g.node_pos[ex.node];
+        let px = g.node_px[ex.node];
+        let path = &det.geo.paths[ex.path.0 as usize..ex.path.1 as usize];
+        let penalty = split.wrist.map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm));
+        let toward_arm = split.arm_dir.is_some_and(|d| (px[0] - cpx[0]) * d[0] + (px[1] - cpx[1]) * d[1] > 0.9 * r_px);
+        let verdict = if dist3(pos, centre) <= cfg.fist_factor * r {
+            Verdict::Fist
+        } else if toward_arm {
+            Verdict::Forearm
+        } else if penalty >= cfg.wrist_threshold {
+            Verdict::Wrist
+        } else if ex.distance_mm < cfg.prominence_factor * r || !det.geo.is_extremity(g, ex.node, radius_cells) {
+            Verdict::Weak
+        } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
+            Verdict::Duplicate
+        } else {
+            Verdict::Tip
+        };
+        out.candidates.push(Candidate { pos_mm: pos, px, geodesic_mm: ex.distance_mm, wrist_penalty: penalty, verdict });
+        if verdict == Verdict::Tip {
+            let back = back_point(path, &g.node_pos, pos, 18.0).unwrap_or(centre);
+            out.tips.push(refine(det, pos, back, z, width, height, k));
+        }
+    }
+}
+
+/// The path vertex about `mm` (3D) back from the tip, for the finger's direction.
+fn back_point(path: &[u32], pos: &[[f32; 3]], tip: [f32; 3], mm: f32) -> Option<[f32; 3]> {
+    path.iter().rev().map(|&i| pos[i as usize]).find(|&p| dist3(p, tip) >= mm)
+}
+
+/// Move a grid tip to the full-resolution blob pixel furthest along the finger.
+fn refine(det: &Detector, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, height: u32, k: &Intrinsics) -> Tip {
+    let mut dir = [tip[0] - back[0], tip[1] - back[1], tip[2] - back[2]];
+    let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+    let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0] } };
+    if len < 1e-3 {
+        return Tip { pos_mm: tip, px: [tu, tv] };
+    }
+    dir.iter_mut().for_each(|d| *d /= len);
+    let reach = det.grid.stride as i32 * 2 + 1;
+    let (w, h) = (width as i32, height as i32);
+    let (cu, cv) = (tu.round() as i32, tv.round() as i32);
+    let mut best = (tip, [tu, tv]);
+    let mut best_s = 0.0f32;
+    for v in (cv - reach).max(0)..=(cv + reach).min(h - 1) {
+        for u in (cu - reach).max(0)..=(cu + reach).min(w - 1) {
+            let p = v as usize * width as usize + u as usize;
+            if !det.in_blob(p) {
+                continue;
+            }
+            let q = k.camera_from_image(u as f32, v as f32, z[p]);
+            if dist3(q, tip) > 12.0 {
+                continue;
+            }
+            let s = (q[0] - tip[0]) * dir[0] + (q[1] - tip[1]) * dir[1] + (q[2] - tip[2]) * dir[2];
+            if s > best_s {
+                best_s = s;
+                best = (q, [u as f32, v as f32]);
+            }
+        }
+    }
+    Tip { pos_mm: best.0, px: best.1 }
+}

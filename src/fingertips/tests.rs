@@ -1,0 +1,51 @@
+use super::*;
+use crate::depth::{DepthFrame, FrameTruth};
+use crate::segment::{SegmentConfig, Segmenter};
+use crate::synth::library::builtin;
+use crate::synth::sensor::{SensorKind, SensorModel};
+use crate::synth::Synth;
+
+/// Detect on every `step`-th frame of a built-in script; returns (truth tips, found within
+/// 10 mm, detections).
+pub(crate) fn detect_script(name: &str, kind: SensorKind, seed: u64, step: usize) -> (usize, usize, usize) {
+    let sensor = SensorModel::new(kind);
+    let script = builtin(name, &sensor).expect("builtin");
+    let (script, _) = script.randomised(seed, None);
+    let mut s = Synth::new(script, sensor, seed).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut obs = HandObservation::default();
+    let (mut truth_n, mut hit, mut dets) = (0, 0, 0);
+    for i in (0..s.frames()).step_by(step) {
+        let truth: FrameTruth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&f, &sensor.intrinsics, &mut sgm);
+        let mut found: Vec<[f32; 3]> = Vec::new();
+        for b in sgm.blobs.clone() {
+            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs);
+            found.extend(obs.tips.iter().map(|t| t.pos_mm));
+        }
+        dets += found.len();
+        for h in &truth.hands {
+            for (_, tp) in h.scored_tips() {
+                truth_n += 1;
+                let near = found
+                    .iter()
+                    .any(|q| ((q[0] as f64 - tp[0]).powi(2) + (q[1] as f64 - tp[1]).powi(2) + (q[2] as f64 - tp[2]).powi(2)).sqrt() < 10.0);
+                hit += near as usize;
+            }
+        }
+    }
+    (truth_n, hit, dets)
+}
+
+#[test]
+fn finds_most_tips_on_a_clean_counting_sequence() {
+    let (n, hit, dets) = detect_script("counting", SensorKind::Clean, 11, 5);
+    let recall = hit as f64 / n as f64;
+    let precision = hit as f64 / dets.max(1) as f64;
+    eprintln!("counting/clean: {n} truth tips, recall {recall:.3}, precision {precision:.3}");
+    assert!(recall > 0.85 && precision > 0.85, "recall {recall}, precision {precision}");
+}

@@ -1,0 +1,379 @@
+//! Segmentation: `DepthFrame` (raw units, image space) → hand candidates (`Blob`s: pixel
+//! lists with their area, depth range and where the arm leaves them).
+//!
+//! The thesis (§3.2) placed a backplane at the depth of the user's face, found by a colour
+//! face detector. With depth only, we find the user's body instead: the nearest depth at
+//! which a large physical area (pixels weighted by (z/f)², so the area is in mm² whatever
+//! the distance) gathers within a 100 mm slab. Everything nearer than the body's front by
+//! `body_margin_mm` is a hand candidate; candidates are grouped into depth-continuous
+//! 8-connected components, and components too small (or too large) for a hand once their
+//! size is normalised by depth are rejected. A fixed interaction volume from configuration
+//! replaces the body search when set.
+//!
+//! Cost: one pass over the image (mm conversion and histogram), one flood fill over the
+//! candidate pixels. Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
+//! pixel lists); allocates nothing after the first frames.
+
+use serde::{Deserialize, Serialize};
+
+use crate::depth::{DepthFrame, Intrinsics};
+
+/// How the working volume is found.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "mode", rename_all = "lowercase")]
+pub enum SegmentMode {
+    /// Find the user's body and take what is in front of it.
+    Auto,
+    /// A fixed interaction volume: depths in `[near_mm, far_mm)`.
+    Volume { near_mm: f32, far_mm: f32 },
+}
+
+/// Segmentation settings (the `[segment]` table of the configuration file).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SegmentConfig {
+    #[serde(flatten)]
+    pub mode: SegmentMode,
+    /// Hands must be this much nearer than the body's front surface (mm).
+    pub body_margin_mm: f32,
+    /// Physical area that marks a body within a 100 mm slab (mm²).
+    pub body_area_mm2: f32,
+    /// Without a body in view, hands are taken within this depth of the nearest surface.
+    pub no_body_reach_mm: f32,
+    /// A component smaller than this (mm², depth-normalised) is not a hand.
+    pub min_hand_area_mm2: f32,
+    /// A component larger than this is not a hand (a body or a wall that came too near).
+    pub max_hand_area_mm2: f32,
+    /// Neighbouring pixels belong to one component when their depths differ by less than
+    /// this plus 3% of the depth (mm).
+    pub continuity_mm: f32,
+    /// At most this many hands per frame, the largest first.
+    pub max_hands: usize,
+}
+
+impl Default for SegmentConfig {
+    fn default() -> Self {
+        SegmentConfig {
+            mode: SegmentMode::Auto,
+            body_margin_mm: 120.0,
+            body_area_mm2: 80_000.0,
+            no_body_reach_mm: 350.0,
+            min_hand_area_mm2: 2_500.0,
+            max_hand_area_mm2: 90_000.0,
+            continuity_mm: 20.0,
+            max_hands: 4,
+        }
+    }
+}
+
+impl SegmentConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if let SegmentMode::Volume { near_mm, far_mm } = self.mode {
+            if !(near_mm.is_finite() && far_mm.is_finite() && near_mm >= 0.0 && far_mm > near_mm) {
+                return Err(format!("segment volume needs 0 <= near_mm < far_mm, got {near_mm}..{far_mm}"));
+            }
+        }
+        let pos = [
+            self.body_margin_mm,
+            self.body_area_mm2,
+            self.no_body_reach_mm,
+            self.min_hand_area_mm2,
+            self.max_hand_area_mm2,
+            self.continuity_mm,
+        ];
+        if pos.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err("segment distances and areas must be non-negative numbers".into());
+        }
+        if self.max_hands == 0 || self.max_hands > 16 {
+            return Err(format!("segment.max_hands {} must be 1..=16", self.max_hands));
+        }
+        Ok(())
+    }
+}
+
+/// One hand candidate. Its pixels are `Segmentation::pixels[range]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blob {
+    pub range: (u32, u32),
+    /// Exit pixels (where the arm continues behind the cut plane) are
+    /// `Segmentation::exits[exit_range]`.
+    pub exit_range: (u32, u32),
+    /// Pixels on the image border.
+    pub border_pixels: u32,
+    /// Bounding box: [u0, u1) × [v0, v1).
+    pub bbox: (u32, u32, u32, u32),
+    pub area_mm2: f32,
+    pub z_min_mm: f32,
+    pub z_max_mm: f32,
+}
+
+impl Blob {
+    pub fn len(&self) -> usize {
+        (self.range.1 - self.range.0) as usize
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What segmentation found in one frame.
+#[derive(Debug, Clone, Default)]
+pub struct Segmentation {
+    pub width: u32,
+    pub height: u32,
+    /// Depth of the body's front surface, when one was found (mm).
+    pub body_mm: Option<f32>,
+    /// Candidates are nearer than this (mm).
+    pub cut_mm: f32,
+    pub blobs: Vec<Blob>,
+    /// Pixel indices of all kept blobs.
+    pub pixels: Vec<u32>,
+    pub exits: Vec<u32>,
+}
+
+const HIST_BIN_MM: f32 = 20.0;
+const HIST_BINS: usize = 400; // 0..8 m
+const SLAB_BINS: usize = 5; // 100 mm
+
+/// Segmentation stage with its scratch memory.
+pub struct Segmenter {
+    pub config: SegmentConfig,
+    /// Depth in mm per pixel (0 = none), for the last frame.
+    pub z: Vec<f32>,
+    /// Component label per pixel (0 none).
+    label: Vec<u16>,
+    stack: Vec<u32>,
+    hist: Vec<f32>,
+    comp_pixels: Vec<u32>,
+    comp_exits: Vec<u32>,
+    comps: Vec<Blob>,
+    smoothed_body: Option<f32>,
+}
+
+impl Segmenter {
+    pub fn new(config: SegmentConfig) -> Self {
+        Segmenter {
+            config,
+            z: Vec::new(),
+            label: Vec::new(),
+            stack: Vec::new(),
+            hist: vec![0.0; HIST_BINS],
+            comp_pixels: Vec::new(),
+            comp_exits: Vec::new(),
+            comps: Vec::new(),
+            smoothed_body: None,
+        }
+    }
+
+    /// Forget temporal state (a new sequence).
+    pub fn reset(&mut self) {
+        self.smoothed_body = None;
+    }
+
+    /// Segment `frame` into `out`.
+    pub fn run(&mut self, frame: &DepthFrame, k: &Intrinsics, out: &mut Segmentation) {
+        let (w, h) = (frame.width as usize, frame.height as usize);
+        let n = w * h;
+        out.width = frame.width;
+        out.height = frame.height;
+        out.blobs.clear();
+        out.pixels.clear();
+        out.exits.clear();
+        out.body_mm = None;
+        self.z.clear();
+        let scale = if frame.scale_mm.is_finite() && frame.scale_mm > 0.0 { frame.scale_mm } else { 1.0 };
+        self.z.extend(frame.raw.iter().take(n).map(|&r| r as f32 * scale));
+        self.z.resize(n, 0.0);
+        if n == 0 || !k.is_valid() {
+            out.cut_mm = 0.0;
+            return;
+        }
+        let inv_ff = (1.0 / (k.fx * k.fy)) as f32;
+
+        let (near, cut) = match self.config.mode {
+            SegmentMode::Volume { near_mm, far_mm } => (near_mm, far_mm),
+            SegmentMode::Auto => {
+                self.hist.iter_mut().for_each(|b| *b = 0.0);
+                let mut zmin = f32::INFINITY;
+                for &z in &self.z {
+                    if z > 0.0 {
+                        let b = ((z / HIST_BIN_MM) as usize).min(HIST_BINS - 1);
+                        self.hist[b] += z * z * inv_ff;
+                        zmin = zmin.min(z);
+                    }
+                }
+                let body = self.find_body();
+                let body = match (body, self.smoothed_body) {
+                    (Some(b), Some(s)) if (b - s).abs() < 150.0 => Some(s + 0.3 * (b - s)),
+                    (b, _) => b,
+                };
+                self.smoothed_body = body;
+                out.body_mm = body;
+                match body {
+                    Some(b) => (0.0, b - self.config.body_margin_mm),
+                    None if zmin.is_finite() => (0.0, zmin + self.config.no_body_reach_mm),
+                    None => (0.0, 0.0),
+                }
+            }
+        };
+        out.cut_mm = cut;
+        self.label.clear();
+        self.label.resize(n, 0);
+        self.comp_pixels.clear();
+        self.comp_exits.clear();
+        self.comps.clear();
+        let cont = self.config.continuity_mm;
+        let mut next_label: u16 = 0;
+        for seed in 0..n {
+            let zs = self.z[seed];
+            if self.label[seed] != 0 || !(zs > near && zs < cut) {
+                continue;
+            }
+            if next_label == u16::MAX {
+                break;
+            }
+            next_label += 1;
+            let start = self.comp_pixels.len() as u32;
+            let exit_start = self.comp_exits.len() as u32;
+            let (mut area, mut zlo, mut zhi, mut border) = (0.0f32, f32::INFINITY, 0.0f32, 0u32);
+            let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
+            self.label[seed] = next_label;
+            self.stack.clear();
+            self.stack.push(seed as u32);
+            while let Some(p) = self.stack.pop() {
+                let p = p as usize;
+                let zp = self.z[p];
+                self.comp_pixels.push(p as u32);
+                area += zp * zp * inv_ff;
+                zlo = zlo.min(zp);
+                zhi = zhi.max(zp);
+                let (x, y) = (p % w, p / w);
+                u0 = u0.min(x as u32);
+                u1 = u1.max(x as u32 + 1);
+                v0 = v0.min(y as u32);
+                v1 = v1.max(y as u32 + 1);
+                if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+                    border += 1;
+                }
+                let tol = cont + 0.03 * zp;
+                let mut exit = false;
+                for (dx, dy) in [(-1i32, -1i32), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                    let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                    if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                        continue;
+                    }
+                    let q = ny as usize * w + nx as usize;
+                    let zq = self.z[q];
+                    if zq <= 0.0 || (zq - zp).abs() > tol {
+                        continue;
+                    }
+                    if zq >= cut {
+                        exit = true;
+                    } else if zq > near && self.label[q] == 0 {
+                        self.label[q] = next_label;
+                        self.stack.push(q as u32);
+                    }
+                }
+                if exit {
+                    self.comp_exits.push(p as u32);
+                }
+            }
+            let end = self.comp_pixels.len() as u32;
+            if area >= self.config.min_hand_area_mm2 && area <= self.config.max_hand_area_mm2 {
+                self.comps.push(Blob {
+                    range: (start, end),
+                    exit_range: (exit_start, self.comp_exits.len() as u32),
+                    border_pixels: border,
+                    bbox: (u0, u1, v0, v1),
+                    area_mm2: area,
+                    z_min_mm: zlo,
+                    z_max_mm: zhi,
+                });
+            } else {
+                self.comp_pixels.truncate(start as usize);
+                self.comp_exits.truncate(exit_start as usize);
+            }
+        }
+        // Keep the largest `max_hands`, then order them left to right for stable output.
+        self.comps.sort_unstable_by(|a, b| b.area_mm2.total_cmp(&a.area_mm2));
+        self.comps.truncate(self.config.max_hands);
+        self.comps.sort_unstable_by_key(|b| b.bbox.0);
+        for c in &self.comps {
+            let s = out.pixels.len() as u32;
+            out.pixels.extend_from_slice(&self.comp_pixels[c.range.0 as usize..c.range.1 as usize]);
+            let es = out.exits.len() as u32;
+            out.exits.extend_from_slice(&self.comp_exits[c.exit_range.0 as usize..c.exit_range.1 as usize]);
+            out.blobs.push(Blob { range: (s, out.pixels.len() as u32), exit_range: (es, out.exits.len() as u32), ..*c });
+        }
+    }
+
+    /// The nearest slab of 100 mm holding at least `body_area_mm2`; returns the depth where
+    /// that mass begins (the body's front).
+    fn find_body(&self) -> Option<f32> {
+        let need = self.config.body_area_mm2;
+        let mut window: f32 = self.hist[..SLAB_BINS].iter().sum();
+        for b in 0..HIST_BINS - SLAB_BINS {
+            if window >= need {
+                // The body's mode: the fullest bin of this slab and the next; its front is the
+                // first bin before the mode holding a quarter of the mode's area (arms and
+                // shoulders in front of the torso stay in front of the front).
+                let end = (b + 2 * SLAB_BINS).min(HIST_BINS);
+                let mode = (b..end).max_by(|&i, &j| self.hist[i].total_cmp(&self.hist[j])).unwrap_or(b);
+                let quarter = 0.25 * self.hist[mode];
+                let mut front = mode;
+                while front > b && self.hist[front - 1] >= quarter {
+                    front -= 1;
+                }
+                return Some(front as f32 * HIST_BIN_MM);
+            }
+            window += self.hist[b + SLAB_BINS] - self.hist[b];
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::library::builtin;
+    use crate::synth::sensor::{SensorKind, SensorModel};
+    use crate::synth::Synth;
+
+    fn frame(name: &str, kind: SensorKind, i: usize) -> (DepthFrame, Intrinsics, usize) {
+        let sensor = SensorModel::new(kind);
+        let mut s = Synth::new(builtin(name, &sensor).expect("builtin"), sensor, 3).expect("synth");
+        let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        (DepthFrame { width: sensor.width, height: sensor.height, raw: d, scale_mm: 1.0 }, sensor.intrinsics, truth.hands.len())
+    }
+
+    #[test]
+    fn finds_the_body_and_one_blob_per_hand() {
+        for (name, kind, i) in [("counting", SensorKind::Tof, 40), ("zoom", SensorKind::Tof, 20), ("two-users", SensorKind::Kinect, 60)] {
+            let (f, k, hands) = frame(name, kind, i);
+            let mut seg = Segmenter::new(SegmentConfig::default());
+            let mut out = Segmentation::default();
+            seg.run(&f, &k, &mut out);
+            let body = out.body_mm.expect("body found");
+            let want = SensorModel::new(kind).body_depth_mm - 100.0;
+            assert!((body - want).abs() < 60.0, "{name}: body front {body}, expected about {want}");
+            assert_eq!(out.blobs.len(), hands, "{name}: blobs {:?}", out.blobs);
+        }
+    }
+
+    #[test]
+    fn a_fixed_volume_works_and_bad_frames_do_not_panic() {
+        let (f, k, _) = frame("counting", SensorKind::Tof, 40);
+        let mut seg = Segmenter::new(SegmentConfig { mode: SegmentMode::Volume { near_mm: 200.0, far_mm: 600.0 }, ..Default::default() });
+        let mut out = Segmentation::default();
+        seg.run(&f, &k, &mut out);
+        assert_eq!(out.blobs.len(), 1);
+        assert!(out.pixels.iter().all(|&p| seg.z[p as usize] < 600.0));
+        let mut seg = Segmenter::new(SegmentConfig::default());
+        for raw in [vec![0u16; 320 * 240], vec![u16::MAX; 320 * 240], vec![7u16; 3]] {
+            seg.run(&DepthFrame { width: 320, height: 240, raw, scale_mm: 1.0 }, &k, &mut out);
+        }
+        seg.run(&DepthFrame { width: 0, height: 0, raw: vec![], scale_mm: f32::NAN }, &k, &mut out);
+        assert!(out.blobs.is_empty());
+    }
+}
