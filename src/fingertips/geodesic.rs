@@ -111,7 +111,29 @@ impl Geodesic {
         true
     }
 
+    /// Multi-source Dijkstra from `sources` over every node (forearm included) into
+    /// `self.dist`; used for the distance from where the arm leaves the blob.
+    pub fn from_sources(&mut self, g: &Grid, sources: &[u32]) {
+        let n = g.node_pos.len();
+        self.dist.clear();
+        self.dist.resize(n, f32::INFINITY);
+        self.pred.clear();
+        self.pred.extend(0..n as u32);
+        self.heap.clear();
+        for &s in sources {
+            if let Some(d) = self.dist.get_mut(s as usize) {
+                *d = 0.0;
+                self.heap.push(Reverse((0, s)));
+            }
+        }
+        self.relax_with(g, false);
+    }
+
     fn relax(&mut self, g: &Grid) {
+        self.relax_with(g, true);
+    }
+
+    fn relax_with(&mut self, g: &Grid, skip_forearm: bool) {
         let (gw, gh) = (g.gw as isize, g.gh as isize);
         while let Some(Reverse((dk, u))) = self.heap.pop() {
             let u = u as usize;
@@ -132,7 +154,7 @@ impl Geodesic {
                     continue;
                 }
                 let v = v as usize;
-                if g.node_forearm[v] {
+                if skip_forearm && g.node_forearm[v] {
                     continue;
                 }
                 let nd = du + dist3(pu, g.node_pos[v]);

@@ -57,6 +57,9 @@ pub struct FingertipConfig {
     pub merge_mm: f32,
     /// An extremum must be the furthest point from the palm centre within this radius (mm).
     pub extremity_mm: f32,
+    /// The palm centre lies this far (min, max; mm, geodesically) behind the point of the
+    /// hand furthest from where the arm leaves the blob.
+    pub palm_back_mm: [f32; 2],
 }
 
 impl Default for FingertipConfig {
@@ -71,6 +74,7 @@ impl Default for FingertipConfig {
             depth_rise_mm: 1.5,
             merge_mm: 14.0,
             extremity_mm: 12.0,
+            palm_back_mm: [35.0, 150.0],
         }
     }
 }
@@ -183,6 +187,7 @@ pub struct Detector {
     pub(crate) dt: Vec<f32>,
     pub(crate) geo: geodesic::Geodesic,
     extrema: Vec<geodesic::Extremum>,
+    pub(crate) sources: Vec<u32>,
     /// Time spent per sub-stage in the last call (grid+split, geodesic, rejection+refine), ns.
     pub last_ns: [u64; 3],
 }
@@ -197,6 +202,7 @@ impl Detector {
             dt: Vec::new(),
             geo: geodesic::Geodesic::default(),
             extrema: Vec::new(),
+            sources: Vec::new(),
             last_ns: [0; 3],
         }
     }

@@ -121,65 +121,74 @@ pub(super) fn build(
         g.node_radius.push(cells_dist * stride as f32 * g.node_pos[i][2] / fx);
     }
 
-    // Baseline split (eq. 3.2): the nearer three quarters of the depth range are hand.
-    let wdepth = blob.z_max_mm - 0.25 * (blob.z_max_mm - blob.z_min_mm);
+    // Where the arm leaves the blob: behind the cut plane, else at the image border.
+    det.sources.clear();
+    let hgt = height as usize;
+    let cell_of = |g: &Grid, p: u32| -> Option<u32> {
+        let (x, y) = ((p as usize % w) as u32, (p as usize / w) as u32);
+        if x < g.u0 || y < g.v0 {
+            return None;
+        }
+        let (cx, cy) = (((x - g.u0) / g.stride) as usize, ((y - g.v0) / g.stride) as usize);
+        (cx < g.gw && cy < g.gh).then(|| g.cell_node[cy * g.gw + cx]).filter(|&n| n >= 0).map(|n| n as u32)
+    };
+    for &p in exits {
+        if let Some(n) = cell_of(g, p) {
+            det.sources.push(n);
+        }
+    }
+    if det.sources.is_empty() {
+        for &p in pixels {
+            let (x, y) = (p as usize % w, p as usize / w);
+            if x == 0 || y == 0 || x + 1 == w || y + 1 == hgt {
+                if let Some(n) = cell_of(g, p) {
+                    det.sources.push(n);
+                }
+            }
+        }
+    }
+    g.node_forearm.clear();
+    g.node_forearm.resize(nn, false);
     let argmax = |g: &Grid, keep: &dyn Fn(usize) -> bool| -> Option<usize> {
         (0..g.node_pos.len()).filter(|&i| keep(i)).max_by(|&a, &b| g.node_radius[a].total_cmp(&g.node_radius[b]))
     };
-    let mut centre = argmax(g, &|i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, &|_| true))?;
-
-    // Where the arm leaves the blob: behind the cut plane, else the image border, else the
-    // deepest quarter.
-    let mean_px = |it: &mut dyn Iterator<Item = [f32; 2]>| -> Option<[f32; 2]> {
-        let (mut s, mut n) = ([0.0f32; 2], 0.0f32);
-        for p in it {
-            s[0] += p[0];
-            s[1] += p[1];
-            n += 1.0;
-        }
-        (n > 0.0).then(|| [s[0] / n, s[1] / n])
-    };
-    let px_of = |p: u32| [(p as usize % w) as f32, (p as usize / w) as f32];
-    let hgt = height as usize;
-    let exit = mean_px(&mut exits.iter().map(|&p| px_of(p)))
-        .or_else(|| {
-            mean_px(
-                &mut pixels
-                    .iter()
-                    .filter(|&&p| {
-                        let (x, y) = (p as usize % w, p as usize / w);
-                        x == 0 || y == 0 || x + 1 == w || y + 1 == hgt
-                    })
-                    .map(|&p| px_of(p)),
-            )
-        })
-        .or_else(|| mean_px(&mut (0..nn).filter(|&i| g.node_pos[i][2] >= wdepth).map(|i| g.node_px[i])));
-
-    g.node_forearm.clear();
-    g.node_forearm.resize(nn, false);
-    let mut arm_dir = None;
-    for _ in 0..2 {
-        let c = g.node_px[centre];
-        let r_px = g.node_radius[centre] * fx / g.node_pos[centre][2].max(1.0);
-        let Some(e) = exit else { break };
-        let (dx, dy) = (e[0] - c[0], e[1] - c[1]);
-        let len = (dx * dx + dy * dy).sqrt();
-        if len < 0.8 * r_px || len < 1.0 {
-            arm_dir = None;
-            g.node_forearm.iter_mut().for_each(|f| *f = false);
-            break;
-        }
-        let d = [dx / len, dy / len];
-        arm_dir = Some(d);
-        let limit = det.config.split_factor * r_px;
+    let cfg = det.config;
+    let centre = if det.sources.is_empty() {
+        // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
+        // three quarters of the depth range are hand, and nothing is forearm.
+        let wdepth = blob.z_max_mm - 0.25 * (blob.z_max_mm - blob.z_min_mm);
+        argmax(g, &|i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, &|_| true))?
+    } else {
+        // Geodesic distance from the arm's exit. The hand is the far end: its furthest point
+        // is a fingertip or the knuckles, and the palm centre lies `palm_back_mm` behind it.
+        det.geo.from_sources(g, &det.sources);
+        let de = &det.geo.dist;
+        let far = de.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max);
+        let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
+        let c = argmax(g, &|i| de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, &|i| de[i].is_finite()))?;
+        // Forearm: nodes nearer the exit than the palm by more than `split_factor` radii.
+        let limit = de[c] - cfg.split_factor * g.node_radius[c];
         for i in 0..nn {
-            let p = g.node_px[i];
-            g.node_forearm[i] = (p[0] - c[0]) * d[0] + (p[1] - c[1]) * d[1] > limit;
+            g.node_forearm[i] = de[i] < limit;
         }
-        let fore = &g.node_forearm;
-        match argmax(g, &|i| !fore[i]) {
-            Some(nc) if nc != centre => centre = nc,
-            _ => break,
+        c
+    };
+    // The arm's direction in the image: towards the forearm's centroid.
+    let mut arm_dir = None;
+    let (mut sx, mut sy, mut sn) = (0.0f32, 0.0f32, 0.0f32);
+    for i in 0..nn {
+        if g.node_forearm[i] {
+            sx += g.node_px[i][0];
+            sy += g.node_px[i][1];
+            sn += 1.0;
+        }
+    }
+    if sn > 0.0 {
+        let c = g.node_px[centre];
+        let (dx, dy) = (sx / sn - c[0], sy / sn - c[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len > 1.0 {
+            arm_dir = Some([dx / len, dy / len]);
         }
     }
     let radius_mm = g.node_radius[centre];
@@ -197,9 +206,8 @@ pub(super) fn build(
     let n = nn as f32;
     let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     let det2 = sxx * syy - sxy * sxy;
-    let wrist_c = mean_px(&mut (0..nn).filter(|&i| g.node_forearm[i]).map(|i| g.node_px[i]));
-    let wrist = match wrist_c {
-        Some(wc) if det2 > 1e-6 => Some((wc, [[syy / det2, -sxy / det2], [-sxy / det2, sxx / det2]])),
+    let wrist = match sn > 0.0 {
+        true if det2 > 1e-6 => Some(([sx / sn, sy / sn], [[syy / det2, -sxy / det2], [-sxy / det2, sxx / det2]])),
         _ => None,
     };
     Some(Split { centre, radius_mm, arm_dir, wrist })

@@ -5,7 +5,8 @@
 //! - fingers: `[mcp_flex, mcp_abd, pip_flex, dip_flex]`.
 //!
 //! Flexion curls towards the palm (+z of the hand frame); abduction is positive towards the
-//! thumb side (for the thumb, away from the index). [`LIMITS`] holds the anatomical ranges
+//! thumb side (for the thumb, away from the index). A digit is `extended` when it is nearly
+//! straight and its tip stands clear of the palm (see `geometry_into`). [`LIMITS`] holds the anatomical ranges
 //! (Lin et al. 2000 static limits, Sancho-Bru abduction and thumb ranges;
 //! `hand-model-facts.md` §3); [`HandPose::clamp_to_limits`] enforces them.
 
@@ -186,17 +187,17 @@ impl HandPose {
         let fb = fa + fdir * shape.forearm_length_mm();
         push(fa, fb, shape.forearm_radius(), part::FOREARM, Body::Forearm);
 
-        // Extended: straight digit whose tip stands clear of the palm.
+        // Extended: the digit is nearly straight (its tip at least 82% of its length from its
+        // base joint, 85% for the thumb from the CMC) and its tip stands clear of the palm
+        // centre (0.40 hand lengths): then the tip is an extremity of the hand surface.
         let palm_local = (local[0] + local[5] + local[9] + local[13] + local[17]) / 5.0;
         for f in 0..5 {
-            let a = self.fingers[f];
+            let base = local[if f == 0 { 1 } else { 4 * f + 1 }];
             let tip = local[4 + 4 * f];
+            let length: f32 = (0..3).map(|s| shape.segment_length(f, s)).sum();
+            let straight = (tip - base).norm() / length.max(1e-3);
             let clear = (tip - palm_local).norm();
-            g.extended[f] = if f == 0 {
-                a[0] < 30.0 * DEG && a[2] + a[3] < 60.0 * DEG && clear > 0.40 * hl
-            } else {
-                a[0] + a[2] + a[3] < 70.0 * DEG && clear > 0.40 * hl
-            };
+            g.extended[f] = straight >= if f == 0 { 0.85 } else { 0.82 } && clear > 0.40 * hl;
         }
         for (j, p) in local.iter().enumerate() {
             g.joints[j] = to_cam(*p);

@@ -56,7 +56,7 @@ impl Default for SegmentConfig {
         SegmentConfig {
             mode: SegmentMode::Auto,
             body_margin_mm: 120.0,
-            body_area_mm2: 80_000.0,
+            body_area_mm2: 45_000.0,
             no_body_reach_mm: 350.0,
             min_hand_area_mm2: 2_500.0,
             max_hand_area_mm2: 90_000.0,
@@ -202,7 +202,7 @@ impl Segmenter {
                         zmin = zmin.min(z);
                     }
                 }
-                let body = self.find_body();
+                let body = self.find_body(zmin);
                 let body = match (body, self.smoothed_body) {
                     (Some(b), Some(s)) if (b - s).abs() < 150.0 => Some(s + 0.3 * (b - s)),
                     (b, _) => b,
@@ -308,12 +308,15 @@ impl Segmenter {
     }
 
     /// The nearest slab of 100 mm holding at least `body_area_mm2`; returns the depth where
-    /// that mass begins (the body's front).
-    fn find_body(&self) -> Option<f32> {
+    /// that mass begins (the body's front). A slab at the very front of the scene (nothing
+    /// in front of it) must hold three times as much: several hands held at one depth can
+    /// gather the area of a partly hidden torso, but not of a whole one.
+    fn find_body(&self, zmin: f32) -> Option<f32> {
         let need = self.config.body_area_mm2;
         let mut window: f32 = self.hist[..SLAB_BINS].iter().sum();
         for b in 0..HIST_BINS - SLAB_BINS {
-            if window >= need {
+            let at_front = (b as f32 * HIST_BIN_MM) < zmin + 60.0;
+            if window >= if at_front { 3.0 * need } else { need } {
                 // The body's mode: the fullest bin of this slab and the next; its front is the
                 // first bin before the mode holding a quarter of the mode's area (arms and
                 // shoulders in front of the torso stay in front of the front).

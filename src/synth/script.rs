@@ -78,11 +78,13 @@ pub struct SceneOptions {
     pub table_below_mm: f32,
     /// Draw the users' bodies.
     pub body: bool,
+    /// Added to every user's body depth (mm); randomised variants set it.
+    pub body_offset_mm: f32,
 }
 
 impl Default for SceneOptions {
     fn default() -> Self {
-        SceneOptions { wall_behind_mm: 900.0, table_below_mm: 0.0, body: true }
+        SceneOptions { wall_behind_mm: 900.0, table_below_mm: 0.0, body: true, body_offset_mm: 0.0 }
     }
 }
 
@@ -270,9 +272,7 @@ impl Script {
             g.start_ms *= v.time_scale as f64;
             g.end_ms *= v.time_scale as f64;
         }
-        for u in &mut s.users {
-            u.depth_mm = u.depth_mm.map(|d| d + v.body_depth_offset_mm);
-        }
+        s.scene.body_offset_mm += v.body_depth_offset_mm;
         (s, v)
     }
 }

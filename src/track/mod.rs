@@ -151,6 +151,8 @@ struct HandTrack {
     shift: [f32; 3],
     tips: Vec<TipTrack>,
     matched: bool,
+    /// The observation matched this frame.
+    obs: Option<usize>,
 }
 
 /// The tracking stage.
@@ -221,6 +223,7 @@ impl Tracker {
                 t.kf.predict(dt, &nt);
             }
             h.matched = false;
+            h.obs = None;
         }
         // Pair hands with observed palms.
         let (rows, cols) = (self.hands.len(), obs.len());
@@ -254,6 +257,7 @@ impl Tracker {
                 h.palm_obs = o.palm_mm;
                 h.misses = 0;
                 h.matched = true;
+                h.obs = Some(c);
                 h.radius_mm = o.palm_radius_mm;
                 h.palm_px = o.palm_px;
             }
@@ -274,18 +278,14 @@ impl Tracker {
                     shift: [0.0; 3],
                     tips,
                     matched: true,
+                    obs: Some(c),
                 });
                 self.next_hand = self.next_hand.wrapping_add(1);
-                self.pairs.push(Some(c));
             }
         }
         // Tips of each matched hand.
         for r in 0..self.hands.len() {
-            let Some(c) = self.pairs.get(r).copied().flatten() else { continue };
-            if !self.hands[r].matched {
-                continue;
-            }
-            let o = &obs[c];
+            let Some(o) = self.hands[r].obs.and_then(|c| obs.get(c)) else { continue };
             self.update_tips(r, o, dt);
         }
         // Age unmatched hands; drop old ones.
@@ -455,7 +455,7 @@ mod tests {
         let mut out = TrackedFrame::default();
         for i in 0..30 {
             let z = 400.0 + i as f32 * 5.0;
-            let o = vec![obs([-150.0, 0.0, z], &[]), obs([150.0, 0.0, 550.0 - i as f32 * 5.0], &[])];
+            let o = vec![obs([-150.0, 0.0, z], &[[-150.0, -90.0, z]]), obs([150.0, 0.0, 550.0 - i as f32 * 5.0], &[[150.0, -90.0, 550.0], [170.0, -80.0, 550.0]])];
             tr.update(i as f64 * 33.3, &o, &k, &mut out);
             let hs = out.hands();
             assert_eq!(hs.len(), 2);
