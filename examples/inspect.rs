@@ -31,6 +31,9 @@ fn main() -> anyhow::Result<()> {
     for &p in &s.pixels {
         rgb[3 * p as usize + 2] = 220;
     }
+    for &p in &s.exits {
+        rgb[3 * p as usize..3 * p as usize + 3].copy_from_slice(&[255, 220, 0]);
+    }
     let put = |rgb: &mut Vec<u8>, u: f32, v: f32, c: [u8; 3], rad: i32| {
         for dv in -rad..=rad {
             for du in -rad..=rad {
@@ -43,44 +46,47 @@ fn main() -> anyhow::Result<()> {
         }
     };
     let mut det = Detector::new(FingertipConfig::default());
-    let mut obs = HandObservation::default();
+    let mut obs: Vec<HandObservation> = Vec::new();
     println!("body {:?} cut {} blobs {}", s.body_mm, s.cut_mm, s.blobs.len());
     for b in s.blobs.clone() {
-        det.run(&s, &seg.z, &k, &b, &mut obs);
-        for (px, fore) in det.debug_nodes() {
-            if fore {
-                put(&mut rgb, px[0], px[1], [200, 40, 40], 0);
+        let mut n = 0;
+        det.run(&s, &seg.z, &k, &b, &mut obs, &mut n);
+        for obs in &obs[..n] {
+            for (px, fore) in det.debug_nodes() {
+                if fore {
+                    put(&mut rgb, px[0], px[1], [200, 40, 40], 0);
+                }
             }
-        }
-        let rp = obs.palm_radius_mm * k.fx as f32 / obs.palm_mm[2].max(1.0);
-        for a in 0..90 {
-            let t = a as f32 / 90.0 * std::f32::consts::TAU;
-            put(&mut rgb, obs.palm_px[0] + rp * t.cos(), obs.palm_px[1] + rp * t.sin(), [255, 255, 255], 0);
-        }
-        put(&mut rgb, obs.palm_px[0], obs.palm_px[1], [255, 255, 255], 1);
-        println!(
-            "blob area {:.0} mm² z {:.0}-{:.0} exits {} palm r {:.1} mm arm {:?}",
-            b.area_mm2,
-            b.z_min_mm,
-            b.z_max_mm,
-            b.exit_range.1 - b.exit_range.0,
-            obs.palm_radius_mm,
-            obs.arm_dir_px
-        );
-        for c in &obs.candidates {
-            let col = match c.verdict {
-                Verdict::Tip => [0, 255, 0],
-                Verdict::Fist => [255, 0, 0],
-                Verdict::Wrist => [0, 120, 255],
-                Verdict::Forearm => [255, 0, 255],
-                Verdict::Weak => [255, 255, 0],
-                Verdict::Duplicate => [0, 255, 255],
-            };
-            put(&mut rgb, c.px[0], c.px[1], col, 1);
-            println!("  {:?} geo {:.0} pen {:.2} at {:?}", c.verdict, c.geodesic_mm, c.wrist_penalty, c.px);
-        }
-        for t in &obs.tips {
-            put(&mut rgb, t.px[0], t.px[1], [0, 255, 0], 0);
+            let rp = obs.palm_radius_mm * k.fx as f32 / obs.palm_mm[2].max(1.0);
+            for a in 0..90 {
+                let t = a as f32 / 90.0 * std::f32::consts::TAU;
+                put(&mut rgb, obs.palm_px[0] + rp * t.cos(), obs.palm_px[1] + rp * t.sin(), [255, 255, 255], 0);
+            }
+            put(&mut rgb, obs.palm_px[0], obs.palm_px[1], [255, 255, 255], 1);
+            println!(
+                "blob area {:.0} mm² z {:.0}-{:.0} exits {} palm r {:.1} mm arm {:?}",
+                b.area_mm2,
+                b.z_min_mm,
+                b.z_max_mm,
+                b.exit_range.1 - b.exit_range.0,
+                obs.palm_radius_mm,
+                obs.arm_dir_px
+            );
+            for c in &obs.candidates {
+                let col = match c.verdict {
+                    Verdict::Tip => [0, 255, 0],
+                    Verdict::Fist => [255, 0, 0],
+                    Verdict::Wrist => [0, 120, 255],
+                    Verdict::Forearm => [255, 0, 255],
+                    Verdict::Weak => [255, 255, 0],
+                    Verdict::Duplicate => [0, 255, 255],
+                };
+                put(&mut rgb, c.px[0], c.px[1], col, 1);
+                println!("  {:?} geo {:.0} pen {:.2} at {:?}", c.verdict, c.geodesic_mm, c.wrist_penalty, c.px);
+            }
+            for t in &obs.tips {
+                put(&mut rgb, t.px[0], t.px[1], [0, 255, 0], 0);
+            }
         }
     }
     if let Some(t) = r.truth(i) {

@@ -93,22 +93,16 @@ impl Engine {
         self.segmenter.run(frame, k, &mut self.segmentation);
         let t1 = Instant::now();
         let nb = self.segmentation.blobs.len();
-        if self.observations.len() < nb {
-            self.observations.resize_with(nb, HandObservation::default);
-        }
-        let mut times = StageTimes { segment_ns: (t1 - t0).as_nanos() as u64, hands: nb as u32, ..Default::default() };
+        let mut times = StageTimes { segment_ns: (t1 - t0).as_nanos() as u64, ..Default::default() };
         self.n_obs = 0;
         for b in 0..nb {
             let blob = self.segmentation.blobs[b];
-            let o = &mut self.observations[self.n_obs];
-            self.detector.run(&self.segmentation, &self.segmenter.z, k, &blob, o);
+            self.detector.run(&self.segmentation, &self.segmenter.z, k, &blob, &mut self.observations, &mut self.n_obs);
             times.split_ns += self.detector.last_ns[0];
             times.geodesic_ns += self.detector.last_ns[1];
             times.reject_ns += self.detector.last_ns[2];
-            if o.nodes > 0 {
-                self.n_obs += 1;
-            }
         }
+        times.hands = self.n_obs as u32;
         let t2 = Instant::now();
         self.tracker.update(t_ms, &self.observations[..self.n_obs], k, out);
         let t3 = Instant::now();

@@ -19,6 +19,8 @@ pub struct Extremum {
 #[derive(Debug, Default)]
 pub struct Geodesic {
     pub dist: Vec<f32>,
+    /// With `from_sources`: the label of the source each node is nearest to.
+    pub label: Vec<u8>,
     /// Distance from the palm centre alone (the first search), kept for the extremity test.
     pub from_centre: Vec<f32>,
     pub pred: Vec<u32>,
@@ -111,18 +113,22 @@ impl Geodesic {
         true
     }
 
-    /// Multi-source Dijkstra from `sources` over every node (forearm included) into
-    /// `self.dist`; used for the distance from where the arm leaves the blob.
-    pub fn from_sources(&mut self, g: &Grid, sources: &[u32]) {
+    /// Multi-source Dijkstra from `sources` (with their `labels`) over every node, forearm
+    /// included, into `self.dist` and `self.label`: the distance from where the arm leaves
+    /// the blob, and which arm each node belongs to.
+    pub fn from_sources(&mut self, g: &Grid, sources: &[u32], labels: &[u8]) {
         let n = g.node_pos.len();
         self.dist.clear();
         self.dist.resize(n, f32::INFINITY);
+        self.label.clear();
+        self.label.resize(n, u8::MAX);
         self.pred.clear();
         self.pred.extend(0..n as u32);
         self.heap.clear();
-        for &s in sources {
+        for (&s, &l) in sources.iter().zip(labels) {
             if let Some(d) = self.dist.get_mut(s as usize) {
                 *d = 0.0;
+                self.label[s as usize] = l;
                 self.heap.push(Reverse((0, s)));
             }
         }
@@ -161,6 +167,9 @@ impl Geodesic {
                 if nd < self.dist[v] {
                     self.dist[v] = nd;
                     self.pred[v] = u as u32;
+                    if !skip_forearm {
+                        self.label[v] = self.label[u];
+                    }
                     self.heap.push(Reverse((key(nd), v as u32)));
                 }
             }

@@ -43,7 +43,8 @@ pub struct FingertipConfig {
     pub grid_pitch_mm: f32,
     /// Geodesic extrema searched per hand (the thesis uses 7).
     pub candidates: usize,
-    /// Wrist path-penalty threshold θ (eq. 3.10).
+    /// Wrist path-penalty threshold θ (eq. 3.10; the thesis tuned 0.3 for its per-step slope
+    /// test, ours judges the slope over ~12 mm of path and was tuned to 0.4).
     pub wrist_threshold: f32,
     /// Fist sphere radius β as a multiple of the palm's inscribed radius (eq. 3.11).
     pub fist_factor: f32,
@@ -60,6 +61,14 @@ pub struct FingertipConfig {
     /// The palm centre lies this far (min, max; mm, geodesically) behind the point of the
     /// hand furthest from where the arm leaves the blob.
     pub palm_back_mm: [f32; 2],
+    /// A fingertip ends a finger: along the last `neck_mm` of its path the hand's half-width
+    /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
+    pub neck_mm: f32,
+    pub neck_factor: f32,
+    /// Exit points closer than this belong to one arm (mm).
+    pub arm_gap_mm: f32,
+    /// An arm needs at least this many exit nodes (fewer join the largest arm).
+    pub min_arm_nodes: usize,
 }
 
 impl Default for FingertipConfig {
@@ -67,14 +76,18 @@ impl Default for FingertipConfig {
         FingertipConfig {
             grid_pitch_mm: 3.0,
             candidates: 7,
-            wrist_threshold: 0.3,
-            fist_factor: 1.7,
+            wrist_threshold: 0.4,
+            fist_factor: 2.3,
             split_factor: 1.3,
             prominence_factor: 0.9,
             depth_rise_mm: 1.5,
             merge_mm: 14.0,
             extremity_mm: 12.0,
             palm_back_mm: [35.0, 150.0],
+            neck_mm: 25.0,
+            neck_factor: 0.6,
+            arm_gap_mm: 20.0,
+            min_arm_nodes: 3,
         }
     }
 }
@@ -175,6 +188,9 @@ pub struct Grid {
     /// Per node: distance to the blob's boundary (mm).
     pub node_radius: Vec<f32>,
     pub node_forearm: Vec<bool>,
+    /// Per node: geodesic distance from the nearest arm exit (mm), and that arm's label.
+    pub node_exit_dist: Vec<f32>,
+    pub node_label: Vec<u8>,
 }
 
 /// The fingertip stage with its scratch memory.
@@ -188,6 +204,8 @@ pub struct Detector {
     pub(crate) geo: geodesic::Geodesic,
     extrema: Vec<geodesic::Extremum>,
     pub(crate) sources: Vec<u32>,
+    pub(crate) source_label: Vec<u8>,
+    pub(crate) arms: Vec<u8>,
     /// Time spent per sub-stage in the last call (grid+split, geodesic, rejection+refine), ns.
     pub last_ns: [u64; 3],
 }
@@ -203,18 +221,21 @@ impl Detector {
             geo: geodesic::Geodesic::default(),
             extrema: Vec::new(),
             sources: Vec::new(),
+            source_label: Vec::new(),
+            arms: Vec::new(),
             last_ns: [0; 3],
         }
     }
 
-    /// Detect the palm and fingertips of `blob`.
-    pub fn run(&mut self, seg: &Segmentation, z: &[f32], k: &Intrinsics, blob: &Blob, out: &mut HandObservation) {
-        out.clear();
+    /// Detect the palm and fingertips of every hand in `blob` (one per arm: hands that
+    /// touch share a blob), writing them to `out[*n..]` and advancing `*n`.
+    pub fn run(&mut self, seg: &Segmentation, z: &[f32], k: &Intrinsics, blob: &Blob, out: &mut Vec<HandObservation>, n: &mut usize) {
         let t0 = std::time::Instant::now();
-        let n = seg.width as usize * seg.height as usize;
-        if self.stamp.len() != n {
+        self.last_ns = [0; 3];
+        let npx = seg.width as usize * seg.height as usize;
+        if self.stamp.len() != npx {
             self.stamp.clear();
-            self.stamp.resize(n, 0);
+            self.stamp.resize(npx, 0);
             self.current = 0;
         }
         self.current = self.current.wrapping_add(1);
@@ -228,23 +249,40 @@ impl Detector {
                 *s = self.current;
             }
         }
-        out.pixels = pixels.len();
-        if pixels.is_empty() || z.len() != n {
+        if pixels.is_empty() || z.len() != npx {
             return;
         }
         let exits = seg.exits.get(blob.exit_range.0 as usize..blob.exit_range.1 as usize).unwrap_or(&[]);
-        let Some(split) = palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits) else { return };
-        out.nodes = self.grid.node_pos.len();
-        out.palm_mm = self.grid.node_pos[split.centre];
-        out.palm_px = self.grid.node_px[split.centre];
-        out.palm_radius_mm = split.radius_mm;
-        out.arm_dir_px = split.arm_dir;
-        let t1 = std::time::Instant::now();
-        self.geo.run(&self.grid, split.centre, self.config.candidates, &mut self.extrema);
-        let t2 = std::time::Instant::now();
-        reject::classify(self, &split, z, seg.width, seg.height, k, out);
-        let t3 = std::time::Instant::now();
-        self.last_ns = [(t1 - t0).as_nanos() as u64, (t2 - t1).as_nanos() as u64, (t3 - t2).as_nanos() as u64];
+        if palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits).is_none() {
+            return;
+        }
+        self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;
+        let hands = self.arms.len().max(1);
+        for h in 0..hands {
+            let t1 = std::time::Instant::now();
+            let arm = self.arms.get(h).copied();
+            let Some(split) = palm::hand(self, arm, k, blob) else { continue };
+            if out.len() <= *n {
+                out.push(HandObservation::default());
+            }
+            let o = &mut out[*n];
+            o.clear();
+            o.pixels = pixels.len();
+            o.nodes = self.grid.node_pos.len();
+            o.palm_mm = self.grid.node_pos[split.centre];
+            o.palm_px = self.grid.node_px[split.centre];
+            o.palm_radius_mm = split.radius_mm;
+            o.arm_dir_px = split.arm_dir;
+            let t2 = std::time::Instant::now();
+            self.geo.run(&self.grid, split.centre, self.config.candidates, &mut self.extrema);
+            let t3 = std::time::Instant::now();
+            reject::classify(self, &split, z, seg.width, seg.height, k, &mut out[*n]);
+            let t4 = std::time::Instant::now();
+            *n += 1;
+            self.last_ns[0] += (t2 - t1).as_nanos() as u64;
+            self.last_ns[1] += (t3 - t2).as_nanos() as u64;
+            self.last_ns[2] += (t4 - t3).as_nanos() as u64;
+        }
     }
 
     /// Image position and forearm flag of every grid node of the last hand (for drawing).
@@ -254,11 +292,6 @@ impl Detector {
 
     pub(crate) fn extrema(&self) -> &[geodesic::Extremum] {
         &self.extrema
-    }
-
-    #[inline]
-    pub(crate) fn in_blob(&self, p: usize) -> bool {
-        self.stamp.get(p).is_some_and(|&s| s == self.current)
     }
 }
 

@@ -17,7 +17,8 @@ pub struct Split {
     pub wrist: Option<([f32; 2], [[f32; 2]; 2])>,
 }
 
-/// Build the grid for `blob`, find the palm and mark the forearm nodes.
+/// Build the grid for `blob`, its distance transform, and the arms: where they leave the
+/// blob, and which nodes belong to which.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn build(
     det: &mut Detector,
@@ -28,12 +29,14 @@ pub(super) fn build(
     blob: &Blob,
     pixels: &[u32],
     exits: &[u32],
-) -> Option<Split> {
+) -> Option<()> {
     let w = width as usize;
     let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
     let fx = k.fx as f32;
     let pitch = zmid / fx;
-    let stride = ((det.config.grid_pitch_mm / pitch.max(1e-3)).round() as u32).clamp(1, 8);
+    // A multiple of the segmentation lattice, so grid anchors fall on blob pixels.
+    let lattice = crate::segment::LATTICE as u32;
+    let stride = (((det.config.grid_pitch_mm / pitch.max(1e-3)) / lattice as f32).round() as u32).clamp(1, 4) * lattice;
     let (u0, u1, v0, v1) = blob.bbox;
     let g: &mut Grid = &mut det.grid;
     g.stride = stride;
@@ -56,7 +59,7 @@ pub(super) fn build(
             let (u, v) = (u0 + gx as u32 * stride, v0 + gy as u32 * stride);
             // The cell's anchor pixel, or else the first blob pixel along its diagonal.
             let mut found = None;
-            for d in 0..stride {
+            for d in (0..stride).step_by(lattice as usize) {
                 let (uu, vv) = (u + d, v + d);
                 if uu < u1 && vv < v1 {
                     let p = vv as usize * w + uu as usize;
@@ -147,37 +150,115 @@ pub(super) fn build(
             }
         }
     }
+    det.sources.sort_unstable();
+    det.sources.dedup();
+    // Arms: clusters of exit nodes (gaps of up to `arm_gap_mm` join). Hands that touch make
+    // one blob with two arms; each node then belongs to the arm it is geodesically nearest.
+    det.source_label.clear();
+    det.source_label.resize(det.sources.len(), u8::MAX);
+    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
+    let mut arms = 0u8;
+    for i in 0..det.sources.len() {
+        if det.source_label[i] != u8::MAX {
+            continue;
+        }
+        let label = arms.min(7);
+        arms = arms.saturating_add(1);
+        det.source_label[i] = label;
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for a in 0..det.sources.len() {
+                if det.source_label[a] != label {
+                    continue;
+                }
+                let ca = g.node_cell[det.sources[a] as usize] as i64;
+                for b in 0..det.sources.len() {
+                    if det.source_label[b] == u8::MAX {
+                        let cb = g.node_cell[det.sources[b] as usize] as i64;
+                        let (dx, dy) = ((ca % g.gw as i64 - cb % g.gw as i64).abs(), (ca / g.gw as i64 - cb / g.gw as i64).abs());
+                        if dx.max(dy) <= gap_cells {
+                            det.source_label[b] = label;
+                            changed = true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Small clusters (a few noisy exit pixels) join the largest arm.
+    let mut sizes = [0usize; 8];
+    for &l in &det.source_label {
+        sizes[l as usize] += 1;
+    }
+    let largest = (0..8).max_by_key(|&l| sizes[l]).unwrap_or(0) as u8;
+    for l in det.source_label.iter_mut() {
+        if sizes[*l as usize] < det.config.min_arm_nodes {
+            *l = largest;
+        }
+    }
+    det.arms.clear();
+    for l in 0..8u8 {
+        if sizes[l as usize] >= det.config.min_arm_nodes {
+            det.arms.push(l);
+        }
+    }
+    if det.arms.is_empty() && !det.sources.is_empty() {
+        det.arms.push(largest);
+    }
+    if !det.sources.is_empty() {
+        det.geo.from_sources(g, &det.sources, &det.source_label);
+        g.node_exit_dist.clear();
+        g.node_exit_dist.extend_from_slice(&det.geo.dist);
+        g.node_label.clear();
+        g.node_label.extend_from_slice(&det.geo.label);
+    }
+    Some(())
+}
+
+/// Find the palm of the hand on arm `arm` (or, with no arm, of the whole blob) and mark
+/// every node that is not that hand as forearm.
+pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &Blob) -> Option<Split> {
+    let fx = k.fx as f32;
+    let cfg = det.config;
+    let g: &mut Grid = &mut det.grid;
+    let nn = g.node_pos.len();
     g.node_forearm.clear();
     g.node_forearm.resize(nn, false);
     let argmax = |g: &Grid, keep: &dyn Fn(usize) -> bool| -> Option<usize> {
         (0..g.node_pos.len()).filter(|&i| keep(i)).max_by(|&a, &b| g.node_radius[a].total_cmp(&g.node_radius[b]))
     };
-    let cfg = det.config;
-    let centre = if det.sources.is_empty() {
-        // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
-        // three quarters of the depth range are hand, and nothing is forearm.
-        let wdepth = blob.z_max_mm - 0.25 * (blob.z_max_mm - blob.z_min_mm);
-        argmax(g, &|i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, &|_| true))?
-    } else {
-        // Geodesic distance from the arm's exit. The hand is the far end: its furthest point
-        // is a fingertip or the knuckles, and the palm centre lies `palm_back_mm` behind it.
-        det.geo.from_sources(g, &det.sources);
-        let de = &det.geo.dist;
-        let far = de.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max);
-        let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
-        let c = argmax(g, &|i| de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, &|i| de[i].is_finite()))?;
-        // Forearm: nodes nearer the exit than the palm by more than `split_factor` radii.
-        let limit = de[c] - cfg.split_factor * g.node_radius[c];
-        for i in 0..nn {
-            g.node_forearm[i] = de[i] < limit;
+    let centre = match arm {
+        None => {
+            // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
+            // three quarters of the depth range are hand, and nothing is forearm.
+            let wdepth = blob.z_max_mm - 0.25 * (blob.z_max_mm - blob.z_min_mm);
+            argmax(g, &|i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, &|_| true))?
         }
-        c
+        Some(arm) => {
+            // Geodesic distance from the arm's exit. The hand is the far end: its furthest
+            // point is a fingertip or the knuckles, and the palm centre lies `palm_back_mm`
+            // behind it.
+            let (de, lab) = (&g.node_exit_dist, &g.node_label);
+            let mine = |i: usize| lab[i] == arm && de[i].is_finite();
+            let far = (0..nn).filter(|&i| mine(i)).map(|i| de[i]).fold(0.0f32, f32::max);
+            let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
+            let c = argmax(g, &|i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, &|i| mine(i)))?;
+            // Forearm: nodes nearer the exit than the palm by more than `split_factor`
+            // radii, and every node of another arm.
+            let limit = de[c] - cfg.split_factor * g.node_radius[c];
+            for i in 0..nn {
+                g.node_forearm[i] = !mine(i) || de[i] < limit;
+            }
+            c
+        }
     };
+    let _ = fx;
     // The arm's direction in the image: towards the forearm's centroid.
     let mut arm_dir = None;
     let (mut sx, mut sy, mut sn) = (0.0f32, 0.0f32, 0.0f32);
     for i in 0..nn {
-        if g.node_forearm[i] {
+        if g.node_forearm[i] && arm.is_none_or(|a| g.node_label.get(i) == Some(&a)) {
             sx += g.node_px[i][0];
             sy += g.node_px[i][1];
             sn += 1.0;
@@ -197,13 +278,18 @@ pub(super) fn build(
     // the forearm's centroid.
     let c = g.node_px[centre];
     let (mut sxx, mut sxy, mut syy) = (0.0f32, 0.0f32, 0.0f32);
-    for p in &g.node_px {
+    let mut n = 0.0f32;
+    for (i, p) in g.node_px.iter().enumerate() {
+        if arm.is_some_and(|a| g.node_label.get(i) != Some(&a)) {
+            continue;
+        }
+        n += 1.0;
         let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
         sxx += dx * dx;
         sxy += dx * dy;
         syy += dy * dy;
     }
-    let n = nn as f32;
+    let n = n.max(1.0);
     let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     let det2 = sxx * syy - sxy * sxy;
     let wrist = match sn > 0.0 {

@@ -11,19 +11,23 @@ fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
 }
 
 /// The wrist penalty of eq. 3.9: the fraction of path vertices inside the wrist ellipse
-/// (Mahalanobis distance below 3, eq. 3.8) whose next vertex lies deeper.
-pub fn wrist_penalty(path: &[u32], pos: &[[f32; 3]], px: &[[f32; 2]], wrist: ([f32; 2], [[f32; 2]; 2]), rise_mm: f32) -> f32 {
+/// (Mahalanobis distance below 3, eq. 3.8) from which the path goes deeper. "Deeper" is
+/// judged `ahead` vertices on (about 12 mm of path) against `rise_mm` plus the depth noise
+/// at that distance, so sensor noise and quantisation do not read as a slope.
+pub fn wrist_penalty(path: &[u32], pos: &[[f32; 3]], px: &[[f32; 2]], wrist: ([f32; 2], [[f32; 2]; 2]), rise_mm: f32, ahead: usize) -> f32 {
     if path.len() < 2 {
         return 0.0;
     }
     let (c, inv) = wrist;
     let mut score = 0usize;
-    for w in path.windows(2) {
-        let (a, b) = (w[0] as usize, w[1] as usize);
+    for i in 0..path.len() - 1 {
+        let a = path[i] as usize;
+        let b = path[(i + ahead).min(path.len() - 1)] as usize;
         let p = px[a];
         let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
         let m = dx * (inv[0][0] * dx + inv[0][1] * dy) + dy * (inv[1][0] * dx + inv[1][1] * dy);
-        if m < 9.0 && pos[b][2] > pos[a][2] + rise_mm {
+        let zm = pos[a][2] / 1000.0;
+        if m < 9.0 && pos[b][2] > pos[a][2] + rise_mm + 3.0 * zm * zm {
             score += 1;
         }
     }
@@ -37,14 +41,17 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
     let cpx = g.node_px[split.centre];
     let r = split.radius_mm.max(5.0);
     let r_px = r * k.fx as f32 / centre[2].max(1.0);
+    let pitch_mm = g.stride as f32 * centre[2].max(1.0) / k.fx as f32;
+    let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
     let radius_cells = ((cfg.extremity_mm * k.fx as f32 / centre[2].max(1.0)) / g.stride as f32).ceil().max(1.0) as isize;
     for ex in det.extrema() {
         let pos = g.node_pos[ex.node];
         let px = g.node_px[ex.node];
         let path = &det.geo.paths[ex.path.0 as usize..ex.path.1 as usize];
-        let penalty = split.wrist.map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm));
+        let penalty = split.wrist.map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead));
+        let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
         let toward_arm = split.arm_dir.is_some_and(|d| (px[0] - cpx[0]) * d[0] + (px[1] - cpx[1]) * d[1] > 0.9 * r_px);
-        let verdict = if dist3(pos, centre) <= cfg.fist_factor * r {
+        let verdict = if dist3(pos, centre) <= cfg.fist_factor * r || neck > cfg.neck_factor * r {
             Verdict::Fist
         } else if toward_arm {
             Verdict::Forearm
@@ -65,6 +72,36 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
     }
 }
 
+/// The median distance-transform radius of the path's last `mm` (3D length) before the
+/// tip, leaving out the tip's own few millimetres: a finger's half-width for a fingertip, the
+/// fist's for a knuckle.
+fn neck_radius(path: &[u32], pos: &[[f32; 3]], radius: &[f32], mm: f32) -> f32 {
+    let mut vals = [0.0f32; 48];
+    let mut n = 0;
+    let mut len = 0.0;
+    let mut prev: Option<[f32; 3]> = None;
+    for &i in path.iter().rev() {
+        let p = pos[i as usize];
+        if let Some(q) = prev {
+            len += dist3(p, q);
+        }
+        prev = Some(p);
+        if len > mm {
+            break;
+        }
+        if len >= 0.25 * mm && n < vals.len() {
+            vals[n] = radius[i as usize];
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return 0.0;
+    }
+    let v = &mut vals[..n];
+    v.sort_unstable_by(f32::total_cmp);
+    v[n / 2]
+}
+
 /// The path vertex about `mm` (3D) back from the tip, for the finger's direction.
 fn back_point(path: &[u32], pos: &[[f32; 3]], tip: [f32; 3], mm: f32) -> Option<[f32; 3]> {
     path.iter().rev().map(|&i| pos[i as usize]).find(|&p| dist3(p, tip) >= mm)
@@ -79,7 +116,7 @@ fn refine(det: &Detector, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, 
         return Tip { pos_mm: tip, px: [tu, tv] };
     }
     dir.iter_mut().for_each(|d| *d /= len);
-    let reach = det.grid.stride as i32 * 2 + 1;
+    let reach = det.grid.stride as i32 + 2;
     let (w, h) = (width as i32, height as i32);
     let (cu, cv) = (tu.round() as i32, tv.round() as i32);
     let mut best = (tip, [tu, tv]);
@@ -87,10 +124,12 @@ fn refine(det: &Detector, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, 
     for v in (cv - reach).max(0)..=(cv + reach).min(h - 1) {
         for u in (cu - reach).max(0)..=(cu + reach).min(w - 1) {
             let p = v as usize * width as usize + u as usize;
-            if !det.in_blob(p) {
+            // Full-resolution pixels near the tip (blobs list only lattice pixels).
+            let zp = z[p];
+            if zp <= 0.0 || (zp - tip[2]).abs() > 12.0 {
                 continue;
             }
-            let q = k.camera_from_image(u as f32, v as f32, z[p]);
+            let q = k.camera_from_image(u as f32, v as f32, zp);
             if dist3(q, tip) > 12.0 {
                 continue;
             }

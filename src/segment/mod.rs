@@ -10,8 +10,12 @@
 //! size is normalised by depth are rejected. A fixed interaction volume from configuration
 //! replaces the body search when set.
 //!
-//! Cost: one pass over the image (mm conversion and histogram), one flood fill over the
-//! candidate pixels. Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
+//! Components are found on a lattice of every second pixel in each direction (the
+//! fingertip stage samples hands on a coarser grid anyway, and refines tips at full
+//! resolution), so blobs list the lattice pixels; areas count each as 2x2 pixels.
+//!
+//! Cost: one pass over the image (mm conversion), a quarter-size histogram and flood fill
+//! over the candidate lattice pixels. Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
 //! pixel lists); allocates nothing after the first frames.
 
 use serde::{Deserialize, Serialize};
@@ -131,6 +135,8 @@ pub struct Segmentation {
     pub exits: Vec<u32>,
 }
 
+/// Spacing of the segmentation lattice (pixels).
+pub const LATTICE: usize = 2;
 const HIST_BIN_MM: f32 = 20.0;
 const HIST_BINS: usize = 400; // 0..8 m
 const SLAB_BINS: usize = 5; // 100 mm
@@ -195,14 +201,25 @@ impl Segmenter {
             SegmentMode::Auto => {
                 self.hist.iter_mut().for_each(|b| *b = 0.0);
                 let mut zmin = f32::INFINITY;
-                for &z in &self.z {
-                    if z > 0.0 {
-                        let b = ((z / HIST_BIN_MM) as usize).min(HIST_BINS - 1);
-                        self.hist[b] += z * z * inv_ff;
-                        zmin = zmin.min(z);
+                let weight = inv_ff * (LATTICE * LATTICE) as f32;
+                for y in (0..h).step_by(LATTICE) {
+                    for &z in self.z[y * w..(y + 1) * w].iter().step_by(LATTICE) {
+                        if z > 0.0 {
+                            let b = ((z / HIST_BIN_MM) as usize).min(HIST_BINS - 1);
+                            self.hist[b] += z * z * weight;
+                            zmin = zmin.min(z);
+                        }
                     }
                 }
-                let body = self.find_body(zmin);
+                // The nearest depth with some substance (2000 mm², a fingertip's worth), so a
+                // stray near reading does not count as the front of the scene.
+                let mut acc = 0.0;
+                let front = self.hist.iter().position(|&a| {
+                    acc += a;
+                    acc >= 2000.0
+                });
+                let front = front.map_or(zmin, |b| b as f32 * HIST_BIN_MM);
+                let body = self.find_body(front);
                 let body = match (body, self.smoothed_body) {
                     (Some(b), Some(s)) if (b - s).abs() < 150.0 => Some(s + 0.3 * (b - s)),
                     (b, _) => b,
@@ -217,16 +234,23 @@ impl Segmenter {
             }
         };
         out.cut_mm = cut;
+        // Lattice: (lw x lh) points at even pixel coordinates.
+        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
         self.label.clear();
-        self.label.resize(n, 0);
+        self.label.resize(lw * lh, 0);
         self.comp_pixels.clear();
         self.comp_exits.clear();
         self.comps.clear();
         let cont = self.config.continuity_mm;
+        let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
         let mut next_label: u16 = 0;
-        for seed in 0..n {
-            let zs = self.z[seed];
-            if self.label[seed] != 0 || !(zs > near && zs < cut) {
+        for seed in 0..lw * lh {
+            if self.label[seed] != 0 {
+                continue;
+            }
+            let (sx, sy) = (seed % lw, seed / lw);
+            let zs = self.z[sy * LATTICE * w + sx * LATTICE];
+            if !(zs > near && zs < cut) {
                 continue;
             }
             if next_label == u16::MAX {
@@ -240,30 +264,35 @@ impl Segmenter {
             self.label[seed] = next_label;
             self.stack.clear();
             self.stack.push(seed as u32);
-            while let Some(p) = self.stack.pop() {
-                let p = p as usize;
+            while let Some(c) = self.stack.pop() {
+                let c = c as usize;
+                let (lx, ly) = (c % lw, c / lw);
+                let (x, y) = (lx * LATTICE, ly * LATTICE);
+                let p = y * w + x;
                 let zp = self.z[p];
                 self.comp_pixels.push(p as u32);
-                area += zp * zp * inv_ff;
+                area += zp * zp * cell_area;
                 zlo = zlo.min(zp);
                 zhi = zhi.max(zp);
-                let (x, y) = (p % w, p / w);
                 u0 = u0.min(x as u32);
-                u1 = u1.max(x as u32 + 1);
+                u1 = u1.max((x + LATTICE).min(w) as u32);
                 v0 = v0.min(y as u32);
-                v1 = v1.max(y as u32 + 1);
-                if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+                v1 = v1.max((y + LATTICE).min(h) as u32);
+                if lx == 0 || ly == 0 || lx + 1 == lw || ly + 1 == lh {
                     border += 1;
                 }
                 let tol = cont + 0.03 * zp;
                 let mut exit = false;
+                let interior = lx > 0 && ly > 0 && lx + 1 < lw && ly + 1 < lh;
                 for (dx, dy) in [(-1i32, -1i32), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                    let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                    if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
-                        continue;
+                    if !interior {
+                        let (nx, ny) = (lx as i32 + dx, ly as i32 + dy);
+                        if nx < 0 || ny < 0 || nx as usize >= lw || ny as usize >= lh {
+                            continue;
+                        }
                     }
-                    let q = ny as usize * w + nx as usize;
-                    let zq = self.z[q];
+                    let q = (ly as i32 + dy) as usize * lw + (lx as i32 + dx) as usize;
+                    let zq = self.z[(ly as i32 + dy) as usize * LATTICE * w + (lx as i32 + dx) as usize * LATTICE];
                     if zq <= 0.0 || (zq - zp).abs() > tol {
                         continue;
                     }
@@ -315,7 +344,7 @@ impl Segmenter {
         let need = self.config.body_area_mm2;
         let mut window: f32 = self.hist[..SLAB_BINS].iter().sum();
         for b in 0..HIST_BINS - SLAB_BINS {
-            let at_front = (b as f32 * HIST_BIN_MM) < zmin + 60.0;
+            let at_front = (b as f32 * HIST_BIN_MM) < zmin + 100.0;
             if window >= if at_front { 3.0 * need } else { need } {
                 // The body's mode: the fullest bin of this slab and the next; its front is the
                 // first bin before the mode holding a quarter of the mode's area (arms and
@@ -372,6 +401,7 @@ mod tests {
         seg.run(&f, &k, &mut out);
         assert_eq!(out.blobs.len(), 1);
         assert!(out.pixels.iter().all(|&p| seg.z[p as usize] < 600.0));
+        assert!(out.pixels.iter().all(|&p| (p % 320) % 2 == 0 && (p / 320) % 2 == 0), "lattice pixels only");
         let mut seg = Segmenter::new(SegmentConfig::default());
         for raw in [vec![0u16; 320 * 240], vec![u16::MAX; 320 * 240], vec![7u16; 3]] {
             seg.run(&DepthFrame { width: 320, height: 240, raw, scale_mm: 1.0 }, &k, &mut out);

@@ -68,7 +68,8 @@ impl Synth {
     }
 
     fn body_depth(&self, user: usize) -> f32 {
-        self.script.script.users.get(user).and_then(|u| u.depth_mm).unwrap_or(self.sensor.body_depth_mm) + self.script.script.scene.body_offset_mm
+        self.script.script.users.get(user).and_then(|u| u.depth_mm).unwrap_or(self.sensor.body_depth_mm)
+            + self.script.script.scene.body_offset_mm
     }
 
     fn user_x(&self, user: usize) -> f32 {

@@ -455,7 +455,10 @@ mod tests {
         let mut out = TrackedFrame::default();
         for i in 0..30 {
             let z = 400.0 + i as f32 * 5.0;
-            let o = vec![obs([-150.0, 0.0, z], &[[-150.0, -90.0, z]]), obs([150.0, 0.0, 550.0 - i as f32 * 5.0], &[[150.0, -90.0, 550.0], [170.0, -80.0, 550.0]])];
+            let o = vec![
+                obs([-150.0, 0.0, z], &[[-150.0, -90.0, z]]),
+                obs([150.0, 0.0, 550.0 - i as f32 * 5.0], &[[150.0, -90.0, 550.0], [170.0, -80.0, 550.0]]),
+            ];
             tr.update(i as f64 * 33.3, &o, &k, &mut out);
             let hs = out.hands();
             assert_eq!(hs.len(), 2);

@@ -1,0 +1,82 @@
+//! Per-stage and whole-pipeline benchmarks of fingertip tracking on rendered frames:
+//! one hand at 320x240 (time-of-flight model) and four hands at 640x480 (Kinect model).
+//! Targets (issue 3): ≤ 0.25 ms per hand per frame at 320x240, four hands at 640x480
+//! within 2 ms, single thread.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+use touchless::depth::{DepthFrame, Intrinsics};
+use touchless::engine::{Engine, EngineConfig};
+use touchless::fingertips::{Detector, FingertipConfig, HandObservation};
+use touchless::segment::{SegmentConfig, Segmentation, Segmenter};
+use touchless::synth::library::builtin;
+use touchless::synth::sensor::{SensorKind, SensorModel};
+use touchless::synth::Synth;
+use touchless::track::TrackedFrame;
+
+/// Frames of a built-in script, rendered once.
+fn frames(name: &str, kind: SensorKind, n: usize) -> (Vec<DepthFrame>, Intrinsics) {
+    let sensor = SensorModel::new(kind);
+    let mut s = Synth::new(builtin(name, &sensor).expect("builtin"), sensor, 9).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let step = (s.frames() / n).max(1);
+    let out = (0..n)
+        .map(|i| {
+            s.render_frame((i * step).min(s.frames() - 1), &mut d, &mut l, &mut p);
+            DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 }
+        })
+        .collect();
+    (out, sensor.intrinsics)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("pipeline");
+    for (label, name, kind) in [("1hand-320x240", "counting", SensorKind::Tof), ("4hands-640x480", "two-users", SensorKind::Kinect)] {
+        let (fs, k) = frames(name, kind, 60);
+        let mut seg = Segmenter::new(SegmentConfig::default());
+        let mut sgm = Segmentation::default();
+        let mut i = 0;
+        g.bench_function(format!("segment/{label}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % fs.len();
+                seg.run(black_box(&fs[i]), &k, &mut sgm);
+            })
+        });
+        // Fingertips per blob, on pre-segmented frames.
+        let mut segs = Vec::new();
+        for f in &fs {
+            let mut s = Segmentation::default();
+            seg.run(f, &k, &mut s);
+            segs.push((s, seg.z.clone()));
+        }
+        let mut det = Detector::new(FingertipConfig::default());
+        let mut obs: Vec<HandObservation> = Vec::new();
+        let mut j = 0;
+        g.bench_function(format!("fingertips-all-hands/{label}"), |b| {
+            b.iter(|| {
+                j = (j + 1) % segs.len();
+                let (s, z) = &segs[j];
+                let mut n = 0;
+                for blob in &s.blobs {
+                    det.run(s, z, &k, blob, &mut obs, &mut n);
+                }
+                black_box(n)
+            })
+        });
+        let mut e = Engine::new(EngineConfig::default());
+        let mut out = TrackedFrame::default();
+        let mut t = 0;
+        g.bench_function(format!("engine-frame/{label}"), |b| {
+            b.iter(|| {
+                t += 1;
+                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
+                black_box(out.hands().len())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,27 @@
+//! Print what each stage found per frame: `cargo run --example trace -- SEQ [FROM TO]`.
+
+use touchless::depth::{self, DepthFrame};
+use touchless::engine::{Engine, EngineConfig};
+use touchless::track::TrackedFrame;
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let mut r = depth::open(&args[1])?;
+    let from: usize = args.get(2).map_or(Ok(0), |s| s.parse())?;
+    let to: usize = args.get(3).map_or(Ok(r.len()), |s| s.parse())?;
+    let m = r.meta().clone();
+    let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
+    let mut e = Engine::new(EngineConfig::default());
+    let mut out = TrackedFrame::default();
+    for i in 0..to.min(r.len()) {
+        r.read_frame(i, &mut f)?;
+        e.process(&f, &m.intrinsics, r.time_ms(i), &mut out);
+        if i >= from {
+            let s = e.segmentation();
+            let obs: Vec<usize> = e.observations().iter().map(|o| o.tips.len()).collect();
+            let hands: Vec<(u32, usize)> = out.hands().iter().map(|h| (h.id, h.tips.len())).collect();
+            println!("{i}: body {:?} cut {:.0} blobs {} obs tips {:?} -> hands {:?}", s.body_mm, s.cut_mm, s.blobs.len(), obs, hands);
+        }
+    }
+    Ok(())
+}
