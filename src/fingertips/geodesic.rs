@@ -95,19 +95,42 @@ impl Geodesic {
         }
     }
 
-    /// Whether `node` is a local maximum of the distance from the palm centre: no node within
-    /// `radius` grid cells lies geodesically further (a branch's end, not a point along it).
-    pub fn is_extremity(&self, g: &Grid, node: usize, radius: isize) -> bool {
+    /// Whether `node` is a local maximum of the distance from the palm centre: no node
+    /// connected to it within `radius_mm` (3D, through nodes also within that radius) lies
+    /// geodesically further. A branch's end passes; a point along a branch, or on a finger
+    /// beside a longer one, does not look into the other finger.
+    pub fn is_extremity(&self, g: &Grid, node: usize, radius_mm: f32, visit: &mut Vec<u32>, seen: &mut Vec<u32>) -> bool {
         let Some(&d) = self.from_centre.get(node) else { return false };
-        let cell = g.node_cell[node] as isize;
         let (gw, gh) = (g.gw as isize, g.gh as isize);
-        let (cx, cy) = (cell % gw, cell / gw);
-        for y in (cy - radius).max(0)..=(cy + radius).min(gh - 1) {
-            for x in (cx - radius).max(0)..=(cx + radius).min(gw - 1) {
-                let v = g.cell_node[(y * gw + x) as usize];
-                if v >= 0 && self.from_centre[v as usize].is_finite() && self.from_centre[v as usize] > d + 0.5 {
+        let origin = g.node_pos[node];
+        let r2 = radius_mm * radius_mm;
+        visit.clear();
+        visit.push(node as u32);
+        seen.clear();
+        seen.push(node as u32);
+        while let Some(u) = visit.pop() {
+            let cell = g.node_cell[u as usize] as isize;
+            let (cx, cy) = (cell % gw, cell / gw);
+            for (dx, dy) in NEIGH {
+                let (nx, ny) = (cx + dx, cy + dy);
+                if nx < 0 || ny < 0 || nx >= gw || ny >= gh {
+                    continue;
+                }
+                let v = g.cell_node[(ny * gw + nx) as usize];
+                if v < 0 || seen.contains(&(v as u32)) {
+                    continue;
+                }
+                let p = g.node_pos[v as usize];
+                let e2 = (p[0] - origin[0]).powi(2) + (p[1] - origin[1]).powi(2) + (p[2] - origin[2]).powi(2);
+                if e2 > r2 {
+                    continue;
+                }
+                seen.push(v as u32);
+                let dv = self.from_centre[v as usize];
+                if dv.is_finite() && dv > d + 0.5 {
                     return false;
                 }
+                visit.push(v as u32);
             }
         }
         true

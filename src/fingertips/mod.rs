@@ -43,11 +43,14 @@ pub struct FingertipConfig {
     pub grid_pitch_mm: f32,
     /// Geodesic extrema searched per hand (the thesis uses 7).
     pub candidates: usize,
-    /// Wrist path-penalty threshold θ (eq. 3.10; the thesis tuned 0.3 for its per-step slope
-    /// test, ours judges the slope over ~12 mm of path and was tuned to 0.4).
+    /// Wrist path-penalty threshold θ (eq. 3.10; 0.3 as in the thesis).
     pub wrist_threshold: f32,
-    /// Fist sphere radius β as a multiple of the palm's inscribed radius (eq. 3.11).
+    /// Fist sphere radius β (eq. 3.11) as a multiple of the palm's inscribed radius, used
+    /// when the forearm is not seen.
     pub fist_factor: f32,
+    /// β as a multiple of the forearm's half-width just below the wrist, when it is seen: a
+    /// steadier measure of the hand's size than the palm's foreshortened width.
+    pub fist_arm_factor: f32,
     /// Forearm starts this many palm radii from the palm centre towards the arm.
     pub split_factor: f32,
     /// An extremum must lie this many palm radii (geodesically) from every earlier source.
@@ -65,6 +68,9 @@ pub struct FingertipConfig {
     /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
     pub neck_mm: f32,
     pub neck_factor: f32,
+    /// The neck and prominence limits in forearm half-widths, when the forearm is seen.
+    pub neck_arm_factor: f32,
+    pub prominence_arm_factor: f32,
     /// Exit points closer than this belong to one arm (mm).
     pub arm_gap_mm: f32,
     /// An arm needs at least this many exit nodes (fewer join the largest arm).
@@ -76,8 +82,9 @@ impl Default for FingertipConfig {
         FingertipConfig {
             grid_pitch_mm: 3.0,
             candidates: 7,
-            wrist_threshold: 0.4,
+            wrist_threshold: 0.3,
             fist_factor: 2.3,
+            fist_arm_factor: 3.8,
             split_factor: 1.3,
             prominence_factor: 0.9,
             depth_rise_mm: 1.5,
@@ -86,6 +93,8 @@ impl Default for FingertipConfig {
             palm_back_mm: [35.0, 150.0],
             neck_mm: 25.0,
             neck_factor: 0.6,
+            neck_arm_factor: 0.7,
+            prominence_arm_factor: 4.5,
             arm_gap_mm: 20.0,
             min_arm_nodes: 3,
         }
@@ -133,6 +142,11 @@ pub struct Candidate {
     pub px: [f32; 2],
     pub geodesic_mm: f32,
     pub wrist_penalty: f32,
+    /// Distance from the palm centre alone (geodesic, mm), Euclidean distance to it (mm),
+    /// and the finger's half-width near the tip (mm): the features the verdict used.
+    pub from_centre_mm: f32,
+    pub euclid_mm: f32,
+    pub neck_mm: f32,
     pub verdict: Verdict,
 }
 
@@ -150,6 +164,8 @@ pub struct HandObservation {
     pub palm_px: [f32; 2],
     /// Inscribed radius of the palm (mm): half the palm width.
     pub palm_radius_mm: f32,
+    /// Half-width of the forearm below the wrist (mm), when seen.
+    pub arm_radius_mm: Option<f32>,
     /// Unit image direction from the palm centre towards the forearm, if known.
     pub arm_dir_px: Option<[f32; 2]>,
     pub tips: Vec<Tip>,
@@ -203,7 +219,10 @@ pub struct Detector {
     pub(crate) dt: Vec<f32>,
     pub(crate) geo: geodesic::Geodesic,
     extrema: Vec<geodesic::Extremum>,
+    scratch_visit: Vec<u32>,
+    scratch_seen: Vec<u32>,
     pub(crate) sources: Vec<u32>,
+    pub(crate) arm_widths: Vec<f32>,
     pub(crate) source_label: Vec<u8>,
     pub(crate) arms: Vec<u8>,
     /// Time spent per sub-stage in the last call (grid+split, geodesic, rejection+refine), ns.
@@ -220,7 +239,10 @@ impl Detector {
             dt: Vec::new(),
             geo: geodesic::Geodesic::default(),
             extrema: Vec::new(),
+            scratch_visit: Vec::new(),
+            scratch_seen: Vec::new(),
             sources: Vec::new(),
+            arm_widths: Vec::new(),
             source_label: Vec::new(),
             arms: Vec::new(),
             last_ns: [0; 3],
@@ -273,6 +295,7 @@ impl Detector {
             o.palm_px = self.grid.node_px[split.centre];
             o.palm_radius_mm = split.radius_mm;
             o.arm_dir_px = split.arm_dir;
+            o.arm_radius_mm = split.arm_radius_mm;
             let t2 = std::time::Instant::now();
             self.geo.run(&self.grid, split.centre, self.config.candidates, &mut self.extrema);
             let t3 = std::time::Instant::now();

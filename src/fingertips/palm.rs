@@ -15,6 +15,10 @@ pub struct Split {
     pub arm_dir: Option<[f32; 2]>,
     /// The wrist ellipse (eqs. 3.7-3.8): centre (px) and inverse covariance (px⁻²).
     pub wrist: Option<([f32; 2], [[f32; 2]; 2])>,
+    /// Median half-width of the forearm within 60 mm below the wrist (mm), if seen: a
+    /// cylinder looks equally wide from every side, so it measures the hand's size whatever
+    /// the pose.
+    pub arm_radius_mm: Option<f32>,
 }
 
 /// Build the grid for `blob`, its distance transform, and the arms: where they leave the
@@ -228,6 +232,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &B
     let argmax = |g: &Grid, keep: &dyn Fn(usize) -> bool| -> Option<usize> {
         (0..g.node_pos.len()).filter(|&i| keep(i)).max_by(|&a, &b| g.node_radius[a].total_cmp(&g.node_radius[b]))
     };
+    det.arm_widths.clear();
     let centre = match arm {
         None => {
             // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
@@ -249,6 +254,12 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &B
             let limit = de[c] - cfg.split_factor * g.node_radius[c];
             for i in 0..nn {
                 g.node_forearm[i] = !mine(i) || de[i] < limit;
+            }
+            det.arm_widths.clear();
+            for i in 0..nn {
+                if mine(i) && de[i] < limit && de[i] >= limit - 60.0 {
+                    det.arm_widths.push(g.node_radius[i]);
+                }
             }
             c
         }
@@ -296,5 +307,14 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &B
         true if det2 > 1e-6 => Some(([sx / sn, sy / sn], [[syy / det2, -sxy / det2], [-sxy / det2, sxx / det2]])),
         _ => None,
     };
-    Some(Split { centre, radius_mm, arm_dir, wrist })
+    // The forearm's half-width: the 80th percentile of the distance transform just below
+    // the wrist (the centre line's value, not the edges').
+    let arm_radius_mm = if arm.is_some() && det.arm_widths.len() >= 5 {
+        let v = &mut det.arm_widths;
+        v.sort_unstable_by(f32::total_cmp);
+        Some(v[(v.len() * 4 / 5).min(v.len() - 1)])
+    } else {
+        None
+    };
+    Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm })
 }

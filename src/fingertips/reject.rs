@@ -13,8 +13,11 @@ fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
 /// The wrist penalty of eq. 3.9: the fraction of path vertices inside the wrist ellipse
 /// (Mahalanobis distance below 3, eq. 3.8) from which the path goes deeper. "Deeper" is
 /// judged `ahead` vertices on (about 12 mm of path) against `rise_mm` plus the depth noise
-/// at that distance, so sensor noise and quantisation do not read as a slope.
-pub fn wrist_penalty(path: &[u32], pos: &[[f32; 3]], px: &[[f32; 2]], wrist: ([f32; 2], [[f32; 2]; 2]), rise_mm: f32, ahead: usize) -> f32 {
+/// at that distance, so sensor noise and quantisation do not read as a slope. With the arm's
+/// direction known (`arm`: palm centre and unit direction, image), only vertices on the
+/// arm's side of the palm centre count: the wrist lies towards the forearm, and a hand that
+/// leans back sends its fingertip paths deeper too, but away from the arm.
+pub fn wrist_penalty(path: &[u32], pos: &[[f32; 3]], px: &[[f32; 2]], wrist: ([f32; 2], [[f32; 2]; 2]), rise_mm: f32, ahead: usize, arm: Option<([f32; 2], [f32; 2])>) -> f32 {
     if path.len() < 2 {
         return 0.0;
     }
@@ -27,7 +30,8 @@ pub fn wrist_penalty(path: &[u32], pos: &[[f32; 3]], px: &[[f32; 2]], wrist: ([f
         let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
         let m = dx * (inv[0][0] * dx + inv[0][1] * dy) + dy * (inv[1][0] * dx + inv[1][1] * dy);
         let zm = pos[a][2] / 1000.0;
-        if m < 9.0 && pos[b][2] > pos[a][2] + rise_mm + 3.0 * zm * zm {
+        let arm_side = arm.is_none_or(|(pc, d)| (p[0] - pc[0]) * d[0] + (p[1] - pc[1]) * d[1] > 0.0);
+        if m < 9.0 && arm_side && pos[b][2] > pos[a][2] + rise_mm + 3.0 * zm * zm {
             score += 1;
         }
     }
@@ -41,33 +45,39 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
     let cpx = g.node_px[split.centre];
     let r = split.radius_mm.max(5.0);
     let r_px = r * k.fx as f32 / centre[2].max(1.0);
+    // The fist sphere (eq. 3.11): its radius from the hand's size measured at run time, the
+    // forearm's width when it is seen (pose-independent), else the palm's.
+    let beta = split.arm_radius_mm.map_or(cfg.fist_factor * r, |a| cfg.fist_arm_factor * a);
+    let neck_max = split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a);
+    let prominence = split.arm_radius_mm.map_or(cfg.prominence_factor * r, |a| cfg.prominence_arm_factor * a);
     let pitch_mm = g.stride as f32 * centre[2].max(1.0) / k.fx as f32;
     let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
-    let radius_cells = ((cfg.extremity_mm * k.fx as f32 / centre[2].max(1.0)) / g.stride as f32).ceil().max(1.0) as isize;
-    for ex in det.extrema() {
+    let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
+    for ex in det.extrema.iter() {
         let pos = g.node_pos[ex.node];
         let px = g.node_px[ex.node];
         let path = &det.geo.paths[ex.path.0 as usize..ex.path.1 as usize];
-        let penalty = split.wrist.map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead));
+        let penalty = split.wrist.map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
         let toward_arm = split.arm_dir.is_some_and(|d| (px[0] - cpx[0]) * d[0] + (px[1] - cpx[1]) * d[1] > 0.9 * r_px);
-        let verdict = if dist3(pos, centre) <= cfg.fist_factor * r || neck > cfg.neck_factor * r {
+        let verdict = if dist3(pos, centre) <= beta || neck > neck_max {
             Verdict::Fist
         } else if toward_arm {
             Verdict::Forearm
         } else if penalty >= cfg.wrist_threshold {
             Verdict::Wrist
-        } else if ex.distance_mm < cfg.prominence_factor * r || !det.geo.is_extremity(g, ex.node, radius_cells) {
+        } else if ex.distance_mm < prominence || !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
             Verdict::Weak
         } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
             Verdict::Duplicate
         } else {
             Verdict::Tip
         };
-        out.candidates.push(Candidate { pos_mm: pos, px, geodesic_mm: ex.distance_mm, wrist_penalty: penalty, verdict });
+        let from_centre_mm = det.geo.from_centre.get(ex.node).copied().unwrap_or(0.0);
+        out.candidates.push(Candidate { pos_mm: pos, px, geodesic_mm: ex.distance_mm, wrist_penalty: penalty, from_centre_mm, euclid_mm: dist3(pos, centre), neck_mm: neck, verdict });
         if verdict == Verdict::Tip {
             let back = back_point(path, &g.node_pos, pos, 18.0).unwrap_or(centre);
-            out.tips.push(refine(det, pos, back, z, width, height, k));
+            out.tips.push(refine(g.stride, pos, back, z, width, height, k));
         }
     }
 }
@@ -108,7 +118,7 @@ fn back_point(path: &[u32], pos: &[[f32; 3]], tip: [f32; 3], mm: f32) -> Option<
 }
 
 /// Move a grid tip to the full-resolution blob pixel furthest along the finger.
-fn refine(det: &Detector, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, height: u32, k: &Intrinsics) -> Tip {
+fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, height: u32, k: &Intrinsics) -> Tip {
     let mut dir = [tip[0] - back[0], tip[1] - back[1], tip[2] - back[2]];
     let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
     let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0] } };
@@ -116,7 +126,7 @@ fn refine(det: &Detector, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, 
         return Tip { pos_mm: tip, px: [tu, tv] };
     }
     dir.iter_mut().for_each(|d| *d /= len);
-    let reach = det.grid.stride as i32 + 2;
+    let reach = stride as i32 + 2;
     let (w, h) = (width as i32, height as i32);
     let (cu, cv) = (tu.round() as i32, tv.round() as i32);
     let mut best = (tip, [tu, tv]);

@@ -23,21 +23,24 @@ use serde::{Deserialize, Serialize};
 use crate::depth::{DepthFrame, Intrinsics};
 
 /// How the working volume is found.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "mode", rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
 pub enum SegmentMode {
     /// Find the user's body and take what is in front of it.
+    #[default]
     Auto,
-    /// A fixed interaction volume: depths in `[near_mm, far_mm)`.
-    Volume { near_mm: f32, far_mm: f32 },
+    /// A fixed interaction volume: depths in `[volume_near_mm, volume_far_mm)`.
+    Volume,
 }
 
 /// Segmentation settings (the `[segment]` table of the configuration file).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SegmentConfig {
-    #[serde(flatten)]
     pub mode: SegmentMode,
+    /// With `mode = "volume"`: the interaction volume's near and far depth (mm).
+    pub volume_near_mm: f32,
+    pub volume_far_mm: f32,
     /// Hands must be this much nearer than the body's front surface (mm).
     pub body_margin_mm: f32,
     /// Physical area that marks a body within a 100 mm slab (mm²).
@@ -59,6 +62,8 @@ impl Default for SegmentConfig {
     fn default() -> Self {
         SegmentConfig {
             mode: SegmentMode::Auto,
+            volume_near_mm: 200.0,
+            volume_far_mm: 800.0,
             body_margin_mm: 120.0,
             body_area_mm2: 45_000.0,
             no_body_reach_mm: 350.0,
@@ -72,10 +77,9 @@ impl Default for SegmentConfig {
 
 impl SegmentConfig {
     pub fn validate(&self) -> Result<(), String> {
-        if let SegmentMode::Volume { near_mm, far_mm } = self.mode {
-            if !(near_mm.is_finite() && far_mm.is_finite() && near_mm >= 0.0 && far_mm > near_mm) {
-                return Err(format!("segment volume needs 0 <= near_mm < far_mm, got {near_mm}..{far_mm}"));
-            }
+        let (near_mm, far_mm) = (self.volume_near_mm, self.volume_far_mm);
+        if !(near_mm.is_finite() && far_mm.is_finite() && near_mm >= 0.0 && far_mm > near_mm) {
+            return Err(format!("segment.volume_near_mm and volume_far_mm need 0 <= near < far, got {near_mm}..{far_mm}"));
         }
         let pos = [
             self.body_margin_mm,
@@ -197,7 +201,7 @@ impl Segmenter {
         let inv_ff = (1.0 / (k.fx * k.fy)) as f32;
 
         let (near, cut) = match self.config.mode {
-            SegmentMode::Volume { near_mm, far_mm } => (near_mm, far_mm),
+            SegmentMode::Volume => (self.config.volume_near_mm, self.config.volume_far_mm),
             SegmentMode::Auto => {
                 self.hist.iter_mut().for_each(|b| *b = 0.0);
                 let mut zmin = f32::INFINITY;
@@ -396,7 +400,7 @@ mod tests {
     #[test]
     fn a_fixed_volume_works_and_bad_frames_do_not_panic() {
         let (f, k, _) = frame("counting", SensorKind::Tof, 40);
-        let mut seg = Segmenter::new(SegmentConfig { mode: SegmentMode::Volume { near_mm: 200.0, far_mm: 600.0 }, ..Default::default() });
+        let mut seg = Segmenter::new(SegmentConfig { mode: SegmentMode::Volume, volume_near_mm: 200.0, volume_far_mm: 600.0, ..Default::default() });
         let mut out = Segmentation::default();
         seg.run(&f, &k, &mut out);
         assert_eq!(out.blobs.len(), 1);

@@ -40,6 +40,9 @@ pub struct TrackConfig {
     pub hand_max_misses: u32,
     /// Report a tip track while it has been blind for at most this many frames.
     pub report_blind_frames: u32,
+    /// Report a tip track only once it has been measured in this many frames (1 = at once):
+    /// extrema that flicker for a frame (a knuckle, a noise spur) are not reported.
+    pub confirm_frames: u32,
     /// Report the Kalman-filtered tip positions (true) or the measurements (false).
     pub report_filtered: bool,
     /// Acceleration noise of the tip filters (mm/s²).
@@ -59,6 +62,7 @@ impl Default for TrackConfig {
             tip_max_misses: 3,
             hand_max_misses: 10,
             report_blind_frames: 0,
+            confirm_frames: 2,
             report_filtered: true,
             tip_accel_mm_s2: 40_000.0,
             tip_measure_mm: 2.0,
@@ -132,6 +136,7 @@ impl TrackedFrame {
 #[derive(Debug, Clone)]
 struct TipTrack {
     id: u32,
+    hits: u32,
     kf: Kalman3,
     misses: u32,
     euro: OneEuro3,
@@ -310,6 +315,7 @@ impl Tracker {
         self.hands.sort_unstable_by_key(|h| h.id);
         let euro = self.config.smoothing;
         let report_blind = self.config.report_blind_frames;
+        let confirm = self.config.confirm_frames;
         let filtered = self.config.report_filtered;
         for h in &mut self.hands {
             if !h.matched {
@@ -321,7 +327,7 @@ impl Tracker {
             oh.palm_px = k.image_from_camera(oh.palm_mm).unwrap_or(h.palm_px);
             oh.palm_radius_mm = h.radius_mm;
             for t in &mut h.tips {
-                if t.misses > report_blind {
+                if t.misses > report_blind || t.hits < confirm {
                     continue;
                 }
                 let mut p = if filtered || t.misses > 0 { t.kf.pos() } else { t.measured };
@@ -374,6 +380,7 @@ impl Tracker {
                         }
                     }
                     t.misses = 0;
+                    t.hits = t.hits.saturating_add(1);
                     t.px = d.px;
                     t.measured = d.pos_mm;
                 }
@@ -385,6 +392,7 @@ impl Tracker {
                 let d = o.tips[c];
                 h.tips.push(TipTrack {
                     id: self.next_tip,
+                    hits: 1,
                     kf: Kalman3::new(d.pos_mm, &nt),
                     misses: 0,
                     euro: OneEuro3::default(),
@@ -404,6 +412,10 @@ mod tests {
     use super::*;
     use crate::fingertips::Tip;
 
+    fn immediate() -> TrackConfig {
+        TrackConfig { confirm_frames: 1, ..Default::default() }
+    }
+
     fn obs(palm: [f32; 3], tips: &[[f32; 3]]) -> HandObservation {
         HandObservation {
             palm_mm: palm,
@@ -416,7 +428,7 @@ mod tests {
     #[test]
     fn ids_stay_stable_through_fast_motion_and_short_misses() {
         let k = Intrinsics::TOF_320X240;
-        let mut tr = Tracker::new(TrackConfig::default());
+        let mut tr = Tracker::new(immediate());
         let mut out = TrackedFrame::default();
         let mut ids = Vec::new();
         for i in 0..40 {
@@ -437,7 +449,7 @@ mod tests {
     #[test]
     fn a_lost_tip_is_dropped_and_a_new_one_gets_a_new_id() {
         let k = Intrinsics::TOF_320X240;
-        let mut tr = Tracker::new(TrackConfig::default());
+        let mut tr = Tracker::new(immediate());
         let mut out = TrackedFrame::default();
         tr.update(0.0, &[obs([0.0, 0.0, 400.0], &[[0.0, -90.0, 400.0]])], &k, &mut out);
         for i in 1..6 {
@@ -449,9 +461,24 @@ mod tests {
     }
 
     #[test]
-    fn two_hands_keep_their_ids_when_they_cross_in_depth() {
+    fn a_tip_seen_in_one_frame_only_is_not_reported_by_default() {
         let k = Intrinsics::TOF_320X240;
         let mut tr = Tracker::new(TrackConfig::default());
+        let mut out = TrackedFrame::default();
+        let steady = [0.0, -90.0, 400.0];
+        tr.update(0.0, &[obs([0.0, 0.0, 400.0], &[steady])], &k, &mut out);
+        assert!(out.hands()[0].tips.is_empty(), "not yet confirmed");
+        tr.update(33.3, &[obs([0.0, 0.0, 400.0], &[steady, [60.0, 10.0, 390.0]])], &k, &mut out);
+        let ids: Vec<u32> = out.hands()[0].tips.iter().map(|t| t.id).collect();
+        assert_eq!(ids, vec![0], "the steady tip is reported, the one-frame flicker is not");
+        tr.update(66.6, &[obs([0.0, 0.0, 400.0], &[steady])], &k, &mut out);
+        assert_eq!(out.hands()[0].tips.len(), 1);
+    }
+
+    #[test]
+    fn two_hands_keep_their_ids_when_they_cross_in_depth() {
+        let k = Intrinsics::TOF_320X240;
+        let mut tr = Tracker::new(immediate());
         let mut out = TrackedFrame::default();
         for i in 0..30 {
             let z = 400.0 + i as f32 * 5.0;

@@ -1,0 +1,60 @@
+//! Why are truth tips missed? For each scored truth tip without an output within 10 mm,
+//! report the verdict of the nearest detector candidate (within 15 mm), or "none".
+//! `cargo run --release --example diagnose -- SEQ...`
+
+use std::collections::BTreeMap;
+
+use touchless::depth::{self, DepthFrame};
+use touchless::engine::{Engine, EngineConfig};
+use touchless::track::TrackedFrame;
+
+fn d(a: [f32; 3], b: [f64; 3]) -> f64 {
+    ((a[0] as f64 - b[0]).powi(2) + (a[1] as f64 - b[1]).powi(2) + (a[2] as f64 - b[2]).powi(2)).sqrt()
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut tally: BTreeMap<String, usize> = BTreeMap::new();
+    for seq in std::env::args().skip(1) {
+        let mut r = depth::open(&seq)?;
+        let m = r.meta().clone();
+        let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
+        let mut e = Engine::new(EngineConfig::default());
+        let mut out = TrackedFrame::default();
+        for i in 0..r.len() {
+            r.read_frame(i, &mut f)?;
+            e.process(&f, &m.intrinsics, r.time_ms(i), &mut out);
+            let Some(t) = r.truth(i) else { continue };
+            for h in &t.hands {
+                for (fi, tip) in h.scored_tips() {
+                    let hit = out.hands().iter().flat_map(|h| h.tips.iter()).any(|o| d(o.pos_mm, tip) <= 10.0);
+                    if hit {
+                        continue;
+                    }
+                    let mut best: Option<(f64, String)> = None;
+                    for o in e.observations() {
+                        for c in &o.candidates {
+                            let dd = d(c.pos_mm, tip);
+                            if dd < 15.0 && best.as_ref().is_none_or(|b| dd < b.0) {
+                                best = Some((dd, format!("{:?}", c.verdict)));
+                            }
+                        }
+                    }
+                    let key = match best {
+                        Some((_, v)) if v == "Tip" => format!("f{fi} detected-but-not-output"),
+                        Some((_, v)) => format!("f{fi} rejected:{v}"),
+                        None if e.observations().is_empty() => format!("f{fi} no-hand"),
+                        None => format!("f{fi} no-candidate"),
+                    };
+                    if std::env::var("SHOW").is_ok_and(|s| key.ends_with(&s)) && i % 17 == 0 {
+                        println!("{seq} frame {i} finger {fi} tip {tip:?}");
+                    }
+                    *tally.entry(key).or_default() += 1;
+                }
+            }
+        }
+    }
+    for (k, v) in tally {
+        println!("{v:6} {k}");
+    }
+    Ok(())
+}
