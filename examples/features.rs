@@ -26,8 +26,26 @@ fn main() -> anyhow::Result<()> {
             let tips: Vec<[f64; 3]> = t.hands.iter().flat_map(|h| h.scored_tips().map(|(_, p)| p)).collect();
             for o in e.observations() {
                 for c in &o.candidates {
-                    let near = tips.iter().any(|p| ((c.pos_mm[0] as f64 - p[0]).powi(2) + (c.pos_mm[1] as f64 - p[1]).powi(2) + (c.pos_mm[2] as f64 - p[2]).powi(2)).sqrt() < 12.0);
-                    println!("{},{i},{:?},{},{:.1},{:.1},{:.1},{:.1},{:.1},{:.2},{:.0},{:.1},{:.0}", seq.rsplit('/').next().unwrap_or(""), c.verdict, near as u8, o.palm_radius_mm, c.euclid_mm, c.from_centre_mm, c.geodesic_mm, c.neck_mm, c.wrist_penalty, c.pos_mm[2], o.arm_radius_mm.unwrap_or(-1.0), o.palm_mm[2]);
+                    let near = tips.iter().any(|p| {
+                        ((c.pos_mm[0] as f64 - p[0]).powi(2) + (c.pos_mm[1] as f64 - p[1]).powi(2) + (c.pos_mm[2] as f64 - p[2]).powi(2))
+                            .sqrt()
+                            < 12.0
+                    });
+                    println!(
+                        "{},{i},{:?},{},{:.1},{:.1},{:.1},{:.1},{:.1},{:.2},{:.0},{:.1},{:.0}",
+                        seq.rsplit('/').next().unwrap_or(""),
+                        c.verdict,
+                        near as u8,
+                        o.palm_radius_mm,
+                        c.euclid_mm,
+                        c.from_centre_mm,
+                        c.geodesic_mm,
+                        c.neck_mm,
+                        c.wrist_penalty,
+                        c.pos_mm[2],
+                        o.arm_radius_mm.unwrap_or(-1.0),
+                        o.palm_mm[2]
+                    );
                 }
             }
         }

@@ -28,18 +28,10 @@ pub struct Geodesic {
     pub paths: Vec<u32>,
 }
 
-const NEIGH: [(isize, isize); 8] = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)];
-
 #[inline]
 fn key(d: f32) -> u32 {
     // Non-negative finite floats order like their bit patterns.
     d.max(0.0).to_bits()
-}
-
-#[inline]
-fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
-    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-    (x * x + y * y + z * z).sqrt()
 }
 
 impl Geodesic {
@@ -101,7 +93,6 @@ impl Geodesic {
     /// beside a longer one, does not look into the other finger.
     pub fn is_extremity(&self, g: &Grid, node: usize, radius_mm: f32, visit: &mut Vec<u32>, seen: &mut Vec<u32>) -> bool {
         let Some(&d) = self.from_centre.get(node) else { return false };
-        let (gw, gh) = (g.gw as isize, g.gh as isize);
         let origin = g.node_pos[node];
         let r2 = radius_mm * radius_mm;
         visit.clear();
@@ -109,15 +100,8 @@ impl Geodesic {
         seen.clear();
         seen.push(node as u32);
         while let Some(u) = visit.pop() {
-            let cell = g.node_cell[u as usize] as isize;
-            let (cx, cy) = (cell % gw, cell / gw);
-            for (dx, dy) in NEIGH {
-                let (nx, ny) = (cx + dx, cy + dy);
-                if nx < 0 || ny < 0 || nx >= gw || ny >= gh {
-                    continue;
-                }
-                let v = g.cell_node[(ny * gw + nx) as usize];
-                if v < 0 || seen.contains(&(v as u32)) {
+            for &v in &g.node_nbr[u as usize] {
+                if v == u32::MAX || seen.contains(&v) {
                     continue;
                 }
                 let p = g.node_pos[v as usize];
@@ -125,12 +109,12 @@ impl Geodesic {
                 if e2 > r2 {
                     continue;
                 }
-                seen.push(v as u32);
+                seen.push(v);
                 let dv = self.from_centre[v as usize];
                 if dv.is_finite() && dv > d + 0.5 {
                     return false;
                 }
-                visit.push(v as u32);
+                visit.push(v);
             }
         }
         true
@@ -163,30 +147,23 @@ impl Geodesic {
     }
 
     fn relax_with(&mut self, g: &Grid, skip_forearm: bool) {
-        let (gw, gh) = (g.gw as isize, g.gh as isize);
         while let Some(Reverse((dk, u))) = self.heap.pop() {
             let u = u as usize;
             let du = self.dist[u];
             if key(du) < dk {
                 continue; // stale entry
             }
-            let cell = g.node_cell[u] as isize;
-            let (cx, cy) = (cell % gw, cell / gw);
-            let pu = g.node_pos[u];
-            for (dx, dy) in NEIGH {
-                let (nx, ny) = (cx + dx, cy + dy);
-                if nx < 0 || ny < 0 || nx >= gw || ny >= gh {
-                    continue;
-                }
-                let v = g.cell_node[(ny * gw + nx) as usize];
-                if v < 0 {
+            let (nb, ed) = (&g.node_nbr[u], &g.node_edge[u]);
+            for k in 0..8 {
+                let v = nb[k];
+                if v == u32::MAX {
                     continue;
                 }
                 let v = v as usize;
                 if skip_forearm && g.node_forearm[v] {
                     continue;
                 }
-                let nd = du + dist3(pu, g.node_pos[v]);
+                let nd = du + ed[k];
                 if nd < self.dist[v] {
                     self.dist[v] = nd;
                     self.pred[v] = u as u32;

@@ -95,8 +95,8 @@ impl Default for FingertipConfig {
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
             prominence_arm_factor: 4.5,
-            arm_gap_mm: 20.0,
-            min_arm_nodes: 3,
+            arm_gap_mm: 30.0,
+            min_arm_nodes: 6,
         }
     }
 }
@@ -204,6 +204,9 @@ pub struct Grid {
     /// Per node: distance to the blob's boundary (mm).
     pub node_radius: Vec<f32>,
     pub node_forearm: Vec<bool>,
+    /// Per node: its 8 neighbours (`u32::MAX` for none) and the 3D lengths of those edges.
+    pub node_nbr: Vec<[u32; 8]>,
+    pub node_edge: Vec<[f32; 8]>,
     /// Per node: geodesic distance from the nearest arm exit (mm), and that arm's label.
     pub node_exit_dist: Vec<f32>,
     pub node_label: Vec<u8>,
@@ -311,10 +314,6 @@ impl Detector {
     /// Image position and forearm flag of every grid node of the last hand (for drawing).
     pub fn debug_nodes(&self) -> impl Iterator<Item = ([f32; 2], bool)> + '_ {
         self.grid.node_px.iter().copied().zip(self.grid.node_forearm.iter().copied())
-    }
-
-    pub(crate) fn extrema(&self) -> &[geodesic::Extremum] {
-        &self.extrema
     }
 }
 

@@ -87,44 +87,67 @@ pub(super) fn build(
     if nn < 4 {
         return None;
     }
-    // Chamfer (3-4) distance transform on the grid, the outside of the blob as boundary.
+    // The graph: 8-neighbours and their 3D edge lengths, once per hand.
+    g.node_nbr.clear();
+    g.node_edge.clear();
+    let (gwi, ghi) = (g.gw as isize, g.gh as isize);
+    for i in 0..nn {
+        let cell = g.node_cell[i] as isize;
+        let (cx, cy) = (cell % gwi, cell / gwi);
+        let pu = g.node_pos[i];
+        let mut nb = [u32::MAX; 8];
+        let mut ed = [0.0f32; 8];
+        for (k, (dx, dy)) in [(-1isize, -1isize), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().enumerate() {
+            let (nx, ny) = (cx + dx, cy + dy);
+            if nx < 0 || ny < 0 || nx >= gwi || ny >= ghi {
+                continue;
+            }
+            let v = g.cell_node[(ny * gwi + nx) as usize];
+            if v >= 0 {
+                let pv = g.node_pos[v as usize];
+                nb[k] = v as u32;
+                ed[k] = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
+            }
+        }
+        g.node_nbr.push(nb);
+        g.node_edge.push(ed);
+    }
+    // Chamfer (3-4) distance transform on the grid, padded by one background cell on every
+    // side so the passes need no bounds tests; the outside of the blob is the boundary.
+    let (gw, gh) = (g.gw, g.gh);
+    let pw = gw + 2;
     let dt = &mut det.dt;
     dt.clear();
-    dt.resize(cells, 0.0);
-    let (gw, gh) = (g.gw, g.gh);
-    for i in 0..cells {
-        dt[i] = if g.cell_node[i] >= 0 { f32::INFINITY } else { 0.0 };
-    }
-    let at = |dt: &Vec<f32>, x: isize, y: isize| -> f32 {
-        if x < 0 || y < 0 || x as usize >= gw || y as usize >= gh {
-            0.0
-        } else {
-            dt[y as usize * gw + x as usize]
+    dt.resize(pw * (gh + 2), 0.0);
+    for y in 0..gh {
+        for x in 0..gw {
+            if g.cell_node[y * gw + x] >= 0 {
+                dt[(y + 1) * pw + x + 1] = f32::INFINITY;
+            }
         }
-    };
-    for y in 0..gh as isize {
-        for x in 0..gw as isize {
-            let i = y as usize * gw + x as usize;
+    }
+    for y in 1..=gh {
+        for x in 1..=gw {
+            let i = y * pw + x;
             if dt[i] > 0.0 {
-                let m =
-                    (at(dt, x - 1, y) + 3.0).min(at(dt, x, y - 1) + 3.0).min(at(dt, x - 1, y - 1) + 4.0).min(at(dt, x + 1, y - 1) + 4.0);
+                let m = (dt[i - 1] + 3.0).min(dt[i - pw] + 3.0).min(dt[i - pw - 1] + 4.0).min(dt[i - pw + 1] + 4.0);
                 dt[i] = dt[i].min(m);
             }
         }
     }
-    for y in (0..gh as isize).rev() {
-        for x in (0..gw as isize).rev() {
-            let i = y as usize * gw + x as usize;
+    for y in (1..=gh).rev() {
+        for x in (1..=gw).rev() {
+            let i = y * pw + x;
             if dt[i] > 0.0 {
-                let m =
-                    (at(dt, x + 1, y) + 3.0).min(at(dt, x, y + 1) + 3.0).min(at(dt, x + 1, y + 1) + 4.0).min(at(dt, x - 1, y + 1) + 4.0);
+                let m = (dt[i + 1] + 3.0).min(dt[i + pw] + 3.0).min(dt[i + pw + 1] + 4.0).min(dt[i + pw - 1] + 4.0);
                 dt[i] = dt[i].min(m);
             }
         }
     }
     g.node_radius.clear();
     for i in 0..nn {
-        let cells_dist = dt[g.node_cell[i] as usize] / 3.0;
+        let c = g.node_cell[i] as usize;
+        let cells_dist = dt[(c / gw + 1) * pw + c % gw + 1] / 3.0;
         g.node_radius.push(cells_dist * stride as f32 * g.node_pos[i][2] / fx);
     }
 

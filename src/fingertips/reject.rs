@@ -17,7 +17,15 @@ fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
 /// direction known (`arm`: palm centre and unit direction, image), only vertices on the
 /// arm's side of the palm centre count: the wrist lies towards the forearm, and a hand that
 /// leans back sends its fingertip paths deeper too, but away from the arm.
-pub fn wrist_penalty(path: &[u32], pos: &[[f32; 3]], px: &[[f32; 2]], wrist: ([f32; 2], [[f32; 2]; 2]), rise_mm: f32, ahead: usize, arm: Option<([f32; 2], [f32; 2])>) -> f32 {
+pub fn wrist_penalty(
+    path: &[u32],
+    pos: &[[f32; 3]],
+    px: &[[f32; 2]],
+    wrist: ([f32; 2], [[f32; 2]; 2]),
+    rise_mm: f32,
+    ahead: usize,
+    arm: Option<([f32; 2], [f32; 2])>,
+) -> f32 {
     if path.len() < 2 {
         return 0.0;
     }
@@ -57,7 +65,9 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
         let pos = g.node_pos[ex.node];
         let px = g.node_px[ex.node];
         let path = &det.geo.paths[ex.path.0 as usize..ex.path.1 as usize];
-        let penalty = split.wrist.map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
+        let penalty = split
+            .wrist
+            .map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
         let toward_arm = split.arm_dir.is_some_and(|d| (px[0] - cpx[0]) * d[0] + (px[1] - cpx[1]) * d[1] > 0.9 * r_px);
         let verdict = if dist3(pos, centre) <= beta || neck > neck_max {
@@ -74,7 +84,16 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             Verdict::Tip
         };
         let from_centre_mm = det.geo.from_centre.get(ex.node).copied().unwrap_or(0.0);
-        out.candidates.push(Candidate { pos_mm: pos, px, geodesic_mm: ex.distance_mm, wrist_penalty: penalty, from_centre_mm, euclid_mm: dist3(pos, centre), neck_mm: neck, verdict });
+        out.candidates.push(Candidate {
+            pos_mm: pos,
+            px,
+            geodesic_mm: ex.distance_mm,
+            wrist_penalty: penalty,
+            from_centre_mm,
+            euclid_mm: dist3(pos, centre),
+            neck_mm: neck,
+            verdict,
+        });
         if verdict == Verdict::Tip {
             let back = back_point(path, &g.node_pos, pos, 18.0).unwrap_or(centre);
             out.tips.push(refine(g.stride, pos, back, z, width, height, k));

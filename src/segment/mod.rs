@@ -400,7 +400,8 @@ mod tests {
     #[test]
     fn a_fixed_volume_works_and_bad_frames_do_not_panic() {
         let (f, k, _) = frame("counting", SensorKind::Tof, 40);
-        let mut seg = Segmenter::new(SegmentConfig { mode: SegmentMode::Volume, volume_near_mm: 200.0, volume_far_mm: 600.0, ..Default::default() });
+        let mut seg =
+            Segmenter::new(SegmentConfig { mode: SegmentMode::Volume, volume_near_mm: 200.0, volume_far_mm: 600.0, ..Default::default() });
         let mut out = Segmentation::default();
         seg.run(&f, &k, &mut out);
         assert_eq!(out.blobs.len(), 1);
