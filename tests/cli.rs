@@ -176,3 +176,70 @@ fn copy_dir(from: &Path, to: &Path) {
         }
     }
 }
+
+#[test]
+fn track_writes_one_spec_line_per_frame_and_stops_at_a_corrupt_frame() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let seq = dir.path().join("s");
+    let o = touchless(&["synth", "--script", "swipe", "--out", seq.to_str().expect("utf8"), "--frames", "30", "--seed", "3"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.path().join("t.jsonl");
+    let o = touchless(&["track", seq.to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    assert!(o.status.success(), "{}", text(&o));
+    let lines: Vec<serde_json::Value> =
+        fs::read_to_string(&out).expect("out").lines().map(|l| serde_json::from_str(l).expect("json line")).collect();
+    assert_eq!(lines.len(), 30);
+    let mut tips = 0;
+    for (i, l) in lines.iter().enumerate() {
+        assert_eq!(l["frame"], i);
+        assert!(l["t_ms"].as_f64().is_some() && l["events"].is_array());
+        for h in l["hands"].as_array().expect("hands") {
+            assert!(h["palm"].as_array().is_some_and(|p| p.len() == 3));
+            assert!(h.get("side").is_some() && h.get("joints").is_some() && h.get("letter").is_some());
+            for t in h["tips"].as_array().expect("tips") {
+                assert!(
+                    t["id"].as_u64().is_some()
+                        && t["pos"].as_array().is_some_and(|p| p.len() == 3)
+                        && t["px"].as_array().is_some_and(|p| p.len() == 2)
+                );
+                tips += 1;
+            }
+        }
+    }
+    assert!(tips > 90, "an open hand shows five tips a frame; the tracker reported {tips} in 30 frames");
+    // Corrupt frame 20: frames 0..20 are written, the error names the frame and the file.
+    let p = seq.join("depth/000020.png");
+    fs::write(&p, b"not a png").expect("corrupt");
+    let o = touchless(&["track", seq.to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    assert_eq!(o.status.code(), Some(1));
+    let t = text(&o);
+    assert!(t.contains("frame 20") && t.contains("000020.png"), "{t}");
+    assert_eq!(fs::read_to_string(&out).expect("out").lines().count(), 20);
+}
+
+#[test]
+fn eval_reports_scores_timings_and_plots() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let seq = dir.path().join("s");
+    let o = touchless(&["synth", "--script", "swipe", "--out", seq.to_str().expect("utf8"), "--frames", "40", "--seed", "8"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let rep = dir.path().join("rep");
+    let o = touchless(&["eval", seq.to_str().expect("utf8"), "--json", "--out", rep.to_str().expect("utf8")]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let f = &v["fingertips"];
+    assert!(f["truth_tips"].as_u64().expect("truth") > 100);
+    let (r, p) = (f["recall"].as_f64().expect("recall"), f["precision"].as_f64().expect("precision"));
+    assert!((0.0..=1.0).contains(&r) && (0.0..=1.0).contains(&p));
+    assert!(v["timing"]["per_hand"]["median_ms"].as_f64().is_some());
+    for file in ["report.json", "error_histogram.png", "recall_vs_threshold.png"] {
+        let b = fs::read(rep.join(file)).expect(file);
+        assert!(b.len() > 100, "{file}");
+    }
+    // A bad configuration key is refused with its name.
+    let cfg = dir.path().join("c.toml");
+    fs::write(&cfg, "[fingertips]\nfist_factr = 2.0\n").expect("cfg");
+    let o = touchless(&["eval", seq.to_str().expect("utf8"), "--no-files", "--config", cfg.to_str().expect("utf8")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("fist_factr"), "{}", text(&o));
+}

@@ -1,0 +1,76 @@
+//! The per-frame path allocates nothing after warm-up: a counting global allocator watches
+//! 1000 frames of the engine (one hand, two hands touching and crossing, four hands of two
+//! users) after 200 frames of warm-up.
+#![allow(unsafe_code)] // a GlobalAlloc wrapper is unsafe by definition; it only counts.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use touchless::depth::DepthFrame;
+use touchless::engine::{Engine, EngineConfig};
+use touchless::synth::library::builtin;
+use touchless::synth::sensor::{SensorKind, SensorModel};
+use touchless::synth::Synth;
+use touchless::track::TrackedFrame;
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn frames(name: &str, kind: SensorKind, n: usize) -> (Vec<DepthFrame>, touchless::depth::Intrinsics) {
+    let sensor = SensorModel::new(kind);
+    let mut s = Synth::new(builtin(name, &sensor).expect("builtin"), sensor, 4).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let step = (s.frames() / n).max(1);
+    let fs = (0..n)
+        .map(|i| {
+            s.render_frame((i * step).min(s.frames() - 1), &mut d, &mut l, &mut p);
+            DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 }
+        })
+        .collect();
+    (fs, sensor.intrinsics)
+}
+
+#[test]
+fn no_allocation_per_frame_after_warm_up() {
+    for (name, kind) in [("counting", SensorKind::Tof), ("idle", SensorKind::Tof), ("two-users", SensorKind::Kinect)] {
+        let (fs, k) = frames(name, kind, 100);
+        let mut engine = Engine::new(EngineConfig::default());
+        let mut out = TrackedFrame::default();
+        let mut t = 0.0;
+        // Warm-up: two passes over the frames, so every buffer meets its largest frame.
+        for f in fs.iter().chain(fs.iter()) {
+            engine.process(f, &k, t, &mut out);
+            t += 33.3;
+        }
+        let probe = ALLOCS.load(Ordering::Relaxed);
+        drop(std::hint::black_box(vec![0u8; 64]));
+        assert!(ALLOCS.load(Ordering::Relaxed) > probe, "the counting allocator is in use");
+        let before = ALLOCS.load(Ordering::Relaxed);
+        let mut hands = 0;
+        for i in 0..1000 {
+            engine.process(&fs[i % fs.len()], &k, t, &mut out);
+            hands += out.hands().len();
+            t += 33.3;
+        }
+        let after = ALLOCS.load(Ordering::Relaxed);
+        assert!(hands > 500, "{name}: the engine tracked hands ({hands})");
+        assert_eq!(after - before, 0, "{name}: {} allocations in 1000 frames after warm-up", after - before);
+    }
+}
