@@ -35,7 +35,7 @@ fn key(d: f32) -> u32 {
 }
 
 impl Geodesic {
-    /// Find up to `count` extrema from `centre` over the non-forearm nodes of `g`.
+    /// Find up to `count` extrema from `centre` over the nodes of `g` not excluded.
     pub fn run(&mut self, g: &Grid, centre: usize, count: usize, out: &mut Vec<Extremum>) {
         out.clear();
         self.paths.clear();
@@ -160,7 +160,7 @@ impl Geodesic {
                     continue;
                 }
                 let v = v as usize;
-                if skip_forearm && g.node_forearm[v] {
+                if skip_forearm && g.node_excluded[v] {
                     continue;
                 }
                 let nd = du + ed[k];

@@ -71,6 +71,8 @@ pub struct FingertipConfig {
     /// The neck and prominence limits in forearm half-widths, when the forearm is seen.
     pub neck_arm_factor: f32,
     pub prominence_arm_factor: f32,
+    /// The fingertip search may cross this much forearm below the wrist (mm).
+    pub wrist_band_mm: f32,
     /// Exit points closer than this belong to one arm (mm).
     pub arm_gap_mm: f32,
     /// An arm needs at least this many exit nodes (fewer join the largest arm).
@@ -95,6 +97,7 @@ impl Default for FingertipConfig {
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
             prominence_arm_factor: 4.5,
+            wrist_band_mm: 40.0,
             arm_gap_mm: 30.0,
             min_arm_nodes: 6,
         }
@@ -203,7 +206,11 @@ pub struct Grid {
     pub node_px: Vec<[f32; 2]>,
     /// Per node: distance to the blob's boundary (mm).
     pub node_radius: Vec<f32>,
+    /// Forearm (for the wrist ellipse and the arm's direction).
     pub node_forearm: Vec<bool>,
+    /// Left out of the fingertip search: the forearm beyond `wrist_band_mm` below the wrist,
+    /// and other arms' nodes. (A thumb held out sideways starts inside that band.)
+    pub node_excluded: Vec<bool>,
     /// Per node: its 8 neighbours (`u32::MAX` for none) and the 3D lengths of those edges.
     pub node_nbr: Vec<[u32; 8]>,
     pub node_edge: Vec<[f32; 8]>,

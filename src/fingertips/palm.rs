@@ -252,6 +252,8 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &B
     let nn = g.node_pos.len();
     g.node_forearm.clear();
     g.node_forearm.resize(nn, false);
+    g.node_excluded.clear();
+    g.node_excluded.resize(nn, false);
     let argmax = |g: &Grid, keep: &dyn Fn(usize) -> bool| -> Option<usize> {
         (0..g.node_pos.len()).filter(|&i| keep(i)).max_by(|&a, &b| g.node_radius[a].total_cmp(&g.node_radius[b]))
     };
@@ -277,6 +279,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &B
             let limit = de[c] - cfg.split_factor * g.node_radius[c];
             for i in 0..nn {
                 g.node_forearm[i] = !mine(i) || de[i] < limit;
+                g.node_excluded[i] = !mine(i) || de[i] < limit - cfg.wrist_band_mm;
             }
             det.arm_widths.clear();
             for i in 0..nn {

@@ -272,9 +272,9 @@ fn grasps(b: &mut Builder, u: usize, x0: f32, t: f64) -> f64 {
 fn windows(b: &mut Builder, u: usize, x0: f32, t: f64) -> f64 {
     let (r, l) = ids(u);
     let mut t = t;
-    b.h(r).at(t, [x0 - 50.0, 20.0, 0.0], [-15.0, 0.0, 0.0], "cursor");
-    b.h(l).at(t, [x0 + 50.0, -20.0, 0.0], [15.0, 0.0, 0.0], "cursor");
-    for (dx, dy) in [(150.0, 60.0), (120.0, -50.0)] {
+    b.h(r).at(t, [x0 - 85.0, 20.0, 0.0], [-15.0, 0.0, 0.0], "cursor");
+    b.h(l).at(t, [x0 + 85.0, -20.0, 0.0], [15.0, 0.0, 0.0], "cursor");
+    for (dx, dy) in [(170.0, 60.0), (150.0, -50.0)] {
         b.h(r).hold(t + 800.0);
         b.h(l).hold(t + 800.0);
         b.h(r).to(t + 1700.0, [x0 - dx, dy, 0.0]);
@@ -282,8 +282,8 @@ fn windows(b: &mut Builder, u: usize, x0: f32, t: f64) -> f64 {
         b.label("window", ("", ""), &[r, l], t + 800.0, t + 1700.0);
         b.h(r).hold(t + 2400.0);
         b.h(l).hold(t + 2400.0);
-        b.h(r).to(t + 3600.0, [x0 - 50.0, 20.0, 0.0]);
-        b.h(l).to(t + 3600.0, [x0 + 50.0, -20.0, 0.0]);
+        b.h(r).to(t + 3600.0, [x0 - 85.0, 20.0, 0.0]);
+        b.h(l).to(t + 3600.0, [x0 + 85.0, -20.0, 0.0]);
         t += 3600.0;
     }
     b.h(r).hold(t + 400.0);
