@@ -158,6 +158,9 @@ pub struct Candidate {
 pub struct Tip {
     pub pos_mm: [f32; 3],
     pub px: [f32; 2],
+    /// Distance from the palm centre over the fist sphere's radius (> 1): how clearly the
+    /// finger stands out. Knuckles that pass the sphere barely pass it.
+    pub strength: f32,
 }
 
 /// What the detector found for one blob.

@@ -101,7 +101,9 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
         });
         if verdict == Verdict::Tip {
             let back = back_point(path, &g.node_pos, pos, 18.0).unwrap_or(centre);
-            out.tips.push(refine(g.stride, pos, back, z, width, height, k));
+            let mut tip = refine(g.stride, pos, back, z, width, height, k);
+            tip.strength = dist3(pos, centre) / beta.max(1.0);
+            out.tips.push(tip);
         }
     }
 }
@@ -145,9 +147,9 @@ fn back_point(path: &[u32], pos: &[[f32; 3]], tip: [f32; 3], mm: f32) -> Option<
 fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, height: u32, k: &Intrinsics) -> Tip {
     let mut dir = [tip[0] - back[0], tip[1] - back[1], tip[2] - back[2]];
     let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-    let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0] } };
+    let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0], strength: 0.0 } };
     if len < 1e-3 {
-        return Tip { pos_mm: tip, px: [tu, tv] };
+        return Tip { pos_mm: tip, px: [tu, tv], strength: 0.0 };
     }
     dir.iter_mut().for_each(|d| *d /= len);
     let reach = stride as i32 + 2;
@@ -174,5 +176,5 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
             }
         }
     }
-    Tip { pos_mm: best.0, px: best.1 }
+    Tip { pos_mm: best.0, px: best.1, strength: 0.0 }
 }

@@ -41,8 +41,11 @@ pub struct TrackConfig {
     /// Report a tip track while it has been blind for at most this many frames.
     pub report_blind_frames: u32,
     /// Report a tip track only once it has been measured in this many frames (1 = at once):
-    /// extrema that flicker for a frame (a knuckle, a noise spur) are not reported.
+    /// extrema that flicker for a frame (a knuckle, a noise spur) are not reported...
     pub confirm_frames: u32,
+    /// ...unless it stands this far beyond the fist sphere (its `strength`): a clearly
+    /// extended finger is reported at once.
+    pub confirm_strength: f32,
     /// Report the Kalman-filtered tip positions (true) or the measurements (false).
     pub report_filtered: bool,
     /// Acceleration noise of the tip filters (mm/s²).
@@ -63,6 +66,7 @@ impl Default for TrackConfig {
             hand_max_misses: 10,
             report_blind_frames: 0,
             confirm_frames: 2,
+            confirm_strength: 1.3,
             report_filtered: true,
             tip_accel_mm_s2: 40_000.0,
             tip_measure_mm: 2.0,
@@ -392,7 +396,7 @@ impl Tracker {
                 let d = o.tips[c];
                 h.tips.push(TipTrack {
                     id: self.next_tip,
-                    hits: 1,
+                    hits: if d.strength >= self.config.confirm_strength { self.config.confirm_frames } else { 1 },
                     kf: Kalman3::new(d.pos_mm, &nt),
                     misses: 0,
                     euro: OneEuro3::default(),
@@ -420,7 +424,7 @@ mod tests {
         HandObservation {
             palm_mm: palm,
             palm_radius_mm: 35.0,
-            tips: tips.iter().map(|&p| Tip { pos_mm: p, px: [0.0, 0.0] }).collect(),
+            tips: tips.iter().map(|&p| Tip { pos_mm: p, px: [0.0, 0.0], strength: 1.0 }).collect(),
             ..Default::default()
         }
     }
