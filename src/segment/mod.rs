@@ -56,6 +56,10 @@ pub struct SegmentConfig {
     pub continuity_mm: f32,
     /// At most this many hands per frame, the largest first.
     pub max_hands: usize,
+    /// A component smaller than a hand but at least this large (mm²) joins the hand it
+    /// touches across a depth step of at most `attach_mm` (a finger behind its neighbour).
+    pub attach_min_area_mm2: f32,
+    pub attach_mm: f32,
 }
 
 impl Default for SegmentConfig {
@@ -71,6 +75,8 @@ impl Default for SegmentConfig {
             max_hand_area_mm2: 90_000.0,
             continuity_mm: 20.0,
             max_hands: 4,
+            attach_min_area_mm2: 300.0,
+            attach_mm: 80.0,
         }
     }
 }
@@ -157,6 +163,8 @@ pub struct Segmenter {
     comp_pixels: Vec<u32>,
     comp_exits: Vec<u32>,
     comps: Vec<Blob>,
+    join: Vec<u32>,
+    order: Vec<u32>,
     smoothed_body: Option<f32>,
 }
 
@@ -171,6 +179,8 @@ impl Segmenter {
             comp_pixels: Vec::new(),
             comp_exits: Vec::new(),
             comps: Vec::new(),
+            join: Vec::new(),
+            order: Vec::new(),
             smoothed_body: None,
         }
     }
@@ -312,31 +322,95 @@ impl Segmenter {
                 }
             }
             let end = self.comp_pixels.len() as u32;
-            if area >= self.config.min_hand_area_mm2 && area <= self.config.max_hand_area_mm2 {
-                self.comps.push(Blob {
-                    range: (start, end),
-                    exit_range: (exit_start, self.comp_exits.len() as u32),
-                    border_pixels: border,
-                    bbox: (u0, u1, v0, v1),
-                    area_mm2: area,
-                    z_min_mm: zlo,
-                    z_max_mm: zhi,
-                });
-            } else {
-                self.comp_pixels.truncate(start as usize);
-                self.comp_exits.truncate(exit_start as usize);
+            // Every component is kept for now (its index is its label - 1); the small ones
+            // may still join a hand below.
+            self.comps.push(Blob {
+                range: (start, end),
+                exit_range: (exit_start, self.comp_exits.len() as u32),
+                border_pixels: border,
+                bbox: (u0, u1, v0, v1),
+                area_mm2: area,
+                z_min_mm: zlo,
+                z_max_mm: zhi,
+            });
+        }
+        // A finger seen behind its neighbour (a yawed hand) meets the hand only across a
+        // depth step larger than the continuity tolerance, and forms a component of its own.
+        // Such a component (larger than flying-pixel debris) joins the hand blob it touches
+        // where the step is below `attach_mm`.
+        let (min_a, max_a) = (self.config.min_hand_area_mm2, self.config.max_hand_area_mm2);
+        self.join.clear();
+        self.join.resize(self.comps.len(), u32::MAX);
+        for ci in 0..self.comps.len() {
+            let c = self.comps[ci];
+            if c.area_mm2 >= min_a || c.area_mm2 < self.config.attach_min_area_mm2 {
+                continue;
+            }
+            let mut best: Option<(f32, usize)> = None;
+            for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
+                let (x, y) = ((p as usize % w) / LATTICE, (p as usize / w) / LATTICE);
+                let zp = self.z[p as usize];
+                for (dx, dy) in [(-1i32, -1i32), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                    let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                    if nx < 0 || ny < 0 || nx as usize >= lw || ny as usize >= lh {
+                        continue;
+                    }
+                    let l = self.label[ny as usize * lw + nx as usize];
+                    if l == 0 || (l - 1) as usize == ci {
+                        continue;
+                    }
+                    let other = &self.comps[(l - 1) as usize];
+                    if other.area_mm2 < min_a || other.area_mm2 > max_a {
+                        continue;
+                    }
+                    let zq = self.z[ny as usize * LATTICE * w + nx as usize * LATTICE];
+                    let step = (zq - zp).abs();
+                    if step <= self.config.attach_mm && best.is_none_or(|(s, _)| step < s) {
+                        best = Some((step, (l - 1) as usize));
+                    }
+                }
+            }
+            if let Some((_, to)) = best {
+                self.join[ci] = to as u32;
+            }
+        }
+        // Merge the joined pieces into their hands' records (pixels are gathered below).
+        for ci in 0..self.comps.len() {
+            let to = self.join[ci];
+            if to != u32::MAX {
+                let c = self.comps[ci];
+                let t = &mut self.comps[to as usize];
+                t.area_mm2 += c.area_mm2;
+                t.z_min_mm = t.z_min_mm.min(c.z_min_mm);
+                t.z_max_mm = t.z_max_mm.max(c.z_max_mm);
+                t.bbox = (t.bbox.0.min(c.bbox.0), t.bbox.1.max(c.bbox.1), t.bbox.2.min(c.bbox.2), t.bbox.3.max(c.bbox.3));
+                t.border_pixels += c.border_pixels;
+            }
+        }
+        self.order.clear();
+        for ci in 0..self.comps.len() {
+            let a = self.comps[ci].area_mm2;
+            if self.join[ci] == u32::MAX && a >= min_a && a <= max_a {
+                self.order.push(ci as u32);
             }
         }
         // Keep the largest `max_hands`, then order them left to right for stable output.
-        self.comps.sort_unstable_by(|a, b| b.area_mm2.total_cmp(&a.area_mm2));
-        self.comps.truncate(self.config.max_hands);
-        self.comps.sort_unstable_by_key(|b| b.bbox.0);
-        for c in &self.comps {
-            let s = out.pixels.len() as u32;
-            out.pixels.extend_from_slice(&self.comp_pixels[c.range.0 as usize..c.range.1 as usize]);
-            let es = out.exits.len() as u32;
-            out.exits.extend_from_slice(&self.comp_exits[c.exit_range.0 as usize..c.exit_range.1 as usize]);
-            out.blobs.push(Blob { range: (s, out.pixels.len() as u32), exit_range: (es, out.exits.len() as u32), ..*c });
+        let comps = &self.comps;
+        self.order.sort_unstable_by(|&a, &b| comps[b as usize].area_mm2.total_cmp(&comps[a as usize].area_mm2));
+        self.order.truncate(self.config.max_hands);
+        self.order.sort_unstable_by_key(|&c| comps[c as usize].bbox.0);
+        for oi in 0..self.order.len() {
+            let ci = self.order[oi] as usize;
+            let c = self.comps[ci];
+            let s0 = out.pixels.len() as u32;
+            let e0 = out.exits.len() as u32;
+            for (pi, piece) in self.comps.iter().enumerate() {
+                if pi == ci || self.join[pi] == ci as u32 {
+                    out.pixels.extend_from_slice(&self.comp_pixels[piece.range.0 as usize..piece.range.1 as usize]);
+                    out.exits.extend_from_slice(&self.comp_exits[piece.exit_range.0 as usize..piece.exit_range.1 as usize]);
+                }
+            }
+            out.blobs.push(Blob { range: (s0, out.pixels.len() as u32), exit_range: (e0, out.exits.len() as u32), ..c });
         }
     }
 
