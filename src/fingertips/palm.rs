@@ -119,10 +119,31 @@ pub(super) fn build(
     let dt = &mut det.dt;
     dt.clear();
     dt.resize(pw * (gh + 2), 0.0);
-    for y in 0..gh {
-        for x in 0..gw {
-            if g.cell_node[y * gw + x] >= 0 {
-                dt[(y + 1) * pw + x + 1] = f32::INFINITY;
+    // Only background connected to the border is boundary: holes inside the hand (pixels
+    // a sensor dropped at a grazing angle) must not shrink the palm's inscribed circle.
+    for v in dt.iter_mut() {
+        *v = f32::INFINITY;
+    }
+    det.stack.clear();
+    for y in 0..gh + 2 {
+        for x in 0..pw {
+            if y == 0 || x == 0 || y == gh + 1 || x == pw - 1 {
+                dt[y * pw + x] = 0.0;
+                det.stack.push((y * pw + x) as u32);
+            }
+        }
+    }
+    while let Some(i) = det.stack.pop() {
+        let i = i as usize;
+        let (x, y) = (i % pw, i / pw);
+        for (nx, ny) in [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)] {
+            if nx == 0 || ny == 0 || nx >= pw - 1 || ny >= gh + 1 {
+                continue;
+            }
+            let j = ny * pw + nx;
+            if dt[j] != 0.0 && g.cell_node[(ny - 1) * gw + nx - 1] < 0 {
+                dt[j] = 0.0;
+                det.stack.push(j as u32);
             }
         }
     }
