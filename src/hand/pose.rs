@@ -187,7 +187,7 @@ impl HandPose {
         let fb = fa + fdir * shape.forearm_length_mm();
         push(fa, fb, shape.forearm_radius(), part::FOREARM, Body::Forearm);
 
-        // Extended: the digit is nearly straight (its tip at least 82% of its length from its
+        // Extended: the digit is nearly straight (its tip at least 88% of its length from its
         // base joint, 85% for the thumb from the CMC) and its tip stands clear of the palm
         // centre (0.40 hand lengths): then the tip is an extremity of the hand surface.
         let palm_local = (local[0] + local[5] + local[9] + local[13] + local[17]) / 5.0;
@@ -197,7 +197,7 @@ impl HandPose {
             let length: f32 = (0..3).map(|s| shape.segment_length(f, s)).sum();
             let straight = (tip - base).norm() / length.max(1e-3);
             let clear = (tip - palm_local).norm();
-            g.extended[f] = straight >= if f == 0 { 0.85 } else { 0.82 } && clear > 0.40 * hl;
+            g.extended[f] = straight >= if f == 0 { 0.85 } else { 0.88 } && clear > 0.40 * hl;
         }
         for (j, p) in local.iter().enumerate() {
             g.joints[j] = to_cam(*p);
