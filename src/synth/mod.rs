@@ -176,7 +176,7 @@ impl Synth {
 
     /// A tip is visible when it projects inside the image, lies in the sensor's range, no
     /// other surface lies in front of it along its ray (1.5 mm tolerance), and its own
-    /// fingertip cap hides it by at most 0.85·r (the pole at most ~25° past the silhouette,
+    /// fingertip cap hides it by at most 1.2·r (the pole at most ~37° past the silhouette,
     /// as perspective puts it for a finger pointing up or sideways).
     fn tip_visible(&self, hand: usize, finger: usize, tip: Vector3<f32>) -> bool {
         let (w, h) = (self.sensor.width as f32, self.sensor.height as f32);
@@ -184,7 +184,7 @@ impl Synth {
         if !(u >= 1.0 && v >= 1.0 && u <= w - 2.0 && v <= h - 2.0) || tip.z < self.sensor.range_mm.0 || tip.z > self.sensor.range_mm.1 {
             return false;
         }
-        self.tip_occlusion(hand, finger, tip).is_some_and(|(own, other)| other < 1.5 && own < 0.85 * self.tip_radius(hand, finger))
+        self.tip_occlusion(hand, finger, tip).is_some_and(|(own, other)| other < 1.5 && own < 1.2 * self.tip_radius(hand, finger))
     }
 
     fn tip_radius(&self, hand: usize, finger: usize) -> f32 {
