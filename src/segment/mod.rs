@@ -200,10 +200,13 @@ impl Segmenter {
         out.pixels.clear();
         out.exits.clear();
         out.body_mm = None;
-        self.z.clear();
         let scale = if frame.scale_mm.is_finite() && frame.scale_mm > 0.0 { frame.scale_mm } else { 1.0 };
-        self.z.extend(frame.raw.iter().take(n).map(|&r| r as f32 * scale));
         self.z.resize(n, 0.0);
+        let m = frame.raw.len().min(n);
+        for (o, &r) in self.z[..m].iter_mut().zip(&frame.raw[..m]) {
+            *o = r as f32 * scale;
+        }
+        self.z[m..].iter_mut().for_each(|v| *v = 0.0);
         if n == 0 || !k.is_valid() {
             out.cut_mm = 0.0;
             return;
@@ -215,11 +218,14 @@ impl Segmenter {
             SegmentMode::Auto => {
                 self.hist.iter_mut().for_each(|b| *b = 0.0);
                 let mut zmin = f32::INFINITY;
-                let weight = inv_ff * (LATTICE * LATTICE) as f32;
-                for y in (0..h).step_by(LATTICE) {
-                    for &z in self.z[y * w..(y + 1) * w].iter().step_by(LATTICE) {
+                // Every 4th pixel each way: the body's slab is a large-area statistic.
+                const HIST_STEP: usize = 2 * LATTICE;
+                let weight = inv_ff * (HIST_STEP * HIST_STEP) as f32;
+                let inv_bin = 1.0 / HIST_BIN_MM;
+                for y in (0..h).step_by(HIST_STEP) {
+                    for &z in self.z[y * w..(y + 1) * w].iter().step_by(HIST_STEP) {
                         if z > 0.0 {
-                            let b = ((z / HIST_BIN_MM) as usize).min(HIST_BINS - 1);
+                            let b = ((z * inv_bin) as usize).min(HIST_BINS - 1);
                             self.hist[b] += z * z * weight;
                             zmin = zmin.min(z);
                         }
@@ -262,7 +268,7 @@ impl Segmenter {
             if self.label[seed] != 0 {
                 continue;
             }
-            let (sx, sy) = (seed % lw, seed / lw);
+            let (sy, sx) = (seed / lw, seed - (seed / lw) * lw);
             let zs = self.z[sy * LATTICE * w + sx * LATTICE];
             if !(zs > near && zs < cut) {
                 continue;
