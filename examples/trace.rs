@@ -11,7 +11,11 @@ fn main() -> anyhow::Result<()> {
     let to: usize = args.get(3).map_or(Ok(r.len()), |s| s.parse())?;
     let m = r.meta().clone();
     let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
-    let mut e = Engine::new(EngineConfig::default());
+    let cfg = match std::env::var("TL_CONFIG") {
+        Ok(p) => EngineConfig::from_toml(&std::fs::read_to_string(p)?).map_err(anyhow::Error::msg)?,
+        Err(_) => EngineConfig::default(),
+    };
+    let mut e = Engine::new(cfg);
     let mut out = TrackedFrame::default();
     for i in 0..to.min(r.len()) {
         r.read_frame(i, &mut f)?;

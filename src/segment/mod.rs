@@ -68,7 +68,7 @@ impl Default for SegmentConfig {
             mode: SegmentMode::Auto,
             volume_near_mm: 200.0,
             volume_far_mm: 800.0,
-            body_margin_mm: 120.0,
+            body_margin_mm: 80.0,
             body_area_mm2: 45_000.0,
             no_body_reach_mm: 350.0,
             min_hand_area_mm2: 2_500.0,
