@@ -41,6 +41,9 @@ impl EngineConfig {
     }
 }
 
+/// Hand observations per frame the engine reserves room for (blobs × arms).
+pub const MAX_OBSERVATIONS: usize = 32;
+
 /// Time spent per stage in the last frame (ns).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct StageTimes {
@@ -75,7 +78,7 @@ impl Engine {
             detector: Detector::new(config.fingertips),
             tracker: Tracker::new(config.track),
             segmentation: Segmentation::default(),
-            observations: Vec::new(),
+            observations: (0..MAX_OBSERVATIONS).map(|_| HandObservation::with_capacity()).collect(),
             n_obs: 0,
             times: StageTimes::default(),
         }

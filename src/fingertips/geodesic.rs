@@ -35,6 +35,16 @@ fn key(d: f32) -> u32 {
 }
 
 impl Geodesic {
+    /// Room for `nodes` nodes: the heap holds at most one entry per relaxed edge.
+    pub fn reserve(&mut self, nodes: usize) {
+        self.dist.reserve(nodes);
+        self.from_centre.reserve(nodes);
+        self.label.reserve(nodes);
+        self.pred.reserve(nodes);
+        self.paths.reserve(16 * nodes.min(4096));
+        self.heap.reserve(8 * nodes);
+    }
+
     /// Find up to `count` extrema from `centre` over the nodes of `g` not excluded.
     pub fn run(&mut self, g: &Grid, centre: usize, count: usize, out: &mut Vec<Extremum>) {
         out.clear();

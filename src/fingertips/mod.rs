@@ -182,6 +182,11 @@ pub struct HandObservation {
 }
 
 impl HandObservation {
+    /// An observation with room for every candidate and tip, so filling it never allocates.
+    pub fn with_capacity() -> Self {
+        HandObservation { tips: Vec::with_capacity(16), candidates: Vec::with_capacity(16), ..Default::default() }
+    }
+
     fn clear(&mut self) {
         self.tips.clear();
         self.candidates.clear();
@@ -274,6 +279,10 @@ impl Detector {
             self.stamp.clear();
             self.stamp.resize(npx, 0);
             self.current = 0;
+            // Every per-hand buffer is bounded by the lattice's size: reserve it once for this
+            // image size, so a larger hand later never grows one.
+            let nodes = npx / (crate::segment::LATTICE * crate::segment::LATTICE) + 1;
+            self.reserve(nodes);
         }
         self.current = self.current.wrapping_add(1);
         if self.current == 0 {
@@ -300,7 +309,7 @@ impl Detector {
             let arm = self.arms.get(h).copied();
             let Some(split) = palm::hand(self, arm, k, blob) else { continue };
             if out.len() <= *n {
-                out.push(HandObservation::default());
+                out.push(HandObservation::with_capacity());
             }
             let o = &mut out[*n];
             o.clear();
@@ -321,6 +330,31 @@ impl Detector {
             self.last_ns[1] += (t3 - t2).as_nanos() as u64;
             self.last_ns[2] += (t4 - t3).as_nanos() as u64;
         }
+    }
+
+    fn reserve(&mut self, nodes: usize) {
+        let g = &mut self.grid;
+        g.cell_node.reserve(nodes);
+        g.node_cell.reserve(nodes);
+        g.node_pixel.reserve(nodes);
+        g.node_pos.reserve(nodes);
+        g.node_px.reserve(nodes);
+        g.node_radius.reserve(nodes);
+        g.node_forearm.reserve(nodes);
+        g.node_excluded.reserve(nodes);
+        g.node_nbr.reserve(nodes);
+        g.node_edge.reserve(nodes);
+        g.node_exit_dist.reserve(nodes);
+        g.node_label.reserve(nodes);
+        self.dt.reserve(nodes + 4 * (nodes as f64).sqrt() as usize + 8);
+        self.geo.reserve(nodes);
+        self.sources.reserve(nodes);
+        self.source_label.reserve(nodes);
+        self.arm_widths.reserve(nodes);
+        self.stack.reserve(nodes + 4 * (nodes as f64).sqrt() as usize + 8);
+        self.scratch_visit.reserve(nodes);
+        self.scratch_seen.reserve(nodes);
+        self.extrema.reserve(16);
     }
 
     /// Image position and forearm flag of every grid node of the last hand (for drawing).

@@ -147,6 +147,8 @@ pub struct Segmentation {
 
 /// Spacing of the segmentation lattice (pixels).
 pub const LATTICE: usize = 2;
+/// At most this many connected components per frame are examined.
+pub const MAX_COMPONENTS: usize = 4096;
 const HIST_BIN_MM: f32 = 20.0;
 const HIST_BINS: usize = 400; // 0..8 m
 const SLAB_BINS: usize = 5; // 100 mm
@@ -254,8 +256,19 @@ impl Segmenter {
             }
         };
         out.cut_mm = cut;
-        // Lattice: (lw x lh) points at even pixel coordinates.
+        // Lattice: (lw x lh) points at even pixel coordinates. Every buffer below is bounded
+        // by the lattice's size (components by `MAX_COMPONENTS`): reserve that once, so no
+        // frame ever grows them.
         let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
+        for v in [&mut self.stack, &mut self.comp_pixels, &mut self.comp_exits] {
+            v.reserve(lw * lh);
+        }
+        self.comps.reserve(MAX_COMPONENTS);
+        self.join.reserve(MAX_COMPONENTS);
+        self.order.reserve(MAX_COMPONENTS);
+        out.pixels.reserve(lw * lh);
+        out.exits.reserve(lw * lh);
+        out.blobs.reserve(16);
         self.label.clear();
         self.label.resize(lw * lh, 0);
         self.comp_pixels.clear();
@@ -273,8 +286,8 @@ impl Segmenter {
             if !(zs > near && zs < cut) {
                 continue;
             }
-            if next_label == u16::MAX {
-                break;
+            if next_label as usize >= MAX_COMPONENTS {
+                break; // a frame of pure noise: the first components are enough
             }
             next_label += 1;
             let start = self.comp_pixels.len() as u32;

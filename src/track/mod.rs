@@ -26,6 +26,11 @@ use assign::Assigner;
 use kalman::{Kalman3, KalmanNoise};
 use one_euro::{OneEuro3, OneEuroConfig};
 
+/// Capacity reserved for hand tracks (observed and blind) and tip tracks per hand, so the
+/// tracker does not allocate once running; beyond these the oldest tracks are dropped.
+pub const MAX_HAND_TRACKS: usize = 64;
+pub const MAX_TIP_TRACKS: usize = 64;
+
 /// Tracking settings (the `[track]` table).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -128,7 +133,7 @@ impl TrackedFrame {
     }
     fn push(&mut self) -> &mut TrackedHand {
         if self.len == self.hands.len() {
-            self.hands.push(TrackedHand { tips: Vec::with_capacity(8), ..Default::default() });
+            self.hands.push(TrackedHand { tips: Vec::with_capacity(MAX_TIP_TRACKS), ..Default::default() });
         }
         self.len += 1;
         let h = &mut self.hands[self.len - 1];
@@ -188,15 +193,15 @@ impl Tracker {
     pub fn new(config: TrackConfig) -> Self {
         Tracker {
             config,
-            hands: Vec::with_capacity(8),
-            pool: Vec::new(),
+            hands: Vec::with_capacity(MAX_HAND_TRACKS),
+            pool: Vec::with_capacity(MAX_HAND_TRACKS),
             next_hand: 0,
             next_tip: 0,
             last_t_ms: None,
             assigner: Assigner::default(),
-            cost: Vec::with_capacity(64),
-            pairs: Vec::with_capacity(16),
-            taken: Vec::with_capacity(16),
+            cost: Vec::with_capacity(MAX_HAND_TRACKS * MAX_TIP_TRACKS),
+            pairs: Vec::with_capacity(MAX_HAND_TRACKS.max(MAX_TIP_TRACKS)),
+            taken: Vec::with_capacity(MAX_HAND_TRACKS.max(MAX_TIP_TRACKS)),
             resets: 0,
         }
     }
@@ -273,9 +278,9 @@ impl Tracker {
         }
         // New hands.
         for c in 0..cols {
-            if !self.taken[c] {
+            if !self.taken[c] && self.hands.len() < MAX_HAND_TRACKS {
                 let o = &obs[c];
-                let mut tips = self.pool.pop().unwrap_or_else(|| Vec::with_capacity(8));
+                let mut tips = self.pool.pop().unwrap_or_else(|| Vec::with_capacity(MAX_TIP_TRACKS));
                 tips.clear();
                 self.hands.push(HandTrack {
                     id: self.next_hand,
@@ -392,7 +397,7 @@ impl Tracker {
             }
         }
         for c in 0..cols {
-            if !self.taken[c] {
+            if !self.taken[c] && h.tips.len() < MAX_TIP_TRACKS {
                 let d = o.tips[c];
                 h.tips.push(TipTrack {
                     id: self.next_tip,
