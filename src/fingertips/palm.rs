@@ -137,7 +137,7 @@ pub(super) fn build(
         let i = i as usize;
         let (x, y) = (i % pw, i / pw);
         for (nx, ny) in [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)] {
-            if nx == 0 || ny == 0 || nx >= pw - 1 || ny >= gh + 1 {
+            if nx == 0 || ny == 0 || nx >= pw - 1 || ny > gh {
                 continue;
             }
             let j = ny * pw + nx;
