@@ -1,5 +1,6 @@
 //! The `touchless` command line: each subcommand in its own module, `main` only wires them.
 
+pub mod config;
 pub mod eval;
 pub mod info;
 pub mod synth;
@@ -25,6 +26,8 @@ pub enum Command {
     Track(track::TrackArgs),
     /// Track a sequence and score it against its ground truth, with stage timings and plots.
     Eval(eval::EvalArgs),
+    /// Print the engine configuration as TOML (the defaults, or a checked --config file).
+    Config(config::ConfigArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -33,5 +36,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Info(a) => info::run(a),
         Command::Track(a) => track::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Config(a) => config::run(a),
     }
 }

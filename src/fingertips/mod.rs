@@ -77,6 +77,8 @@ pub struct FingertipConfig {
     pub arm_gap_mm: f32,
     /// An arm needs at least this many exit nodes (fewer join the largest arm).
     pub min_arm_nodes: usize,
+    /// Exit clusters whose centres are closer than this (mm, in x and y) are one arm.
+    pub arm_merge_mm: f32,
 }
 
 impl Default for FingertipConfig {
@@ -100,6 +102,7 @@ impl Default for FingertipConfig {
             wrist_band_mm: 40.0,
             arm_gap_mm: 30.0,
             min_arm_nodes: 6,
+            arm_merge_mm: 70.0,
         }
     }
 }

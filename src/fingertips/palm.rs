@@ -234,6 +234,32 @@ pub(super) fn build(
             }
         }
     }
+    // Clusters whose centres lie closer than `arm_merge_mm` are one arm whose exit was
+    // broken up by holes: two arms' exits are at least a forearm apart.
+    let mut cent = [[0.0f32; 3]; 8];
+    for (i, &l) in det.source_label.iter().enumerate() {
+        let p = g.node_pos[det.sources[i] as usize];
+        let c = &mut cent[l as usize];
+        c[0] += p[0];
+        c[1] += p[1];
+        c[2] += 1.0;
+    }
+    let mut alias: [u8; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
+    for a in 0..8usize {
+        for b in 0..a {
+            if cent[a][2] > 0.0 && cent[b][2] > 0.0 {
+                let (ax, ay) = (cent[a][0] / cent[a][2], cent[a][1] / cent[a][2]);
+                let (bx, by) = (cent[b][0] / cent[b][2], cent[b][1] / cent[b][2]);
+                if ((ax - bx).powi(2) + (ay - by).powi(2)).sqrt() < det.config.arm_merge_mm {
+                    alias[a] = alias[b];
+                    break;
+                }
+            }
+        }
+    }
+    for l in det.source_label.iter_mut() {
+        *l = alias[*l as usize];
+    }
     // Small clusters (a few noisy exit pixels) join the largest arm.
     let mut sizes = [0usize; 8];
     for &l in &det.source_label {
