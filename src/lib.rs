@@ -1,7 +1,10 @@
 //! touchless: a depth camera as a multi-touch surface in the air.
 //!
-//! Modules follow the frame: [`depth`] (frames, sequences, datasets) → [`hand`] (the
-//! kinematic hand model) → [`synth`] (the renderer that makes depth with ground truth).
+//! Modules follow the frame: [`depth`] (frames, sequences, datasets) → [`segment`] (hands
+//! in front of the body) → [`fingertips`] (palm and geodesic fingertips, thesis chapter 3)
+//! → [`track`] (Kalman tracks and ids), wired by [`engine`]; [`protocol`] writes the
+//! tracker's output, [`eval`] scores it. [`hand`] and [`synth`] make synthetic depth with
+//! exact ground truth to measure all of it.
 
 pub mod depth;
 pub mod engine;
