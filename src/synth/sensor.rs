@@ -4,7 +4,7 @@
 //!   that grows with depth and at grazing angles, flying pixels that mix foreground and
 //!   background depth at edges, random and grazing-angle dropouts.
 //! - `kinect`: Kinect v1 structured light at 640x480 (0.5–3 m useful): noise ∝ z², depth
-//!   quantised through the 11-bit disparity (z[cm] = 100/(−0.0030711016·d + 3.3309495161),
+//!   quantised through the 11-bit disparity (z in cm = 100/(−0.0030711016·d + 3.3309495161),
 //!   a step of ≈3.1 mm at 1 m), the shadow band where the projector (75 mm baseline) cannot
 //!   see past a near edge, and holes where a finger points at the sensor or the surface is
 //!   seen at a grazing angle.
