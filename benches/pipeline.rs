@@ -10,24 +10,11 @@ use touchless::depth::{DepthFrame, Intrinsics};
 use touchless::engine::{Engine, EngineConfig};
 use touchless::fingertips::{Detector, FingertipConfig, HandObservation};
 use touchless::segment::{SegmentConfig, Segmentation, Segmenter};
-use touchless::synth::library::builtin;
-use touchless::synth::sensor::{SensorKind, SensorModel};
-use touchless::synth::Synth;
+use touchless::synth::sensor::SensorKind;
 use touchless::track::TrackedFrame;
 
-/// Frames of a built-in script, rendered once.
 fn frames(name: &str, kind: SensorKind, n: usize) -> (Vec<DepthFrame>, Intrinsics) {
-    let sensor = SensorModel::new(kind);
-    let mut s = Synth::new(builtin(name, &sensor).expect("builtin"), sensor, 9).expect("synth");
-    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let step = (s.frames() / n).max(1);
-    let out = (0..n)
-        .map(|i| {
-            s.render_frame((i * step).min(s.frames() - 1), &mut d, &mut l, &mut p);
-            DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 }
-        })
-        .collect();
-    (out, sensor.intrinsics)
+    touchless::synth::sample_frames(name, kind, 9, n).expect("built-in script")
 }
 
 fn bench(c: &mut Criterion) {

@@ -6,11 +6,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use touchless::depth::DepthFrame;
+use touchless::depth::{DepthFrame, Intrinsics};
 use touchless::engine::{Engine, EngineConfig};
-use touchless::synth::library::builtin;
-use touchless::synth::sensor::{SensorKind, SensorModel};
-use touchless::synth::Synth;
+use touchless::synth::sensor::SensorKind;
 use touchless::track::TrackedFrame;
 
 struct Counting;
@@ -33,18 +31,8 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static A: Counting = Counting;
 
-fn frames(name: &str, kind: SensorKind, n: usize) -> (Vec<DepthFrame>, touchless::depth::Intrinsics) {
-    let sensor = SensorModel::new(kind);
-    let mut s = Synth::new(builtin(name, &sensor).expect("builtin"), sensor, 4).expect("synth");
-    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let step = (s.frames() / n).max(1);
-    let fs = (0..n)
-        .map(|i| {
-            s.render_frame((i * step).min(s.frames() - 1), &mut d, &mut l, &mut p);
-            DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 }
-        })
-        .collect();
-    (fs, sensor.intrinsics)
+fn frames(name: &str, kind: SensorKind, n: usize) -> (Vec<DepthFrame>, Intrinsics) {
+    touchless::synth::sample_frames(name, kind, 9, n).expect("built-in script")
 }
 
 #[test]

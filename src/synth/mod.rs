@@ -220,6 +220,27 @@ impl Synth {
     }
 }
 
+/// Render `n` frames spread evenly over the built-in script `name` (for tests and
+/// benchmarks that need depth frames in memory). `None` for an unknown script.
+pub fn sample_frames(
+    name: &str,
+    kind: sensor::SensorKind,
+    seed: u64,
+    n: usize,
+) -> Option<(Vec<crate::depth::DepthFrame>, crate::depth::Intrinsics)> {
+    let sensor = SensorModel::new(kind);
+    let mut s = Synth::new(library::builtin(name, &sensor)?, sensor, seed).ok()?;
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let step = (s.frames() / n.max(1)).max(1);
+    let frames = (0..n)
+        .map(|i| {
+            s.render_frame((i * step).min(s.frames() - 1), &mut d, &mut l, &mut p);
+            crate::depth::DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 }
+        })
+        .collect();
+    Some((frames, sensor.intrinsics))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
