@@ -47,6 +47,9 @@ pub struct SegmentConfig {
     pub body_area_mm2: f32,
     /// Without a body in view, hands are taken within this depth of the nearest surface.
     pub no_body_reach_mm: f32,
+    /// A body seen within this many frames is kept when it is hidden (a hand pushed towards
+    /// the camera covers most of the torso).
+    pub body_memory_frames: u32,
     /// A component smaller than this (mm², depth-normalised) is not a hand.
     pub min_hand_area_mm2: f32,
     /// A component larger than this is not a hand (a body or a wall that came too near).
@@ -71,6 +74,7 @@ impl Default for SegmentConfig {
             body_margin_mm: 80.0,
             body_area_mm2: 45_000.0,
             no_body_reach_mm: 350.0,
+            body_memory_frames: 90,
             min_hand_area_mm2: 2_500.0,
             max_hand_area_mm2: 90_000.0,
             continuity_mm: 20.0,
@@ -168,6 +172,7 @@ pub struct Segmenter {
     join: Vec<u32>,
     order: Vec<u32>,
     smoothed_body: Option<f32>,
+    body_unseen: u32,
 }
 
 impl Segmenter {
@@ -184,12 +189,14 @@ impl Segmenter {
             join: Vec::new(),
             order: Vec::new(),
             smoothed_body: None,
+            body_unseen: 0,
         }
     }
 
     /// Forget temporal state (a new sequence).
     pub fn reset(&mut self) {
         self.smoothed_body = None;
+        self.body_unseen = 0;
     }
 
     /// Segment `frame` into `out`.
@@ -241,11 +248,16 @@ impl Segmenter {
                     acc >= 2000.0
                 });
                 let front = front.map_or(zmin, |b| b as f32 * HIST_BIN_MM);
-                let body = self.find_body(front);
-                let body = match (body, self.smoothed_body) {
+                let seen = self.find_body(front);
+                // A user does not vanish: when a hand near the camera hides most of the torso,
+                // the body seen within the last `body_memory_frames` stands in.
+                let body = match (seen, self.smoothed_body) {
                     (Some(b), Some(s)) if (b - s).abs() < 150.0 => Some(s + 0.3 * (b - s)),
-                    (b, _) => b,
+                    (Some(b), _) => Some(b),
+                    (None, Some(s)) if self.body_unseen < self.config.body_memory_frames => Some(s),
+                    (None, _) => None,
                 };
+                self.body_unseen = if seen.is_some() { 0 } else { self.body_unseen.saturating_add(1) };
                 self.smoothed_body = body;
                 out.body_mm = body;
                 match body {
