@@ -243,3 +243,21 @@ fn eval_reports_scores_timings_and_plots() {
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("fist_factr"), "{}", text(&o));
 }
+
+#[test]
+fn eval_pools_several_sequences() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut seqs = Vec::new();
+    for (i, s) in ["swipe", "counting"].iter().enumerate() {
+        let p = dir.path().join(s);
+        let o = touchless(&["synth", "--script", s, "--out", p.to_str().expect("utf8"), "--frames", "15", "--seed", &(20 + i).to_string()]);
+        assert!(o.status.success(), "{}", text(&o));
+        seqs.push(p.to_str().expect("utf8").to_string());
+    }
+    let o = touchless(&["eval", &seqs[0], &seqs[1], "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let rows = v["sequences"].as_array().expect("rows");
+    let sum: u64 = rows.iter().map(|r| r["fingertips"]["truth_tips"].as_u64().expect("n")).sum();
+    assert_eq!(v["pooled_fingertips"]["truth_tips"].as_u64(), Some(sum), "pooled counts are the sums");
+}

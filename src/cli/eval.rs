@@ -16,8 +16,10 @@ use super::track::ConfigArg;
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
-    /// The sequence (any supported format) with ground truth.
-    pub seq: String,
+    /// The sequence(s) (any supported format) with ground truth. With several, each is
+    /// reported on one line and the fingertip scores are pooled over all of them.
+    #[arg(required = true)]
+    pub seqs: Vec<String>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -123,9 +125,13 @@ fn fmt_t(s: &Option<TimeStat>) -> String {
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
-    let (report, scorer) = evaluate(&a.seq, &a.config)?;
+    if a.seqs.len() > 1 {
+        return run_pooled(&a);
+    }
+    let seq = a.seqs[0].clone();
+    let (report, scorer) = evaluate(&seq, &a.config)?;
     let dir = a.out.clone().unwrap_or_else(|| {
-        let name = std::path::Path::new(a.seq.rsplit(':').next().unwrap_or(&a.seq))
+        let name = std::path::Path::new(seq.rsplit(':').next().unwrap_or(&seq))
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "sequence".into());
@@ -189,6 +195,48 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     }
     for n in notes {
         eprintln!("note: {n}");
+    }
+    Ok(())
+}
+
+/// Several sequences: one line each, then the pooled fingertip scores (true positives, truth
+/// and output tips summed; errors over all pairs).
+fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
+    let mut pooled = TipScorer::default();
+    let mut rows = Vec::new();
+    for seq in &a.seqs {
+        let (report, scorer) = evaluate(seq, &a.config)?;
+        pooled.truth_tips += scorer.truth_tips;
+        pooled.output_tips += scorer.output_tips;
+        pooled.true_positives += scorer.true_positives;
+        pooled.pair_mm.extend_from_slice(&scorer.pair_mm);
+        if !a.json {
+            let f = report.fingertips.as_ref();
+            println!(
+                "{:<40} recall {:>7} precision {:>7} median {:>8} per hand {}",
+                seq,
+                fmt(f.and_then(|f| f.recall), 100.0, "%"),
+                fmt(f.and_then(|f| f.precision), 100.0, "%"),
+                fmt(f.and_then(|f| f.error_median_mm), 1.0, " mm"),
+                report.timing.per_hand.as_ref().map_or("n/a".into(), |t| format!("{:.3} ms", t.median_ms))
+            );
+        }
+        rows.push(report);
+    }
+    let total = pooled.report();
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "sequences": rows, "pooled_fingertips": total }))?);
+    } else {
+        println!(
+            "POOLED over {} sequences: recall {} precision {} (within 10 mm; {} truth, {} output), error median {} p80 {}",
+            a.seqs.len(),
+            fmt(total.recall, 100.0, "%"),
+            fmt(total.precision, 100.0, "%"),
+            total.truth_tips,
+            total.output_tips,
+            fmt(total.error_median_mm, 1.0, " mm"),
+            fmt(total.error_p80_mm, 1.0, " mm")
+        );
     }
     Ok(())
 }
