@@ -69,7 +69,8 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             .wrist
             .map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
-        // Pointing back along the arm: beyond 0.9 palm radii towards it, within 45° of it.
+        // Pointing back along the arm (beyond 0.9 palm radii towards it, within 45° of it), or
+        // lying on the forearm band the search may cross (a digit's tip lies beyond it).
         let toward_arm = split.arm_dir.is_some_and(|d| {
             let (dx, dy) = (px[0] - cpx[0], px[1] - cpx[1]);
             let along = dx * d[0] + dy * d[1];
@@ -77,7 +78,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
         });
         let verdict = if dist3(pos, centre) <= beta || neck > neck_max {
             Verdict::Fist
-        } else if toward_arm {
+        } else if toward_arm || g.node_forearm.get(ex.node).copied().unwrap_or(false) {
             Verdict::Forearm
         } else if penalty >= cfg.wrist_threshold {
             Verdict::Wrist
