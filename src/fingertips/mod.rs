@@ -310,7 +310,7 @@ impl Detector {
         for h in 0..hands {
             let t1 = std::time::Instant::now();
             let arm = self.arms.get(h).copied();
-            let Some(split) = palm::hand(self, arm, k, blob) else { continue };
+            let Some(split) = palm::hand(self, arm, blob) else { continue };
             if out.len() <= *n {
                 out.push(HandObservation::with_capacity());
             }

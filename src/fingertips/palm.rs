@@ -292,8 +292,7 @@ pub(super) fn build(
 
 /// Find the palm of the hand on arm `arm` (or, with no arm, of the whole blob) and mark
 /// every node that is not that hand as forearm.
-pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &Blob) -> Option<Split> {
-    let fx = k.fx as f32;
+pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<Split> {
     let cfg = det.config;
     let g: &mut Grid = &mut det.grid;
     let nn = g.node_pos.len();
@@ -337,7 +336,6 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, k: &Intrinsics, blob: &B
             c
         }
     };
-    let _ = fx;
     // The arm's direction in the image: towards the forearm's centroid.
     let mut arm_dir = None;
     let (mut sx, mut sy, mut sn) = (0.0f32, 0.0f32, 0.0f32);
