@@ -16,6 +16,66 @@ pub struct Extremum {
     pub path: (u32, u32),
 }
 
+/// A monotone bucket queue (Dial's algorithm): buckets `width` wide, with `width` at most
+/// the shortest edge, so every relaxation from bucket b lands in a later bucket and the
+/// order within a bucket does not matter: the distances are exact. Buckets are circular
+/// (`heads.len()` exceeds the longest edge over `width`), entries are pooled.
+#[derive(Debug, Default)]
+struct Buckets {
+    width: f32,
+    heads: Vec<u32>,
+    /// Entries: node, its distance when pushed, next entry in the same bucket.
+    entries: Vec<(u32, f32, u32)>,
+    cur: u32,
+    live: usize,
+}
+
+const NONE: u32 = u32::MAX;
+
+impl Buckets {
+    fn reset(&mut self, width: f32, span: usize) {
+        self.width = width;
+        self.heads.clear();
+        self.heads.resize(span.max(2), NONE);
+        self.entries.clear();
+        self.cur = 0;
+        self.live = 0;
+    }
+
+    #[inline]
+    fn push(&mut self, d: f32, node: u32) {
+        let abs = (d / self.width) as u32;
+        if self.live == 0 || abs < self.cur {
+            self.cur = abs;
+        }
+        let slot = abs as usize % self.heads.len();
+        self.entries.push((node, d, self.heads[slot]));
+        self.heads[slot] = (self.entries.len() - 1) as u32;
+        self.live += 1;
+    }
+
+    /// Pop an entry of the lowest non-empty bucket.
+    #[inline]
+    fn pop(&mut self) -> Option<(f32, u32)> {
+        if self.live == 0 {
+            self.entries.clear();
+            return None;
+        }
+        let n = self.heads.len();
+        loop {
+            let slot = self.cur as usize % n;
+            let e = self.heads[slot];
+            if e != NONE {
+                let (node, d, next) = self.entries[e as usize];
+                self.heads[slot] = next;
+                self.live -= 1;
+                return Some((d, node));
+            }
+            self.cur += 1;
+        }
+    }
+}
+
 #[derive(Debug, Default)]
 pub struct Geodesic {
     pub dist: Vec<f32>,
@@ -25,6 +85,9 @@ pub struct Geodesic {
     pub from_centre: Vec<f32>,
     pub pred: Vec<u32>,
     heap: BinaryHeap<Reverse<(u32, u32)>>,
+    buckets: Buckets,
+    /// Use the bucket queue (true) or the binary heap (false, kept as the reference).
+    pub use_buckets: bool,
     pub paths: Vec<u32>,
 }
 
@@ -35,6 +98,39 @@ fn key(d: f32) -> u32 {
 }
 
 impl Geodesic {
+    /// A search using the bucket queue.
+    pub fn new() -> Self {
+        Geodesic { use_buckets: true, ..Default::default() }
+    }
+
+    fn q_start(&mut self, g: &Grid) {
+        if self.use_buckets {
+            let w = (g.min_edge * 0.999).max(1e-3);
+            let span = (g.max_edge / w).ceil() as usize + 2;
+            self.buckets.reset(w, span);
+        } else {
+            self.heap.clear();
+        }
+    }
+
+    #[inline]
+    fn q_push(&mut self, d: f32, v: u32) {
+        if self.use_buckets {
+            self.buckets.push(d, v);
+        } else {
+            self.heap.push(Reverse((key(d), v)));
+        }
+    }
+
+    #[inline]
+    fn q_pop(&mut self) -> Option<(f32, u32)> {
+        if self.use_buckets {
+            self.buckets.pop()
+        } else {
+            self.heap.pop().map(|Reverse((k, v))| (f32::from_bits(k), v))
+        }
+    }
+
     /// Room for `nodes` nodes: the heap holds at most one entry per relaxed edge.
     pub fn reserve(&mut self, nodes: usize) {
         self.dist.reserve(nodes);
@@ -43,6 +139,8 @@ impl Geodesic {
         self.pred.reserve(nodes);
         self.paths.reserve(16 * nodes.min(4096));
         self.heap.reserve(8 * nodes);
+        self.buckets.entries.reserve(8 * nodes);
+        self.buckets.heads.reserve(1024);
     }
 
     /// Find up to `count` extrema from `centre` over the nodes of `g` not excluded.
@@ -58,8 +156,8 @@ impl Geodesic {
             return;
         }
         self.dist[centre] = 0.0;
-        self.heap.clear();
-        self.heap.push(Reverse((0, centre as u32)));
+        self.q_start(g);
+        self.q_push(0.0, centre as u32);
         for k in 0..count {
             self.relax(g);
             if k == 0 {
@@ -93,7 +191,7 @@ impl Geodesic {
             out.push(Extremum { node: e, distance_mm: bd, path: (start, self.paths.len() as u32) });
             self.dist[e] = 0.0;
             self.pred[e] = e as u32;
-            self.heap.push(Reverse((0, e as u32)));
+            self.q_push(0.0, e as u32);
         }
     }
 
@@ -141,12 +239,12 @@ impl Geodesic {
         self.label.resize(n, u8::MAX);
         self.pred.clear();
         self.pred.extend(0..n as u32);
-        self.heap.clear();
+        self.q_start(g);
         for (&s, &l) in sources.iter().zip(labels) {
             if let Some(d) = self.dist.get_mut(s as usize) {
                 *d = 0.0;
                 self.label[s as usize] = l;
-                self.heap.push(Reverse((0, s)));
+                self.q_push(0.0, s);
             }
         }
         self.relax_with(g, false);
@@ -157,10 +255,10 @@ impl Geodesic {
     }
 
     fn relax_with(&mut self, g: &Grid, skip_forearm: bool) {
-        while let Some(Reverse((dk, u))) = self.heap.pop() {
+        while let Some((dk, u)) = self.q_pop() {
             let u = u as usize;
             let du = self.dist[u];
-            if key(du) < dk {
+            if du < dk {
                 continue; // stale entry
             }
             let (nb, ed) = (&g.node_nbr[u], &g.node_edge[u]);
@@ -180,7 +278,7 @@ impl Geodesic {
                     if !skip_forearm {
                         self.label[v] = self.label[u];
                     }
-                    self.heap.push(Reverse((key(nd), v as u32)));
+                    self.q_push(nd, v as u32);
                 }
             }
         }

@@ -225,6 +225,9 @@ pub struct Grid {
     /// Per node: its 8 neighbours (`u32::MAX` for none) and the 3D lengths of those edges.
     pub node_nbr: Vec<[u32; 8]>,
     pub node_edge: Vec<[f32; 8]>,
+    /// Shortest and longest edge (mm), for the bucket queue.
+    pub min_edge: f32,
+    pub max_edge: f32,
     /// Per node: geodesic distance from the nearest arm exit (mm), and that arm's label.
     pub node_exit_dist: Vec<f32>,
     pub node_label: Vec<u8>,
@@ -259,7 +262,7 @@ impl Detector {
             stamp: Vec::new(),
             current: 0,
             dt: Vec::new(),
-            geo: geodesic::Geodesic::default(),
+            geo: geodesic::Geodesic::new(),
             extrema: Vec::new(),
             scratch_visit: Vec::new(),
             scratch_seen: Vec::new(),

@@ -90,6 +90,8 @@ pub(super) fn build(
     // The graph: 8-neighbours and their 3D edge lengths, once per hand.
     g.node_nbr.clear();
     g.node_edge.clear();
+    g.min_edge = f32::INFINITY;
+    g.max_edge = 0.0;
     let (gwi, ghi) = (g.gw as isize, g.gh as isize);
     for i in 0..nn {
         let cell = g.node_cell[i] as isize;
@@ -106,7 +108,12 @@ pub(super) fn build(
             if v >= 0 {
                 let pv = g.node_pos[v as usize];
                 nb[k] = v as u32;
-                ed[k] = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
+                let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
+                ed[k] = e;
+                if e > 0.0 {
+                    g.min_edge = g.min_edge.min(e);
+                }
+                g.max_edge = g.max_edge.max(e);
             }
         }
         g.node_nbr.push(nb);

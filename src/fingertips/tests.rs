@@ -55,3 +55,38 @@ fn finds_most_tips_on_a_clean_counting_sequence() {
     eprintln!("counting/clean: {n} truth tips, recall {recall:.3}, precision {precision:.3}");
     assert!(recall > 0.80 && precision > 0.74, "recall {recall}, precision {precision}");
 }
+
+/// The bucket queue gives the binary heap's shortest paths: same candidates, same geodesic
+/// distances, on every hand of rendered frames (one hand tof, four hands Kinect).
+#[test]
+fn bucket_queue_matches_the_binary_heap() {
+    for (name, kind) in [("counting", SensorKind::Tof), ("two-users", SensorKind::Kinect)] {
+        let (frames, k) = crate::synth::sample_frames(name, kind, 5, 12).expect("frames");
+        let mut seg = Segmenter::new(SegmentConfig::default());
+        let mut sgm = crate::segment::Segmentation::default();
+        let (mut heap, mut bucket) = (Detector::new(FingertipConfig::default()), Detector::new(FingertipConfig::default()));
+        heap.geo.use_buckets = false;
+        bucket.geo.use_buckets = true;
+        let (mut oh, mut ob): (Vec<HandObservation>, Vec<HandObservation>) = (Vec::new(), Vec::new());
+        let mut compared = 0;
+        for f in &frames {
+            seg.run(f, &k, &mut sgm);
+            let (mut nh, mut nb) = (0, 0);
+            for b in &sgm.blobs {
+                heap.run(&sgm, &seg.z, &k, b, &mut oh, &mut nh);
+                bucket.run(&sgm, &seg.z, &k, b, &mut ob, &mut nb);
+            }
+            assert_eq!(nh, nb);
+            for (a, b) in oh[..nh].iter().zip(&ob[..nb]) {
+                assert_eq!(a.candidates.len(), b.candidates.len());
+                for (x, y) in a.candidates.iter().zip(&b.candidates) {
+                    assert_eq!(x.pos_mm, y.pos_mm, "{name}: same extremum");
+                    assert!((x.geodesic_mm - y.geodesic_mm).abs() < 1e-2, "{name}: {} vs {}", x.geodesic_mm, y.geodesic_mm);
+                    assert_eq!(x.verdict, y.verdict);
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 50, "{name}: compared {compared} candidates");
+    }
+}
