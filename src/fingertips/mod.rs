@@ -240,7 +240,7 @@ pub struct Detector {
     /// Stamp image: `stamp[p] == current` marks pixels of the blob being processed.
     stamp: Vec<u32>,
     current: u32,
-    pub(crate) dt: Vec<f32>,
+    pub(crate) dt: Vec<u32>,
     pub(crate) geo: geodesic::Geodesic,
     extrema: Vec<geodesic::Extremum>,
     scratch_visit: Vec<u32>,

@@ -125,17 +125,18 @@ pub(super) fn build(
     let pw = gw + 2;
     let dt = &mut det.dt;
     dt.clear();
-    dt.resize(pw * (gh + 2), 0.0);
+    dt.resize(pw * (gh + 2), 0);
     // Only background connected to the border is boundary: holes inside the hand (pixels
     // a sensor dropped at a grazing angle) must not shrink the palm's inscribed circle.
+    const FAR: u32 = u32::MAX / 2;
     for v in dt.iter_mut() {
-        *v = f32::INFINITY;
+        *v = FAR;
     }
     det.stack.clear();
     for y in 0..gh + 2 {
         for x in 0..pw {
             if y == 0 || x == 0 || y == gh + 1 || x == pw - 1 {
-                dt[y * pw + x] = 0.0;
+                dt[y * pw + x] = 0;
                 det.stack.push((y * pw + x) as u32);
             }
         }
@@ -148,8 +149,8 @@ pub(super) fn build(
                 continue;
             }
             let j = ny * pw + nx;
-            if dt[j] != 0.0 && g.cell_node[(ny - 1) * gw + nx - 1] < 0 {
-                dt[j] = 0.0;
+            if dt[j] != 0 && g.cell_node[(ny - 1) * gw + nx - 1] < 0 {
+                dt[j] = 0;
                 det.stack.push(j as u32);
             }
         }
@@ -157,8 +158,8 @@ pub(super) fn build(
     for y in 1..=gh {
         for x in 1..=gw {
             let i = y * pw + x;
-            if dt[i] > 0.0 {
-                let m = (dt[i - 1] + 3.0).min(dt[i - pw] + 3.0).min(dt[i - pw - 1] + 4.0).min(dt[i - pw + 1] + 4.0);
+            if dt[i] > 0 {
+                let m = (dt[i - 1] + 3).min(dt[i - pw] + 3).min(dt[i - pw - 1] + 4).min(dt[i - pw + 1] + 4);
                 dt[i] = dt[i].min(m);
             }
         }
@@ -166,8 +167,8 @@ pub(super) fn build(
     for y in (1..=gh).rev() {
         for x in (1..=gw).rev() {
             let i = y * pw + x;
-            if dt[i] > 0.0 {
-                let m = (dt[i + 1] + 3.0).min(dt[i + pw] + 3.0).min(dt[i + pw + 1] + 4.0).min(dt[i + pw - 1] + 4.0);
+            if dt[i] > 0 {
+                let m = (dt[i + 1] + 3).min(dt[i + pw] + 3).min(dt[i + pw + 1] + 4).min(dt[i + pw - 1] + 4);
                 dt[i] = dt[i].min(m);
             }
         }
@@ -175,7 +176,7 @@ pub(super) fn build(
     g.node_radius.clear();
     for i in 0..nn {
         let c = g.node_cell[i] as usize;
-        let cells_dist = dt[(c / gw + 1) * pw + c % gw + 1] / 3.0;
+        let cells_dist = dt[(c / gw + 1) * pw + c % gw + 1] as f32 / 3.0;
         g.node_radius.push(cells_dist * stride as f32 * g.node_pos[i][2] / fx);
     }
 
@@ -213,6 +214,7 @@ pub(super) fn build(
     det.source_label.resize(det.sources.len(), u8::MAX);
     let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     let mut arms = 0u8;
+    let gwl = g.gw as i64;
     for i in 0..det.sources.len() {
         if det.source_label[i] != u8::MAX {
             continue;
@@ -220,22 +222,18 @@ pub(super) fn build(
         let label = arms.min(7);
         arms = arms.saturating_add(1);
         det.source_label[i] = label;
-        let mut changed = true;
-        while changed {
-            changed = false;
-            for a in 0..det.sources.len() {
-                if det.source_label[a] != label {
-                    continue;
-                }
-                let ca = g.node_cell[det.sources[a] as usize] as i64;
-                for b in 0..det.sources.len() {
-                    if det.source_label[b] == u8::MAX {
-                        let cb = g.node_cell[det.sources[b] as usize] as i64;
-                        let (dx, dy) = ((ca % g.gw as i64 - cb % g.gw as i64).abs(), (ca / g.gw as i64 - cb / g.gw as i64).abs());
-                        if dx.max(dy) <= gap_cells {
-                            det.source_label[b] = label;
-                            changed = true;
-                        }
+        // Breadth-first over the exit nodes: O(n²) in their number.
+        det.stack.clear();
+        det.stack.push(i as u32);
+        while let Some(a) = det.stack.pop() {
+            let ca = g.node_cell[det.sources[a as usize] as usize] as i64;
+            for bi in 0..det.sources.len() {
+                if det.source_label[bi] == u8::MAX {
+                    let cb = g.node_cell[det.sources[bi] as usize] as i64;
+                    let (dx, dy) = ((ca % gwl - cb % gwl).abs(), (ca / gwl - cb / gwl).abs());
+                    if dx.max(dy) <= gap_cells {
+                        det.source_label[bi] = label;
+                        det.stack.push(bi as u32);
                     }
                 }
             }
