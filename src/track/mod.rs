@@ -112,6 +112,8 @@ pub struct TrackedTip {
 pub struct TrackedHand {
     pub id: u32,
     pub palm_mm: [f32; 3],
+    /// The palm's velocity from its Kalman filter (mm/s, camera frame).
+    pub palm_vel_mm_s: [f32; 3],
     pub palm_px: [f32; 2],
     pub palm_radius_mm: f32,
     pub tips: Vec<TrackedTip>,
@@ -333,6 +335,7 @@ impl Tracker {
             let oh = out.push();
             oh.id = h.id;
             oh.palm_mm = h.palm.pos();
+            oh.palm_vel_mm_s = h.palm.vel();
             oh.palm_px = k.image_from_camera(oh.palm_mm).unwrap_or(h.palm_px);
             oh.palm_radius_mm = h.radius_mm;
             for t in &mut h.tips {
@@ -453,6 +456,9 @@ mod tests {
             }
         }
         assert!(ids.iter().all(|v| v == &vec![0, 1, 2]), "tip ids changed: {ids:?}");
+        // The palm filter has learnt the 1.8 m/s motion.
+        let vx = out.hands()[0].palm_vel_mm_s[0];
+        assert!((vx - 1800.0).abs() < 300.0, "palm velocity {vx} mm/s");
     }
 
     #[test]
