@@ -179,9 +179,6 @@ pub struct HandObservation {
     pub arm_dir_px: Option<[f32; 2]>,
     pub tips: Vec<Tip>,
     pub candidates: Vec<Candidate>,
-    /// Number of hand pixels (full resolution) and grid nodes.
-    pub pixels: usize,
-    pub nodes: usize,
 }
 
 impl HandObservation {
@@ -195,8 +192,6 @@ impl HandObservation {
         self.candidates.clear();
         self.arm_dir_px = None;
         self.palm_radius_mm = 0.0;
-        self.pixels = 0;
-        self.nodes = 0;
     }
 }
 
@@ -210,9 +205,8 @@ pub struct Grid {
     pub gh: usize,
     /// Node index per cell, or -1.
     pub cell_node: Vec<i32>,
-    /// Per node: cell index, pixel index, 3D point (mm), image point (px).
+    /// Per node: cell index, 3D point (mm), image point (px).
     pub node_cell: Vec<u32>,
-    pub node_pixel: Vec<u32>,
     pub node_pos: Vec<[f32; 3]>,
     pub node_px: Vec<[f32; 2]>,
     /// Per node: distance to the blob's boundary (mm).
@@ -319,8 +313,6 @@ impl Detector {
             }
             let o = &mut out[*n];
             o.clear();
-            o.pixels = pixels.len();
-            o.nodes = self.grid.node_pos.len();
             o.palm_mm = self.grid.node_pos[split.centre];
             o.palm_px = self.grid.node_px[split.centre];
             o.palm_radius_mm = split.radius_mm;
@@ -342,7 +334,6 @@ impl Detector {
         let g = &mut self.grid;
         g.cell_node.reserve(nodes);
         g.node_cell.reserve(nodes);
-        g.node_pixel.reserve(nodes);
         g.node_pos.reserve(nodes);
         g.node_px.reserve(nodes);
         g.node_radius.reserve(nodes);

@@ -55,7 +55,6 @@ pub(super) fn build(
     g.cell_node.clear();
     g.cell_node.resize(cells, -1);
     g.node_cell.clear();
-    g.node_pixel.clear();
     g.node_pos.clear();
     g.node_px.clear();
     for gy in 0..g.gh {
@@ -77,7 +76,6 @@ pub(super) fn build(
                 let zp = z[p];
                 g.cell_node[gy * g.gw + gx] = g.node_pos.len() as i32;
                 g.node_cell.push((gy * g.gw + gx) as u32);
-                g.node_pixel.push(p as u32);
                 g.node_pos.push(k.camera_from_image(uu as f32, vv as f32, zp));
                 g.node_px.push([uu as f32, vv as f32]);
             }

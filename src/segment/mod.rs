@@ -116,8 +116,6 @@ pub struct Blob {
     /// Exit pixels (where the arm continues behind the cut plane) are
     /// `Segmentation::exits[exit_range]`.
     pub exit_range: (u32, u32),
-    /// Pixels on the image border.
-    pub border_pixels: u32,
     /// Bounding box: [u0, u1) × [v0, v1).
     pub bbox: (u32, u32, u32, u32),
     pub area_mm2: f32,
@@ -304,7 +302,7 @@ impl Segmenter {
             next_label += 1;
             let start = self.comp_pixels.len() as u32;
             let exit_start = self.comp_exits.len() as u32;
-            let (mut area, mut zlo, mut zhi, mut border) = (0.0f32, f32::INFINITY, 0.0f32, 0u32);
+            let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
             let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
             self.label[seed] = next_label;
             self.stack.clear();
@@ -323,9 +321,6 @@ impl Segmenter {
                 u1 = u1.max((x + LATTICE).min(w) as u32);
                 v0 = v0.min(y as u32);
                 v1 = v1.max((y + LATTICE).min(h) as u32);
-                if lx == 0 || ly == 0 || lx + 1 == lw || ly + 1 == lh {
-                    border += 1;
-                }
                 let tol = cont + 0.03 * zp;
                 let mut exit = false;
                 let interior = lx > 0 && ly > 0 && lx + 1 < lw && ly + 1 < lh;
@@ -358,7 +353,6 @@ impl Segmenter {
             self.comps.push(Blob {
                 range: (start, end),
                 exit_range: (exit_start, self.comp_exits.len() as u32),
-                border_pixels: border,
                 bbox: (u0, u1, v0, v1),
                 area_mm2: area,
                 z_min_mm: zlo,
@@ -415,7 +409,6 @@ impl Segmenter {
                 t.z_min_mm = t.z_min_mm.min(c.z_min_mm);
                 t.z_max_mm = t.z_max_mm.max(c.z_max_mm);
                 t.bbox = (t.bbox.0.min(c.bbox.0), t.bbox.1.max(c.bbox.1), t.bbox.2.min(c.bbox.2), t.bbox.3.max(c.bbox.3));
-                t.border_pixels += c.border_pixels;
             }
         }
         self.order.clear();

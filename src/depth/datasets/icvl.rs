@@ -7,7 +7,7 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use super::{dataset_truth, list_dir, parse_floats, rel};
+use super::{dataset_truth, list_dir, parse_floats};
 use crate::depth::{png_io, DepthFrame, FrameTruth, Intrinsics, SeqError, SequenceMeta, SequenceReader};
 
 /// ICVL joint k (0..16) → spec joint, or `None` for the palm.
@@ -78,7 +78,7 @@ impl IcvlReader {
                     joints[*m] = Some([p[0] as f64, p[1] as f64, d]);
                 }
             }
-            let mut img_path = rel(&base, img);
+            let mut img_path = base.join(img);
             if !img_path.exists() && base.join("Depth").join(img).exists() {
                 img_path = base.join("Depth").join(img);
             }

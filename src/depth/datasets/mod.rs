@@ -10,7 +10,7 @@ pub mod msra;
 pub mod nyu;
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::{FrameTruth, HandTruth, SeqError};
 
@@ -63,8 +63,4 @@ pub(crate) fn parse_floats(path: &Path, line_no: usize, text: &str) -> Result<Ve
     text.split_whitespace()
         .map(|t| t.parse::<f64>().map_err(|_| SeqError::invalid(path, format!("line {line_no}: {t:?} is not a number"))))
         .collect()
-}
-
-pub(crate) fn rel(base: &Path, p: &str) -> PathBuf {
-    base.join(p)
 }
