@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::depth::{DepthFrame, Intrinsics};
 use crate::fingertips::{Detector, FingertipConfig, HandObservation};
 use crate::segment::{SegmentConfig, Segmentation, Segmenter};
+use crate::track::users::Users;
 use crate::track::{TrackConfig, TrackedFrame, Tracker};
 
 /// Everything the engine can be told (the configuration file's `[segment]`,
@@ -23,6 +24,8 @@ pub struct EngineConfig {
     pub segment: SegmentConfig,
     pub fingertips: FingertipConfig,
     pub track: TrackConfig,
+    /// The gesture layer's thresholds (`[gestures.swipe]`, ...), read by [`crate::pipeline`].
+    pub gestures: touchless_gestures::GestureConfig,
 }
 
 impl EngineConfig {
@@ -37,7 +40,8 @@ impl EngineConfig {
     pub fn validate(&self) -> Result<(), String> {
         self.segment.validate()?;
         self.fingertips.validate()?;
-        self.track.validate()
+        self.track.validate()?;
+        self.gestures.validate()
     }
 }
 
@@ -64,6 +68,7 @@ pub struct Engine {
     segmenter: Segmenter,
     detector: Detector,
     tracker: Tracker,
+    users: Users,
     segmentation: Segmentation,
     observations: Vec<HandObservation>,
     n_obs: usize,
@@ -77,6 +82,7 @@ impl Engine {
             segmenter: Segmenter::new(config.segment),
             detector: Detector::new(config.fingertips),
             tracker: Tracker::new(config.track),
+            users: Users::default(),
             segmentation: Segmentation::default(),
             observations: (0..MAX_OBSERVATIONS).map(|_| HandObservation::with_capacity()).collect(),
             n_obs: 0,
@@ -88,6 +94,7 @@ impl Engine {
     pub fn reset(&mut self) {
         self.segmenter.reset();
         self.tracker.reset();
+        self.users.reset();
     }
 
     /// Process one frame taken at `t_ms`.
@@ -108,6 +115,7 @@ impl Engine {
         times.hands = self.n_obs as u32;
         let t2 = Instant::now();
         self.tracker.update(t_ms, &self.observations[..self.n_obs], k, out);
+        self.users.assign(out);
         let t3 = Instant::now();
         times.fingertips_ns = (t2 - t1).as_nanos() as u64;
         times.track_ns = (t3 - t2).as_nanos() as u64;

@@ -11,6 +11,7 @@ pub mod engine;
 pub mod eval;
 pub mod fingertips;
 pub mod hand;
+pub mod pipeline;
 pub mod protocol;
 pub mod segment;
 pub mod synth;

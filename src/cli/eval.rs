@@ -7,10 +7,10 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
-use touchless::depth::{self, DepthFrame};
-use touchless::engine::Engine;
+use touchless::depth::{self, DepthFrame, GestureLabel};
+use touchless::eval::gestures::{self as gscore, GestureReport, Onset};
 use touchless::eval::{plot, time_stat, TimeStat, TipReport, TipScorer};
-use touchless::track::TrackedFrame;
+use touchless::pipeline::Pipeline;
 
 use super::track::ConfigArg;
 
@@ -41,6 +41,8 @@ pub struct Report {
     pub width: u32,
     pub height: u32,
     pub fingertips: Option<TipReport>,
+    /// Present when the sequence has `gestures.json`.
+    pub gestures: Option<GestureReport>,
     pub timing: Timing,
     pub filter_resets: u64,
 }
@@ -57,24 +59,37 @@ pub struct Timing {
     pub geodesic: Option<TimeStat>,
     pub reject: Option<TimeStat>,
     pub track: Option<TimeStat>,
+    /// The gesture layer (tracked hands to events and touches).
+    pub gestures: Option<TimeStat>,
     pub mean_hands: f64,
 }
 
-pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, TipScorer)> {
+/// What pooling needs besides the report.
+pub struct Raw {
+    pub tips: TipScorer,
+    pub labels: Option<Vec<GestureLabel>>,
+    pub onsets: Vec<Onset>,
+    pub duration_ms: f64,
+}
+
+pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> {
     let cfg = config.load()?;
     let mut reader = depth::open(seq).with_context(|| format!("cannot open {seq}"))?;
     let m = reader.meta().clone();
-    let mut engine = Engine::new(cfg);
+    let mut pipeline = Pipeline::new(cfg);
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
-    let mut tracked = TrackedFrame::default();
     let mut scorer = TipScorer::default();
-    let mut t: [Vec<u64>; 8] = Default::default();
+    let mut onsets = Vec::new();
+    let mut t: [Vec<u64>; 9] = Default::default();
     let mut tips: Vec<[f64; 3]> = Vec::new();
     let mut hands_sum = 0usize;
     for i in 0..reader.len() {
         reader.read_frame(i, &mut frame).with_context(|| format!("frame {i}"))?;
-        engine.process(&frame, &m.intrinsics, reader.time_ms(i), &mut tracked);
-        let s = engine.times;
+        pipeline.process(&frame, &m.intrinsics, reader.time_ms(i));
+        onsets.extend(pipeline.events.iter().filter_map(Onset::from_event));
+        t[8].push(pipeline.gestures_ns);
+        let tracked = &pipeline.tracked;
+        let s = pipeline.engine.times;
         for (k, v) in
             [s.total_ns, s.segment_ns, s.fingertips_ns, s.split_ns, s.geodesic_ns, s.reject_ns, s.track_ns].into_iter().enumerate()
         {
@@ -93,6 +108,8 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, TipSco
         }
     }
     let n = reader.len();
+    let duration_ms = if n > 0 { reader.time_ms(n - 1) - reader.time_ms(0) + 1000.0 / m.fps.max(1.0) } else { 0.0 };
+    let labels = reader.gestures().map(|g| g.to_vec());
     let report = Report {
         sequence: seq.to_string(),
         format: reader.format_name(),
@@ -100,6 +117,7 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, TipSco
         width: m.width,
         height: m.height,
         fingertips: (scorer.truth_tips > 0 || reader.has_truth()).then(|| scorer.report()),
+        gestures: labels.as_ref().map(|l| gscore::score(l, &onsets, duration_ms)),
         timing: Timing {
             frame: time_stat(&t[0]),
             per_hand: time_stat(&t[7]),
@@ -109,11 +127,12 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, TipSco
             geodesic: time_stat(&t[4]),
             reject: time_stat(&t[5]),
             track: time_stat(&t[6]),
+            gestures: time_stat(&t[8]),
             mean_hands: hands_sum as f64 / n.max(1) as f64,
         },
-        filter_resets: engine.filter_resets(),
+        filter_resets: pipeline.engine.filter_resets(),
     };
-    Ok((report, scorer))
+    Ok((report, Raw { tips: scorer, labels, onsets, duration_ms }))
 }
 
 fn fmt(v: Option<f64>, scale: f64, unit: &str) -> String {
@@ -129,7 +148,8 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         return run_pooled(&a);
     }
     let seq = a.seqs[0].clone();
-    let (report, scorer) = evaluate(&seq, &a.config)?;
+    let (report, raw) = evaluate(&seq, &a.config)?;
+    let scorer = raw.tips;
     let dir = a.out.clone().unwrap_or_else(|| {
         let name = std::path::Path::new(seq.rsplit(':').next().unwrap_or(&seq))
             .file_name()
@@ -189,6 +209,10 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
             fmt_t(&t.reject)
         );
         println!("  track       {}", fmt_t(&t.track));
+        println!("  gestures    {}", fmt_t(&t.gestures));
+        if let Some(g) = &report.gestures {
+            print_gestures(g);
+        }
         if !a.no_files {
             println!("  wrote       {}/report.json and plots", dir.display());
         }
@@ -199,13 +223,60 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn print_gestures(g: &GestureReport) {
+    println!(
+        "  gestures    {:<8} {:>6} {:>6} {:>6} {:>9} {:>9} {:>7} {:>13}",
+        "kind", "labels", "events", "match", "precision", "recall", "F1", "latency med"
+    );
+    let row = |k: &str, s: &gscore::KindScore| {
+        println!(
+            "              {:<8} {:>6} {:>6} {:>6} {:>9} {:>9} {:>7} {:>13}",
+            k,
+            s.labels,
+            s.events,
+            s.matched,
+            fmt(s.precision, 100.0, "%"),
+            fmt(s.recall, 100.0, "%"),
+            s.f1.map_or("n/a".into(), |f| format!("{f:.3}")),
+            fmt(s.latency_median_ms, 1.0, " ms")
+        )
+    };
+    for (k, s) in &g.per_kind {
+        row(k, s);
+    }
+    row("overall", &g.overall);
+    println!(
+        "              false positives {} ({:.2} per minute over {:.1} s){}",
+        g.false_positives,
+        g.false_per_minute,
+        g.duration_ms / 1000.0,
+        if g.unscored.is_empty() { String::new() } else { format!("; unscored onsets {:?}", g.unscored) }
+    );
+}
+
 /// Several sequences: one line each, then the pooled fingertip scores (true positives, truth
-/// and output tips summed; errors over all pairs).
+/// and output tips summed; errors over all pairs) and the pooled gesture scores (sequences
+/// laid end to end in time, each label and event shifted with its sequence).
 fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
     let mut pooled = TipScorer::default();
     let mut rows = Vec::new();
+    let (mut labels, mut onsets, mut offset, mut any_labels) = (Vec::new(), Vec::new(), 0.0, false);
     for seq in &a.seqs {
-        let (report, scorer) = evaluate(seq, &a.config)?;
+        let (report, raw) = evaluate(seq, &a.config)?;
+        let scorer = raw.tips;
+        if let Some(l) = raw.labels {
+            any_labels = true;
+            labels.extend(l.into_iter().map(|mut l| {
+                l.start_ms += offset;
+                l.end_ms += offset;
+                l
+            }));
+            onsets.extend(raw.onsets.into_iter().map(|mut o| {
+                o.t_ms += offset;
+                o
+            }));
+            offset += raw.duration_ms + 10_000.0;
+        }
         pooled.truth_tips += scorer.truth_tips;
         pooled.output_tips += scorer.output_tips;
         pooled.true_positives += scorer.true_positives;
@@ -220,12 +291,34 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
                 fmt(f.and_then(|f| f.error_median_mm), 1.0, " mm"),
                 report.timing.per_hand.as_ref().map_or("n/a".into(), |t| format!("{:.3} ms", t.median_ms))
             );
+            if let Some(g) = &report.gestures {
+                println!(
+                    "{:<40} gestures F1 {} ({} labels, {} events, {} matched, {} false)",
+                    "",
+                    g.overall.f1.map_or("n/a".into(), |f| format!("{f:.3}")),
+                    g.overall.labels,
+                    g.overall.events,
+                    g.overall.matched,
+                    g.false_positives
+                );
+            }
         }
         rows.push(report);
     }
     let total = pooled.report();
+    // Pooled duration: the labelled sequences only, without the gaps between them.
+    let dur: f64 = rows.iter().filter_map(|r| r.gestures.as_ref().map(|g| g.duration_ms)).sum();
+    let gtotal = any_labels.then(|| {
+        let mut g = gscore::score(&labels, &onsets, offset);
+        g.duration_ms = dur;
+        g.false_per_minute = if dur > 0.0 { g.false_positives as f64 / (dur / 60_000.0) } else { 0.0 };
+        g
+    });
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "sequences": rows, "pooled_fingertips": total }))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "sequences": rows, "pooled_fingertips": total, "pooled_gestures": gtotal }))?
+        );
     } else {
         println!(
             "POOLED over {} sequences: recall {} precision {} (within 10 mm; {} truth, {} output), error median {} p80 {}",
@@ -237,6 +330,10 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
             fmt(total.error_median_mm, 1.0, " mm"),
             fmt(total.error_p80_mm, 1.0, " mm")
         );
+        if let Some(g) = &gtotal {
+            println!("POOLED gestures:");
+            print_gestures(g);
+        }
     }
     Ok(())
 }

@@ -9,9 +9,9 @@ use anyhow::Context;
 use clap::Args;
 
 use touchless::depth::{self, DepthFrame};
-use touchless::engine::{Engine, EngineConfig};
+use touchless::engine::EngineConfig;
+use touchless::pipeline::Pipeline;
 use touchless::protocol::track_json::TrackLine;
-use touchless::track::TrackedFrame;
 
 #[derive(Debug, Args)]
 pub struct TrackArgs {
@@ -54,17 +54,16 @@ pub fn run(a: TrackArgs) -> anyhow::Result<()> {
         Box::new(std::fs::File::create(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?)
     };
     let mut out = BufWriter::new(out);
-    let mut engine = Engine::new(config);
+    let mut pipeline = Pipeline::new(config);
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
-    let mut tracked = TrackedFrame::default();
     for i in 0..reader.len() {
         if let Err(e) = reader.read_frame(i, &mut frame) {
             out.flush()?;
             return Err(anyhow::Error::new(e).context(format!("frame {i}: tracking stopped; frames 0..{i} were written")));
         }
         let t = reader.time_ms(i);
-        engine.process(&frame, &m.intrinsics, t, &mut tracked);
-        serde_json::to_writer(&mut out, &TrackLine { frame: i, t_ms: t, tracked: &tracked })?;
+        pipeline.process(&frame, &m.intrinsics, t);
+        serde_json::to_writer(&mut out, &TrackLine { frame: i, t_ms: t, tracked: &pipeline.tracked, events: &pipeline.events })?;
         out.write_all(b"\n")?;
     }
     out.flush()?;

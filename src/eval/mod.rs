@@ -6,6 +6,7 @@
 //! total 3D distance; a pair within 10 mm is a true positive; recall = TP / truth tips,
 //! precision = TP / output tips; the error statistics use every pair within 50 mm.
 
+pub mod gestures;
 pub mod plot;
 
 use serde::Serialize;

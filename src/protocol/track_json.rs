@@ -13,6 +13,8 @@ pub struct TrackLine<'a> {
     pub frame: usize,
     pub t_ms: f64,
     pub tracked: &'a TrackedFrame,
+    /// The gesture events emitted while processing the frame.
+    pub events: &'a [touchless_gestures::GestureEvent],
 }
 
 struct Hand<'a>(&'a TrackedHand);
@@ -28,7 +30,7 @@ impl Serialize for TrackLine<'_> {
         m.serialize_entry("frame", &self.frame)?;
         m.serialize_entry("t_ms", &self.t_ms)?;
         m.serialize_entry("hands", &Seq(self.tracked.hands().iter().map(Hand)))?;
-        m.serialize_entry("events", &[(); 0])?;
+        m.serialize_entry("events", self.events)?;
         m.end()
     }
 }
@@ -44,9 +46,10 @@ impl<I: Iterator<Item = T> + Clone, T: Serialize> Serialize for Seq<I> {
 impl Serialize for Hand<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let h = self.0;
-        let mut m = s.serialize_map(Some(6))?;
+        let mut m = s.serialize_map(Some(7))?;
         m.serialize_entry("id", &h.id)?;
-        m.serialize_entry("side", &None::<&str>)?;
+        m.serialize_entry("side", &h.side)?;
+        m.serialize_entry("user", &h.user)?;
         m.serialize_entry("palm", &h.palm_mm.map(round2))?;
         m.serialize_entry("tips", &Seq(h.tips.iter().map(Tip)))?;
         m.serialize_entry("joints", &None::<()>)?;
@@ -111,8 +114,16 @@ mod tests {
     #[test]
     fn writes_the_spec_shape_and_reads_back() {
         let tf = TrackedFrame::default();
-        let line = serde_json::to_string(&TrackLine { frame: 3, t_ms: 100.0, tracked: &tf }).expect("json");
+        let line = serde_json::to_string(&TrackLine { frame: 3, t_ms: 100.0, tracked: &tf, events: &[] }).expect("json");
         assert_eq!(line, r#"{"frame":3,"t_ms":100.0,"hands":[],"events":[]}"#);
+        use touchless_gestures::{Direction, GestureEvent, Hands, Kind, Phase};
+        let mut e = GestureEvent::new(Kind::Swipe, Phase::Instant, 9, 0, Hands::one(3), 100.0);
+        e.direction = Some(Direction::Left);
+        let line = serde_json::to_string(&TrackLine { frame: 3, t_ms: 100.0, tracked: &tf, events: &[e] }).expect("json");
+        assert_eq!(
+            line,
+            r#"{"frame":3,"t_ms":100.0,"hands":[],"events":[{"kind":"swipe","phase":"instant","direction":"left","hands":[3],"user":0,"gesture_id":9}]}"#
+        );
         let parsed: read::Line = serde_json::from_str(r#"{"frame": 12, "t_ms": 400.0, "hands": [{"id": 3, "side": "right", "palm": [1, 2, 3], "tips": [{"id": 7, "finger": "index", "pos": [1, 2, 3], "px": [4, 5]}], "joints": null, "letter": null}], "events": [{"kind": "swipe", "phase": "instant", "direction": "left", "hands": [3]}]}"#).expect("spec example");
         assert_eq!(parsed.hands[0].tips[0].id, 7);
         assert_eq!(parsed.events.len(), 1);

@@ -362,13 +362,16 @@ impl Segmenter {
         // A finger seen behind its neighbour (a yawed hand) meets the hand only across a
         // depth step larger than the continuity tolerance, and forms a component of its own.
         // Such a component (larger than flying-pixel debris) joins the hand blob it touches
-        // where the step is below `attach_mm`.
+        // where the step is below `attach_mm`. So does a hand that never reaches the cut (no
+        // exits) but touches a component that does: a hand pushed close to the sensor, its
+        // forearm pointing at it, meets its own forearm only across a steep depth step.
         let (min_a, max_a) = (self.config.min_hand_area_mm2, self.config.max_hand_area_mm2);
         self.join.clear();
         self.join.resize(self.comps.len(), u32::MAX);
         for ci in 0..self.comps.len() {
             let c = self.comps[ci];
-            if c.area_mm2 >= min_a || c.area_mm2 < self.config.attach_min_area_mm2 {
+            let floating = c.exit_range.0 == c.exit_range.1;
+            if (c.area_mm2 >= min_a && !floating) || c.area_mm2 < self.config.attach_min_area_mm2 {
                 continue;
             }
             let mut best: Option<(f32, usize)> = None;
@@ -388,9 +391,14 @@ impl Segmenter {
                     if other.area_mm2 < min_a || other.area_mm2 > max_a {
                         continue;
                     }
+                    if c.area_mm2 >= min_a && other.exit_range.0 == other.exit_range.1 {
+                        continue; // a floating hand joins only a piece that reaches the body
+                    }
                     let zq = self.z[ny as usize * LATTICE * w + nx as usize * LATTICE];
                     let step = (zq - zp).abs();
-                    if step <= self.config.attach_mm && best.is_none_or(|(s, _)| step < s) {
+                    // A floating hand may meet its forearm across a steeper step.
+                    let limit = if floating { 2.0 * self.config.attach_mm } else { self.config.attach_mm };
+                    if step <= limit && best.is_none_or(|(s, _)| step < s) {
                         best = Some((step, (l - 1) as usize));
                     }
                 }

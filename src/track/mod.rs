@@ -17,6 +17,7 @@
 pub mod assign;
 pub mod kalman;
 pub mod one_euro;
+pub mod users;
 
 use serde::{Deserialize, Serialize};
 
@@ -117,6 +118,10 @@ pub struct TrackedHand {
     pub palm_px: [f32; 2],
     pub palm_radius_mm: f32,
     pub tips: Vec<TrackedTip>,
+    /// The user the hand belongs to (see [`users`]).
+    pub user: u32,
+    /// The user's own side, when the user shows both hands.
+    pub side: Option<touchless_gestures::Side>,
 }
 
 /// The tracker's output for one frame. Entries beyond `len` are kept for reuse.
@@ -129,6 +134,9 @@ pub struct TrackedFrame {
 impl TrackedFrame {
     pub fn hands(&self) -> &[TrackedHand] {
         &self.hands[..self.len]
+    }
+    pub fn hands_mut(&mut self) -> &mut [TrackedHand] {
+        &mut self.hands[..self.len]
     }
     fn clear(&mut self) {
         self.len = 0;

@@ -1,0 +1,333 @@
+//! Thresholds of every recogniser, with defaults. Loaded from TOML (`[swipe]`, `[push]`, ...);
+//! an unknown key is refused with its name. docs/configuration.md explains each key.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct GestureConfig {
+    pub pose: PoseConfig,
+    pub swipe: SwipeConfig,
+    pub push: PushConfig,
+    pub zoom: ZoomConfig,
+    pub window: WindowConfig,
+    pub cursor: CursorConfig,
+    pub grasp: GraspConfig,
+    pub rotate: RotateConfig,
+    pub letter: LetterConfig,
+    pub touch: TouchConfig,
+}
+
+/// How a hand's finger count is steadied before the recognisers read it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PoseConfig {
+    /// A new finger count counts once it has held this long.
+    pub count_stable_ms: f64,
+    /// Two tips are a thumb-and-index "L" (cursor pose) when the angle between them, seen from
+    /// the palm, is at least this.
+    pub cursor_min_angle_deg: f32,
+}
+
+impl Default for PoseConfig {
+    fn default() -> Self {
+        PoseConfig { count_stable_ms: 70.0, cursor_min_angle_deg: 45.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SwipeConfig {
+    pub enabled: bool,
+    /// The palm must have moved this far along the swipe's axis within `window_ms`.
+    pub min_distance_mm: f32,
+    /// Vertical swipes are shorter strokes.
+    pub min_distance_vertical_mm: f32,
+    /// The palm's speed along the axis at the moment of recognition.
+    pub min_speed_mm_s: f32,
+    pub window_ms: f64,
+    /// The axis' displacement over the other image axis' and over the depth change.
+    pub dominance: f32,
+    /// No second swipe by the same hand within this time.
+    pub cooldown_ms: f64,
+    /// The opposite direction (the return stroke) is blocked until the hand has rested or
+    /// this time has passed.
+    pub return_block_ms: f64,
+    /// Speed below which the hand counts as resting.
+    pub rest_speed_mm_s: f32,
+    /// The user's other hand joins the swipe when it moved at least this fraction of the
+    /// distance the same way.
+    pub partner_fraction: f32,
+    /// A stroke (or push) whose largest single-frame step is more than this fraction of its
+    /// displacement is a tracking glitch, not a motion.
+    pub max_step_fraction: f32,
+}
+
+impl Default for SwipeConfig {
+    fn default() -> Self {
+        SwipeConfig {
+            enabled: true,
+            min_distance_mm: 80.0,
+            min_distance_vertical_mm: 60.0,
+            min_speed_mm_s: 450.0,
+            window_ms: 300.0,
+            dominance: 2.0,
+            cooldown_ms: 450.0,
+            return_block_ms: 900.0,
+            rest_speed_mm_s: 150.0,
+            partner_fraction: 0.5,
+            max_step_fraction: 0.5,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PushConfig {
+    pub enabled: bool,
+    /// Motion towards the sensor within `window_ms`.
+    pub min_distance_mm: f32,
+    pub min_speed_mm_s: f32,
+    pub window_ms: f64,
+    /// Depth change over lateral motion.
+    pub dominance: f32,
+    pub cooldown_ms: f64,
+    /// An open-hand push needs at least this many fingers at its start; a point push exactly one.
+    pub open_min_fingers: u8,
+}
+
+impl Default for PushConfig {
+    fn default() -> Self {
+        PushConfig {
+            enabled: true,
+            min_distance_mm: 70.0,
+            min_speed_mm_s: 350.0,
+            window_ms: 300.0,
+            dominance: 1.5,
+            cooldown_ms: 700.0,
+            open_min_fingers: 3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ZoomConfig {
+    pub enabled: bool,
+    /// Begins when the hands' distance has changed this much from where it rested...
+    pub min_change_mm: f32,
+    /// ...and by this ratio.
+    pub min_ratio: f32,
+    /// The distance is at rest while it changes slower than this.
+    pub rest_speed_mm_s: f32,
+    /// Ends after the distance has rested this long.
+    pub end_rest_ms: f64,
+}
+
+impl Default for ZoomConfig {
+    fn default() -> Self {
+        ZoomConfig { enabled: true, min_change_mm: 35.0, min_ratio: 0.12, rest_speed_mm_s: 60.0, end_rest_ms: 250.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WindowConfig {
+    pub enabled: bool,
+    /// Begins when the span between the hands has grown this much from where it rested...
+    pub min_growth_mm: f32,
+    /// ...and by this ratio.
+    pub min_ratio: f32,
+    pub rest_speed_mm_s: f32,
+    /// Ends after the span has rested this long (the window is then fixed).
+    pub end_rest_ms: f64,
+}
+
+impl Default for WindowConfig {
+    fn default() -> Self {
+        WindowConfig { enabled: true, min_growth_mm: 40.0, min_ratio: 0.12, rest_speed_mm_s: 60.0, end_rest_ms: 350.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CursorConfig {
+    pub enabled: bool,
+    /// The thumb-and-index pose must hold this long before the cursor appears.
+    pub begin_hold_ms: f64,
+    /// Retracting the thumb selects only after the cursor has lived this long.
+    pub min_cursor_ms: f64,
+    /// The hand's speed must be below this when the thumb retracts.
+    pub max_select_speed_mm_s: f32,
+}
+
+impl Default for CursorConfig {
+    fn default() -> Self {
+        CursorConfig { enabled: true, begin_hold_ms: 150.0, min_cursor_ms: 300.0, max_select_speed_mm_s: 250.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GraspConfig {
+    pub enabled: bool,
+    /// The open hand before: at least this many fingers...
+    pub open_min_fingers: u8,
+    /// ...held at least this long...
+    pub open_hold_ms: f64,
+    /// ...at most this long before the hand is closed.
+    pub max_close_ms: f64,
+    /// Closed: every frame of this window shows no tip, or one tip (a knuckle or the thumb
+    /// on a fist)...
+    pub closed_window_ms: f64,
+    /// ...nearer the palm than this fraction of the open hand's tips (an extended index is
+    /// not a fist).
+    pub closed_reach: f32,
+    pub cooldown_ms: f64,
+}
+
+impl Default for GraspConfig {
+    fn default() -> Self {
+        GraspConfig {
+            enabled: true,
+            open_min_fingers: 5,
+            open_hold_ms: 250.0,
+            max_close_ms: 450.0,
+            closed_window_ms: 150.0,
+            closed_reach: 0.75,
+            cooldown_ms: 800.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RotateConfig {
+    pub enabled: bool,
+    /// Fingers needed for the hand's angle to be measured (an open hand).
+    pub min_fingers: u8,
+    /// Begins when the hand has turned this far from where it rested.
+    pub begin_deg: f32,
+    pub rest_speed_deg_s: f32,
+    pub end_rest_ms: f64,
+    /// Lateral palm speed above which turning is not counted (it is a swipe or a wave).
+    pub max_palm_speed_mm_s: f32,
+}
+
+impl Default for RotateConfig {
+    fn default() -> Self {
+        RotateConfig {
+            enabled: true,
+            min_fingers: 4,
+            begin_deg: 40.0,
+            rest_speed_deg_s: 25.0,
+            end_rest_ms: 250.0,
+            max_palm_speed_mm_s: 300.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LetterConfig {
+    pub enabled: bool,
+    /// A letter begins once held with at least `on_confidence` for `hold_ms`...
+    pub on_confidence: f32,
+    pub hold_ms: f64,
+    /// ...and ends once absent or below `off_confidence` for `release_ms`.
+    pub off_confidence: f32,
+    pub release_ms: f64,
+    /// The hand must be this still.
+    pub max_speed_mm_s: f32,
+}
+
+impl Default for LetterConfig {
+    fn default() -> Self {
+        LetterConfig { enabled: true, on_confidence: 0.6, hold_ms: 250.0, off_confidence: 0.4, release_ms: 150.0, max_speed_mm_s: 200.0 }
+    }
+}
+
+/// The interaction box: the volume in front of the user that maps onto the screen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TouchConfig {
+    pub enabled: bool,
+    /// Near corner: smallest camera x, y, z in mm.
+    pub box_min_mm: [f32; 3],
+    /// Far corner: largest camera x, y, z in mm.
+    pub box_max_mm: [f32; 3],
+    /// Mirror x so that the user's left is the screen's left (the spec's convention).
+    pub mirror: bool,
+}
+
+impl Default for TouchConfig {
+    fn default() -> Self {
+        TouchConfig { enabled: true, box_min_mm: [-350.0, -250.0, 150.0], box_max_mm: [350.0, 250.0, 1800.0], mirror: true }
+    }
+}
+
+impl TouchConfig {
+    /// Camera millimetres to normalised screen coordinates and box depth; `None` outside the box.
+    pub fn to_screen(&self, p: [f32; 3]) -> Option<[f32; 3]> {
+        let mut out = [0.0; 3];
+        for i in 0..3 {
+            let (lo, hi) = (self.box_min_mm[i], self.box_max_mm[i]);
+            let f = (p[i] - lo) / (hi - lo);
+            if !(0.0..=1.0).contains(&f) {
+                return None;
+            }
+            out[i] = f;
+        }
+        if self.mirror {
+            out[0] = 1.0 - out[0];
+        }
+        Some(out)
+    }
+    /// As `to_screen` but clamped to the box (for cursors and rectangles).
+    pub fn to_screen_clamped(&self, p: [f32; 3]) -> [f32; 2] {
+        let mut q = p;
+        for i in 0..3 {
+            q[i] = p[i].clamp(self.box_min_mm[i], self.box_max_mm[i]);
+        }
+        self.to_screen(q).map_or([0.5, 0.5], |s| [s[0], s[1]])
+    }
+}
+
+impl GestureConfig {
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let c: GestureConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        let t = &self.touch;
+        for i in 0..3 {
+            if !(t.box_min_mm[i].is_finite() && t.box_max_mm[i].is_finite() && t.box_max_mm[i] > t.box_min_mm[i]) {
+                return Err(format!("touch.box_max_mm[{i}] must be greater than touch.box_min_mm[{i}]"));
+            }
+        }
+        let positive = [
+            ("swipe.min_distance_mm", self.swipe.min_distance_mm),
+            ("swipe.min_distance_vertical_mm", self.swipe.min_distance_vertical_mm),
+            ("swipe.window_ms", self.swipe.window_ms as f32),
+            ("push.min_distance_mm", self.push.min_distance_mm),
+            ("push.window_ms", self.push.window_ms as f32),
+            ("zoom.min_change_mm", self.zoom.min_change_mm),
+            ("window.min_growth_mm", self.window.min_growth_mm),
+            ("rotate.begin_deg", self.rotate.begin_deg),
+        ];
+        for (k, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{k} must be positive"));
+            }
+        }
+        if self.swipe.window_ms > 1500.0 || self.push.window_ms > 1500.0 {
+            return Err("swipe.window_ms and push.window_ms must be at most 1500 (the history kept)".into());
+        }
+        if self.letter.off_confidence > self.letter.on_confidence {
+            return Err("letter.off_confidence must not exceed letter.on_confidence".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,298 @@
+//! Per-hand state: a short history of the palm, the steadied finger count, the cursor pose
+//! and the hand's accumulated roll in the image plane. Fixed-size; nothing grows.
+
+use crate::config::GestureConfig;
+use crate::input::{Finger, HandInput};
+
+/// Samples kept per hand: ~2.8 s at 90 fps, enough for every recogniser's window.
+pub(crate) const HISTORY: usize = 256;
+/// Tips remembered from the previous frame (for the roll).
+const PREV_TIPS: usize = 8;
+
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Sample {
+    pub t_ms: f64,
+    pub palm: [f32; 3],
+    /// The steadied finger count.
+    pub count: u8,
+    /// This frame looks closed: no tip, or one tip much nearer the palm than the open
+    /// hand's tips were (a knuckle or the thumb on a fist, not an extended finger).
+    pub fist: bool,
+}
+
+/// Continuous single-hand gestures in progress.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Active {
+    pub id: u32,
+    pub since_ms: f64,
+    /// Rotate: the roll at the start; cursor: unused.
+    pub anchor: f32,
+    /// Cursor: the index tip's track id.
+    pub tip: u32,
+    pub letter: char,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct HandState {
+    pub id: u32,
+    pub user: u32,
+    pub seen: bool,
+    ring: [Sample; HISTORY],
+    head: usize,
+    len: usize,
+    // Steadied finger count.
+    pub count: u8,
+    pending: u8,
+    pending_since: f64,
+    pub prev_count: u8,
+    /// The hand counted as closed (few fingers, on average) in the previous frame.
+    pub was_closed: bool,
+    /// The last time the hand was open (the grasp's open count held for `open_hold_ms`).
+    pub last_open_ms: f64,
+    open_since: Option<f64>,
+    /// Mean distance of the open hand's tips from the palm (mm), 0 until seen open.
+    pub reach_mm: f32,
+    // Cursor pose (thumb-and-index "L").
+    pub l_shape: bool,
+    pub pose_since: Option<f64>,
+    pub index_tip: Option<(u32, [f32; 3])>,
+    // Roll (degrees, positive counter-clockwise as the user sees it), accumulated from the
+    // turning of the tips that persist between frames.
+    pub roll_deg: f32,
+    pub roll_valid: bool,
+    pub roll_invalid_since: Option<f64>,
+    pub roll_rate_deg_s: f32,
+    prev_tips: [(u32, [f32; 3]); PREV_TIPS],
+    prev_tips_len: usize,
+    prev_t_ms: f64,
+    pub roll_anchor: f32,
+    pub roll_rest_since: Option<f64>,
+    // Recogniser state.
+    pub last_swipe_ms: f64,
+    pub last_swipe_dir: Option<crate::event::Direction>,
+    pub rested_since_swipe: bool,
+    pub slow_since: Option<f64>,
+    pub last_push_ms: f64,
+    pub last_grasp_ms: f64,
+    pub rotate: Option<Active>,
+    pub cursor: Option<Active>,
+    pub letter: Option<Active>,
+    pub letter_candidate: Option<(char, f64)>,
+    pub letter_off_since: Option<f64>,
+    /// In a two-handed gesture this frame (zoom or window): single-hand motions are not read.
+    pub busy: bool,
+}
+
+impl HandState {
+    pub fn new(h: &HandInput, t_ms: f64) -> Self {
+        HandState {
+            id: h.id,
+            user: h.user,
+            seen: true,
+            ring: [Sample::default(); HISTORY],
+            head: 0,
+            len: 0,
+            count: h.extended,
+            pending: h.extended,
+            pending_since: t_ms,
+            prev_count: h.extended,
+            was_closed: false,
+            last_open_ms: f64::NEG_INFINITY,
+            open_since: None,
+            reach_mm: 0.0,
+            l_shape: false,
+            pose_since: None,
+            index_tip: None,
+            roll_deg: 0.0,
+            roll_valid: false,
+            roll_invalid_since: Some(t_ms),
+            roll_rate_deg_s: 0.0,
+            prev_tips: [(0, [0.0; 3]); PREV_TIPS],
+            prev_tips_len: 0,
+            prev_t_ms: t_ms,
+            roll_anchor: 0.0,
+            roll_rest_since: None,
+            last_swipe_ms: f64::NEG_INFINITY,
+            last_swipe_dir: None,
+            rested_since_swipe: true,
+            slow_since: None,
+            last_push_ms: f64::NEG_INFINITY,
+            last_grasp_ms: f64::NEG_INFINITY,
+            rotate: None,
+            cursor: None,
+            letter: None,
+            letter_candidate: None,
+            letter_off_since: None,
+            busy: false,
+        }
+    }
+
+    /// The newest sample.
+    pub fn now(&self) -> Sample {
+        self.ring[(self.head + HISTORY - 1) % HISTORY]
+    }
+
+    /// The oldest sample no older than `window_ms` before the newest one.
+    pub fn back(&self, window_ms: f64) -> Sample {
+        let now = self.now();
+        let mut best = now;
+        for k in 1..self.len {
+            let s = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
+            if now.t_ms - s.t_ms > window_ms {
+                break;
+            }
+            best = s;
+        }
+        best
+    }
+
+    /// Over the samples within `window_ms`: the largest single-frame step of the palm along
+    /// `axis`, in mm. A tracking glitch moves the palm in one step; a real motion in many.
+    pub fn max_step(&self, window_ms: f64, axis: usize) -> f32 {
+        let now = self.now();
+        let mut m = 0.0f32;
+        for k in 1..self.len {
+            let a = self.ring[(self.head + HISTORY - k) % HISTORY];
+            let b = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
+            if now.t_ms - b.t_ms > window_ms {
+                break;
+            }
+            m = m.max((a.palm[axis] - b.palm[axis]).abs());
+        }
+        m
+    }
+
+    /// Whether every frame within `window_ms` looks closed, and the number of frames.
+    pub fn closed_over(&self, window_ms: f64) -> (bool, usize) {
+        let now = self.now();
+        let (mut all, mut n) = (true, 0usize);
+        for k in 0..self.len {
+            let s = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
+            if now.t_ms - s.t_ms > window_ms {
+                break;
+            }
+            all &= s.fist;
+            n += 1;
+        }
+        (all, n)
+    }
+
+    /// Span of the history in ms.
+    pub fn history_ms(&self) -> f64 {
+        if self.len == 0 {
+            return 0.0;
+        }
+        let oldest = self.ring[(self.head + HISTORY - self.len) % HISTORY];
+        self.now().t_ms - oldest.t_ms
+    }
+
+    pub fn update(&mut self, h: &HandInput, t_ms: f64, cfg: &GestureConfig) {
+        self.seen = true;
+        self.user = h.user;
+        // Steady the finger count.
+        self.prev_count = self.count;
+        let raw = h.extended;
+        if raw != self.pending {
+            self.pending = raw;
+            self.pending_since = t_ms;
+        }
+        if t_ms - self.pending_since >= cfg.pose.count_stable_ms || self.len == 0 {
+            self.count = self.pending;
+        }
+        if self.count >= cfg.grasp.open_min_fingers {
+            let since = *self.open_since.get_or_insert(t_ms);
+            if t_ms - since >= cfg.grasp.open_hold_ms {
+                self.last_open_ms = t_ms;
+            }
+        } else {
+            self.open_since = None;
+        }
+        // The cursor pose: two tips at a wide angle, or a known thumb and index.
+        if h.tips.len() == 2 {
+            let (a, b) = (h.tips[0], h.tips[1]);
+            let known =
+                matches!((a.finger, b.finger), (Some(Finger::Thumb), Some(Finger::Index)) | (Some(Finger::Index), Some(Finger::Thumb)));
+            let unknown = a.finger.is_none() || b.finger.is_none();
+            let va = [a.pos_mm[0] - h.palm_mm[0], a.pos_mm[1] - h.palm_mm[1]];
+            let vb = [b.pos_mm[0] - h.palm_mm[0], b.pos_mm[1] - h.palm_mm[1]];
+            let (na, nb) = ((va[0] * va[0] + va[1] * va[1]).sqrt(), (vb[0] * vb[0] + vb[1] * vb[1]).sqrt());
+            let cos = if na > 1e-3 && nb > 1e-3 { (va[0] * vb[0] + va[1] * vb[1]) / (na * nb) } else { 1.0 };
+            let wide = cos.clamp(-1.0, 1.0).acos().to_degrees() >= cfg.pose.cursor_min_angle_deg;
+            self.l_shape = known || (unknown && wide);
+            // The index: named, else the higher tip in the image (the thumb sits lower).
+            let index = match (a.finger, b.finger) {
+                (Some(Finger::Index), _) => a,
+                (_, Some(Finger::Index)) => b,
+                _ if a.pos_mm[1] <= b.pos_mm[1] => a,
+                _ => b,
+            };
+            self.index_tip = Some((index.id, index.pos_mm));
+        } else if let Some((id, _)) = self.index_tip {
+            // Follow the index track while it lives.
+            self.index_tip = h.tips.iter().find(|t| t.id == id).map(|t| (t.id, t.pos_mm));
+        }
+        let pose = self.count == 2 && self.l_shape;
+        if pose {
+            self.pose_since.get_or_insert(t_ms);
+        } else {
+            self.pose_since = None;
+        }
+        // Roll: the mean turn, about the palm, of the tips seen in both frames.
+        let mut sum = 0.0f32;
+        let mut n = 0;
+        for t in &h.tips {
+            let Some(&(_, p)) = self.prev_tips[..self.prev_tips_len].iter().find(|(id, _)| *id == t.id) else { continue };
+            let (ax, ay) = (p[0] - self.now().palm[0], p[1] - self.now().palm[1]);
+            let (bx, by) = (t.pos_mm[0] - h.palm_mm[0], t.pos_mm[1] - h.palm_mm[1]);
+            if ax.hypot(ay) < 35.0 || bx.hypot(by) < 35.0 {
+                continue;
+            }
+            let mut d = by.atan2(bx) - ay.atan2(ax);
+            if d > std::f32::consts::PI {
+                d -= 2.0 * std::f32::consts::PI;
+            } else if d < -std::f32::consts::PI {
+                d += 2.0 * std::f32::consts::PI;
+            }
+            sum += d;
+            n += 1;
+        }
+        let valid = self.len > 0 && self.count >= cfg.rotate.min_fingers && n >= 2;
+        let dt = ((t_ms - self.prev_t_ms) / 1000.0) as f32;
+        if valid {
+            let d = (sum / n as f32).to_degrees();
+            self.roll_deg += d;
+            let rate = if dt > 1e-4 { d / dt } else { 0.0 };
+            self.roll_rate_deg_s = if self.roll_valid { 0.5 * self.roll_rate_deg_s + 0.5 * rate } else { rate };
+            self.roll_invalid_since = None;
+        } else {
+            self.roll_rate_deg_s = 0.0;
+            self.roll_invalid_since.get_or_insert(t_ms);
+        }
+        self.roll_valid = valid;
+        self.prev_tips_len = 0;
+        for t in h.tips.iter().take(PREV_TIPS) {
+            self.prev_tips[self.prev_tips_len] = (t.id, t.pos_mm);
+            self.prev_tips_len += 1;
+        }
+        self.prev_t_ms = t_ms;
+        // The open hand's reach: how far its tips lie from the palm.
+        let dist = |p: [f32; 3]| ((p[0] - h.palm_mm[0]).powi(2) + (p[1] - h.palm_mm[1]).powi(2) + (p[2] - h.palm_mm[2]).powi(2)).sqrt();
+        if raw >= 4 {
+            let mean = h.tips.iter().map(|t| dist(t.pos_mm)).sum::<f32>() / h.tips.len().max(1) as f32;
+            self.reach_mm = if self.reach_mm > 0.0 { 0.9 * self.reach_mm + 0.1 * mean } else { mean };
+        }
+        let fist = match h.tips.len() {
+            0 => true,
+            1 => self.reach_mm > 0.0 && dist(h.tips[0].pos_mm) < cfg.grasp.closed_reach * self.reach_mm,
+            _ => false,
+        };
+        // History.
+        self.ring[self.head] = Sample { t_ms, palm: h.palm_mm, count: self.count, fist };
+        self.head = (self.head + 1) % HISTORY;
+        self.len = (self.len + 1).min(HISTORY);
+    }
+
+    pub fn in_cursor_pose(&self) -> bool {
+        self.pose_since.is_some()
+    }
+}

@@ -1,0 +1,336 @@
+//! Single-hand gestures: swipe, push, grasp, rotate, cursor and select, letter.
+//!
+//! - **swipe**: the palm moved at least `min_distance_mm` along one image axis within
+//!   `window_ms`, dominating the other axis and depth, and still moves fast that way. The
+//!   user's other hand joins the swipe when it moved the same way; when it moved the
+//!   opposite way (hands apart or together) it is no swipe at all.
+//! - **push**: the same towards the sensor; its shape is the finger count at its start.
+//! - **grasp**: the steadied count falls to none within `max_close_ms` of an open hand.
+//! - **rotate**: the hand's roll (from the persistent tips turning about the palm) leaves
+//!   its resting angle by `begin_deg`; ends when it rests again.
+//! - **cursor and select**: the thumb-and-index pose held makes a cursor under the index tip;
+//!   the thumb retracting while the index stays is the select, at the cursor's position.
+//! - **letter**: the input letter held with confidence, with hysteresis.
+
+use crate::event::{Direction, GestureEvent, Hands, Kind, Phase, Shape};
+use crate::hand::{Active, HandState};
+use crate::input::FrameInput;
+use crate::pair::input_of;
+use crate::Gestures;
+
+fn norm2(x: f32, y: f32) -> f32 {
+    (x * x + y * y).sqrt()
+}
+
+/// A swipe the hand's recent motion makes, if any: direction and the displacement vector.
+fn swipe_motion(h: &HandState, vel: [f32; 3], cfg: &crate::config::SwipeConfig) -> Option<(Direction, [f32; 3])> {
+    if h.history_ms() < 0.5 * cfg.window_ms {
+        return None;
+    }
+    let (now, then) = (h.now(), h.back(cfg.window_ms));
+    let d = [now.palm[0] - then.palm[0], now.palm[1] - then.palm[1], now.palm[2] - then.palm[2]];
+    let (ax, ay, az) = (d[0].abs(), d[1].abs(), d[2].abs());
+    // One step carrying most of the motion is a tracking glitch, not a stroke.
+    let glitch = |axis: usize, total: f32| h.max_step(cfg.window_ms, axis) > cfg.max_step_fraction * total;
+    let dir = if ax >= ay {
+        if glitch(0, ax) {
+            return None;
+        }
+        if ax < cfg.min_distance_mm || ax < cfg.dominance * ay || ax < cfg.dominance * az || vel[0].abs() < cfg.min_speed_mm_s {
+            return None;
+        }
+        if d[0].signum() != vel[0].signum() {
+            return None;
+        }
+        if d[0] > 0.0 {
+            Direction::Left
+        } else {
+            Direction::Right
+        }
+    } else {
+        if glitch(1, ay) {
+            return None;
+        }
+        if ay < cfg.min_distance_vertical_mm || ay < cfg.dominance * ax || ay < cfg.dominance * az || vel[1].abs() < cfg.min_speed_mm_s {
+            return None;
+        }
+        if d[1].signum() != vel[1].signum() {
+            return None;
+        }
+        if d[1] < 0.0 {
+            Direction::Up
+        } else {
+            Direction::Down
+        }
+    };
+    Some((dir, d))
+}
+
+/// Displacement of a hand over the swipe window along the direction's axis, signed so that
+/// positive is that direction.
+fn along(h: &HandState, dir: Direction, window_ms: f64) -> f32 {
+    let (now, then) = (h.now(), h.back(window_ms));
+    match dir {
+        Direction::Left => now.palm[0] - then.palm[0],
+        Direction::Right => then.palm[0] - now.palm[0],
+        Direction::Up => then.palm[1] - now.palm[1],
+        _ => now.palm[1] - then.palm[1],
+    }
+}
+
+pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec<GestureEvent>) {
+    let n = g.hands.len();
+    for i in 0..n {
+        let id = g.hands[i].id;
+        let Some(input) = input_of(frame, id) else { continue };
+        let vel = input.palm_vel_mm_s;
+        let speed = norm2(vel[0], vel[1]);
+        let user = g.hands[i].user;
+        let cfg = &g.config;
+
+        // ---- swipe
+        {
+            let h = &mut g.hands[i];
+            if speed < cfg.swipe.rest_speed_mm_s {
+                let s = *h.slow_since.get_or_insert(t);
+                if t - s >= 100.0 {
+                    h.rested_since_swipe = true;
+                }
+            } else {
+                h.slow_since = None;
+            }
+        }
+        if cfg.swipe.enabled && !g.hands[i].busy {
+            let h = &g.hands[i];
+            if let Some((dir, _)) = swipe_motion(h, vel, &cfg.swipe) {
+                let cooled = t - h.last_swipe_ms >= cfg.swipe.cooldown_ms;
+                let returning =
+                    h.last_swipe_dir == Some(dir.opposite()) && !h.rested_since_swipe && t - h.last_swipe_ms < cfg.swipe.return_block_ms;
+                let partner = (0..n).find(|&j| j != i && g.hands[j].user == user);
+                let partner_along = partner.map(|j| along(&g.hands[j], dir, cfg.swipe.window_ms));
+                let threshold = cfg.swipe.partner_fraction * cfg.swipe.min_distance_mm;
+                let opposed = partner_along.is_some_and(|a| a <= -threshold);
+                if cooled && !returning && !opposed {
+                    let joined = partner.filter(|_| partner_along.is_some_and(|a| a >= threshold));
+                    let hands = match joined {
+                        Some(j) => Hands::two(id, g.hands[j].id),
+                        None => Hands::one(id),
+                    };
+                    let gid = g.new_id();
+                    let mut e = GestureEvent::new(Kind::Swipe, Phase::Instant, gid, user, hands, t);
+                    e.direction = Some(dir);
+                    events.push(e);
+                    for k in std::iter::once(i).chain(joined) {
+                        let h = &mut g.hands[k];
+                        h.last_swipe_ms = t;
+                        h.last_swipe_dir = Some(dir);
+                        h.rested_since_swipe = false;
+                    }
+                }
+            }
+        }
+
+        // ---- push
+        let cfg = &g.config;
+        if cfg.push.enabled && t - g.hands[i].last_push_ms >= cfg.push.cooldown_ms && g.hands[i].history_ms() >= 0.5 * cfg.push.window_ms {
+            let h = &g.hands[i];
+            let (now, then) = (h.now(), h.back(cfg.push.window_ms));
+            let dz = now.palm[2] - then.palm[2];
+            let lateral = norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]);
+            let glitch = h.max_step(cfg.push.window_ms, 2) > cfg.swipe.max_step_fraction * -dz;
+            if -dz >= cfg.push.min_distance_mm && -vel[2] >= cfg.push.min_speed_mm_s && -dz >= cfg.push.dominance * lateral && !glitch {
+                let shape_of = |c: u8| {
+                    if c >= cfg.push.open_min_fingers {
+                        Some(Shape::Open)
+                    } else if c == 1 {
+                        Some(Shape::Point)
+                    } else {
+                        None
+                    }
+                };
+                if let Some(shape) = shape_of(then.count).or(shape_of(now.count)) {
+                    let at =
+                        if shape == Shape::Point { h.index_tip.map(|(_, p)| p).or(input.tips.first().map(|t| t.pos_mm)) } else { None };
+                    let p = at.unwrap_or(input.palm_mm);
+                    let (pos, gid) = (cfg.touch.to_screen_clamped(p), g.new_id());
+                    let mut e = GestureEvent::new(Kind::Push, Phase::Instant, gid, user, Hands::one(id), t);
+                    e.shape = Some(shape);
+                    e.position = Some(pos);
+                    e.position_mm = Some(p);
+                    events.push(e);
+                    g.hands[i].last_push_ms = t;
+                }
+            }
+        }
+
+        // ---- grasp: closed = every frame of a short window shows no tip or one tip near the
+        // palm (a fist's count flickers between none and one; a pointing index is far out).
+        let cfg = &g.config;
+        {
+            let (all, n) = g.hands[i].closed_over(cfg.grasp.closed_window_ms);
+            let closed = n >= 2 && all;
+            let was_closed = std::mem::replace(&mut g.hands[i].was_closed, closed);
+            let h = &g.hands[i];
+            if cfg.grasp.enabled
+                && closed
+                && !was_closed
+                && t - h.last_open_ms <= cfg.grasp.max_close_ms
+                && h.last_open_ms > h.last_grasp_ms
+                && t - h.last_grasp_ms >= cfg.grasp.cooldown_ms
+            {
+                let gid = g.new_id();
+                let mut e = GestureEvent::new(Kind::Grasp, Phase::Instant, gid, user, Hands::one(id), t);
+                e.position = Some(g.config.touch.to_screen_clamped(input.palm_mm));
+                e.position_mm = Some(input.palm_mm);
+                events.push(e);
+                g.hands[i].last_grasp_ms = t;
+            }
+        }
+
+        // ---- rotate
+        let cfg = g.config.rotate;
+        let mut new_id = g.next_id;
+        {
+            let h = &mut g.hands[i];
+            let resting = h.roll_rate_deg_s.abs() < cfg.rest_speed_deg_s;
+            if h.roll_valid && resting {
+                h.roll_rest_since.get_or_insert(t);
+            } else {
+                h.roll_rest_since = None;
+            }
+            match h.rotate {
+                None => {
+                    if !h.roll_valid || resting || h.rotate.is_some() {
+                        h.roll_anchor = h.roll_deg;
+                    }
+                    let turned = h.roll_deg - h.roll_anchor;
+                    if cfg.enabled && h.roll_valid && !h.busy && turned.abs() >= cfg.begin_deg && speed < cfg.max_palm_speed_mm_s {
+                        let a = Active { id: new_id, since_ms: t, anchor: h.roll_anchor, tip: 0, letter: ' ' };
+                        new_id = new_id.wrapping_add(1).max(1);
+                        h.rotate = Some(a);
+                        let mut e = GestureEvent::new(Kind::Rotate, Phase::Begin, a.id, user, Hands::one(id), t);
+                        e.direction = Some(if turned > 0.0 { Direction::Ccw } else { Direction::Cw });
+                        e.angle_deg = Some(turned);
+                        events.push(e);
+                    }
+                }
+                Some(a) => {
+                    let turned = h.roll_deg - a.anchor;
+                    let rested = h.roll_rest_since.is_some_and(|s| t - s >= cfg.end_rest_ms);
+                    let lost = h.roll_invalid_since.is_some_and(|s| t - s >= cfg.end_rest_ms);
+                    let phase = if rested || lost || h.busy { Phase::End } else { Phase::Update };
+                    let mut e = GestureEvent::new(Kind::Rotate, phase, a.id, user, Hands::one(id), t);
+                    e.direction = Some(if turned > 0.0 { Direction::Ccw } else { Direction::Cw });
+                    e.angle_deg = Some(turned);
+                    events.push(e);
+                    if phase == Phase::End {
+                        h.rotate = None;
+                        h.roll_anchor = h.roll_deg;
+                    }
+                }
+            }
+        }
+        g.next_id = new_id;
+
+        // ---- cursor and select
+        let cfg = &g.config;
+        let partner_pose = (0..n).any(|j| j != i && g.hands[j].user == user && g.hands[j].in_cursor_pose());
+        {
+            let h = &g.hands[i];
+            let pos_mm = h.index_tip.map(|(_, p)| p);
+            match h.cursor {
+                None => {
+                    let ready = h.pose_since.is_some_and(|s| t - s >= cfg.cursor.begin_hold_ms);
+                    if cfg.cursor.enabled && ready && !h.busy && !partner_pose {
+                        if let Some((tip, p)) = h.index_tip {
+                            let gid = g.new_id();
+                            let mut e = GestureEvent::new(Kind::Cursor, Phase::Begin, gid, user, Hands::one(id), t);
+                            e.position = Some(g.config.touch.to_screen_clamped(p));
+                            e.position_mm = Some(p);
+                            events.push(e);
+                            g.hands[i].cursor = Some(Active { id: gid, since_ms: t, anchor: 0.0, tip, letter: ' ' });
+                        }
+                    }
+                }
+                Some(a) => {
+                    if h.in_cursor_pose() && !h.busy && !partner_pose {
+                        let mut e = GestureEvent::new(Kind::Cursor, Phase::Update, a.id, user, Hands::one(id), t);
+                        if let Some(p) = pos_mm {
+                            e.position = Some(cfg.touch.to_screen_clamped(p));
+                            e.position_mm = Some(p);
+                        }
+                        events.push(e);
+                    } else {
+                        // The pose is gone. The thumb retracted (one finger left, the index
+                        // still tracked) while the hand was steady: a select.
+                        let index_stays = h.count == 1 && input.tips.iter().any(|tp| tp.id == a.tip);
+                        let long = t - a.since_ms >= cfg.cursor.min_cursor_ms;
+                        let steady = speed <= cfg.cursor.max_select_speed_mm_s;
+                        let mut end = GestureEvent::new(Kind::Cursor, Phase::End, a.id, user, Hands::one(id), t);
+                        if let Some(p) = pos_mm {
+                            end.position = Some(cfg.touch.to_screen_clamped(p));
+                            end.position_mm = Some(p);
+                        }
+                        if index_stays && long && steady && !h.busy && !partner_pose {
+                            let gid = g.new_id();
+                            let mut e = GestureEvent::new(Kind::Select, Phase::Instant, gid, user, Hands::one(id), t);
+                            e.position = end.position;
+                            e.position_mm = end.position_mm;
+                            events.push(e);
+                        }
+                        events.push(end);
+                        g.hands[i].cursor = None;
+                    }
+                }
+            }
+        }
+
+        // ---- letter
+        let cfg = g.config.letter;
+        let held = input.letter.filter(|l| l.confidence.is_finite() && l.letter.is_ascii_alphabetic());
+        let still = speed <= cfg.max_speed_mm_s;
+        let mut new_id = g.next_id;
+        {
+            let h = &mut g.hands[i];
+            // The candidate: the letter currently read with confidence.
+            match held.filter(|l| l.confidence >= cfg.on_confidence && still) {
+                Some(l) => match h.letter_candidate {
+                    Some((c, _)) if c == l.letter => {}
+                    _ => h.letter_candidate = Some((l.letter, t)),
+                },
+                None => h.letter_candidate = None,
+            }
+            if let Some(a) = h.letter {
+                let keeps = held.is_some_and(|l| l.letter == a.letter && l.confidence >= cfg.off_confidence);
+                if keeps {
+                    h.letter_off_since = None;
+                } else {
+                    h.letter_off_since.get_or_insert(t);
+                }
+                let released = h.letter_off_since.is_some_and(|s| t - s >= cfg.release_ms);
+                let replaced = h.letter_candidate.is_some_and(|(c, s)| c != a.letter && t - s >= cfg.hold_ms);
+                if released || replaced || !cfg.enabled {
+                    let mut e = GestureEvent::new(Kind::Letter, Phase::End, a.id, user, Hands::one(id), t);
+                    e.letter = Some(a.letter);
+                    events.push(e);
+                    h.letter = None;
+                    h.letter_off_since = None;
+                }
+            }
+            if h.letter.is_none() && cfg.enabled {
+                if let Some((c, s)) = h.letter_candidate {
+                    if t - s >= cfg.hold_ms {
+                        let a = Active { id: new_id, since_ms: t, anchor: 0.0, tip: 0, letter: c };
+                        new_id = new_id.wrapping_add(1).max(1);
+                        let mut e = GestureEvent::new(Kind::Letter, Phase::Begin, a.id, user, Hands::one(id), t);
+                        e.letter = Some(c);
+                        e.confidence = held.map(|l| l.confidence);
+                        events.push(e);
+                        h.letter = Some(a);
+                    }
+                }
+            }
+        }
+        g.next_id = new_id;
+    }
+}

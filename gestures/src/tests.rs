@@ -1,0 +1,454 @@
+//! Recognisers on hand-built tracks: each fires on its motion and not on the near misses.
+#![allow(clippy::cloned_ref_to_slice_refs)]
+
+use super::*;
+use proptest::prelude::*;
+
+const DT: f64 = 1000.0 / 30.0;
+
+/// A hand-built hand: position, velocity from the previous frame, tips at given angles
+/// (degrees in the image plane, 0 = pointing up) and distance from the palm.
+#[derive(Clone)]
+struct H {
+    id: u32,
+    user: u32,
+    palm: [f32; 3],
+    tips: Vec<(f32, f32)>,
+    letter: Option<(char, f32)>,
+}
+
+fn hand(id: u32, palm: [f32; 3], fingers: usize) -> H {
+    let fan = [-60.0, -25.0, -5.0, 15.0, 35.0];
+    H { id, user: 0, palm, tips: fan.iter().take(fingers).map(|&a| (a, 90.0)).collect(), letter: None }
+}
+
+struct Run {
+    g: Gestures,
+    t: f64,
+    prev: Vec<H>,
+    events: Vec<GestureEvent>,
+    all: Vec<GestureEvent>,
+    touches: Vec<Touch>,
+    frame: FrameInput,
+}
+
+impl Run {
+    fn new() -> Self {
+        Run {
+            g: Gestures::new(GestureConfig::default()),
+            t: 0.0,
+            prev: Vec::new(),
+            events: Vec::new(),
+            all: Vec::new(),
+            touches: Vec::new(),
+            frame: FrameInput::default(),
+        }
+    }
+    fn step(&mut self, hands: &[H]) {
+        self.frame.t_ms = self.t;
+        self.frame.hands.clear();
+        for h in hands {
+            let v = match self.prev.iter().find(|p| p.id == h.id) {
+                Some(p) => [0, 1, 2].map(|k| (h.palm[k] - p.palm[k]) / (DT as f32 / 1000.0)),
+                None => [0.0; 3],
+            };
+            let tips = h
+                .tips
+                .iter()
+                .enumerate()
+                .map(|(k, &(a, r))| {
+                    let a = a.to_radians();
+                    TipInput {
+                        id: h.id * 100 + k as u32,
+                        pos_mm: [h.palm[0] + r * a.sin(), h.palm[1] - r * a.cos(), h.palm[2] - 10.0],
+                        finger: None,
+                    }
+                })
+                .collect::<Vec<_>>();
+            self.frame.hands.push(HandInput {
+                id: h.id,
+                user: h.user,
+                side: None,
+                palm_mm: h.palm,
+                palm_vel_mm_s: v,
+                extended: tips.len() as u8,
+                tips,
+                joints: None,
+                letter: h.letter.map(|(letter, confidence)| LetterInput { letter, confidence }),
+            });
+        }
+        self.g.process(&self.frame, &mut self.events, &mut self.touches);
+        self.all.extend_from_slice(&self.events);
+        self.prev = hands.to_vec();
+        self.t += DT;
+    }
+    /// Hold these hands for `ms`.
+    fn hold(&mut self, hands: &[H], ms: f64) {
+        for _ in 0..(ms / DT).round() as usize {
+            self.step(hands);
+        }
+    }
+    /// Move hand 0 (and the others with it, by `f`) over `ms`, smooth-step.
+    fn motion(&mut self, ms: f64, mut f: impl FnMut(f32) -> Vec<H>) {
+        let n = (ms / DT).round().max(1.0) as usize;
+        for i in 1..=n {
+            let u = i as f32 / n as f32;
+            let s = u * u * (3.0 - 2.0 * u);
+            let hs = f(s);
+            self.step(&hs);
+        }
+    }
+    fn onsets(&self, kind: Kind) -> Vec<GestureEvent> {
+        self.all.iter().filter(|e| e.kind == kind && e.is_onset()).copied().collect()
+    }
+}
+
+fn at(mut h: H, dx: f32, dy: f32, dz: f32) -> H {
+    h.palm = [h.palm[0] + dx, h.palm[1] + dy, h.palm[2] + dz];
+    h
+}
+
+const HOME: [f32; 3] = [0.0, 0.0, 600.0];
+
+#[test]
+fn swipes_in_every_direction_and_not_the_return() {
+    for (dx, dy, dir) in
+        [(220.0, 0.0, Direction::Left), (-220.0, 0.0, Direction::Right), (0.0, -140.0, Direction::Up), (0.0, 140.0, Direction::Down)]
+    {
+        let mut r = Run::new();
+        let h = hand(1, HOME, 5);
+        r.hold(&[h.clone()], 500.0);
+        r.motion(280.0, |s| vec![at(h.clone(), dx * s, dy * s, 0.0)]);
+        // An immediate return at a moderate speed.
+        r.motion(500.0, |s| vec![at(h.clone(), dx * (1.0 - s), dy * (1.0 - s), 0.0)]);
+        r.hold(&[h.clone()], 500.0);
+        let s = r.onsets(Kind::Swipe);
+        assert_eq!(s.len(), 1, "{dir:?}: {s:?}");
+        assert_eq!(s[0].direction, Some(dir));
+        // Recognised within 150 ms of the start of the stroke (which began at 500 ms).
+        assert!(s[0].t_ms - 500.0 <= 150.0, "{dir:?} latency {}", s[0].t_ms - 500.0);
+    }
+}
+
+#[test]
+fn slow_motion_and_a_single_glitch_are_not_swipes() {
+    let mut r = Run::new();
+    let h = hand(1, HOME, 5);
+    r.hold(&[h.clone()], 300.0);
+    r.motion(1500.0, |s| vec![at(h.clone(), 220.0 * s, 0.0, 0.0)]);
+    // A tracking glitch: the palm jumps 150 mm for one frame.
+    r.step(&[at(h.clone(), 370.0, 0.0, 0.0)]);
+    r.hold(&[at(h.clone(), 220.0, 0.0, 0.0)], 500.0);
+    assert!(r.onsets(Kind::Swipe).is_empty(), "{:?}", r.onsets(Kind::Swipe));
+}
+
+#[test]
+fn two_hands_swipe_together_as_one_event() {
+    let mut r = Run::new();
+    let (a, mut b) = (hand(1, [-150.0, 0.0, 600.0], 5), hand(2, [150.0, 0.0, 600.0], 5));
+    b.user = 0;
+    r.hold(&[a.clone(), b.clone()], 400.0);
+    r.motion(280.0, |s| vec![at(a.clone(), 220.0 * s, 0.0, 0.0), at(b.clone(), 220.0 * s, 0.0, 0.0)]);
+    r.hold(&[at(a.clone(), 220.0, 0.0, 0.0), at(b.clone(), 220.0, 0.0, 0.0)], 400.0);
+    let s = r.onsets(Kind::Swipe);
+    assert_eq!(s.len(), 1, "{s:?}");
+    assert_eq!(s[0].hands.as_slice().len(), 2);
+}
+
+#[test]
+fn zoom_in_and_out_and_no_swipes_from_it() {
+    let mut r = Run::new();
+    let (a, b) = (hand(1, [-70.0, 0.0, 600.0], 1), hand(2, [70.0, 0.0, 600.0], 1));
+    r.hold(&[a.clone(), b.clone()], 500.0);
+    // Fast enough that each hand alone would be a swipe.
+    r.motion(300.0, |s| vec![at(a.clone(), -110.0 * s, 0.0, 0.0), at(b.clone(), 110.0 * s, 0.0, 0.0)]);
+    r.hold(&[at(a.clone(), -110.0, 0.0, 0.0), at(b.clone(), 110.0, 0.0, 0.0)], 600.0);
+    r.motion(600.0, |s| vec![at(a.clone(), -110.0 * (1.0 - s), 0.0, 0.0), at(b.clone(), 110.0 * (1.0 - s), 0.0, 0.0)]);
+    r.hold(&[a.clone(), b.clone()], 600.0);
+    let z = r.onsets(Kind::Zoom);
+    assert_eq!(z.iter().map(|e| e.direction).collect::<Vec<_>>(), vec![Some(Direction::In), Some(Direction::Out)], "{z:?}");
+    assert!(r.onsets(Kind::Swipe).is_empty());
+    // Updates carry the scale: above 1 while zooming in.
+    let up = r.all.iter().find(|e| e.kind == Kind::Zoom && e.phase == Phase::Update).expect("updates");
+    assert!(up.scale.expect("scale") > 1.0);
+    // Each begin has its end.
+    assert_eq!(r.all.iter().filter(|e| e.kind == Kind::Zoom && e.phase == Phase::End).count(), 2);
+}
+
+#[test]
+fn zoom_needs_two_hands_with_one_finger_each() {
+    for fingers in [5, 2] {
+        let mut r = Run::new();
+        let (a, b) = (hand(1, [-70.0, 0.0, 600.0], fingers), hand(2, [70.0, 0.0, 600.0], fingers));
+        r.hold(&[a.clone(), b.clone()], 500.0);
+        r.motion(600.0, |s| vec![at(a.clone(), -90.0 * s, 0.0, 0.0), at(b.clone(), 90.0 * s, 0.0, 0.0)]);
+        r.hold(&[at(a.clone(), -90.0, 0.0, 0.0), at(b.clone(), 90.0, 0.0, 0.0)], 400.0);
+        assert!(r.onsets(Kind::Zoom).is_empty(), "{fingers} fingers");
+    }
+    // One hand only.
+    let mut r = Run::new();
+    let a = hand(1, HOME, 1);
+    r.hold(&[a.clone()], 300.0);
+    r.motion(600.0, |s| vec![at(a.clone(), -90.0 * s, 0.0, 0.0)]);
+    assert!(r.onsets(Kind::Zoom).is_empty());
+}
+
+#[test]
+fn push_open_and_point_and_not_slow() {
+    for (fingers, shape) in [(5, Shape::Open), (1, Shape::Point)] {
+        let mut r = Run::new();
+        let h = hand(1, HOME, fingers);
+        r.hold(&[h.clone()], 500.0);
+        r.motion(300.0, |s| vec![at(h.clone(), 0.0, 0.0, -150.0 * s)]);
+        r.hold(&[at(h.clone(), 0.0, 0.0, -150.0)], 300.0);
+        r.motion(1100.0, |s| vec![at(h.clone(), 0.0, 0.0, -150.0 * (1.0 - s))]);
+        let p = r.onsets(Kind::Push);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(p[0].shape, Some(shape));
+        assert!(p[0].t_ms - 500.0 <= 150.0, "latency {}", p[0].t_ms - 500.0);
+        assert!(r.onsets(Kind::Swipe).is_empty());
+    }
+    let mut r = Run::new();
+    let h = hand(1, HOME, 5);
+    r.hold(&[h.clone()], 300.0);
+    r.motion(1500.0, |s| vec![at(h.clone(), 0.0, 0.0, -150.0 * s)]);
+    assert!(r.onsets(Kind::Push).is_empty(), "a slow approach is no push");
+}
+
+#[test]
+fn grasp_from_open_to_fist_quickly_only() {
+    let mut r = Run::new();
+    let open = hand(1, HOME, 5);
+    let mut fist = hand(1, HOME, 0);
+    r.hold(&[open.clone()], 600.0);
+    // Closing over 250 ms: 5, 3, 1, then none; a knuckle flickers in as a near tip.
+    r.hold(&[hand(1, HOME, 3)], 100.0);
+    r.hold(&[hand(1, HOME, 1)], 100.0);
+    r.hold(&[fist.clone()], 100.0);
+    fist.tips = vec![(0.0, 45.0)];
+    r.hold(&[fist.clone()], 100.0);
+    r.hold(&[hand(1, HOME, 0)], 400.0);
+    assert_eq!(r.onsets(Kind::Grasp).len(), 1);
+    // Slowly closing, or closing to a pointing index, is no grasp.
+    let mut r = Run::new();
+    r.hold(&[open.clone()], 600.0);
+    r.hold(&[hand(1, HOME, 1)], 600.0);
+    let mut r2 = Run::new();
+    r2.hold(&[open.clone()], 600.0);
+    for k in (0..5).rev() {
+        r2.hold(&[hand(1, HOME, k)], 250.0);
+    }
+    assert!(r.onsets(Kind::Grasp).is_empty(), "open to point");
+    assert!(r2.onsets(Kind::Grasp).is_empty(), "slow close");
+}
+
+#[test]
+fn rotate_cw_and_ccw_and_not_small_turns() {
+    for (deg, dir) in [(70.0f32, Direction::Ccw), (-70.0, Direction::Cw)] {
+        let mut r = Run::new();
+        let h = hand(1, HOME, 5);
+        r.hold(&[h.clone()], 400.0);
+        let turned = |s: f32| {
+            let mut x = h.clone();
+            for t in &mut x.tips {
+                t.0 += deg * s;
+            }
+            x
+        };
+        r.motion(700.0, |s| vec![turned(s)]);
+        r.hold(&[turned(1.0)], 600.0);
+        let e = r.onsets(Kind::Rotate);
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(e[0].direction, Some(dir));
+        let end = r.all.iter().rev().find(|e| e.kind == Kind::Rotate && e.phase == Phase::End).expect("end");
+        assert!((end.angle_deg.expect("angle") - deg).abs() < 5.0, "{end:?}");
+    }
+    let mut r = Run::new();
+    let h = hand(1, HOME, 5);
+    r.hold(&[h.clone()], 400.0);
+    r.motion(700.0, |s| {
+        let mut x = h.clone();
+        for t in &mut x.tips {
+            t.0 += 20.0 * s;
+        }
+        vec![x]
+    });
+    assert!(r.onsets(Kind::Rotate).is_empty(), "20 degrees is no rotation");
+}
+
+fn cursor_hand(id: u32, palm: [f32; 3]) -> H {
+    // Thumb out to the side (80 degrees off the index), index up.
+    H { id, user: 0, palm, tips: vec![(-80.0, 75.0), (0.0, 95.0)], letter: None }
+}
+
+#[test]
+fn cursor_then_thumb_retracts_selects() {
+    let mut r = Run::new();
+    let c = cursor_hand(1, HOME);
+    r.hold(&[c.clone()], 600.0);
+    // The thumb retracts: its track ends, the index (track id 101) stays.
+    for _ in 0..10 {
+        r.frame.t_ms = r.t;
+        let h = &mut r.frame.hands[0];
+        h.tips.retain(|t| t.id == 101);
+        h.extended = 1;
+        h.palm_vel_mm_s = [0.0; 3];
+        r.g.process(&r.frame, &mut r.events, &mut r.touches);
+        r.all.extend_from_slice(&r.events);
+        r.t += DT;
+    }
+    assert_eq!(r.onsets(Kind::Cursor).len(), 1);
+    let sel = r.onsets(Kind::Select);
+    assert_eq!(sel.len(), 1, "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
+    assert!(sel[0].position.is_some());
+}
+
+#[test]
+fn a_v_sign_is_no_cursor_and_two_cursors_make_a_window() {
+    let mut r = Run::new();
+    let v = H { id: 1, user: 0, palm: HOME, tips: vec![(-12.0, 95.0), (12.0, 95.0)], letter: None };
+    r.hold(&[v], 800.0);
+    assert!(r.onsets(Kind::Cursor).is_empty());
+
+    let mut r = Run::new();
+    let (a, b) = (cursor_hand(1, [-85.0, 20.0, 600.0]), cursor_hand(2, [85.0, -20.0, 600.0]));
+    r.hold(&[a.clone(), b.clone()], 600.0);
+    r.motion(900.0, |s| vec![at(a.clone(), -85.0 * s, 40.0 * s, 0.0), at(b.clone(), 85.0 * s, -40.0 * s, 0.0)]);
+    r.hold(&[at(a.clone(), -85.0, 40.0, 0.0), at(b.clone(), 85.0, -40.0, 0.0)], 700.0);
+    // Coming back together is no new window.
+    r.motion(1200.0, |s| {
+        vec![at(a.clone(), -85.0 * (1.0 - s), 40.0 * (1.0 - s), 0.0), at(b.clone(), 85.0 * (1.0 - s), -40.0 * (1.0 - s), 0.0)]
+    });
+    r.hold(&[a.clone(), b.clone()], 500.0);
+    let w = r.onsets(Kind::Window);
+    assert_eq!(w.len(), 1, "{w:?}");
+    let last = r.all.iter().rev().find(|e| e.kind == Kind::Window && e.rect.is_some()).expect("rect");
+    let rect = last.rect.expect("rect");
+    assert!(rect.w > 0.05 && rect.h > 0.0, "{rect:?}");
+    assert!(r.onsets(Kind::Cursor).is_empty(), "a window's hands make no cursors");
+    assert!(r.onsets(Kind::Select).is_empty());
+}
+
+#[test]
+fn letters_with_hysteresis() {
+    let mut r = Run::new();
+    let mut h = hand(1, HOME, 0);
+    h.letter = Some(('A', 0.9));
+    r.hold(&[h.clone()], 150.0); // too short
+    h.letter = Some(('B', 0.9));
+    r.hold(&[h.clone()], 500.0);
+    h.letter = Some(('B', 0.5)); // dips, but above the off threshold
+    r.hold(&[h.clone()], 300.0);
+    h.letter = Some(('L', 0.3)); // below: released
+    r.hold(&[h.clone()], 300.0);
+    let begins: Vec<_> = r.onsets(Kind::Letter).iter().map(|e| e.letter).collect();
+    assert_eq!(begins, vec![Some('B')]);
+    assert_eq!(r.all.iter().filter(|e| e.kind == Kind::Letter && e.phase == Phase::End).count(), 1);
+}
+
+#[test]
+fn touches_go_down_move_and_up_mirrored() {
+    let mut r = Run::new();
+    let h = hand(1, [100.0, 0.0, 600.0], 1);
+    r.step(&[h.clone()]);
+    assert_eq!(r.touches.len(), 1);
+    assert_eq!(r.touches[0].phase, TouchPhase::Down);
+    // Camera +x is the user's left, so the screen's left half.
+    assert!(r.touches[0].x < 0.5);
+    r.step(&[at(h.clone(), 10.0, 0.0, 0.0)]);
+    assert_eq!(r.touches[0].phase, TouchPhase::Move);
+    r.step(&[]);
+    assert_eq!(r.touches[0].phase, TouchPhase::Up);
+    r.step(&[]);
+    assert!(r.touches.is_empty());
+}
+
+#[test]
+fn a_hand_that_vanishes_ends_its_gestures() {
+    let mut r = Run::new();
+    let (a, b) = (hand(1, [-70.0, 0.0, 600.0], 1), hand(2, [70.0, 0.0, 600.0], 1));
+    r.hold(&[a.clone(), b.clone()], 400.0);
+    r.motion(300.0, |s| vec![at(a.clone(), -100.0 * s, 0.0, 0.0), at(b.clone(), 100.0 * s, 0.0, 0.0)]);
+    assert_eq!(r.g.active_count(), 1);
+    r.step(&[at(a.clone(), -100.0, 0.0, 0.0)]);
+    assert_eq!(r.g.active_count(), 0);
+    assert_eq!(r.all.iter().filter(|e| e.kind == Kind::Zoom && e.phase == Phase::End).count(), 1);
+}
+
+#[test]
+fn bad_config_is_refused_with_the_key() {
+    let e = GestureConfig::from_toml("[swipe]\nmin_distance_mm = -3").expect_err("negative");
+    assert!(e.contains("swipe.min_distance_mm"), "{e}");
+    let e = GestureConfig::from_toml("[swipe]\nmin_distanse_mm = 3").expect_err("typo");
+    assert!(e.contains("min_distanse_mm"), "{e}");
+    assert!(GestureConfig::from_toml("[zoom]\nmin_ratio = 0.2").is_ok());
+}
+
+fn check_begin_end(all: &[GestureEvent]) -> Result<(), String> {
+    let mut open: Vec<(Kind, u32)> = Vec::new();
+    for e in all {
+        match e.phase {
+            Phase::Begin => {
+                if open.contains(&(e.kind, e.id)) {
+                    return Err(format!("{e:?} begun twice"));
+                }
+                open.push((e.kind, e.id));
+            }
+            Phase::Update | Phase::End => {
+                let Some(k) = open.iter().position(|o| *o == (e.kind, e.id)) else { return Err(format!("{e:?} without begin")) };
+                if e.phase == Phase::End {
+                    open.swap_remove(k);
+                }
+            }
+            Phase::Instant => {}
+        }
+    }
+    if open.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("never ended: {open:?}"))
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn a_static_hand_emits_nothing(fingers in 0usize..6, x in -200.0f32..200.0, y in -150.0f32..150.0, z in 300.0f32..1200.0) {
+        let mut r = Run::new();
+        let h = hand(1, [x, y, z], fingers);
+        r.hold(&[h], 3000.0);
+        prop_assert!(r.all.iter().all(|e| e.kind == Kind::Cursor), "{:?}", r.all);
+    }
+
+    #[test]
+    fn random_streams_never_panic_and_every_begin_ends(
+        steps in proptest::collection::vec((0u32..4, -400.0f32..400.0, -300.0f32..300.0, 100.0f32..1500.0, 0usize..6, any::<bool>()), 1..200)
+    ) {
+        let mut r = Run::new();
+        let mut hands: Vec<H> = Vec::new();
+        for (id, x, y, z, n, letter) in steps {
+            let mut h = hand(id, [x, y, z], n);
+            h.user = id / 2;
+            if letter { h.letter = Some(('A', 0.9)); }
+            match hands.iter().position(|k| k.id == id) {
+                Some(k) if n == 0 && x > 300.0 => { hands.remove(k); } // the hand vanishes
+                Some(k) => hands[k] = h,
+                None => hands.push(h),
+            }
+            r.step(&hands);
+        }
+        r.step(&[]); // every hand leaves
+        prop_assert!(r.all.iter().all(|e| e.t_ms.is_finite()));
+        prop_assert_eq!(r.g.active_count(), 0);
+        check_begin_end(&r.all).map_err(TestCaseError::fail)?;
+    }
+
+    #[test]
+    fn nan_input_is_ignored(v in proptest::num::f32::ANY) {
+        let mut r = Run::new();
+        let h = hand(1, [v, 0.0, 600.0], 3);
+        r.hold(&[h], 200.0);
+        prop_assert!(r.touches.iter().all(|t| t.x.is_finite() && t.y.is_finite()));
+    }
+}

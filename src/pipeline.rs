@@ -1,0 +1,77 @@
+//! The whole per-frame path: [`Engine`] (depth → tracked hands) → the gesture layer
+//! (tracked hands → gesture events and touches). The tracker's output is translated into the
+//! gesture crate's own input type here, reusing every buffer, so the path stays
+//! allocation-free after warm-up.
+
+use std::time::Instant;
+
+use touchless_gestures::{FrameInput, GestureEvent, Gestures, HandInput, TipInput, Touch};
+
+use crate::depth::{DepthFrame, Intrinsics};
+use crate::engine::{Engine, EngineConfig};
+use crate::track::TrackedFrame;
+
+pub struct Pipeline {
+    pub engine: Engine,
+    pub gestures: Gestures,
+    pub tracked: TrackedFrame,
+    pub events: Vec<GestureEvent>,
+    pub touches: Vec<Touch>,
+    /// Time the gesture layer took on the last frame.
+    pub gestures_ns: u64,
+    input: FrameInput,
+    /// Tip buffers of hands no longer in `input`, for reuse.
+    spare: Vec<Vec<TipInput>>,
+}
+
+impl Pipeline {
+    pub fn new(config: EngineConfig) -> Self {
+        Pipeline {
+            engine: Engine::new(config),
+            gestures: Gestures::new(config.gestures),
+            tracked: TrackedFrame::default(),
+            events: Vec::with_capacity(64),
+            touches: Vec::with_capacity(64),
+            gestures_ns: 0,
+            input: FrameInput::default(),
+            spare: Vec::new(),
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.engine.reset();
+        self.gestures.reset();
+    }
+
+    pub fn process(&mut self, frame: &DepthFrame, k: &Intrinsics, t_ms: f64) {
+        self.engine.process(frame, k, t_ms, &mut self.tracked);
+        let t0 = Instant::now();
+        to_gesture_input(&self.tracked, t_ms, &mut self.input, &mut self.spare);
+        self.gestures.process(&self.input, &mut self.events, &mut self.touches);
+        self.gestures_ns = t0.elapsed().as_nanos() as u64;
+    }
+}
+
+/// Fill the gesture layer's input from the tracker's output, reusing `input`'s buffers.
+pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInput, spare: &mut Vec<Vec<TipInput>>) {
+    for mut h in input.hands.drain(..) {
+        h.tips.clear();
+        spare.push(std::mem::take(&mut h.tips));
+    }
+    input.t_ms = t_ms;
+    for h in tracked.hands() {
+        let mut tips = spare.pop().unwrap_or_default();
+        tips.extend(h.tips.iter().map(|t| TipInput { id: t.id, pos_mm: t.pos_mm, finger: None }));
+        input.hands.push(HandInput {
+            id: h.id,
+            user: h.user,
+            side: h.side,
+            palm_mm: h.palm_mm,
+            palm_vel_mm_s: h.palm_vel_mm_s,
+            extended: h.tips.len().min(u8::MAX as usize) as u8,
+            tips,
+            joints: None,
+            letter: None,
+        });
+    }
+}

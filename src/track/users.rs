@@ -1,0 +1,136 @@
+//! Which user each hand belongs to, and its side. Two-handed gestures need the two hands of
+//! one user; the depth stream does not say whose a hand is, so hands are paired by place: a
+//! new hand joins the user whose single hand is nearest, within a reach in x and in depth,
+//! else it starts a new user. A hand keeps its user while its track lives. A user showing
+//! both hands faces the sensor, so the hand at larger camera x is the user's left.
+//! Cost: O(hands²) per frame, fixed tables, no allocation.
+
+use touchless_gestures::Side;
+
+use super::{TrackedFrame, MAX_HAND_TRACKS};
+
+/// Largest lateral distance between the two hands of one user.
+pub const PAIR_MAX_DX_MM: f32 = 700.0;
+/// Largest depth difference between them.
+pub const PAIR_MAX_DZ_MM: f32 = 350.0;
+
+#[derive(Debug, Clone)]
+pub struct Users {
+    /// (hand id, user id, side) of the hands of the last frame.
+    known: [(u32, u32, Option<Side>); MAX_HAND_TRACKS],
+    len: usize,
+    next_user: u32,
+}
+
+impl Default for Users {
+    fn default() -> Self {
+        Users { known: [(0, 0, None); MAX_HAND_TRACKS], len: 0, next_user: 0 }
+    }
+}
+
+impl Users {
+    pub fn reset(&mut self) {
+        *self = Users::default();
+    }
+
+    pub fn assign(&mut self, frame: &mut TrackedFrame) {
+        let hands = frame.hands_mut();
+        let n = hands.len().min(MAX_HAND_TRACKS);
+        // Known hands keep their user.
+        let mut assigned = [false; MAX_HAND_TRACKS];
+        for i in 0..n {
+            if let Some(&(_, u, side)) = self.known[..self.len].iter().find(|k| k.0 == hands[i].id) {
+                hands[i].user = u;
+                hands[i].side = side;
+                assigned[i] = true;
+            }
+        }
+        // New hands: join the nearest user that shows one hand, else a new user.
+        for i in 0..n {
+            if assigned[i] {
+                continue;
+            }
+            let p = hands[i].palm_mm;
+            let mut best: Option<(u32, f32)> = None;
+            for j in 0..n {
+                if j == i || !assigned[j] {
+                    continue;
+                }
+                let u = hands[j].user;
+                let count = (0..n).filter(|&k| assigned[k] && hands[k].user == u).count();
+                let q = hands[j].palm_mm;
+                let (dx, dz) = ((p[0] - q[0]).abs(), (p[2] - q[2]).abs());
+                if count == 1 && dx <= PAIR_MAX_DX_MM && dz <= PAIR_MAX_DZ_MM && best.is_none_or(|(_, d)| dx < d) {
+                    best = Some((u, dx));
+                }
+            }
+            hands[i].user = match best {
+                Some((u, _)) => u,
+                None => {
+                    let u = self.next_user;
+                    self.next_user = self.next_user.wrapping_add(1);
+                    u
+                }
+            };
+            hands[i].side = None;
+            assigned[i] = true;
+        }
+        // Sides: a user with two hands.
+        for i in 0..n {
+            let u = hands[i].user;
+            if let Some(j) = (0..n).find(|&j| j != i && hands[j].user == u) {
+                hands[i].side = Some(if hands[i].palm_mm[0] > hands[j].palm_mm[0] { Side::Left } else { Side::Right });
+            }
+        }
+        self.len = n;
+        for i in 0..n {
+            self.known[i] = (hands[i].id, hands[i].user, hands[i].side);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::TrackedHand;
+
+    fn frame(hands: &[(u32, [f32; 3])]) -> TrackedFrame {
+        let mut f = TrackedFrame::default();
+        for &(id, p) in hands {
+            let h = f.push();
+            *h = TrackedHand { id, palm_mm: p, ..Default::default() };
+        }
+        f
+    }
+
+    #[test]
+    fn pairs_hands_per_user_and_keeps_them() {
+        let mut u = Users::default();
+        // Two users, 1 m apart, each with two hands 300 mm apart.
+        let mut f = frame(&[(1, [-650.0, 0.0, 800.0]), (2, [-350.0, 0.0, 800.0]), (3, [350.0, 0.0, 800.0]), (4, [650.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        let h = f.hands();
+        assert_eq!(h[0].user, h[1].user);
+        assert_eq!(h[2].user, h[3].user);
+        assert_ne!(h[0].user, h[2].user);
+        // Camera +x is the user's left.
+        assert_eq!(h[1].side, Some(Side::Left));
+        assert_eq!(h[0].side, Some(Side::Right));
+        // Hands crossing over keep their users.
+        let mut f2 = frame(&[(1, [-300.0, 0.0, 800.0]), (2, [-700.0, 0.0, 800.0]), (3, [350.0, 0.0, 800.0]), (4, [650.0, 0.0, 800.0])]);
+        u.assign(&mut f2);
+        assert_eq!(f2.hands()[0].user, h[0].user);
+        assert_eq!(f2.hands()[1].user, h[1].user);
+    }
+
+    #[test]
+    fn a_far_hand_is_another_user() {
+        let mut u = Users::default();
+        let mut f = frame(&[(1, [0.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        let mut f = frame(&[(1, [0.0, 0.0, 800.0]), (2, [1200.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        assert_ne!(f.hands()[0].user, f.hands()[1].user);
+        assert_eq!(f.hands()[0].side, None);
+    }
+}
