@@ -7,9 +7,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use touchless::depth::{DepthFrame, Intrinsics};
-use touchless::engine::{Engine, EngineConfig};
+use touchless::engine::EngineConfig;
+use touchless::pipeline::Pipeline;
 use touchless::synth::sensor::SensorKind;
-use touchless::track::TrackedFrame;
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
@@ -39,12 +39,12 @@ fn frames(name: &str, kind: SensorKind, n: usize) -> (Vec<DepthFrame>, Intrinsic
 fn no_allocation_per_frame_after_warm_up() {
     for (name, kind) in [("counting", SensorKind::Tof), ("idle", SensorKind::Tof), ("two-users", SensorKind::Kinect)] {
         let (fs, k) = frames(name, kind, 100);
-        let mut engine = Engine::new(EngineConfig::default());
-        let mut out = TrackedFrame::default();
+        // The whole path: engine, user pairing and the gesture layer.
+        let mut pipe = Pipeline::new(EngineConfig::default());
         let mut t = 0.0;
         // Warm-up: two passes over the frames, so every buffer meets its largest frame.
         for f in fs.iter().chain(fs.iter()) {
-            engine.process(f, &k, t, &mut out);
+            pipe.process(f, &k, t);
             t += 33.3;
         }
         let probe = ALLOCS.load(Ordering::Relaxed);
@@ -53,8 +53,8 @@ fn no_allocation_per_frame_after_warm_up() {
         let before = ALLOCS.load(Ordering::Relaxed);
         let mut hands = 0;
         for i in 0..1000 {
-            engine.process(&fs[i % fs.len()], &k, t, &mut out);
-            hands += out.hands().len();
+            pipe.process(&fs[i % fs.len()], &k, t);
+            hands += pipe.tracked.hands().len();
             t += 33.3;
         }
         let after = ALLOCS.load(Ordering::Relaxed);
