@@ -14,5 +14,6 @@ pub mod hand;
 pub mod pipeline;
 pub mod protocol;
 pub mod segment;
+pub mod serve;
 pub mod synth;
 pub mod track;

@@ -3,6 +3,7 @@
 pub mod config;
 pub mod eval;
 pub mod info;
+pub mod serve;
 pub mod synth;
 pub mod track;
 
@@ -26,6 +27,8 @@ pub enum Command {
     Track(track::TrackArgs),
     /// Track a sequence and score it against its ground truth, with stage timings and plots.
     Eval(eval::EvalArgs),
+    /// Stream tracks and gestures over WebSocket and TUIO (plays a synthetic demo without a camera).
+    Serve(serve::ServeArgs),
     /// Print the engine configuration as TOML (the defaults, or a checked --config file).
     Config(config::ConfigArgs),
 }
@@ -37,5 +40,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Track(a) => track::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Config(a) => config::run(a),
+        Command::Serve(a) => serve::run(a),
     }
 }

@@ -1,4 +1,8 @@
-//! Protocol adapters: tracked hands → the formats clients and files speak. So far the
-//! `touchless-track/1` JSON lines of `docs/sequence-format.md`.
+//! Protocol adapters: tracked hands and gesture events → the formats clients and files
+//! speak: [`track_json`] (`touchless-track/1` lines, docs/sequence-format.md), [`ws_json`]
+//! (the WebSocket protocol, docs/websocket-protocol.md) and [`tuio`] (TUIO 1.1 and 2.0 OSC
+//! bundles). They encode; the transports in `crate::serve` send.
 
 pub mod track_json;
+pub mod tuio;
+pub mod ws_json;

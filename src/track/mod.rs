@@ -135,6 +135,11 @@ impl TrackedFrame {
     pub fn hands(&self) -> &[TrackedHand] {
         &self.hands[..self.len]
     }
+    /// Replace the hands (for tests and for sources that deliver tracked hands).
+    pub fn set_for_test(&mut self, hands: Vec<TrackedHand>) {
+        self.len = hands.len();
+        self.hands = hands;
+    }
     pub fn hands_mut(&mut self) -> &mut [TrackedHand] {
         &mut self.hands[..self.len]
     }

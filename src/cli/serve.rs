@@ -1,0 +1,83 @@
+//! `touchless serve`: stream tracks and gestures over WebSocket and TUIO. With no camera it
+//! plays the built-in `demo` scene (two users performing the whole gesture vocabulary).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+
+use touchless::serve::{self, ServeFile};
+
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// A source: synth:NAME[:tof|kinect|clean], seq:DIR (or icvl:, msra:, nyu:). Repeat for
+    /// several. [default: synth:demo]
+    #[arg(long)]
+    pub source: Vec<String>,
+    /// HTTP and WebSocket address [default: 127.0.0.1:6450].
+    #[arg(long)]
+    pub http: Option<String>,
+    /// TUIO 1.1 UDP target HOST:PORT; repeat for several [default: 127.0.0.1:3333].
+    #[arg(long)]
+    pub tuio: Vec<String>,
+    /// TUIO 2.0 UDP target HOST:PORT; repeat for several [default: none].
+    #[arg(long)]
+    pub tuio2: Vec<String>,
+    /// Send no TUIO over UDP.
+    #[arg(long)]
+    pub no_tuio: bool,
+    /// Token clients must present (required to listen beyond loopback).
+    #[arg(long)]
+    pub token: Option<String>,
+    /// Listen beyond loopback without a token.
+    #[arg(long)]
+    pub insecure: bool,
+    /// Play recorded sequences once instead of looping.
+    #[arg(long)]
+    pub once: bool,
+    /// Configuration file (TOML): [server], [gestures.*], [segment], [fingertips], [track].
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+pub fn run(a: ServeArgs) -> anyhow::Result<()> {
+    let mut file = match &a.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            ServeFile::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+        }
+        None => ServeFile::default(),
+    };
+    let s = &mut file.server;
+    if !a.source.is_empty() {
+        s.sources = a.source.clone();
+    }
+    if let Some(h) = &a.http {
+        s.http = h.clone();
+    }
+    if !a.tuio.is_empty() {
+        s.tuio = a.tuio.clone();
+    }
+    if a.no_tuio {
+        s.tuio.clear();
+        s.tuio2.clear();
+    }
+    if !a.tuio2.is_empty() {
+        s.tuio2 = a.tuio2.clone();
+    }
+    if a.token.is_some() {
+        s.token = a.token.clone();
+    }
+    s.insecure |= a.insecure;
+    s.loop_sequences &= !a.once;
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("touchless-io").build()?;
+    rt.block_on(async move {
+        let running = serve::start(file).await?;
+        tracing::info!("touchless serve: http://{}/ (WebSocket /ws, TUIO /tuio); Ctrl-C to stop", running.addr);
+        eprintln!("touchless: serving on http://{} (JSON /ws, TUIO /tuio, /health, /metrics, /api/status)", running.addr);
+        serve::shutdown_signal().await;
+        eprintln!("touchless: shutting down");
+        running.stop().await;
+        anyhow::Ok(())
+    })
+}

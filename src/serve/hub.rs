@@ -1,0 +1,150 @@
+//! What the engine threads publish and the transports read: per-frame messages, encoded once
+//! and shared, on bounded broadcast channels, plus the counters behind `/metrics` and
+//! `/api/status`. A receiver that falls behind loses the oldest frames (broadcast lag); gesture
+//! events have their own, longer channel so that a slow client keeps them.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use axum::body::Bytes;
+use axum::extract::ws::Utf8Bytes;
+use tokio::sync::broadcast;
+use touchless_gestures::{GestureEvent, Touch};
+
+use crate::protocol::ws_json::SourceDesc;
+use crate::track::TrackedHand;
+
+/// One frame of one source, ready to send.
+#[derive(Debug)]
+pub struct FrameMsg {
+    pub source: u32,
+    pub frame: u64,
+    pub t_ms: f64,
+    /// The engine finished the frame (for the latency the server adds).
+    pub done: Instant,
+    pub hands_json: Utf8Bytes,
+    pub touches_json: Utf8Bytes,
+    pub preview_json: Option<Utf8Bytes>,
+    pub tuio1: Vec<Bytes>,
+    pub tuio2: Bytes,
+    /// For clients that filter by user: the data to encode again.
+    pub hands: Vec<TrackedHand>,
+    pub touches: Vec<Touch>,
+}
+
+#[derive(Debug)]
+pub struct GestureMsg {
+    pub source: u32,
+    pub frame: u64,
+    pub t_ms: f64,
+    pub json: Utf8Bytes,
+    pub events: Vec<GestureEvent>,
+}
+
+#[derive(Debug, Default)]
+pub struct Counters {
+    pub frames: AtomicU64,
+    pub frame_errors: AtomicU64,
+    pub ws_clients: AtomicU64,
+    pub tuio_ws_clients: AtomicU64,
+    pub messages_sent: AtomicU64,
+    pub dropped_messages: AtomicU64,
+    pub slow_disconnects: AtomicU64,
+    pub bad_client_messages: AtomicU64,
+    pub udp_packets: AtomicU64,
+    pub udp_errors: AtomicU64,
+    pub gesture_events: AtomicU64,
+}
+
+/// Per-source state for `/api/status`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SourceStatus {
+    pub id: u32,
+    pub name: String,
+    /// `starting`, `running`, `error`, `ended`.
+    pub state: String,
+    pub last_error: Option<String>,
+    pub frames: u64,
+    pub hands: usize,
+    pub fps: f64,
+    /// Medians over the last frames (ms).
+    pub engine_ms: f64,
+    pub segment_ms: f64,
+    pub fingertips_ms: f64,
+    pub track_ms: f64,
+    pub gestures_ms: f64,
+}
+
+pub struct Hub {
+    pub frames: broadcast::Sender<Arc<FrameMsg>>,
+    pub gestures: broadcast::Sender<Arc<GestureMsg>>,
+    pub counters: Counters,
+    pub sources: Mutex<Vec<SourceStatus>>,
+    pub descs: Mutex<Vec<SourceDesc>>,
+    pub started: Instant,
+}
+
+impl Hub {
+    pub fn new(frame_queue: usize, gesture_queue: usize) -> Arc<Self> {
+        Arc::new(Hub {
+            frames: broadcast::channel(frame_queue.max(1)).0,
+            gestures: broadcast::channel(gesture_queue.max(1)).0,
+            counters: Counters::default(),
+            sources: Mutex::new(Vec::new()),
+            descs: Mutex::new(Vec::new()),
+            started: Instant::now(),
+        })
+    }
+
+    pub fn with_source<R>(&self, id: u32, f: impl FnOnce(&mut SourceStatus) -> R) -> Option<R> {
+        let mut s = self.sources.lock().ok()?;
+        s.iter_mut().find(|s| s.id == id).map(f)
+    }
+
+    pub fn inc(c: &AtomicU64, n: u64) {
+        c.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Prometheus text format.
+    pub fn metrics(&self) -> String {
+        use std::fmt::Write;
+        let c = &self.counters;
+        let g = |a: &AtomicU64| a.load(Ordering::Relaxed);
+        let mut out = String::new();
+        let mut put = |name: &str, kind: &str, help: &str, v: String| {
+            let _ = writeln!(out, "# HELP touchless_{name} {help}\n# TYPE touchless_{name} {kind}\ntouchless_{name} {v}");
+        };
+        put("frames_total", "counter", "Frames processed by all engines.", g(&c.frames).to_string());
+        put("frame_errors_total", "counter", "Frames a source failed to deliver.", g(&c.frame_errors).to_string());
+        put("ws_clients", "gauge", "Connected WebSocket JSON clients.", g(&c.ws_clients).to_string());
+        put("tuio_ws_clients", "gauge", "Connected TUIO-over-WebSocket clients.", g(&c.tuio_ws_clients).to_string());
+        put("messages_sent_total", "counter", "WebSocket messages sent.", g(&c.messages_sent).to_string());
+        put("dropped_messages_total", "counter", "Messages dropped for clients that fell behind.", g(&c.dropped_messages).to_string());
+        put("slow_disconnects_total", "counter", "Clients disconnected for staying stalled.", g(&c.slow_disconnects).to_string());
+        put("bad_client_messages_total", "counter", "Malformed or unknown client messages.", g(&c.bad_client_messages).to_string());
+        put("udp_packets_total", "counter", "TUIO UDP packets sent.", g(&c.udp_packets).to_string());
+        put("udp_errors_total", "counter", "TUIO UDP send errors.", g(&c.udp_errors).to_string());
+        put("gesture_events_total", "counter", "Gesture events emitted.", g(&c.gesture_events).to_string());
+        put("uptime_seconds", "gauge", "Seconds since start.", format!("{:.1}", self.started.elapsed().as_secs_f64()));
+        if let Ok(s) = self.sources.lock() {
+            let _ = writeln!(out, "# HELP touchless_stage_ms Median per-frame time of each stage (ms).\n# TYPE touchless_stage_ms gauge");
+            for s in s.iter() {
+                for (stage, v) in [
+                    ("engine", s.engine_ms),
+                    ("segment", s.segment_ms),
+                    ("fingertips", s.fingertips_ms),
+                    ("track", s.track_ms),
+                    ("gestures", s.gestures_ms),
+                ] {
+                    let _ = writeln!(out, "touchless_stage_ms{{source=\"{}\",stage=\"{stage}\"}} {v:.4}", s.id);
+                }
+            }
+            let _ = writeln!(out, "# HELP touchless_source_up Whether the source delivers frames.\n# TYPE touchless_source_up gauge");
+            for s in s.iter() {
+                let _ = writeln!(out, "touchless_source_up{{source=\"{}\"}} {}", s.id, (s.state == "running") as u8);
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,225 @@
+//! `touchless serve`: sources → engine threads → [`hub`] → transports. Each source has its
+//! own engine thread ([`runner`]); the transports ([`transport`]) run on tokio and read the
+//! hub's bounded channels, so no client can slow the engine or another client.
+
+pub mod hub;
+pub mod runner;
+pub mod source;
+pub mod transport;
+
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::Context;
+use serde::{Deserialize, Serialize};
+
+use crate::engine::EngineConfig;
+use crate::fingertips::FingertipConfig;
+use crate::protocol::ws_json::SourceDesc;
+use crate::segment::SegmentConfig;
+use crate::track::TrackConfig;
+
+/// The `[server]` table of the configuration file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServerConfig {
+    /// Sources (`synth:NAME[:SENSOR]`, `seq:DIR`, ...).
+    pub sources: Vec<String>,
+    /// Replay recorded sequences in a loop.
+    pub loop_sequences: bool,
+    /// HTTP and WebSocket address.
+    pub http: String,
+    /// TUIO 1.1 UDP targets.
+    pub tuio: Vec<String>,
+    /// TUIO 2.0 UDP targets.
+    pub tuio2: Vec<String>,
+    /// Required from clients when set (URL `?token=` or `Authorization: Bearer`).
+    pub token: Option<String>,
+    /// Allow a non-loopback address without a token.
+    pub insecure: bool,
+    /// Browser origins allowed to connect (`*` for any); empty: any origin on loopback.
+    pub allowed_origins: Vec<String>,
+    /// Folder served at `/` (the web demo); empty: `web-demo` next to the working directory.
+    pub web_root: Option<PathBuf>,
+    /// Largest client message, bytes.
+    pub max_message_bytes: usize,
+    /// Frames a client may fall behind before the oldest are dropped.
+    pub client_queue_frames: usize,
+    /// Gesture messages a client may fall behind.
+    pub client_queue_gestures: usize,
+    /// A client whose send stays blocked this long is disconnected.
+    pub stall_timeout_ms: u64,
+    /// Rate of the depth preview channel.
+    pub preview_fps: f64,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        ServerConfig {
+            sources: vec!["synth:demo".into()],
+            loop_sequences: true,
+            http: "127.0.0.1:6450".into(),
+            tuio: vec!["127.0.0.1:3333".into()],
+            tuio2: Vec::new(),
+            token: None,
+            insecure: false,
+            allowed_origins: Vec::new(),
+            web_root: None,
+            max_message_bytes: 16 * 1024,
+            client_queue_frames: 8,
+            client_queue_gestures: 256,
+            stall_timeout_ms: 3000,
+            preview_fps: 5.0,
+        }
+    }
+}
+
+/// The whole configuration file of `touchless serve`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServeFile {
+    pub segment: SegmentConfig,
+    pub fingertips: FingertipConfig,
+    pub track: TrackConfig,
+    pub gestures: touchless_gestures::GestureConfig,
+    pub server: ServerConfig,
+}
+
+impl ServeFile {
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let f: ServeFile = toml::from_str(text).map_err(|e| e.to_string())?;
+        f.engine().validate()?;
+        Ok(f)
+    }
+    pub fn engine(&self) -> EngineConfig {
+        EngineConfig { segment: self.segment, fingertips: self.fingertips, track: self.track, gestures: self.gestures }
+    }
+}
+
+/// A running server (for tests and embedding): its address and a handle to stop it.
+pub struct Running {
+    pub addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    shutdown: tokio::sync::watch::Sender<bool>,
+    pub hub: Arc<hub::Hub>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+    server: tokio::task::JoinHandle<()>,
+}
+
+impl Running {
+    pub async fn stop(self) {
+        self.stop.store(true, Ordering::Relaxed);
+        let _ = self.shutdown.send(true);
+        let _ = self.server.await;
+        for t in self.threads {
+            let _ = tokio::task::spawn_blocking(move || t.join()).await;
+        }
+    }
+}
+
+fn resolve(list: &[String]) -> anyhow::Result<Vec<SocketAddr>> {
+    use std::net::ToSocketAddrs;
+    list.iter()
+        .map(|s| {
+            s.to_socket_addrs()
+                .with_context(|| format!("bad TUIO target {s:?}"))?
+                .next()
+                .with_context(|| format!("TUIO target {s:?} resolves to nothing"))
+        })
+        .collect()
+}
+
+/// Start everything; returns once listening.
+pub async fn start(file: ServeFile) -> anyhow::Result<Running> {
+    let c = &file.server;
+    let addr: SocketAddr = c.http.parse().with_context(|| format!("server.http: {:?} is not an address like 127.0.0.1:6450", c.http))?;
+    let loopback = match addr.ip() {
+        IpAddr::V4(a) => a.is_loopback(),
+        IpAddr::V6(a) => a.is_loopback(),
+    };
+    if !loopback && c.token.is_none() && !c.insecure {
+        anyhow::bail!("listening on {addr} (not loopback) needs a token (--token or server.token) or an explicit --insecure");
+    }
+    anyhow::ensure!(!c.sources.is_empty(), "no source: give --source or server.sources");
+    let (tuio1, tuio2) = (resolve(&c.tuio)?, resolve(&c.tuio2)?);
+    let hub = hub::Hub::new(c.client_queue_frames, c.client_queue_gestures);
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut threads = Vec::new();
+    let host = addr.ip().to_string();
+    for (i, spec) in c.sources.iter().enumerate() {
+        let src = source::open(spec, c.loop_sequences).with_context(|| format!("source {spec}"))?;
+        let info = src.info().clone();
+        if let Ok(mut d) = hub.descs.lock() {
+            d.push(SourceDesc { id: i as u32, name: info.name.clone(), width: info.width, height: info.height, fps: info.fps });
+        }
+        if let Ok(mut s) = hub.sources.lock() {
+            s.push(hub::SourceStatus {
+                id: i as u32,
+                name: info.name.clone(),
+                state: "starting".into(),
+                last_error: None,
+                frames: 0,
+                hands: 0,
+                fps: info.fps,
+                engine_ms: 0.0,
+                segment_ms: 0.0,
+                fingertips_ms: 0.0,
+                track_ms: 0.0,
+                gestures_ms: 0.0,
+            });
+        }
+        let opts = runner::RunOpts { preview_fps: c.preview_fps, host: host.clone() };
+        threads.push(runner::spawn(i as u32, src, file.engine(), hub.clone(), stop.clone(), opts)?);
+    }
+    let (shutdown, shutdown_rx) = tokio::sync::watch::channel(false);
+    let web_root = c.web_root.clone().or_else(|| Some(PathBuf::from("web-demo")).filter(|p| p.is_dir()));
+    let st = transport::AppState {
+        hub: hub.clone(),
+        token: c.token.clone(),
+        allowed_origins: c.allowed_origins.clone(),
+        max_message_bytes: c.max_message_bytes,
+        stall_timeout: Duration::from_millis(c.stall_timeout_ms),
+        shutdown: shutdown_rx.clone(),
+    };
+    let listener = tokio::net::TcpListener::bind(addr).await.with_context(|| format!("cannot listen on {addr}"))?;
+    let addr = listener.local_addr()?;
+    tokio::spawn(transport::udp_sender(hub.clone(), tuio1, tuio2, shutdown_rx.clone()));
+    let app = transport::router(st, web_root);
+    let mut rx = shutdown_rx;
+    let server = tokio::spawn(async move {
+        let r = axum::serve(listener, app)
+            .with_graceful_shutdown(async move {
+                let _ = rx.wait_for(|v| *v).await;
+            })
+            .await;
+        if let Err(e) = r {
+            tracing::error!("HTTP server: {e}");
+        }
+    });
+    Ok(Running { addr, stop, shutdown, hub, threads, server })
+}
+
+/// Wait for Ctrl-C or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}

@@ -1,0 +1,177 @@
+//! One engine thread per source: read a frame, run the pipeline, encode the frame's messages
+//! once, publish them, keep the frame rate. The thread never waits for a client: publishing
+//! is a broadcast send that never blocks. A source error is reported, counted and logged
+//! (once per distinct message), and the source is reopened after a pause.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use axum::body::Bytes;
+use rosc::OscTime;
+
+use super::hub::{FrameMsg, GestureMsg, Hub};
+use super::source::Source;
+use crate::depth::DepthFrame;
+use crate::engine::EngineConfig;
+use crate::pipeline::Pipeline;
+use crate::protocol::{tuio, ws_json};
+
+pub struct RunOpts {
+    pub preview_fps: f64,
+    pub host: String,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Downsample the depth to about 80 columns, one byte per pixel (255 near, 1 far, 0 none).
+fn preview(frame: &DepthFrame, out: &mut Vec<u8>) -> (u32, u32, f32, f32) {
+    let step = (frame.width / 80).max(1);
+    let (w, h) = (frame.width / step, frame.height / step);
+    let (near, far) = frame.depth_range_mm().unwrap_or((0.0, 1.0));
+    let span = (far - near).max(1.0);
+    out.clear();
+    for y in 0..h {
+        for x in 0..w {
+            let z = frame.mm(x * step, y * step);
+            out.push(if z > 0.0 { (255.0 - 254.0 * ((z - near) / span).clamp(0.0, 1.0)) as u8 } else { 0 });
+        }
+    }
+    (w, h, near, far)
+}
+
+pub fn spawn(
+    id: u32,
+    mut src: Box<dyn Source>,
+    config: EngineConfig,
+    hub: Arc<Hub>,
+    stop: Arc<AtomicBool>,
+    opts: RunOpts,
+) -> std::io::Result<std::thread::JoinHandle<()>> {
+    std::thread::Builder::new().name(format!("engine-{id}")).spawn(move || {
+        let info = src.info().clone();
+        let mut pipeline = Pipeline::new(config);
+        let mut frame = DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32);
+        let fps = if info.fps > 0.0 { info.fps } else { 30.0 };
+        let preview_every = ((fps / opts.preview_fps.max(0.1)).round() as u64).max(1);
+        let mut times: [Vec<f64>; 5] = Default::default();
+        let mut n: u64 = 0;
+        let mut clock: Option<(Instant, f64)> = None;
+        let mut last_error = String::new();
+        let mut prev_buf = Vec::new();
+        let source_name = format!("touchless:{id}@{}", opts.host);
+        let source1 = format!("touchless@{}", opts.host);
+        while !stop.load(Ordering::Relaxed) {
+            let t_ms = match src.next(&mut frame) {
+                Ok(Some(t)) => t,
+                Ok(None) => {
+                    hub.with_source(id, |s| s.state = "ended".into());
+                    tracing::info!(source = id, "source ended");
+                    break;
+                }
+                Err(e) => {
+                    Hub::inc(&hub.counters.frame_errors, 1);
+                    let msg = e.to_string();
+                    if msg != last_error {
+                        tracing::warn!(source = id, "{msg}; retrying");
+                        last_error = msg.clone();
+                    }
+                    hub.with_source(id, |s| {
+                        s.state = "error".into();
+                        s.last_error = Some(msg);
+                    });
+                    std::thread::sleep(Duration::from_millis(500));
+                    if let Err(e) = src.reopen() {
+                        tracing::debug!(source = id, "reopen failed: {e}");
+                    }
+                    pipeline.reset();
+                    clock = None;
+                    continue;
+                }
+            };
+            // Keep the source's rate.
+            if src.paced() {
+                let now = Instant::now();
+                match clock {
+                    Some((t0, s0)) => {
+                        let due = t0 + Duration::from_secs_f64(((t_ms - s0) / 1000.0).max(0.0));
+                        if due > now {
+                            std::thread::sleep(due - now);
+                        } else if now - due > Duration::from_secs(1) || t_ms < s0 {
+                            clock = Some((now, t_ms)); // fell behind or looped: start again
+                        }
+                    }
+                    None => clock = Some((now, t_ms)),
+                }
+            }
+            pipeline.process(&frame, &info.intrinsics, t_ms);
+            let done = Instant::now();
+            let st = pipeline.engine.times;
+            for (k, v) in [st.total_ns, st.segment_ns, st.fingertips_ns, st.track_ns, pipeline.gestures_ns].into_iter().enumerate() {
+                if times[k].len() >= 64 {
+                    times[k].remove(0);
+                }
+                times[k].push(v as f64 / 1e6);
+            }
+            let hands = pipeline.tracked.hands();
+            let cfg = &config.gestures.touch;
+            let unix = std::time::SystemTime::now();
+            let osc_time = OscTime::try_from(unix).unwrap_or(OscTime { seconds: 0, fractional: 1 });
+            let preview_json = (n % preview_every == 0).then(|| {
+                let (w, h, near, far) = preview(&frame, &mut prev_buf);
+                ws_json::preview_msg(id, n, t_ms, w, h, near, far, &prev_buf).into()
+            });
+            let msg = FrameMsg {
+                source: id,
+                frame: n,
+                t_ms,
+                done,
+                hands_json: ws_json::hands_msg(id, n, t_ms, hands, |_| true).into(),
+                touches_json: ws_json::touches_msg(id, n, t_ms, &pipeline.touches, |_| true).into(),
+                preview_json,
+                tuio1: tuio::tuio1_bundles(&pipeline.tracked, n as i32, &source1, cfg).into_iter().map(Bytes::from).collect(),
+                tuio2: Bytes::from(tuio::tuio2_bundle(&pipeline.tracked, n as i32, osc_time, (info.width, info.height), &source_name, cfg)),
+                hands: hands.to_vec(),
+                touches: pipeline.touches.clone(),
+            };
+            let _ = hub.frames.send(Arc::new(msg));
+            if let Some(json) = ws_json::gestures_msg(id, n, t_ms, &pipeline.events, |_| true) {
+                Hub::inc(&hub.counters.gesture_events, pipeline.events.len() as u64);
+                let _ = hub.gestures.send(Arc::new(GestureMsg {
+                    source: id,
+                    frame: n,
+                    t_ms,
+                    json: json.into(),
+                    events: pipeline.events.clone(),
+                }));
+            }
+            Hub::inc(&hub.counters.frames, 1);
+            n += 1;
+            if n % 15 == 1 {
+                let nh = hands.len();
+                let mut med = [0.0; 5];
+                for k in 0..5 {
+                    let mut v = times[k].clone();
+                    med[k] = median(&mut v);
+                }
+                hub.with_source(id, |s| {
+                    s.state = "running".into();
+                    s.frames = n;
+                    s.hands = nh;
+                    s.engine_ms = med[0];
+                    s.segment_ms = med[1];
+                    s.fingertips_ms = med[2];
+                    s.track_ms = med[3];
+                    s.gestures_ms = med[4];
+                });
+                last_error.clear();
+            }
+        }
+    })
+}

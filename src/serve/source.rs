@@ -1,0 +1,165 @@
+//! Where depth frames come from. A [`Source`] may fail, vanish and come back: the engine
+//! thread reports the error, waits, and calls [`Source::reopen`]. Built in: `synth:NAME`
+//! (a built-in script rendered live, looping) and `seq:DIR` (or any other reader spec of
+//! `touchless info`), replayed at its recorded rate, looping or not.
+
+use crate::depth::{self, DepthFrame, Intrinsics, SequenceReader};
+use crate::synth::library;
+use crate::synth::sensor::{SensorKind, SensorModel};
+use crate::synth::Synth;
+
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    #[error("unknown source {spec:?}: expected synth:NAME[:SENSOR] or seq:DIR (or icvl:, msra:, nyu:)")]
+    Unknown { spec: String },
+    #[error("no built-in script {name:?} (see `touchless synth --list`)")]
+    NoScript { name: String },
+    #[error("{spec}: {message}")]
+    Open { spec: String, message: String },
+    #[error("{spec}: frame {frame}: {message}")]
+    Frame { spec: String, frame: usize, message: String },
+}
+
+/// What a source tells its clients about itself.
+#[derive(Debug, Clone)]
+pub struct SourceInfo {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub fps: f64,
+    pub intrinsics: Intrinsics,
+    pub depth_scale_mm: f64,
+}
+
+pub trait Source: Send {
+    fn info(&self) -> &SourceInfo;
+    /// The next frame into `out` and its time (ms); `Ok(None)` when a non-looping source ends.
+    fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError>;
+    /// Try to open the device or file again after an error.
+    fn reopen(&mut self) -> Result<(), SourceError> {
+        Ok(())
+    }
+    /// Recorded and synthetic sources are played at their frame rate; live ones deliver
+    /// frames as they come.
+    fn paced(&self) -> bool {
+        true
+    }
+}
+
+pub fn open(spec: &str, looping: bool) -> Result<Box<dyn Source>, SourceError> {
+    if let Some(rest) = spec.strip_prefix("synth:") {
+        let (name, sensor) = rest.split_once(':').unwrap_or((rest, "tof"));
+        let kind = match sensor {
+            "tof" => SensorKind::Tof,
+            "kinect" => SensorKind::Kinect,
+            "clean" => SensorKind::Clean,
+            _ => return Err(SourceError::Unknown { spec: spec.into() }),
+        };
+        return Ok(Box::new(SynthSource::new(spec, name, kind)?));
+    }
+    if ["seq:", "icvl:", "msra:", "nyu:"].iter().any(|p| spec.starts_with(p)) {
+        return Ok(Box::new(SeqSource::new(spec, looping)?));
+    }
+    Err(SourceError::Unknown { spec: spec.into() })
+}
+
+pub struct SynthSource {
+    info: SourceInfo,
+    synth: Synth,
+    i: usize,
+    lap: u64,
+    depth: Vec<u16>,
+    labels: Vec<u8>,
+    present: Vec<(usize, Option<char>)>,
+}
+
+impl SynthSource {
+    pub fn new(spec: &str, name: &str, kind: SensorKind) -> Result<Self, SourceError> {
+        let sensor = SensorModel::new(kind);
+        let script = library::builtin(name, &sensor).ok_or_else(|| SourceError::NoScript { name: name.into() })?;
+        let synth = Synth::new(script, sensor, 0).map_err(|message| SourceError::Open { spec: spec.into(), message })?;
+        let m = synth.meta();
+        let info = SourceInfo {
+            name: spec.into(),
+            width: m.width,
+            height: m.height,
+            fps: m.fps,
+            intrinsics: m.intrinsics,
+            depth_scale_mm: m.depth_scale_mm,
+        };
+        Ok(SynthSource { info, synth, i: 0, lap: 0, depth: Vec::new(), labels: Vec::new(), present: Vec::new() })
+    }
+}
+
+impl Source for SynthSource {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError> {
+        let n = self.synth.frames().max(1);
+        if self.i >= n {
+            self.i = 0;
+            self.lap += 1;
+        }
+        self.synth.render_frame(self.i, &mut self.depth, &mut self.labels, &mut self.present);
+        out.reset(self.info.width, self.info.height, 1.0);
+        out.raw.copy_from_slice(&self.depth);
+        let lap_ms = n as f64 * 1000.0 / self.info.fps.max(1.0);
+        let t = self.lap as f64 * lap_ms + self.synth.time_ms(self.i);
+        self.i += 1;
+        Ok(Some(t))
+    }
+}
+
+pub struct SeqSource {
+    spec: String,
+    info: SourceInfo,
+    reader: Box<dyn SequenceReader>,
+    i: usize,
+    lap: u64,
+    looping: bool,
+}
+
+impl SeqSource {
+    pub fn new(spec: &str, looping: bool) -> Result<Self, SourceError> {
+        let reader = depth::open(spec).map_err(|e| SourceError::Open { spec: spec.into(), message: e.to_string() })?;
+        let m = reader.meta().clone();
+        let info = SourceInfo {
+            name: spec.into(),
+            width: m.width,
+            height: m.height,
+            fps: m.fps,
+            intrinsics: m.intrinsics,
+            depth_scale_mm: m.depth_scale_mm,
+        };
+        Ok(SeqSource { spec: spec.into(), info, reader, i: 0, lap: 0, looping })
+    }
+}
+
+impl Source for SeqSource {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError> {
+        let n = self.reader.len();
+        if n == 0 {
+            return Ok(None);
+        }
+        if self.i >= n {
+            if !self.looping {
+                return Ok(None);
+            }
+            self.i = 0;
+            self.lap += 1;
+        }
+        let i = self.i;
+        self.i += 1;
+        self.reader.read_frame(i, out).map_err(|e| SourceError::Frame { spec: self.spec.clone(), frame: i, message: e.to_string() })?;
+        let span = self.reader.time_ms(n - 1) - self.reader.time_ms(0) + 1000.0 / self.info.fps.max(1.0);
+        Ok(Some(self.lap as f64 * span + self.reader.time_ms(i)))
+    }
+    fn reopen(&mut self) -> Result<(), SourceError> {
+        // Skip the frame that failed: the next call reads the one after it.
+        Ok(())
+    }
+}

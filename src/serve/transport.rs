@@ -1,0 +1,322 @@
+//! Transports: HTTP (`/health`, `/metrics`, `/api/status`, the web demo's files), the
+//! WebSocket JSON stream at `/ws`, TUIO over WebSocket at `/tuio` and TUIO over UDP.
+//!
+//! Each WebSocket client reads the shared broadcast channels: its queue is the channel's
+//! bound, and when it falls behind the oldest frames are dropped (counted); gesture events
+//! have a longer queue. A send that stays blocked past `stall_timeout` disconnects the
+//! client. Client messages are size-limited; a malformed or unknown one gets an `error`
+//! message and the connection stays.
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::body::Bytes;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::{Query, State};
+use axum::http::{HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::Router;
+use futures_util::{SinkExt, StreamExt};
+use tokio::sync::{broadcast, watch};
+use tower_http::services::ServeDir;
+
+use super::hub::Hub;
+use crate::protocol::ws_json::{self, Channel, ClientMsg, Hello, Subscription};
+
+#[derive(Clone)]
+pub struct AppState {
+    pub hub: Arc<Hub>,
+    pub token: Option<String>,
+    pub allowed_origins: Vec<String>,
+    pub max_message_bytes: usize,
+    pub stall_timeout: Duration,
+    pub shutdown: watch::Receiver<bool>,
+}
+
+#[derive(serde::Deserialize)]
+pub struct AuthQuery {
+    token: Option<String>,
+}
+
+/// Token and Origin checks; `None` when allowed.
+fn refuse(st: &AppState, q: &AuthQuery, headers: &HeaderMap) -> Option<Response> {
+    if let Some(want) = &st.token {
+        let header = headers
+            .get("authorization")
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "))
+            .or_else(|| headers.get("x-touchless-token").and_then(|v| v.to_str().ok()));
+        if q.token.as_deref() != Some(want.as_str()) && header != Some(want.as_str()) {
+            return Some((StatusCode::UNAUTHORIZED, "a token is required (?token= or Authorization: Bearer)").into_response());
+        }
+    }
+    if let Some(origin) = headers.get("origin").and_then(|v| v.to_str().ok()) {
+        if !st.allowed_origins.is_empty() && !st.allowed_origins.iter().any(|o| o == "*" || o == origin) {
+            tracing::info!("refused a browser from origin {origin}");
+            return Some((StatusCode::FORBIDDEN, "origin not allowed").into_response());
+        }
+    }
+    None
+}
+
+pub fn router(st: AppState, web_root: Option<std::path::PathBuf>) -> Router {
+    let r = Router::new()
+        .route("/health", get(|| async { "ok\n" }))
+        .route(
+            "/metrics",
+            get(|State(st): State<AppState>| async move { ([("content-type", "text/plain; version=0.0.4")], st.hub.metrics()) }),
+        )
+        .route("/api/status", get(status))
+        .route("/ws", get(ws_json_handler))
+        .route("/tuio", get(tuio_ws_handler))
+        .with_state(st);
+    match web_root {
+        Some(dir) => r.fallback_service(ServeDir::new(dir)),
+        None => r,
+    }
+}
+
+async fn status(State(st): State<AppState>) -> impl IntoResponse {
+    use std::sync::atomic::Ordering;
+    let c = &st.hub.counters;
+    let sources = st.hub.sources.lock().map(|s| s.clone()).unwrap_or_default();
+    axum::Json(serde_json::json!({
+        "protocol": ws_json::PROTOCOL,
+        "version": env!("CARGO_PKG_VERSION"),
+        "uptime_s": st.hub.started.elapsed().as_secs_f64(),
+        "sources": sources,
+        "clients": {"ws": c.ws_clients.load(Ordering::Relaxed), "tuio_ws": c.tuio_ws_clients.load(Ordering::Relaxed)},
+        "frames": c.frames.load(Ordering::Relaxed),
+        "dropped_messages": c.dropped_messages.load(Ordering::Relaxed),
+    }))
+}
+
+async fn ws_json_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
+    if let Some(r) = refuse(&st, &q, &headers) {
+        return r;
+    }
+    let max = st.max_message_bytes;
+    ws.max_message_size(max).max_frame_size(max).on_upgrade(move |s| json_client(s, st))
+}
+
+async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
+    if let Some(r) = refuse(&st, &q, &headers) {
+        return r;
+    }
+    let max = st.max_message_bytes;
+    ws.max_message_size(max).max_frame_size(max).on_upgrade(move |s| tuio_client(s, st))
+}
+
+/// Send with the stall timeout; `false` when the client must go.
+async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: Message, st: &AppState) -> bool {
+    match tokio::time::timeout(st.stall_timeout, tx.send(m)).await {
+        Ok(Ok(())) => {
+            Hub::inc(&st.hub.counters.messages_sent, 1);
+            true
+        }
+        Ok(Err(_)) => false,
+        Err(_) => {
+            Hub::inc(&st.hub.counters.slow_disconnects, 1);
+            tracing::info!("disconnected a client stalled for {:?}", st.stall_timeout);
+            false
+        }
+    }
+}
+
+struct Gauge(&'static str, Arc<Hub>);
+impl Gauge {
+    fn new(which: &'static str, hub: Arc<Hub>) -> Self {
+        Gauge::counter(which, &hub).fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Gauge(which, hub)
+    }
+    fn counter<'a>(which: &str, hub: &'a Hub) -> &'a std::sync::atomic::AtomicU64 {
+        if which == "ws" {
+            &hub.counters.ws_clients
+        } else {
+            &hub.counters.tuio_ws_clients
+        }
+    }
+}
+impl Drop for Gauge {
+    fn drop(&mut self) {
+        Gauge::counter(self.0, &self.1).fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+async fn json_client(socket: WebSocket, st: AppState) {
+    let _g = Gauge::new("ws", st.hub.clone());
+    let mut frames = st.hub.frames.subscribe();
+    let mut gestures = st.hub.gestures.subscribe();
+    let mut shutdown = st.shutdown.clone();
+    let (mut tx, mut rx) = socket.split();
+    let descs = st.hub.descs.lock().map(|d| d.clone()).unwrap_or_default();
+    let hello = serde_json::to_string(&Hello::new(&descs, st.max_message_bytes)).unwrap_or_default();
+    if !send(&mut tx, Message::Text(hello.into()), &st).await {
+        return;
+    }
+    let mut sub = Subscription::default();
+    loop {
+        tokio::select! {
+            r = frames.recv() => match r {
+                Ok(m) => {
+                    if !sub.source_ok(m.source) {
+                        continue;
+                    }
+                    let f = sub.filters_users();
+                    let mut out: [Option<Message>; 3] = [None, None, None];
+                    if sub.wants(Channel::Hands) {
+                        out[0] = Some(Message::Text(if f { ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u)).into() } else { m.hands_json.clone() }));
+                    }
+                    if sub.wants(Channel::Touches) {
+                        out[1] = Some(Message::Text(if f { ws_json::touches_msg(m.source, m.frame, m.t_ms, &m.touches, |u| sub.user_ok(u)).into() } else { m.touches_json.clone() }));
+                    }
+                    if sub.wants(Channel::Preview) {
+                        out[2] = m.preview_json.clone().map(Message::Text);
+                    }
+                    for msg in out.into_iter().flatten() {
+                        if !send(&mut tx, msg, &st).await {
+                            return;
+                        }
+                    }
+                }
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            r = gestures.recv() => match r {
+                Ok(m) => {
+                    if !sub.wants(Channel::Gestures) || !sub.source_ok(m.source) {
+                        continue;
+                    }
+                    let text = if sub.filters_users() {
+                        match ws_json::gestures_msg(m.source, m.frame, m.t_ms, &m.events, |u| sub.user_ok(u)) {
+                            Some(t) => t.into(),
+                            None => continue,
+                        }
+                    } else {
+                        m.json.clone()
+                    };
+                    if !send(&mut tx, Message::Text(text), &st).await {
+                        return;
+                    }
+                }
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            m = rx.next() => match m {
+                Some(Ok(Message::Text(t))) => {
+                    let reply = match serde_json::from_str::<ClientMsg>(t.as_str()) {
+                        Ok(ClientMsg::Subscribe { channels, users, sources }) => {
+                            sub = Subscription { channels, users, sources };
+                            None
+                        }
+                        Ok(ClientMsg::Ping { id }) => Some(ws_json::pong_msg(id)),
+                        Err(e) => {
+                            Hub::inc(&st.hub.counters.bad_client_messages, 1);
+                            Some(ws_json::error_msg(&format!("bad message: {e}")))
+                        }
+                    };
+                    if let Some(r) = reply {
+                        if !send(&mut tx, Message::Text(r.into()), &st).await {
+                            return;
+                        }
+                    }
+                }
+                Some(Ok(Message::Binary(_))) => {
+                    Hub::inc(&st.hub.counters.bad_client_messages, 1);
+                    if !send(&mut tx, Message::Text(ws_json::error_msg("binary messages are not understood; send JSON text").into()), &st).await {
+                        return;
+                    }
+                }
+                Some(Ok(Message::Close(_))) | None => break,
+                Some(Ok(_)) => {}
+                Some(Err(e)) => {
+                    // Over-long messages end here: the protocol error closes the socket.
+                    Hub::inc(&st.hub.counters.bad_client_messages, 1);
+                    tracing::debug!("client read error: {e}");
+                    break;
+                }
+            },
+            _ = shutdown.changed() => {
+                let _ = tx.send(Message::Close(None)).await;
+                break;
+            }
+        }
+    }
+}
+
+async fn tuio_client(socket: WebSocket, st: AppState) {
+    let _g = Gauge::new("tuio", st.hub.clone());
+    let mut frames = st.hub.frames.subscribe();
+    let mut shutdown = st.shutdown.clone();
+    let (mut tx, mut rx) = socket.split();
+    loop {
+        tokio::select! {
+            r = frames.recv() => match r {
+                Ok(m) => {
+                    for b in &m.tuio1 {
+                        if !send(&mut tx, Message::Binary(b.clone()), &st).await {
+                            return;
+                        }
+                    }
+                }
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            m = rx.next() => match m {
+                Some(Ok(Message::Close(_))) | None | Some(Err(_)) => break,
+                _ => {}
+            },
+            _ = shutdown.changed() => break,
+        }
+    }
+}
+
+/// TUIO over UDP: every frame's TUIO 1.1 bundles to `tuio1`, its TUIO 2.0 bundle to `tuio2`.
+pub async fn udp_sender(hub: Arc<Hub>, tuio1: Vec<SocketAddr>, tuio2: Vec<SocketAddr>, mut shutdown: watch::Receiver<bool>) {
+    if tuio1.is_empty() && tuio2.is_empty() {
+        return;
+    }
+    let sock = match tokio::net::UdpSocket::bind("0.0.0.0:0").await {
+        Ok(s) => s,
+        Err(e) => {
+            tracing::error!("cannot open a UDP socket for TUIO: {e}");
+            return;
+        }
+    };
+    let mut frames = hub.frames.subscribe();
+    let mut warned = false;
+    loop {
+        tokio::select! {
+            r = frames.recv() => match r {
+                Ok(m) => {
+                    let mut sends: Vec<(SocketAddr, Bytes)> = Vec::with_capacity(tuio1.len() * 3 + tuio2.len());
+                    for a in &tuio1 {
+                        for b in &m.tuio1 {
+                            sends.push((*a, b.clone()));
+                        }
+                    }
+                    for a in &tuio2 {
+                        sends.push((*a, m.tuio2.clone()));
+                    }
+                    for (addr, b) in sends {
+                        match sock.send_to(&b, addr).await {
+                            Ok(_) => Hub::inc(&hub.counters.udp_packets, 1),
+                            Err(e) => {
+                                Hub::inc(&hub.counters.udp_errors, 1);
+                                if !warned {
+                                    tracing::warn!("TUIO to {addr}: {e}");
+                                    warned = true;
+                                }
+                            }
+                        }
+                    }
+                }
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n),
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            _ = shutdown.changed() => break,
+        }
+    }
+}

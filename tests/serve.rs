@@ -1,0 +1,159 @@
+//! `touchless serve` end to end, with real sockets on port 0: a WebSocket client gets hello,
+//! hand frames and gesture events from a synthetic source; hostile messages are refused while
+//! the connection stays; TUIO 1.1 and 2.0 bundles arrive over UDP and decode; HTTP endpoints
+//! answer.
+
+use std::time::{Duration, Instant};
+
+use futures_util::{SinkExt, StreamExt};
+use tokio_tungstenite::tungstenite::Message;
+use touchless::serve::{self, ServeFile};
+
+async fn next_json(ws: &mut (impl StreamExt<Item = Result<Message, tokio_tungstenite::tungstenite::Error>> + Unpin)) -> serde_json::Value {
+    loop {
+        let m = tokio::time::timeout(Duration::from_secs(20), ws.next()).await.expect("a message in time").expect("open").expect("ok");
+        if let Message::Text(t) = m {
+            return serde_json::from_str(t.as_str()).expect("JSON");
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn websocket_tuio_and_http_end_to_end() {
+    let udp1 = std::net::UdpSocket::bind("127.0.0.1:0").expect("udp");
+    let udp2 = std::net::UdpSocket::bind("127.0.0.1:0").expect("udp");
+    udp1.set_read_timeout(Some(Duration::from_secs(10))).expect("timeout");
+    udp2.set_read_timeout(Some(Duration::from_secs(10))).expect("timeout");
+    let mut file = ServeFile::default();
+    file.server.sources = vec!["synth:swipe".into()];
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio = vec![udp1.local_addr().expect("a").to_string()];
+    file.server.tuio2 = vec![udp2.local_addr().expect("a").to_string()];
+    let running = serve::start(file).await.expect("server starts");
+    let addr = running.addr;
+
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("connect");
+    let hello = next_json(&mut ws).await;
+    assert_eq!(hello["type"], "hello");
+    assert_eq!(hello["protocol"], "touchless-ws/1");
+    assert_eq!(hello["sources"][0]["name"], "synth:swipe");
+
+    // Hostile and malformed messages: an error back, and the stream goes on.
+    ws.send(Message::Text("{not json".into())).await.expect("send");
+    ws.send(Message::Text(r#"{"type":"launch_missiles"}"#.into())).await.expect("send");
+    let mut errors = 0;
+    let mut hands_with_tips = 0;
+    let mut swipe = None;
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(25) && (swipe.is_none() || errors < 2 || hands_with_tips < 5) {
+        let v = next_json(&mut ws).await;
+        match v["type"].as_str() {
+            Some("error") => errors += 1,
+            Some("hands")
+                if v["hands"].as_array().is_some_and(|h| h.iter().any(|h| h["tips"].as_array().is_some_and(|t| !t.is_empty()))) =>
+            {
+                hands_with_tips += 1;
+            }
+            Some("gestures") => {
+                if let Some(e) = v["events"].as_array().and_then(|e| e.iter().find(|e| e["kind"] == "swipe")) {
+                    swipe = Some(e.clone());
+                }
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(errors, 2, "each bad message is answered with an error");
+    assert!(hands_with_tips >= 5, "hand frames with fingertips arrive");
+    let swipe = swipe.expect("the swipe script's first swipe arrives as a gesture event");
+    assert_eq!(swipe["phase"], "instant");
+    assert!(swipe["direction"].is_string());
+
+    // Subscribing narrows the stream; ping answers pong.
+    ws.send(Message::Text(r#"{"type":"subscribe","channels":["touches"]}"#.into())).await.expect("send");
+    ws.send(Message::Text(r#"{"type":"ping","id":7}"#.into())).await.expect("send");
+    let mut pong = false;
+    let mut kinds = std::collections::HashSet::new();
+    for _ in 0..60 {
+        let v = next_json(&mut ws).await;
+        if v["type"] == "pong" {
+            assert_eq!(v["id"], 7);
+            pong = true;
+        } else if pong {
+            kinds.insert(v["type"].as_str().unwrap_or("").to_string());
+        }
+    }
+    assert!(pong);
+    assert_eq!(kinds.into_iter().collect::<Vec<_>>(), vec!["touches".to_string()]);
+
+    // An over-long message closes that client only.
+    let big = format!(r#"{{"type":"ping","pad":"{}"}}"#, "x".repeat(64 * 1024));
+    let _ = ws.send(Message::Text(big.into())).await;
+    let (mut ws2, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("the server still accepts");
+    assert_eq!(next_json(&mut ws2).await["type"], "hello");
+
+    // TUIO 1.1 and 2.0 over UDP.
+    let mut buf = vec![0u8; 65536];
+    let mut profiles = std::collections::HashSet::new();
+    for _ in 0..30 {
+        let n = udp1.recv(&mut buf).expect("a TUIO 1.1 packet");
+        let (_, p) = rosc::decoder::decode_udp(&buf[..n]).expect("valid OSC");
+        let rosc::OscPacket::Bundle(b) = p else { panic!("TUIO 1.1 sends bundles") };
+        let addrs: Vec<String> =
+            b.content.iter().filter_map(|c| if let rosc::OscPacket::Message(m) = c { Some(m.addr.clone()) } else { None }).collect();
+        assert!(addrs.windows(2).all(|w| w[0] == w[1]), "one profile per bundle");
+        profiles.insert(addrs[0].clone());
+    }
+    assert_eq!(profiles.len(), 3, "{profiles:?}");
+    let n = udp2.recv(&mut buf).expect("a TUIO 2.0 packet");
+    let (_, p) = rosc::decoder::decode_udp(&buf[..n]).expect("valid OSC");
+    let rosc::OscPacket::Bundle(b) = p else { panic!("bundle") };
+    let first = match &b.content[0] {
+        rosc::OscPacket::Message(m) => m.addr.clone(),
+        _ => String::new(),
+    };
+    assert_eq!(first, "/tuio2/frm");
+
+    // HTTP.
+    let get = |path: &str| {
+        let path = path.to_string();
+        async move {
+            use tokio::io::{AsyncReadExt, AsyncWriteExt};
+            let mut s = tokio::net::TcpStream::connect(addr).await.expect("tcp");
+            s.write_all(format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes()).await.expect("w");
+            let mut out = String::new();
+            s.read_to_string(&mut out).await.expect("r");
+            out
+        }
+    };
+    assert!(get("/health").await.contains("200 OK"));
+    let m = get("/metrics").await;
+    assert!(m.contains("touchless_frames_total") && m.contains("touchless_bad_client_messages_total"), "{m}");
+    let s = get("/api/status").await;
+    assert!(s.contains("\"state\":\"running\""), "{s}");
+    running.stop().await;
+}
+
+#[tokio::test]
+async fn refuses_to_listen_beyond_loopback_without_a_token() {
+    let mut file = ServeFile::default();
+    file.server.http = "0.0.0.0:0".into();
+    file.server.tuio.clear();
+    let e = serve::start(file).await.err().expect("refused");
+    assert!(e.to_string().contains("token"), "{e}");
+    assert!(ServeFile::from_toml("[server]\nhttpp = \"x\"").expect_err("unknown key").contains("httpp"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_token_is_checked() {
+    let mut file = ServeFile::default();
+    file.server.sources = vec!["synth:idle".into()];
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio.clear();
+    file.server.token = Some("s3cret".into());
+    let running = serve::start(file).await.expect("starts");
+    let addr = running.addr;
+    assert!(tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.is_err(), "no token: refused");
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws?token=s3cret")).await.expect("with the token");
+    assert_eq!(next_json(&mut ws).await["type"], "hello");
+    running.stop().await;
+}
