@@ -253,7 +253,10 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     }
                 }
                 Some(a) => {
-                    if h.in_cursor_pose() && !h.busy && !partner_pose {
+                    // The cursor lives while the pose holds, and while the thumb folds in
+                    // (two tips still, the index among them, the angle closing).
+                    let folding = h.count == 2 && input.tips.iter().any(|tp| tp.id == a.tip);
+                    if (h.in_cursor_pose() || folding) && !h.busy && !partner_pose {
                         let mut e = GestureEvent::new(Kind::Cursor, Phase::Update, a.id, user, Hands::one(id), t);
                         if let Some(p) = pos_mm {
                             e.position = Some(cfg.touch.to_screen_clamped(p));
@@ -265,7 +268,11 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         // still tracked) while the hand was steady: a select.
                         let index_stays = h.count == 1 && input.tips.iter().any(|tp| tp.id == a.tip);
                         let long = t - a.since_ms >= cfg.cursor.min_cursor_ms;
-                        let steady = speed <= cfg.cursor.max_select_speed_mm_s;
+                        // Steady: the palm's net motion over the last 150 ms (robust to the
+                        // frame-to-frame jitter a velocity estimate amplifies).
+                        let (now, then) = (h.now(), h.back(150.0));
+                        let dt = ((now.t_ms - then.t_ms) / 1000.0).max(1e-3) as f32;
+                        let steady = norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]) / dt <= cfg.cursor.max_select_speed_mm_s;
                         let mut end = GestureEvent::new(Kind::Cursor, Phase::End, a.id, user, Hands::one(id), t);
                         if let Some(p) = pos_mm {
                             end.position = Some(cfg.touch.to_screen_clamped(p));

@@ -73,6 +73,15 @@ pub struct FingertipConfig {
     pub prominence_arm_factor: f32,
     /// The fingertip search may cross this much forearm below the wrist (mm).
     pub wrist_band_mm: f32,
+    /// Near the wrist, forearm nodes further than this many palm radii from the arm's axis
+    /// are hand (a thumb held out sideways); 0 turns the test off.
+    pub corridor_factor: f32,
+    /// Palm candidates at least this fraction of the widest distance-transform value tie;
+    /// the one nearest the wrist wins (1 turns the tie-break off).
+    pub palm_tie: f32,
+    /// How much wider (in palm radii) the searched band below the wrist is when the corridor
+    /// test is on.
+    pub thumb_band_radii: f32,
     /// Exit points closer than this belong to one arm (mm).
     pub arm_gap_mm: f32,
     /// An arm needs at least this many exit nodes (fewer join the largest arm).
@@ -100,6 +109,9 @@ impl Default for FingertipConfig {
             neck_arm_factor: 0.7,
             prominence_arm_factor: 4.0,
             wrist_band_mm: 40.0,
+            corridor_factor: 1.6,
+            palm_tie: 0.95,
+            thumb_band_radii: 1.0,
             arm_gap_mm: 30.0,
             min_arm_nodes: 6,
             arm_merge_mm: 70.0,

@@ -322,17 +322,59 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let mine = |i: usize| lab[i] == arm && de[i].is_finite();
             let far = (0..nn).filter(|&i| mine(i)).map(|i| de[i]).fold(0.0f32, f32::max);
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
-            let c = argmax(g, &|i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, &|i| mine(i)))?;
+            let c0 = argmax(g, &|i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, &|i| mine(i)))?;
+            // Curled fingers can make a second maximum of the distance transform, nearly as
+            // wide as the palm and further from the wrist; the choice between them would flip
+            // from frame to frame. Of the nodes within `palm_tie` of the widest, take the one
+            // nearest the wrist: the palm proper.
+            let rmin = cfg.palm_tie * g.node_radius[c0];
+            let c = (0..nn)
+                .filter(|&i| mine(i) && de[i] >= lo && de[i] <= hi && g.node_radius[i] >= rmin)
+                .min_by(|&a, &b| de[a].total_cmp(&de[b]))
+                .unwrap_or(c0);
             // Forearm: nodes nearer the exit than the palm by more than `split_factor`
             // radii, and every node of another arm.
             let limit = de[c] - cfg.split_factor * g.node_radius[c];
+            // With the corridor test, the searched band below the wrist is wider by
+            // `thumb_band_radii` palm radii, so that a thumb growing beside the wrist is reached.
+            let band = cfg.wrist_band_mm + if cfg.corridor_factor > 0.0 { cfg.thumb_band_radii * g.node_radius[c] } else { 0.0 };
             for i in 0..nn {
                 g.node_forearm[i] = !mine(i) || de[i] < limit;
-                g.node_excluded[i] = !mine(i) || de[i] < limit - cfg.wrist_band_mm;
+                g.node_excluded[i] = !mine(i) || de[i] < limit - band;
+            }
+            // A thumb held out sideways grows from the base of the palm, next to the wrist,
+            // and lies nearer the exit than the palm: it is not forearm. Near the wrist,
+            // forearm nodes lie in a corridor along the arm; nodes further from its axis
+            // than `corridor_factor` palm radii are hand.
+            let r = g.node_radius[c];
+            let (mut ax, mut ay, mut an) = (0.0f32, 0.0f32, 0.0f32);
+            for i in 0..nn {
+                if mine(i) && g.node_forearm[i] {
+                    ax += g.node_pos[i][0];
+                    ay += g.node_pos[i][1];
+                    an += 1.0;
+                }
+            }
+            let pc = g.node_pos[c];
+            let (dx, dy) = (ax / an.max(1.0) - pc[0], ay / an.max(1.0) - pc[1]);
+            let len = (dx * dx + dy * dy).sqrt();
+            if an > 0.0 && len > 1.0 && cfg.corridor_factor > 0.0 {
+                let (ux, uy) = (dx / len, dy / len);
+                for i in 0..nn {
+                    if !(mine(i) && g.node_forearm[i]) || de[i] < limit - band {
+                        continue;
+                    }
+                    let (px, py) = (g.node_pos[i][0] - pc[0], g.node_pos[i][1] - pc[1]);
+                    let perp = (px * uy - py * ux).abs();
+                    if perp > cfg.corridor_factor * r {
+                        g.node_forearm[i] = false;
+                        g.node_excluded[i] = false;
+                    }
+                }
             }
             det.arm_widths.clear();
             for i in 0..nn {
-                if mine(i) && de[i] < limit && de[i] >= limit - 60.0 {
+                if mine(i) && g.node_forearm[i] && de[i] < limit && de[i] >= limit - 60.0 {
                     det.arm_widths.push(g.node_radius[i]);
                 }
             }

@@ -378,7 +378,10 @@ impl Tracker {
             let pred =
                 if t.misses == 0 { [t.measured[0] + shift[0], t.measured[1] + shift[1], t.measured[2] + shift[2]] } else { t.kf.pos() };
             for d in &o.tips {
-                let c = d2(pred, d.pos_mm);
+                // The palm's observed shift may be a glitch of the palm (its distance-transform
+                // maximum moving between the palm and curled fingers) rather than motion:
+                // the tip still where it was measured is the other hypothesis.
+                let c = if t.misses == 0 { d2(pred, d.pos_mm).min(d2(t.measured, d.pos_mm)) } else { d2(pred, d.pos_mm) };
                 self.cost.push(if c <= gate * gate { c } else { f32::INFINITY });
             }
         }
