@@ -76,7 +76,13 @@ pub struct SourceStatus {
     pub gestures_ms: f64,
 }
 
+/// Frames whose publish time is remembered, per source (for latency measurement).
+pub const DONE_RING: usize = 1024;
+
 pub struct Hub {
+    /// Publish time of frame `n` of source 0 at `n % DONE_RING`, nanoseconds since `started`
+    /// (the latency benchmark reads it).
+    pub done_ns: Vec<AtomicU64>,
     pub frames: broadcast::Sender<Arc<FrameMsg>>,
     pub gestures: broadcast::Sender<Arc<GestureMsg>>,
     pub counters: Counters,
@@ -88,6 +94,7 @@ pub struct Hub {
 impl Hub {
     pub fn new(frame_queue: usize, gesture_queue: usize) -> Arc<Self> {
         Arc::new(Hub {
+            done_ns: (0..DONE_RING).map(|_| AtomicU64::new(0)).collect(),
             frames: broadcast::channel(frame_queue.max(1)).0,
             gestures: broadcast::channel(gesture_queue.max(1)).0,
             counters: Counters::default(),

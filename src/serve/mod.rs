@@ -188,6 +188,13 @@ pub async fn start(file: ServeFile) -> anyhow::Result<Running> {
     let addr = listener.local_addr()?;
     tokio::spawn(transport::udp_sender(hub.clone(), tuio1, tuio2, shutdown_rx.clone()));
     let app = transport::router(st, web_root);
+    // Small messages must leave at once: no Nagle delay.
+    use axum::serve::ListenerExt;
+    let listener = listener.tap_io(|tcp| {
+        if let Err(e) = tcp.set_nodelay(true) {
+            tracing::debug!("TCP_NODELAY: {e}");
+        }
+    });
     let mut rx = shutdown_rx;
     let server = tokio::spawn(async move {
         let r = axum::serve(listener, app)

@@ -140,6 +140,12 @@ pub fn spawn(
                 hands: hands.to_vec(),
                 touches: pipeline.touches.clone(),
             };
+            if id == 0 {
+                let ns = done.saturating_duration_since(hub.started).as_nanos() as u64;
+                if let Some(slot) = hub.done_ns.get(n as usize % super::hub::DONE_RING) {
+                    slot.store(ns, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
             let _ = hub.frames.send(Arc::new(msg));
             if let Some(json) = ws_json::gestures_msg(id, n, t_ms, &pipeline.events, |_| true) {
                 Hub::inc(&hub.counters.gesture_events, pipeline.events.len() as u64);

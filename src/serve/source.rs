@@ -10,7 +10,7 @@ use crate::synth::Synth;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    #[error("unknown source {spec:?}: expected synth:NAME[:SENSOR] or seq:DIR (or icvl:, msra:, nyu:)")]
+    #[error("unknown source {spec:?}: expected synth:NAME[:SENSOR][@FPS] or seq:DIR (or icvl:, msra:, nyu:)")]
     Unknown { spec: String },
     #[error("no built-in script {name:?} (see `touchless synth --list`)")]
     NoScript { name: String },
@@ -48,6 +48,14 @@ pub trait Source: Send {
 
 pub fn open(spec: &str, looping: bool) -> Result<Box<dyn Source>, SourceError> {
     if let Some(rest) = spec.strip_prefix("synth:") {
+        // synth:NAME[:SENSOR][@FPS]
+        let (rest, fps) = match rest.split_once('@') {
+            Some((r, f)) => (
+                r,
+                Some(f.parse::<f64>().ok().filter(|f| *f > 0.0 && *f <= 1000.0).ok_or_else(|| SourceError::Unknown { spec: spec.into() })?),
+            ),
+            None => (rest, None),
+        };
         let (name, sensor) = rest.split_once(':').unwrap_or((rest, "tof"));
         let kind = match sensor {
             "tof" => SensorKind::Tof,
@@ -55,7 +63,7 @@ pub fn open(spec: &str, looping: bool) -> Result<Box<dyn Source>, SourceError> {
             "clean" => SensorKind::Clean,
             _ => return Err(SourceError::Unknown { spec: spec.into() }),
         };
-        return Ok(Box::new(SynthSource::new(spec, name, kind)?));
+        return Ok(Box::new(SynthSource::new(spec, name, kind, fps)?));
     }
     if ["seq:", "icvl:", "msra:", "nyu:"].iter().any(|p| spec.starts_with(p)) {
         return Ok(Box::new(SeqSource::new(spec, looping)?));
@@ -74,9 +82,13 @@ pub struct SynthSource {
 }
 
 impl SynthSource {
-    pub fn new(spec: &str, name: &str, kind: SensorKind) -> Result<Self, SourceError> {
+    /// `fps` renders the script at another frame rate (the motion keeps its timing).
+    pub fn new(spec: &str, name: &str, kind: SensorKind, fps: Option<f64>) -> Result<Self, SourceError> {
         let sensor = SensorModel::new(kind);
-        let script = library::builtin(name, &sensor).ok_or_else(|| SourceError::NoScript { name: name.into() })?;
+        let mut script = library::builtin(name, &sensor).ok_or_else(|| SourceError::NoScript { name: name.into() })?;
+        if let Some(f) = fps {
+            script.fps = f;
+        }
         let synth = Synth::new(script, sensor, 0).map_err(|message| SourceError::Open { spec: spec.into(), message })?;
         let m = synth.meta();
         let info = SourceInfo {
