@@ -157,3 +157,47 @@ async fn a_token_is_checked() {
     assert_eq!(next_json(&mut ws).await["type"], "hello");
     running.stop().await;
 }
+
+/// A client that stops reading is dropped once its socket stays blocked; another client on
+/// the same server keeps every frame, in order.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stalled_client_is_dropped_and_others_keep_their_stream() {
+    let mut file = ServeFile::default();
+    // A fast source with a large preview on every frame fills a stalled socket quickly.
+    file.server.sources = vec!["synth:idle:clean@60".into()];
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio.clear();
+    file.server.preview_fps = 60.0;
+    file.server.stall_timeout_ms = 300;
+    file.server.client_queue_frames = 256;
+    let running = serve::start(file).await.expect("starts");
+    let addr = running.addr;
+    // The stalled client: a tiny receive buffer, subscribed to the preview, never reads.
+    let sock = tokio::net::TcpSocket::new_v4().expect("socket");
+    sock.set_recv_buffer_size(4096).expect("rcvbuf");
+    let stream = sock.connect(addr).await.expect("connect");
+    let (mut stalled, _) = tokio_tungstenite::client_async(format!("ws://{addr}/ws"), stream).await.expect("handshake");
+    stalled.send(Message::Text(r#"{"type":"subscribe","channels":["hands","preview"]}"#.into())).await.expect("send");
+    // The healthy client reads everything.
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("connect");
+    let mut frames = Vec::new();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(40) {
+        let v = next_json(&mut ws).await;
+        if v["type"] == "hands" {
+            frames.push(v["frame"].as_u64().expect("frame"));
+        }
+        if running.hub.counters.slow_disconnects.load(std::sync::atomic::Ordering::Relaxed) > 0 && frames.len() > 120 {
+            break;
+        }
+    }
+    let dropped = running.hub.counters.slow_disconnects.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(dropped >= 1, "the stalled client was disconnected ({} frames seen)", frames.len());
+    assert!(
+        frames.windows(2).all(|w| w[1] == w[0] + 1),
+        "the healthy client lost no frame: {:?}",
+        frames.windows(2).find(|w| w[1] != w[0] + 1)
+    );
+    drop(stalled);
+    running.stop().await;
+}

@@ -125,6 +125,30 @@ async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: M
     }
 }
 
+/// Send several messages with one flush (one write for the lot), under the stall timeout.
+async fn send_all(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, msgs: [Option<Message>; 3], st: &AppState) -> bool {
+    let work = async {
+        let mut n = 0;
+        for m in msgs.into_iter().flatten() {
+            tx.feed(m).await?;
+            n += 1;
+        }
+        tx.flush().await.map(|_| n)
+    };
+    match tokio::time::timeout(st.stall_timeout, work).await {
+        Ok(Ok(n)) => {
+            Hub::inc(&st.hub.counters.messages_sent, n);
+            true
+        }
+        Ok(Err(_)) => false,
+        Err(_) => {
+            Hub::inc(&st.hub.counters.slow_disconnects, 1);
+            tracing::info!("disconnected a client stalled for {:?}", st.stall_timeout);
+            false
+        }
+    }
+}
+
 struct Gauge(&'static str, Arc<Hub>);
 impl Gauge {
     fn new(which: &'static str, hub: Arc<Hub>) -> Self {
@@ -175,10 +199,8 @@ async fn json_client(socket: WebSocket, st: AppState) {
                     if sub.wants(Channel::Preview) {
                         out[2] = m.preview_json.clone().map(Message::Text);
                     }
-                    for msg in out.into_iter().flatten() {
-                        if !send(&mut tx, msg, &st).await {
-                            return;
-                        }
+                    if !send_all(&mut tx, out, &st).await {
+                        return;
                     }
                 }
                 Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
@@ -255,10 +277,9 @@ async fn tuio_client(socket: WebSocket, st: AppState) {
         tokio::select! {
             r = frames.recv() => match r {
                 Ok(m) => {
-                    for b in &m.tuio1 {
-                        if !send(&mut tx, Message::Binary(b.clone()), &st).await {
-                            return;
-                        }
+                    let b = |i: usize| m.tuio1.get(i).map(|b| Message::Binary(b.clone()));
+                    if !send_all(&mut tx, [b(0), b(1), b(2)], &st).await {
+                        return;
                     }
                 }
                 Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),

@@ -6,7 +6,11 @@
 //   node web-demo/test/e2e.mjs   (from the repository root, after `cargo build`)
 import { spawn } from "node:child_process";
 import { mkdirSync, existsSync } from "node:fs";
+import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
+
+// Run from the repository root, wherever npm was started: the server serves ./web-demo.
+process.chdir(fileURLToPath(new URL("../../", import.meta.url)));
 
 const BIN = process.env.TOUCHLESS_BIN ?? "target/debug/touchless";
 const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
