@@ -13,9 +13,35 @@ async fn next_json(ws: &mut (impl StreamExt<Item = Result<Message, tokio_tungste
     loop {
         let m = tokio::time::timeout(Duration::from_secs(20), ws.next()).await.expect("a message in time").expect("open").expect("ok");
         if let Message::Text(t) = m {
-            return serde_json::from_str(t.as_str()).expect("JSON");
+            let v: serde_json::Value = serde_json::from_str(t.as_str()).expect("JSON");
+            SEEN.with(|s| s.borrow_mut().push(v.clone()));
+            return v;
         }
     }
+}
+
+thread_local! {
+    /// Every message a test received (checked against the protocol's JSON Schema).
+    static SEEN: std::cell::RefCell<Vec<serde_json::Value>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Every message validates against docs/websocket-protocol.schema.json; returns the types seen.
+fn validate_seen() -> std::collections::BTreeSet<String> {
+    let schema: serde_json::Value =
+        serde_json::from_str(include_str!("../docs/websocket-protocol.schema.json")).expect("the schema is JSON");
+    let v = jsonschema::validator_for(&schema).expect("a valid schema");
+    // The schema can fail: a frame without its hands, an unknown type.
+    assert!(!v.is_valid(&serde_json::json!({"type": "hands", "source": 0, "frame": 1, "t_ms": 0.0})));
+    assert!(!v.is_valid(&serde_json::json!({"type": "launch"})));
+    let mut types = std::collections::BTreeSet::new();
+    SEEN.with(|s| {
+        for m in s.borrow().iter() {
+            let errors: Vec<String> = v.iter_errors(m).map(|e| e.to_string()).collect();
+            assert!(errors.is_empty(), "{m} does not validate: {errors:?}");
+            types.insert(m["type"].as_str().unwrap_or("").to_string());
+        }
+    });
+    types
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -90,6 +116,12 @@ async fn websocket_tuio_and_http_end_to_end() {
     let _ = ws.send(Message::Text(big.into())).await;
     let (mut ws2, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("the server still accepts");
     assert_eq!(next_json(&mut ws2).await["type"], "hello");
+    ws2.send(Message::Text(r#"{"type":"subscribe","channels":["preview"]}"#.into())).await.expect("send");
+    while next_json(&mut ws2).await["type"] != "preview" {}
+    let types = validate_seen();
+    for t in ["hello", "hands", "touches", "gestures", "preview", "error", "pong"] {
+        assert!(types.contains(t), "a {t} message was seen and validated: {types:?}");
+    }
 
     // TUIO 1.1 and 2.0 over UDP.
     let mut buf = vec![0u8; 65536];
