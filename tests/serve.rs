@@ -20,6 +20,46 @@ async fn next_json(ws: &mut (impl StreamExt<Item = Result<Message, tokio_tungste
     }
 }
 
+/// An independent decoder, python-osc (PyPI; `.ci/run` installs it), must read the bundle:
+/// its messages, in order, with `/tuio2/frm` first and `/tuio2/alv` last for TUIO 2.0 and
+/// `source`, `alive`, ..., `fseq` for TUIO 1.1.
+fn python_osc_reads(packet: &[u8], what: &str) {
+    let script = r#"
+import sys
+from pythonosc.osc_bundle import OscBundle
+b = OscBundle(sys.stdin.buffer.read())
+msgs = [m for m in b]
+for m in msgs:
+    print(m.address, m.params[0] if m.params else "")
+"#;
+    let probe = std::process::Command::new("python3").args(["-c", "import pythonosc"]).status();
+    if !probe.is_ok_and(|s| s.success()) {
+        assert!(std::env::var_os("CI").is_none(), "python-osc is missing in CI (pip install python-osc)");
+        eprintln!("note: python-osc not installed; {what} checked with rosc only");
+        return;
+    }
+    use std::io::Write;
+    let mut child = std::process::Command::new("python3")
+        .args(["-c", script])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("python3");
+    child.stdin.take().expect("stdin").write_all(packet).expect("write");
+    let out = child.wait_with_output().expect("python-osc ran");
+    assert!(out.status.success(), "python-osc refused the {what} bundle: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    if what == "TUIO 2.0" {
+        assert!(lines.first().is_some_and(|l| l.starts_with("/tuio2/frm")), "{text}");
+        assert!(lines.last().is_some_and(|l| l.starts_with("/tuio2/alv")), "{text}");
+    } else {
+        assert!(lines.first().is_some_and(|l| l.ends_with(" source")), "{text}");
+        assert!(lines.get(1).is_some_and(|l| l.ends_with(" alive")), "{text}");
+        assert!(lines.last().is_some_and(|l| l.ends_with(" fseq")), "{text}");
+    }
+}
+
 thread_local! {
     /// Every message a test received (checked against the protocol's JSON Schema).
     static SEEN: std::cell::RefCell<Vec<serde_json::Value>> = const { std::cell::RefCell::new(Vec::new()) };
@@ -136,6 +176,8 @@ async fn websocket_tuio_and_http_end_to_end() {
         profiles.insert(addrs[0].clone());
     }
     assert_eq!(profiles.len(), 3, "{profiles:?}");
+    let n1 = udp1.recv(&mut buf).expect("a packet");
+    python_osc_reads(&buf[..n1], "TUIO 1.1");
     let n = udp2.recv(&mut buf).expect("a TUIO 2.0 packet");
     let (_, p) = rosc::decoder::decode_udp(&buf[..n]).expect("valid OSC");
     let rosc::OscPacket::Bundle(b) = p else { panic!("bundle") };
@@ -144,6 +186,7 @@ async fn websocket_tuio_and_http_end_to_end() {
         _ => String::new(),
     };
     assert_eq!(first, "/tuio2/frm");
+    python_osc_reads(&buf[..n], "TUIO 2.0");
 
     // HTTP.
     let get = |path: &str| {
@@ -231,5 +274,43 @@ async fn a_stalled_client_is_dropped_and_others_keep_their_stream() {
         frames.windows(2).find(|w| w[1] != w[0] + 1)
     );
     drop(stalled);
+    running.stop().await;
+}
+
+/// Two sources at once, each on its own engine thread: both stream, tagged with their id.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn several_sources_stream_tagged() {
+    let mut file = ServeFile::default();
+    file.server.sources = vec!["synth:swipe".into(), "synth:idle:kinect".into()];
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio.clear();
+    let running = serve::start(file).await.expect("starts");
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{}/ws", running.addr)).await.expect("connect");
+    let hello = next_json(&mut ws).await;
+    assert_eq!(hello["sources"].as_array().map(|s| s.len()), Some(2));
+    assert_eq!(hello["sources"][1]["width"], 640, "the kinect source is 640 wide");
+    let mut seen = std::collections::BTreeSet::new();
+    let t0 = Instant::now();
+    while seen.len() < 2 && t0.elapsed() < Duration::from_secs(20) {
+        let v = next_json(&mut ws).await;
+        if v["type"] == "hands" {
+            let s = v["source"].as_u64().expect("source");
+            assert!(v["hands"].as_array().expect("hands").iter().all(|h| h["source"] == s));
+            seen.insert(s);
+        }
+    }
+    assert_eq!(seen.into_iter().collect::<Vec<_>>(), vec![0, 1]);
+    // Filtering by source.
+    ws.send(Message::Text(r#"{"type":"subscribe","channels":["hands"],"sources":[1]}"#.into())).await.expect("send");
+    let mut n = 0;
+    while n < 40 {
+        let v = next_json(&mut ws).await;
+        if v["type"] == "hands" {
+            n += 1;
+            if n > 5 {
+                assert_eq!(v["source"], 1);
+            }
+        }
+    }
     running.stop().await;
 }

@@ -183,8 +183,11 @@ tl.addEventListener("preview", (ev) => {
   createImageBitmap(img).then((b) => { preview = b; });
 });
 let fpsCount = 0;
+const lat = [];
 tl.addEventListener("hands", (ev) => {
   hands = ev.detail.hands;
+  // Frame left the engine → drawn here (same clock when the browser runs on the server's machine).
+  if (ev.detail.wall_ms) { lat.push(Date.now() - ev.detail.wall_ms); if (lat.length > 30) lat.shift(); }
   demo.frames++;
   fpsCount++;
   for (const h of hands) for (const t of h.tips) {
@@ -196,7 +199,11 @@ tl.addEventListener("hands", (ev) => {
   if (trails.size > 200) trails.clear();
   $("#users").textContent = new Set(hands.map((h) => h.user)).size;
 });
-setInterval(() => { $("#fps").textContent = fpsCount; fpsCount = 0; }, 1000);
+setInterval(() => {
+  $("#fps").textContent = fpsCount;
+  fpsCount = 0;
+  if (lat.length) { const s = [...lat].sort((a, b) => a - b); $("#latency").textContent = s[s.length >> 1].toFixed(0); demo.latencyMs = s[s.length >> 1]; }
+}, 1000);
 setInterval(async () => {
   try {
     const s = await (await fetch("/api/status")).json();

@@ -67,8 +67,8 @@ impl Default for SwipeConfig {
     fn default() -> Self {
         SwipeConfig {
             enabled: true,
-            min_distance_mm: 80.0,
-            min_distance_vertical_mm: 60.0,
+            min_distance_mm: 65.0,
+            min_distance_vertical_mm: 50.0,
             min_speed_mm_s: 450.0,
             window_ms: 300.0,
             dominance: 2.0,
@@ -100,7 +100,7 @@ impl Default for PushConfig {
     fn default() -> Self {
         PushConfig {
             enabled: true,
-            min_distance_mm: 70.0,
+            min_distance_mm: 55.0,
             min_speed_mm_s: 350.0,
             window_ms: 300.0,
             dominance: 1.5,

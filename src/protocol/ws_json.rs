@@ -147,6 +147,9 @@ struct Frame<'a, T: Serialize> {
 
 #[derive(Serialize)]
 struct Hands {
+    /// Wall-clock time the frame left the engine (ms since the Unix epoch), so that a client
+    /// on a synchronised clock can show its latency.
+    wall_ms: f64,
     hands: Vec<HandOut>,
 }
 #[derive(Serialize)]
@@ -176,7 +179,9 @@ pub fn hands_msg(source: u32, frame: u64, t_ms: f64, hands: &[TrackedHand], keep
             letter: None,
         })
         .collect();
-    serde_json::to_string(&Frame { kind: "hands", source, frame, t_ms, body: &Hands { hands } }).unwrap_or_default()
+    let wall_ms =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| (d.as_secs_f64() * 1e5).round() / 100.0);
+    serde_json::to_string(&Frame { kind: "hands", source, frame, t_ms, body: &Hands { wall_ms, hands } }).unwrap_or_default()
 }
 
 pub fn touches_msg(source: u32, frame: u64, t_ms: f64, touches: &[Touch], keep: impl Fn(u32) -> bool) -> String {
