@@ -261,3 +261,22 @@ fn eval_pools_several_sequences() {
     let sum: u64 = rows.iter().map(|r| r["fingertips"]["truth_tips"].as_u64().expect("n")).sum();
     assert_eq!(v["pooled_fingertips"]["truth_tips"].as_u64(), Some(sum), "pooled counts are the sums");
 }
+
+#[test]
+fn record_writes_a_readable_sequence_and_refuses_to_overwrite() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("rec");
+    let o = touchless(&["record", "--source", "synth:counting", "--out", out.to_str().expect("utf8"), "--frames", "12"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = touchless(&["info", out.to_str().expect("utf8"), "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(v["frames"], 12, "{v}");
+    // A second recording into the same folder is refused and the first stays readable.
+    let o = touchless(&["record", "--source", "synth:counting", "--out", out.to_str().expect("utf8"), "--frames", "3"]);
+    assert!(!o.status.success());
+    assert!(touchless(&["info", out.to_str().expect("utf8")]).status.success());
+    // An unknown source names itself.
+    let o = touchless(&["record", "--source", "webcam:0", "--out", dir.path().join("x").to_str().expect("utf8")]);
+    assert!(!o.status.success() && text(&o).contains("webcam:0"), "{}", text(&o));
+}

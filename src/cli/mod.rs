@@ -3,6 +3,7 @@
 pub mod config;
 pub mod eval;
 pub mod info;
+pub mod record;
 pub mod serve;
 pub mod synth;
 pub mod track;
@@ -27,6 +28,8 @@ pub enum Command {
     Track(track::TrackArgs),
     /// Track a sequence and score it against its ground truth, with stage timings and plots.
     Eval(eval::EvalArgs),
+    /// Record any source to a touchless-seq/1 folder, frame by frame (crash-safe).
+    Record(record::RecordArgs),
     /// Stream tracks and gestures over WebSocket and TUIO (plays a synthetic demo without a camera).
     Serve(serve::ServeArgs),
     /// Print the engine configuration as TOML (the defaults, or a checked --config file).
@@ -41,5 +44,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(a) => eval::run(a),
         Command::Config(a) => config::run(a),
         Command::Serve(a) => serve::run(a),
+        Command::Record(a) => record::run(a),
     }
 }

@@ -222,7 +222,11 @@ impl SequenceWriter {
     pub fn create(dir: &Path, mut meta: SequenceMeta, with_truth: bool) -> Result<Self, SeqError> {
         meta.format = FORMAT.into();
         meta.frames = 0;
-        meta.validate(&dir.join("sequence.json"))?;
+        let existing = dir.join("sequence.json");
+        meta.validate(&existing)?;
+        if existing.exists() {
+            return Err(SeqError::invalid(&existing, "the folder already holds a sequence; choose another or remove it".to_string()));
+        }
         fs::create_dir_all(dir.join("depth")).map_err(|e| SeqError::io(dir, e))?;
         let truth = if with_truth {
             let p = dir.join("truth.jsonl");
