@@ -14,6 +14,7 @@ pub mod hand;
 pub mod pipeline;
 pub mod protocol;
 pub mod segment;
+pub mod sensors;
 pub mod serve;
 pub mod synth;
 pub mod track;

@@ -4,6 +4,7 @@ pub mod config;
 pub mod eval;
 pub mod info;
 pub mod record;
+pub mod sensors;
 pub mod serve;
 pub mod synth;
 pub mod track;
@@ -28,6 +29,8 @@ pub enum Command {
     Track(track::TrackArgs),
     /// Track a sequence and score it against its ground truth, with stage timings and plots.
     Eval(eval::EvalArgs),
+    /// List the depth cameras this machine can use.
+    Sensors(sensors::SensorsArgs),
     /// Record any source to a touchless-seq/1 folder, frame by frame (crash-safe).
     Record(record::RecordArgs),
     /// Stream tracks and gestures over WebSocket and TUIO (plays a synthetic demo without a camera).
@@ -45,5 +48,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Config(a) => config::run(a),
         Command::Serve(a) => serve::run(a),
         Command::Record(a) => record::run(a),
+        Command::Sensors(a) => sensors::run(a),
     }
 }

@@ -10,7 +10,9 @@ use crate::synth::Synth;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    #[error("unknown source {spec:?}: expected synth:NAME[:SENSOR][@FPS] or seq:DIR (or icvl:, msra:, nyu:)")]
+    #[error(
+        "unknown source {spec:?}: expected synth:NAME[:SENSOR][@FPS], seq:DIR (or icvl:, msra:, nyu:), kinect[:INDEX] or fakenect:DIR"
+    )]
     Unknown { spec: String },
     #[error("no built-in script {name:?} (see `touchless synth --list`)")]
     NoScript { name: String },
@@ -64,6 +66,9 @@ pub fn open(spec: &str, looping: bool) -> Result<Box<dyn Source>, SourceError> {
             _ => return Err(SourceError::Unknown { spec: spec.into() }),
         };
         return Ok(Box::new(SynthSource::new(spec, name, kind, fps)?));
+    }
+    if spec == "kinect" || spec.starts_with("kinect:") || spec.starts_with("fakenect:") {
+        return Ok(Box::new(crate::sensors::freenect::FreenectSource::open(spec)?));
     }
     if ["seq:", "icvl:", "msra:", "nyu:"].iter().any(|p| spec.starts_with(p)) {
         return Ok(Box::new(SeqSource::new(spec, looping)?));

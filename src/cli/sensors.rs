@@ -1,0 +1,20 @@
+//! `touchless sensors`: which depth cameras this machine can use right now.
+
+use clap::Args;
+
+#[derive(Debug, Args)]
+pub struct SensorsArgs {}
+
+pub fn run(_: SensorsArgs) -> anyhow::Result<()> {
+    match touchless::sensors::freenect::probe() {
+        Ok(0) => println!("kinect      libfreenect is installed; no Kinect v1 connected"),
+        Ok(n) => println!("kinect      {n} Kinect v1 connected: --source kinect (or kinect:INDEX)"),
+        Err(e) => println!("kinect      unavailable: {e}"),
+    }
+    println!("fakenect    --source fakenect:DIR replays a fakenect recording through libfreenect");
+    println!("openni2     not supported yet (Asus Xtion, PrimeSense, Orbbec): record with the vendor's tools and convert");
+    println!("realsense   not supported yet: record to touchless-seq/1 with another tool");
+    println!("kinect v2   not supported: libfreenect2 is not packaged in Debian (it would need libfreenect2 built from source and a source like the Kinect v1's)");
+    println!("synthetic   always: --source synth:NAME[:tof|kinect|clean][@FPS] (touchless synth --list)");
+    Ok(())
+}
