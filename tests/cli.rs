@@ -280,3 +280,21 @@ fn record_writes_a_readable_sequence_and_refuses_to_overwrite() {
     let o = touchless(&["record", "--source", "webcam:0", "--out", dir.path().join("x").to_str().expect("utf8")]);
     assert!(!o.status.success() && text(&o).contains("webcam:0"), "{}", text(&o));
 }
+
+#[test]
+fn openni2_without_a_device_says_so_and_exits_cleanly() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let o = touchless(&["record", "--source", "openni2", "--out", dir.path().join("r").to_str().expect("utf8"), "--frames", "2"]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(!t.contains("panicked"), "{t}");
+    if std::path::Path::new("/usr/lib/x86_64-linux-gnu/libOpenNI2.so.0").exists() {
+        assert!(t.contains("no OpenNI2 device found"), "{t}");
+    } else {
+        assert!(std::env::var_os("CI").is_none(), "libopenni2-0 is missing in CI");
+        assert!(t.contains("cannot load libOpenNI2"), "{t}");
+    }
+    // The server refuses to start on it, naming the source, rather than running half-blind.
+    let o = touchless(&["serve", "--source", "openni2", "--http", "127.0.0.1:0", "--no-tuio"]);
+    assert!(!o.status.success() && text(&o).contains("openni2"), "{}", text(&o));
+}

@@ -12,7 +12,18 @@ pub fn run(_: SensorsArgs) -> anyhow::Result<()> {
         Err(e) => println!("kinect      unavailable: {e}"),
     }
     println!("fakenect    --source fakenect:DIR replays a fakenect recording through libfreenect");
-    println!("openni2     not supported yet (Asus Xtion, PrimeSense, Orbbec): record with the vendor's tools and convert");
+    match touchless::sensors::openni2::OpenNi2Source::open("openni2") {
+        Ok(s) => {
+            use touchless::serve::source::Source;
+            println!(
+                "openni2     a device: {}x{} at {} fps: --source openni2 (or openni2:URI, openni2:FILE.oni)",
+                s.info().width,
+                s.info().height,
+                s.info().fps
+            )
+        }
+        Err(e) => println!("openni2     unavailable: {e}"),
+    }
     println!("realsense   not supported yet: record to touchless-seq/1 with another tool");
     println!("kinect v2   not supported: libfreenect2 is not packaged in Debian (it would need libfreenect2 built from source and a source like the Kinect v1's)");
     println!("synthetic   always: --source synth:NAME[:tof|kinect|clean][@FPS] (touchless synth --list)");

@@ -2,10 +2,13 @@
 //! is missing, on machines without the sensor's driver stack:
 //! - [`freenect`]: Kinect v1 through libfreenect (Debian `libfreenect0.5`), and its replay mode
 //!   fakenect (`fakenect:DIR`, libfreenect's own simulator reading a recording);
-//!   [`fakenect`] writes such recordings from any depth frames.
+//!   [`fakenect`] writes such recordings from any depth frames;
+//! - [`openni2`]: OpenNI2 cameras and `.oni` playback through OpenNI2's C API (Debian
+//!   `libopenni2-0`).
 
 pub mod fakenect;
 pub mod freenect;
+pub mod openni2;
 
 /// Kinect v1's 11-bit disparity → millimetres (the OpenKinect calibration the renderer's
 /// Kinect model also uses); `0` where there is no reading (2047) or no valid depth.

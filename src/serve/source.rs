@@ -11,7 +11,7 @@ use crate::synth::Synth;
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
     #[error(
-        "unknown source {spec:?}: expected synth:NAME[:SENSOR][@FPS], seq:DIR (or icvl:, msra:, nyu:), kinect[:INDEX] or fakenect:DIR"
+        "unknown source {spec:?}: expected synth:NAME[:SENSOR][@FPS], seq:DIR (or icvl:, msra:, nyu:), kinect[:INDEX], fakenect:DIR or openni2[:URI]"
     )]
     Unknown { spec: String },
     #[error("no built-in script {name:?} (see `touchless synth --list`)")]
@@ -69,6 +69,9 @@ pub fn open(spec: &str, looping: bool) -> Result<Box<dyn Source>, SourceError> {
     }
     if spec == "kinect" || spec.starts_with("kinect:") || spec.starts_with("fakenect:") {
         return Ok(Box::new(crate::sensors::freenect::FreenectSource::open(spec)?));
+    }
+    if spec == "openni2" || spec.starts_with("openni2:") {
+        return Ok(Box::new(crate::sensors::openni2::OpenNi2Source::open(spec)?));
     }
     if ["seq:", "icvl:", "msra:", "nyu:"].iter().any(|p| spec.starts_with(p)) {
         return Ok(Box::new(SeqSource::new(spec, looping)?));
