@@ -24,7 +24,14 @@ pub fn run(_: SensorsArgs) -> anyhow::Result<()> {
         }
         Err(e) => println!("openni2     unavailable: {e}"),
     }
-    println!("realsense   not supported yet: record to touchless-seq/1 with another tool");
+    match touchless::sensors::realsense::RealSenseSource::open("realsense") {
+        Ok(s) => {
+            use touchless::serve::source::Source;
+            println!("realsense   {}: {}x{}: --source realsense", s.info().name, s.info().width, s.info().height)
+        }
+        Err(e) => println!("realsense   unavailable: {e}"),
+    }
+    println!("realsense   recordings: --source bag:FILE.bag (read natively) or realsense:FILE.bag (through librealsense)");
     println!("kinect v2   not supported: libfreenect2 is not packaged in Debian (it would need libfreenect2 built from source and a source like the Kinect v1's)");
     println!("synthetic   always: --source synth:NAME[:tof|kinect|clean][@FPS] (touchless synth --list)");
     Ok(())

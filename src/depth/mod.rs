@@ -155,11 +155,11 @@ pub trait SequenceReader: Send {
 }
 
 /// Open a sequence of any supported format: a `touchless-seq/1` folder, an ICVL labels file
-/// or folder, an MSRA 2015 gesture folder, or an NYU folder. A `FORMAT:PATH` prefix
-/// (`seq:`, `icvl:`, `msra:`, `nyu:`) forces the format.
+/// or folder, an MSRA 2015 gesture folder, an NYU folder or a RealSense `.bag`. A
+/// `FORMAT:PATH` prefix (`seq:`, `icvl:`, `msra:`, `nyu:`, `bag:`) forces the format.
 pub fn open(spec: &str) -> Result<Box<dyn SequenceReader>, SeqError> {
     let (forced, path) = match spec.split_once(':') {
-        Some((f @ ("seq" | "icvl" | "msra" | "nyu"), p)) => (Some(f), p),
+        Some((f @ ("seq" | "icvl" | "msra" | "nyu" | "bag"), p)) => (Some(f), p),
         _ => (None, spec),
     };
     let path = Path::new(path);
@@ -171,6 +171,7 @@ pub fn open(spec: &str) -> Result<Box<dyn SequenceReader>, SeqError> {
         "seq" => Box::new(seq::SeqReader::open(path)?),
         "icvl" => Box::new(datasets::icvl::IcvlReader::open(path)?),
         "msra" => Box::new(datasets::msra::MsraReader::open(path)?),
+        "bag" => Box::new(datasets::realsense_bag::BagReader::open(path)?),
         _ => Box::new(datasets::nyu::NyuReader::open(path)?),
     })
 }

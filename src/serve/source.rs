@@ -11,7 +11,7 @@ use crate::synth::Synth;
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
     #[error(
-        "unknown source {spec:?}: expected synth:NAME[:SENSOR][@FPS], seq:DIR (or icvl:, msra:, nyu:), kinect[:INDEX], fakenect:DIR or openni2[:URI]"
+        "unknown source {spec:?}: expected synth:NAME[:SENSOR][@FPS], seq:DIR (or icvl:, msra:, nyu:), kinect[:INDEX], fakenect:DIR, openni2[:URI], realsense[:FILE.bag] or bag:FILE.bag"
     )]
     Unknown { spec: String },
     #[error("no built-in script {name:?} (see `touchless synth --list`)")]
@@ -70,10 +70,13 @@ pub fn open(spec: &str, looping: bool) -> Result<Box<dyn Source>, SourceError> {
     if spec == "kinect" || spec.starts_with("kinect:") || spec.starts_with("fakenect:") {
         return Ok(Box::new(crate::sensors::freenect::FreenectSource::open(spec)?));
     }
+    if spec == "realsense" || spec.starts_with("realsense:") {
+        return Ok(Box::new(crate::sensors::realsense::RealSenseSource::open(spec)?));
+    }
     if spec == "openni2" || spec.starts_with("openni2:") {
         return Ok(Box::new(crate::sensors::openni2::OpenNi2Source::open(spec)?));
     }
-    if ["seq:", "icvl:", "msra:", "nyu:"].iter().any(|p| spec.starts_with(p)) {
+    if ["seq:", "icvl:", "msra:", "nyu:", "bag:"].iter().any(|p| spec.starts_with(p)) {
         return Ok(Box::new(SeqSource::new(spec, looping)?));
     }
     Err(SourceError::Unknown { spec: spec.into() })

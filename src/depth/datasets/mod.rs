@@ -8,6 +8,7 @@
 pub mod icvl;
 pub mod msra;
 pub mod nyu;
+pub mod realsense_bag;
 
 use std::fs;
 use std::path::Path;
@@ -19,6 +20,7 @@ pub fn detect(path: &Path) -> Result<&'static str, SeqError> {
     if path.is_file() {
         return match path.extension().and_then(|e| e.to_str()) {
             Some("txt") => Ok("icvl"),
+            Some("bag") => Ok("bag"),
             Some("json") if path.file_name().is_some_and(|n| n == "sequence.json") => {
                 Err(SeqError::invalid(path, "give the sequence's folder, not its sequence.json"))
             }
