@@ -314,3 +314,61 @@ async fn several_sources_stream_tagged() {
     }
     running.stop().await;
 }
+
+/// A source that vanishes (a pulled cable) and comes back: reported in /api/status while it
+/// is gone, reopened when it returns, and the other source keeps streaming meanwhile.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_vanishing_source_is_reported_and_reopened() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use touchless::depth::DepthFrame;
+    use touchless::serve::source::{self, Source, SourceError, SourceInfo};
+
+    struct Flaky {
+        inner: Box<dyn Source>,
+        gone: Arc<AtomicBool>,
+        reopened: Arc<AtomicBool>,
+    }
+    impl Source for Flaky {
+        fn info(&self) -> &SourceInfo {
+            self.inner.info()
+        }
+        fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError> {
+            if self.gone.load(Ordering::Relaxed) {
+                return Err(SourceError::Open { spec: "flaky".into(), message: "device unplugged".into() });
+            }
+            self.inner.next(out)
+        }
+        fn reopen(&mut self) -> Result<(), SourceError> {
+            if self.gone.load(Ordering::Relaxed) {
+                return Err(SourceError::Open { spec: "flaky".into(), message: "still unplugged".into() });
+            }
+            self.reopened.store(true, Ordering::Relaxed);
+            Ok(())
+        }
+    }
+    let (gone, reopened) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
+    let flaky = Flaky { inner: source::open("synth:idle", true).expect("synth"), gone: gone.clone(), reopened: reopened.clone() };
+    let mut file = ServeFile::default();
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio.clear();
+    let running =
+        serve::start_with_sources(file, vec![Box::new(flaky), source::open("synth:swipe", true).expect("synth")]).await.expect("starts");
+    let status = |hub: &touchless::serve::hub::Hub| hub.sources.lock().map(|s| s.clone()).expect("status");
+    tokio::time::sleep(Duration::from_millis(1200)).await;
+    assert_eq!(status(&running.hub)[0].state, "running");
+    gone.store(true, Ordering::Relaxed);
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let s = status(&running.hub);
+    assert_eq!(s[0].state, "error", "{:?}", s[0]);
+    assert!(s[0].last_error.as_deref().is_some_and(|e| e.contains("unplugged")), "{:?}", s[0]);
+    let other_before = s[1].frames;
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    assert!(status(&running.hub)[1].frames > other_before, "the other source kept streaming");
+    gone.store(false, Ordering::Relaxed);
+    tokio::time::sleep(Duration::from_millis(2000)).await;
+    let s = status(&running.hub);
+    assert!(reopened.load(Ordering::Relaxed), "the source was reopened");
+    assert_eq!(s[0].state, "running", "{:?}", s[0]);
+    running.stop().await;
+}

@@ -134,6 +134,16 @@ fn resolve(list: &[String]) -> anyhow::Result<Vec<SocketAddr>> {
 
 /// Start everything; returns once listening.
 pub async fn start(file: ServeFile) -> anyhow::Result<Running> {
+    let mut sources = Vec::new();
+    for spec in &file.server.sources {
+        sources.push(source::open(spec, file.server.loop_sequences).with_context(|| format!("source {spec}"))?);
+    }
+    start_with_sources(file, sources).await
+}
+
+/// Start with sources already opened (embedding, tests, custom sources); the file's
+/// `server.sources` is ignored.
+pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::Source>>) -> anyhow::Result<Running> {
     let c = &file.server;
     let addr: SocketAddr = c.http.parse().with_context(|| format!("server.http: {:?} is not an address like 127.0.0.1:6450", c.http))?;
     let loopback = match addr.ip() {
@@ -143,14 +153,13 @@ pub async fn start(file: ServeFile) -> anyhow::Result<Running> {
     if !loopback && c.token.is_none() && !c.insecure {
         anyhow::bail!("listening on {addr} (not loopback) needs a token (--token or server.token) or an explicit --insecure");
     }
-    anyhow::ensure!(!c.sources.is_empty(), "no source: give --source or server.sources");
+    anyhow::ensure!(!sources.is_empty(), "no source: give --source or server.sources");
     let (tuio1, tuio2) = (resolve(&c.tuio)?, resolve(&c.tuio2)?);
     let hub = hub::Hub::new(c.client_queue_frames, c.client_queue_gestures);
     let stop = Arc::new(AtomicBool::new(false));
     let mut threads = Vec::new();
     let host = addr.ip().to_string();
-    for (i, spec) in c.sources.iter().enumerate() {
-        let src = source::open(spec, c.loop_sequences).with_context(|| format!("source {spec}"))?;
+    for (i, src) in sources.into_iter().enumerate() {
         let info = src.info().clone();
         if let Ok(mut d) = hub.descs.lock() {
             d.push(SourceDesc { id: i as u32, name: info.name.clone(), width: info.width, height: info.height, fps: info.fps });
