@@ -2,6 +2,7 @@
 // gestures alone. State is kept in `window.demo` (and mirrored in data attributes) so that
 // the end-to-end tests can read it.
 import { TouchlessClient } from "./touchless-client.js";
+import { HAND_BONES, projectJoint } from "./touchless-core.js";
 
 const COLORS = ["#4f8cff", "#ff6b6b", "#2ec4b6", "#ffc914", "#b388ff", "#76b041"];
 const color = (u) => COLORS[u % COLORS.length];
@@ -169,10 +170,21 @@ tl.addEventListener("select", (ev) => {
 
 // ---------- live view
 const canvas = $("#view"), ctx = canvas.getContext("2d");
-let preview = null, sourceSize = [320, 240];
+let preview = null, sourceSize = [320, 240], intr = null;
 const trails = new Map();
 let hands = [];
-tl.addEventListener("hello", (ev) => { const s = ev.detail.sources?.[0]; if (s) sourceSize = [s.width, s.height]; });
+tl.addEventListener("hello", (ev) => { const s = ev.detail.sources?.[0]; if (s) { sourceSize = [s.width, s.height]; intr = s; } });
+// Joints (MediaPipe order, mm in the camera frame) → pixels through the source's intrinsics.
+function drawJoints(ctx, joints, sx, sy, c) {
+  const px = joints.map((p) => projectJoint(p, intr));
+  ctx.strokeStyle = c; ctx.lineWidth = 3;
+  for (const [a, b] of HAND_BONES) {
+    if (!px[a] || !px[b]) continue;
+    ctx.beginPath(); ctx.moveTo(px[a][0] * sx, px[a][1] * sy); ctx.lineTo(px[b][0] * sx, px[b][1] * sy); ctx.stroke();
+  }
+  ctx.fillStyle = "#fff";
+  for (const p of px) if (p) { ctx.beginPath(); ctx.arc(p[0] * sx, p[1] * sy, 3.5, 0, 7); ctx.fill(); }
+}
 tl.addEventListener("preview", (ev) => {
   const m = ev.detail;
   const img = new ImageData(m.width, m.height);
@@ -233,7 +245,7 @@ function draw() {
       ctx.moveTo(hand.palm_px[0] * sx, hand.palm_px[1] * sy); ctx.lineTo(t.px[0] * sx, t.px[1] * sy); ctx.stroke();
       ctx.fillStyle = "#fff"; ctx.beginPath(); ctx.arc(t.px[0] * sx, t.px[1] * sy, 6, 0, 7); ctx.fill();
     }
-    if (hand.joints) { ctx.fillStyle = c; for (const j of hand.joints) { /* joints are in mm; shown once the model fit lands */ } }
+    if (Array.isArray(hand.joints) && hand.joints.length === 21) drawJoints(ctx, hand.joints, sx, sy, c);
     ctx.fillStyle = c; ctx.beginPath(); ctx.arc(hand.palm_px[0] * sx, hand.palm_px[1] * sy, 12, 0, 7); ctx.fill();
   }
   ctx.restore();

@@ -141,3 +141,13 @@ export function parseMessage(text) {
     return null;
   }
 }
+
+/** The bones between the 21 joints (MediaPipe order: wrist, thumb 1-4, index 5-8, ...). */
+export const HAND_BONES = [[0, 1], [1, 2], [2, 3], [3, 4], [0, 5], [5, 6], [6, 7], [7, 8], [5, 9], [9, 10], [10, 11], [11, 12],
+  [9, 13], [13, 14], [14, 15], [15, 16], [13, 17], [0, 17], [17, 18], [18, 19], [19, 20]];
+
+/** A joint (mm, camera frame) → image pixels through a source's intrinsics; null behind the camera. */
+export function projectJoint(p, intr) {
+  if (!intr || !Array.isArray(p) || !(p[2] > 0)) return null;
+  return [intr.fx * p[0] / p[2] + intr.cx, intr.fy * p[1] / p[2] + intr.cy];
+}

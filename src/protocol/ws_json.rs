@@ -32,6 +32,11 @@ pub struct SourceDesc {
     pub width: u32,
     pub height: u32,
     pub fps: f64,
+    /// Pinhole intrinsics (px), to project millimetres (joints) into the image.
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
 }
 
 #[derive(Debug, Serialize)]

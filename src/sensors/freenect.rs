@@ -5,7 +5,8 @@
 //!
 //! Depth comes as 11-bit disparity at 640x480 and 30 fps (`FREENECT_DEPTH_11BIT`) and is
 //! converted to millimetres with the OpenKinect calibration ([`super::kinect_raw_to_mm`]);
-//! the intrinsics are the Kinect v1 depth camera's nominal ones. One Kinect per process:
+//! the intrinsics come from the device's registration data (`freenect_camera_to_world`), or
+//! are the Kinect v1 depth camera's nominal ones where that is missing (fakenect). One Kinect per process:
 //! libfreenect's callback carries no user data we could use without global state.
 //!
 //! This is the only module with `unsafe`: the foreign calls, each commented.
@@ -176,6 +177,17 @@ impl FreenectSource {
                 return Err(err(&self.spec, "freenect_set_depth_mode failed"));
             }
             (self.sym::<SetCb>(b"freenect_set_depth_callback\0")?)(dev, on_depth);
+            // The device's own calibration: libfreenect maps image to world with the zero
+            // plane the Kinect reports; the focal length follows from a point 100 px off
+            // centre at 1 m. fakenect has no such call: the nominal intrinsics stay.
+            type ToWorld = unsafe extern "C" fn(*mut c_void, c_int, c_int, c_int, *mut f64, *mut f64);
+            if let Ok(to_world) = self.sym::<ToWorld>(b"freenect_camera_to_world\0") {
+                let (mut wx, mut wy) = (0.0, 0.0);
+                to_world(dev, 420, 340, 1000, &mut wx, &mut wy);
+                if wx > 1.0 && wy > 1.0 {
+                    self.info.intrinsics = Intrinsics { fx: 100.0 * 1000.0 / wx, fy: 100.0 * 1000.0 / wy, cx: 320.0, cy: 240.0 };
+                }
+            }
             if (self.sym::<Start>(b"freenect_start_depth\0")?)(dev) < 0 {
                 return Err(err(&self.spec, "freenect_start_depth failed"));
             }

@@ -162,7 +162,18 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
     for (i, src) in sources.into_iter().enumerate() {
         let info = src.info().clone();
         if let Ok(mut d) = hub.descs.lock() {
-            d.push(SourceDesc { id: i as u32, name: info.name.clone(), width: info.width, height: info.height, fps: info.fps });
+            let k = info.intrinsics;
+            d.push(SourceDesc {
+                id: i as u32,
+                name: info.name.clone(),
+                width: info.width,
+                height: info.height,
+                fps: info.fps,
+                fx: k.fx,
+                fy: k.fy,
+                cx: k.cx,
+                cy: k.cy,
+            });
         }
         if let Ok(mut s) = hub.sources.lock() {
             s.push(hub::SourceStatus {

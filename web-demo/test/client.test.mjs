@@ -1,7 +1,7 @@
 // Node's own test runner: node --test web-demo/test/
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { PointerMapper, backoff, gestureNames, parseMessage, toViewport } from "../touchless-core.js";
+import { HAND_BONES, PointerMapper, backoff, gestureNames, parseMessage, projectJoint, toViewport } from "../touchless-core.js";
 
 test("gesture names follow Hammer.js beside touchless's own", () => {
   assert.deepEqual(gestureNames({ kind: "swipe", phase: "instant", direction: "left" }), ["swipe", "swipeleft"]);
@@ -48,4 +48,14 @@ test("bad messages are ignored", () => {
   assert.equal(parseMessage("{nope"), null);
   assert.equal(parseMessage("[1,2]"), null);
   assert.equal(parseMessage('{"type":"hands","hands":[]}').type, "hands");
+});
+
+test("joints project through the intrinsics and the bones cover all 21", () => {
+  const k = { fx: 200, fy: 200, cx: 160, cy: 120 };
+  assert.deepEqual(projectJoint([100, -50, 500], k), [200, 100]);
+  assert.equal(projectJoint([0, 0, 0], k), null);
+  assert.equal(projectJoint([0, 0, 500], null), null);
+  const seen = new Set(HAND_BONES.flat());
+  assert.equal(seen.size, 21);
+  assert.equal(HAND_BONES.length, 21);
 });
