@@ -110,7 +110,7 @@ impl Default for FingertipConfig {
             prominence_arm_factor: 4.0,
             wrist_band_mm: 40.0,
             corridor_factor: 1.6,
-            palm_tie: 0.95,
+            palm_tie: 1.0,
             thumb_band_radii: 1.0,
             arm_gap_mm: 30.0,
             min_arm_nodes: 6,

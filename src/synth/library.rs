@@ -13,8 +13,8 @@
 //! | `rotate` | open hand rotates in the image plane, cw and ccw | 4 rotates |
 //! | `letters` | the 24 static ASL letters, each held ~0.9 s | 24 letters |
 //! | `vocabulary` | every gesture kind in turn, one user | all kinds |
-//! | `counting` | one to five fingers with global rotations (roll, pitch, yaw) | none (idle) |
-//! | `two-hands` | both hands counting side by side, crossing depth | none |
+//! | `counting` | one to five fingers with global rotations (roll, pitch, yaw) | not labelled (its rolls are rotations) |
+//! | `two-hands` | both hands counting side by side, crossing depth | not labelled (the same) |
 //! | `two-users` | two users, four hands, counting and swiping (best with `kinect`) | 2 swipes |
 //! | `fast` | rapid circles and figure-eights at up to ~2 m/s | not labelled |
 //! | `edge` | a hand sliding out over the image's left, right and top edges | none |
@@ -38,8 +38,8 @@ pub const BUILTIN: [(&str, &str); 17] = [
     ("rotate", "open hand rotates in the image plane, cw and ccw"),
     ("letters", "the 24 static ASL fingerspelling letters, each held steady"),
     ("vocabulary", "every gesture kind in turn by one user"),
-    ("counting", "counting one to five with global rotations, no gestures"),
-    ("two-hands", "both hands counting side by side, no gestures"),
+    ("counting", "counting one to five with global rotations (not gesture-labelled)"),
+    ("two-hands", "both hands counting side by side (not gesture-labelled)"),
     ("two-users", "two users, four hands, counting and swiping (use --sensor kinect)"),
     ("fast", "rapid circles and figure-eights, not gesture-labelled"),
     ("edge", "a hand sliding out over the image edges"),
@@ -329,7 +329,13 @@ fn counting(b: &mut Builder, id: u32, x0: f32, t: f64, rots: &[[f32; 3]]) -> f64
     let mut t = t;
     let names = ["one", "two", "three", "four", "five"];
     let side = if id % 2 == 0 { 1.0 } else { -1.0 };
-    b.h(id).at(t, [x0, 0.0, 0.0], Z, "fist");
+    // A hand already counting goes on from its current shape: snapping from five fingers to
+    // a fist would be an (unlabelled) grasp.
+    if b.h(id).last().is_some() {
+        b.h(id).hold(t);
+    } else {
+        b.h(id).at(t, [x0, 0.0, 0.0], Z, "fist");
+    }
     for (k, rot) in rots.iter().enumerate() {
         let h = b.h(id);
         h.shape(t + 300.0, names[k % 5]);
@@ -429,7 +435,9 @@ pub fn builtin(name: &str, sensor: &SensorModel) -> Option<Script> {
         "counting" => {
             let end = counting(&mut b, RIGHT, 0.0, 0.0, &COUNT_ROTS);
             let end = counting(&mut b, RIGHT, 0.0, end, &COUNT_ROTS[3..]);
-            b.finish(desc, Some(false), end)
+            // Its roll changes of up to 55 degrees with an open hand are rotations, so it
+            // makes no claim about gestures.
+            b.finish(desc, None, end)
         }
         "two-hands" => {
             let e1 = counting(&mut b, RIGHT, -110.0, 0.0, &COUNT_ROTS[..8]);
@@ -437,7 +445,7 @@ pub fn builtin(name: &str, sensor: &SensorModel) -> Option<Script> {
             let end = e1.max(e2);
             b.h(RIGHT).hold(end);
             b.h(LEFT).hold(end);
-            b.finish(desc, Some(false), end)
+            b.finish(desc, None, end)
         }
         "two-users" => {
             let dx = 0.5 * b.half.0;

@@ -260,7 +260,9 @@ impl Tracker {
         let gate2 = self.config.hand_gate_mm.powi(2);
         for h in &self.hands {
             for o in obs {
-                let c = d2(h.palm.pos(), o.palm_mm);
+                // The filter's prediction, or where the palm was last seen: a palm whose
+                // centre flips between two places gives the filter a velocity it does not have.
+                let c = d2(h.palm.pos(), o.palm_mm).min(d2(h.palm_obs, o.palm_mm));
                 self.cost.push(if c <= gate2 { c } else { f32::INFINITY });
             }
         }
