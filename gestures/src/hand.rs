@@ -15,6 +15,8 @@ pub(crate) struct Sample {
     pub palm: [f32; 3],
     /// The steadied finger count.
     pub count: u8,
+    /// The count as reported.
+    pub raw: u8,
     /// This frame looks closed: no tip, or one tip much nearer the palm than the open
     /// hand's tips were (a knuckle or the thumb on a fist, not an extended finger).
     pub fist: bool,
@@ -49,7 +51,6 @@ pub(crate) struct HandState {
     pub was_closed: bool,
     /// The last time the hand was open (the grasp's open count held for `open_hold_ms`).
     pub last_open_ms: f64,
-    open_since: Option<f64>,
     /// Mean distance of the open hand's tips from the palm (mm), 0 until seen open.
     pub reach_mm: f32,
     // Cursor pose (thumb-and-index "L").
@@ -98,7 +99,6 @@ impl HandState {
             prev_count: h.extended,
             was_closed: false,
             last_open_ms: f64::NEG_INFINITY,
-            open_since: None,
             reach_mm: 0.0,
             l_shape: false,
             pose_since: None,
@@ -199,14 +199,6 @@ impl HandState {
         if t_ms - self.pending_since >= cfg.pose.count_stable_ms || self.len == 0 {
             self.count = self.pending;
         }
-        if self.count >= cfg.grasp.open_min_fingers {
-            let since = *self.open_since.get_or_insert(t_ms);
-            if t_ms - since >= cfg.grasp.open_hold_ms {
-                self.last_open_ms = t_ms;
-            }
-        } else {
-            self.open_since = None;
-        }
         // The cursor pose: two tips at a wide angle, or a known thumb and index.
         if h.tips.len() == 2 {
             let (a, b) = (h.tips[0], h.tips[1]);
@@ -287,9 +279,24 @@ impl HandState {
             _ => false,
         };
         // History.
-        self.ring[self.head] = Sample { t_ms, palm: h.palm_mm, count: self.count, fist };
+        self.ring[self.head] = Sample { t_ms, palm: h.palm_mm, count: self.count, raw, fist };
         self.head = (self.head + 1) % HISTORY;
         self.len = (self.len + 1).min(HISTORY);
+        // Open: over `open_hold_ms` the reported count averages within half a finger of the
+        // open count (an open hand's count flickers by one or two as tips come and go).
+        let (mut sum, mut n) = (0u32, 0u32);
+        for k in 0..self.len {
+            let s = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
+            if t_ms - s.t_ms > cfg.grasp.open_hold_ms {
+                break;
+            }
+            sum += s.raw as u32;
+            n += 1;
+        }
+        let span = self.history_ms();
+        if n >= 3 && span >= cfg.grasp.open_hold_ms * 0.9 && sum as f32 / n as f32 >= cfg.grasp.open_min_fingers as f32 - 0.5 {
+            self.last_open_ms = t_ms;
+        }
     }
 
     pub fn in_cursor_pose(&self) -> bool {
