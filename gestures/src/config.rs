@@ -27,11 +27,16 @@ pub struct PoseConfig {
     /// Two tips are a thumb-and-index "L" (cursor pose) when the angle between them, seen from
     /// the palm, is at least this.
     pub cursor_min_angle_deg: f32,
+    /// A two-handed gesture survives its pose lapsing (a finger count flickering) this long.
+    pub pose_grace_ms: f64,
+    /// A hand missing from the input this long is gone (its gestures end); shorter gaps are
+    /// bridged.
+    pub lost_grace_ms: f64,
 }
 
 impl Default for PoseConfig {
     fn default() -> Self {
-        PoseConfig { count_stable_ms: 70.0, cursor_min_angle_deg: 45.0 }
+        PoseConfig { count_stable_ms: 70.0, cursor_min_angle_deg: 45.0, pose_grace_ms: 200.0, lost_grace_ms: 150.0 }
     }
 }
 

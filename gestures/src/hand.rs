@@ -39,6 +39,7 @@ pub(crate) struct HandState {
     pub id: u32,
     pub user: u32,
     pub seen: bool,
+    pub last_seen_ms: f64,
     ring: [Sample; HISTORY],
     head: usize,
     len: usize,
@@ -90,6 +91,7 @@ impl HandState {
             id: h.id,
             user: h.user,
             seen: true,
+            last_seen_ms: t_ms,
             ring: [Sample::default(); HISTORY],
             head: 0,
             len: 0,
@@ -188,6 +190,7 @@ impl HandState {
 
     pub fn update(&mut self, h: &HandInput, t_ms: f64, cfg: &GestureConfig) {
         self.seen = true;
+        self.last_seen_ms = t_ms;
         self.user = h.user;
         // Steady the finger count.
         self.prev_count = self.count;

@@ -124,10 +124,11 @@ impl Gestures {
                 None => {}
             }
         }
-        // Hands that are gone end their gestures.
+        // Hands that are gone end their gestures, after `lost_grace_ms` (a tracker may drop
+        // a hand for a frame or two and find it again under its id).
         let mut i = 0;
         while i < self.hands.len() {
-            if self.hands[i].seen {
+            if self.hands[i].seen || t - self.hands[i].last_seen_ms <= self.config.pose.lost_grace_ms {
                 i += 1;
             } else {
                 let id = self.hands[i].id;

@@ -18,11 +18,46 @@ pub(crate) struct PairActive {
     pub direction: Direction,
 }
 
+/// Distances kept per pair for the smoothed rate.
+const SPAN_HISTORY: usize = 32;
+
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct PairState {
     pub active: Option<PairActive>,
     anchor: Option<(Hands, f32)>,
     rest_since: Option<f64>,
+    /// Recent (time, distance) samples, newest at `head - 1`.
+    hist: [(f64, f32); SPAN_HISTORY],
+    head: usize,
+    len: usize,
+    /// When the pose was lost while a gesture was active (it ends after `pose_grace_ms`).
+    lost_since: Option<f64>,
+}
+
+impl PairState {
+    /// Record the distance and return its rate of change over the last `RATE_MS` (mm/s):
+    /// the palms' filtered velocities still carry the jitter of their centres, which an
+    /// instantaneous rate would read as motion.
+    fn smoothed_rate(&mut self, t: f64, d: f32) -> f32 {
+        const RATE_MS: f64 = 200.0;
+        self.hist[self.head] = (t, d);
+        self.head = (self.head + 1) % SPAN_HISTORY;
+        self.len = (self.len + 1).min(SPAN_HISTORY);
+        let mut then = (t, d);
+        for k in 1..self.len {
+            let s = self.hist[(self.head + SPAN_HISTORY - 1 - k) % SPAN_HISTORY];
+            if t - s.0 > RATE_MS {
+                break;
+            }
+            then = s;
+        }
+        let dt = ((t - then.0) / 1000.0) as f32;
+        if dt > 0.05 {
+            (d - then.1) / dt
+        } else {
+            0.0
+        }
+    }
 }
 
 pub(crate) fn input_of(frame: &FrameInput, id: u32) -> Option<&HandInput> {
@@ -62,7 +97,8 @@ enum Step {
 }
 
 /// One frame of one pair state; the pose holds.
-fn step(p: &mut PairState, hands: Hands, d: f32, rate: f32, t: f64, prm: &Params, new_id: &mut dyn FnMut() -> u32) -> Step {
+fn step(p: &mut PairState, hands: Hands, d: f32, t: f64, prm: &Params, new_id: &mut dyn FnMut() -> u32) -> Step {
+    let rate = p.smoothed_rate(t, d);
     let resting = rate.abs() < prm.rest_speed;
     if resting {
         p.rest_since.get_or_insert(t);
@@ -121,6 +157,13 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             continue;
         }
         let partner = (i + 1..n).find(|&j| g.hands[j].user == user);
+        // A hand missing for a moment (within the grace) leaves its user's gestures as they are.
+        if !g.hands[i].seen || partner.is_some_and(|j| !g.hands[j].seen) {
+            if let Some(u) = g.users.iter_mut().find(|u| u.user == user) {
+                u.seen = true;
+            }
+            continue;
+        }
         let ui = match g.users.iter().position(|u| u.user == user) {
             Some(k) => k,
             None => {
@@ -148,7 +191,8 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
         // Zoom.
         match (zoom_pose && cfg.zoom.enabled, inputs) {
             (true, Some((a, b))) => {
-                let (d, rate) = distance(a, b, false);
+                u.zoom.lost_since = None;
+                let (d, _) = distance(a, b, false);
                 let prm = Params {
                     min_change: cfg.zoom.min_change_mm,
                     min_ratio: cfg.zoom.min_ratio,
@@ -162,13 +206,16 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     e.scale = Some(d / a.anchor.max(1.0));
                     events.push(e);
                 };
-                match step(&mut u.zoom, hands, d, rate, t, &prm, &mut new_id) {
+                match step(&mut u.zoom, hands, d, t, &prm, &mut new_id) {
                     Step::Begin(a, d) => emit(a, Phase::Begin, d),
                     Step::Update(a, d) => emit(a, Phase::Update, d),
                     Step::End(a) => emit(a, Phase::End, a.extreme),
                     Step::Nothing => {}
                 }
             }
+            // The pose lapses (a finger count flickers): the zoom waits `pose_grace_ms`
+            // before it ends, with both hands still there.
+            (false, Some(_)) if u.zoom.active.is_some() && t - *u.zoom.lost_since.get_or_insert(t) < cfg.pose.pose_grace_ms => {}
             _ => {
                 if let Some(a) = u.zoom.active.take() {
                     let mut e = GestureEvent::new(Kind::Zoom, Phase::End, a.id, user, a.hands, t);
@@ -182,7 +229,8 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
         // Window.
         match (window_pose && cfg.window.enabled, inputs) {
             (true, Some((a, b))) => {
-                let (d, rate) = distance(a, b, true);
+                u.window.lost_since = None;
+                let (d, _) = distance(a, b, true);
                 let prm = Params {
                     min_change: cfg.window.min_growth_mm,
                     min_ratio: cfg.window.min_ratio,
@@ -202,13 +250,14 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     e.rect = Some(rect);
                     events.push(e);
                 };
-                match step(&mut u.window, hands, d, rate, t, &prm, &mut new_id) {
+                match step(&mut u.window, hands, d, t, &prm, &mut new_id) {
                     Step::Begin(a, _) => emit(a, Phase::Begin),
                     Step::Update(a, _) => emit(a, Phase::Update),
                     Step::End(a) => emit(a, Phase::End),
                     Step::Nothing => {}
                 }
             }
+            (false, Some(_)) if u.window.active.is_some() && t - *u.window.lost_since.get_or_insert(t) < cfg.pose.pose_grace_ms => {}
             _ => {
                 if let Some(a) = u.window.active.take() {
                     events.push(GestureEvent::new(Kind::Window, Phase::End, a.id, user, a.hands, t));

@@ -370,7 +370,11 @@ fn a_hand_that_vanishes_ends_its_gestures() {
     r.hold(&[a.clone(), b.clone()], 400.0);
     r.motion(300.0, |s| vec![at(a.clone(), -100.0 * s, 0.0, 0.0), at(b.clone(), 100.0 * s, 0.0, 0.0)]);
     assert_eq!(r.g.active_count(), 1);
+    // Missing for one frame: bridged.
     r.step(&[at(a.clone(), -100.0, 0.0, 0.0)]);
+    assert_eq!(r.g.active_count(), 1, "a one-frame dropout is bridged");
+    // Gone for longer than the grace: the zoom ends.
+    r.hold(&[at(a.clone(), -100.0, 0.0, 0.0)], 300.0);
     assert_eq!(r.g.active_count(), 0);
     assert_eq!(r.all.iter().filter(|e| e.kind == Kind::Zoom && e.phase == Phase::End).count(), 1);
 }
@@ -438,7 +442,7 @@ proptest! {
             }
             r.step(&hands);
         }
-        r.step(&[]); // every hand leaves
+        r.hold(&[], 300.0); // every hand leaves, for longer than the grace
         prop_assert!(r.all.iter().all(|e| e.t_ms.is_finite()));
         prop_assert_eq!(r.g.active_count(), 0);
         check_begin_end(&r.all).map_err(TestCaseError::fail)?;
