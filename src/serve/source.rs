@@ -33,6 +33,20 @@ pub struct SourceInfo {
     pub depth_scale_mm: f64,
 }
 
+impl SourceInfo {
+    /// The description of a recorded or rendered sequence.
+    pub fn from_meta(name: &str, m: &crate::depth::SequenceMeta) -> Self {
+        SourceInfo {
+            name: name.into(),
+            width: m.width,
+            height: m.height,
+            fps: m.fps,
+            intrinsics: m.intrinsics,
+            depth_scale_mm: m.depth_scale_mm,
+        }
+    }
+}
+
 pub trait Source: Send {
     fn info(&self) -> &SourceInfo;
     /// The next frame into `out` and its time (ms); `Ok(None)` when a non-looping source ends.
@@ -101,15 +115,7 @@ impl SynthSource {
             script.fps = f;
         }
         let synth = Synth::new(script, sensor, 0).map_err(|message| SourceError::Open { spec: spec.into(), message })?;
-        let m = synth.meta();
-        let info = SourceInfo {
-            name: spec.into(),
-            width: m.width,
-            height: m.height,
-            fps: m.fps,
-            intrinsics: m.intrinsics,
-            depth_scale_mm: m.depth_scale_mm,
-        };
+        let info = SourceInfo::from_meta(spec, &synth.meta());
         Ok(SynthSource { info, synth, i: 0, lap: 0, depth: Vec::new(), labels: Vec::new(), present: Vec::new() })
     }
 }
@@ -146,15 +152,7 @@ pub struct SeqSource {
 impl SeqSource {
     pub fn new(spec: &str, looping: bool) -> Result<Self, SourceError> {
         let reader = depth::open(spec).map_err(|e| SourceError::Open { spec: spec.into(), message: e.to_string() })?;
-        let m = reader.meta().clone();
-        let info = SourceInfo {
-            name: spec.into(),
-            width: m.width,
-            height: m.height,
-            fps: m.fps,
-            intrinsics: m.intrinsics,
-            depth_scale_mm: m.depth_scale_mm,
-        };
+        let info = SourceInfo::from_meta(spec, reader.meta());
         Ok(SeqSource { spec: spec.into(), info, reader, i: 0, lap: 0, looping })
     }
 }

@@ -109,20 +109,9 @@ async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query
     ws.max_message_size(max).max_frame_size(max).on_upgrade(move |s| tuio_client(s, st))
 }
 
-/// Send with the stall timeout; `false` when the client must go.
+/// Send one message with the stall timeout; `false` when the client must go.
 async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: Message, st: &AppState) -> bool {
-    match tokio::time::timeout(st.stall_timeout, tx.send(m)).await {
-        Ok(Ok(())) => {
-            Hub::inc(&st.hub.counters.messages_sent, 1);
-            true
-        }
-        Ok(Err(_)) => false,
-        Err(_) => {
-            Hub::inc(&st.hub.counters.slow_disconnects, 1);
-            tracing::info!("disconnected a client stalled for {:?}", st.stall_timeout);
-            false
-        }
-    }
+    send_all(tx, [Some(m), None, None], st).await
 }
 
 /// Send several messages with one flush (one write for the lot), under the stall timeout.
