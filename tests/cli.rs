@@ -294,7 +294,7 @@ fn openni2_without_a_device_says_so_and_exits_cleanly() {
         assert!(std::env::var_os("CI").is_none(), "libopenni2-0 is missing in CI");
         assert!(t.contains("cannot load libOpenNI2"), "{t}");
     }
-    // The server refuses to start on it, naming the source, rather than running half-blind.
-    let o = touchless(&["serve", "--source", "openni2", "--http", "127.0.0.1:0", "--no-tuio"]);
+    // Told to require its cameras, the server refuses to start on it and names the source.
+    let o = touchless(&["serve", "--source", "openni2", "--http", "127.0.0.1:0", "--no-tuio", "--require-cameras"]);
     assert!(!o.status.success() && text(&o).contains("openni2"), "{}", text(&o));
 }

@@ -372,3 +372,21 @@ async fn a_vanishing_source_is_reported_and_reopened() {
     assert_eq!(s[0].state, "running", "{:?}", s[0]);
     running.stop().await;
 }
+
+/// A camera missing at start: the server starts anyway, reports the source's error in
+/// /api/status and keeps trying; the other source streams.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_camera_missing_at_start_is_waited_for() {
+    let mut file = ServeFile::default();
+    file.server.sources = vec!["openni2".into(), "synth:idle".into()];
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio.clear();
+    let running = serve::start(file).await.expect("starts without the camera");
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let s = running.hub.sources.lock().map(|s| s.clone()).expect("status");
+    assert_eq!(s[0].state, "error", "{:?}", s[0]);
+    let e = s[0].last_error.clone().unwrap_or_default();
+    assert!(e.contains("OpenNI2") || e.contains("libOpenNI2"), "{e}");
+    assert!(s[1].frames > 10, "the other source streams: {:?}", s[1]);
+    running.stop().await;
+}

@@ -35,6 +35,10 @@ pub struct ServeArgs {
     /// Play recorded sequences once instead of looping.
     #[arg(long)]
     pub once: bool,
+    /// Refuse to start when a camera is missing (by default the server starts and opens the
+    /// camera when it appears).
+    #[arg(long)]
+    pub require_cameras: bool,
     /// Configuration file (TOML): [server], [gestures.*], [segment], [fingertips], [track].
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -70,6 +74,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     }
     s.insecure |= a.insecure;
     s.loop_sequences &= !a.once;
+    s.wait_for_cameras &= !a.require_cameras;
     let rt = tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("touchless-io").build()?;
     rt.block_on(async move {
         let running = serve::start(file).await?;

@@ -54,6 +54,8 @@ pub struct ServerConfig {
     pub stall_timeout_ms: u64,
     /// Rate of the depth preview channel.
     pub preview_fps: f64,
+    /// Start even when a camera is missing, and open it when it appears (else refuse to start).
+    pub wait_for_cameras: bool,
 }
 
 impl Default for ServerConfig {
@@ -73,6 +75,7 @@ impl Default for ServerConfig {
             client_queue_gestures: 256,
             stall_timeout_ms: 3000,
             preview_fps: 5.0,
+            wait_for_cameras: true,
         }
     }
 }
@@ -136,7 +139,12 @@ fn resolve(list: &[String]) -> anyhow::Result<Vec<SocketAddr>> {
 pub async fn start(file: ServeFile) -> anyhow::Result<Running> {
     let mut sources = Vec::new();
     for spec in &file.server.sources {
-        sources.push(source::open(spec, file.server.loop_sequences).with_context(|| format!("source {spec}"))?);
+        match source::open(spec, file.server.loop_sequences) {
+            Ok(s) => sources.push(s),
+            // A camera not plugged in yet: the server starts and waits for it.
+            Err(e) if source::is_live(spec) && file.server.wait_for_cameras => sources.push(Box::new(source::Pending::new(spec, &e))),
+            Err(e) => return Err(anyhow::Error::new(e).context(format!("source {spec}"))),
+        }
     }
     start_with_sources(file, sources).await
 }

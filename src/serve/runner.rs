@@ -110,7 +110,9 @@ pub fn spawn(
                     None => clock = Some((now, t_ms)),
                 }
             }
-            pipeline.process(&frame, &info.intrinsics, t_ms);
+            // A source may only learn its intrinsics once its device opens: ask each frame.
+            let k = src.info().intrinsics;
+            pipeline.process(&frame, &k, t_ms);
             let done = Instant::now();
             let st = pipeline.engine.times;
             for (k, v) in [st.total_ns, st.segment_ns, st.fingertips_ns, st.track_ns, pipeline.gestures_ns].into_iter().enumerate() {
@@ -136,7 +138,14 @@ pub fn spawn(
                 touches_json: ws_json::touches_msg(id, n, t_ms, &pipeline.touches, |_| true).into(),
                 preview_json,
                 tuio1: tuio::tuio1_bundles(&pipeline.tracked, n as i32, &source1, cfg).into_iter().map(Bytes::from).collect(),
-                tuio2: Bytes::from(tuio::tuio2_bundle(&pipeline.tracked, n as i32, osc_time, (info.width, info.height), &source_name, cfg)),
+                tuio2: Bytes::from(tuio::tuio2_bundle(
+                    &pipeline.tracked,
+                    n as i32,
+                    osc_time,
+                    (frame.width, frame.height),
+                    &source_name,
+                    cfg,
+                )),
                 hands: hands.to_vec(),
                 touches: pipeline.touches.clone(),
             };

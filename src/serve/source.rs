@@ -184,3 +184,59 @@ impl Source for SeqSource {
         Ok(())
     }
 }
+
+/// A live camera that is not there yet: opening is retried on every `next` (the runner waits
+/// between tries), and once it opens, frames flow. Lets `touchless serve` start before the
+/// camera is plugged in; its state shows as `error` in `/api/status` until then.
+pub struct Pending {
+    spec: String,
+    info: SourceInfo,
+    inner: Option<Box<dyn Source>>,
+}
+
+impl Pending {
+    pub fn new(spec: &str, first_error: &SourceError) -> Self {
+        tracing::warn!("{first_error}; waiting for it to appear");
+        Pending {
+            spec: spec.into(),
+            info: SourceInfo {
+                name: spec.into(),
+                width: 0,
+                height: 0,
+                fps: 30.0,
+                intrinsics: crate::depth::Intrinsics::KINECT_640X480,
+                depth_scale_mm: 1.0,
+            },
+            inner: None,
+        }
+    }
+}
+
+impl Source for Pending {
+    fn info(&self) -> &SourceInfo {
+        self.inner.as_ref().map_or(&self.info, |s| s.info())
+    }
+    fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError> {
+        if self.inner.is_none() {
+            self.inner = Some(open(&self.spec, false)?);
+        }
+        match self.inner.as_mut() {
+            Some(s) => s.next(out),
+            None => Ok(None),
+        }
+    }
+    fn reopen(&mut self) -> Result<(), SourceError> {
+        match self.inner.as_mut() {
+            Some(s) => s.reopen(),
+            None => Ok(()),
+        }
+    }
+    fn paced(&self) -> bool {
+        self.inner.as_ref().is_some_and(|s| s.paced())
+    }
+}
+
+/// Whether a spec names a live camera (which may be plugged in later).
+pub fn is_live(spec: &str) -> bool {
+    ["kinect", "openni2", "realsense"].iter().any(|p| spec == *p || spec.starts_with(&format!("{p}:")))
+}
