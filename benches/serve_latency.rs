@@ -3,7 +3,9 @@
 //! 1000 clients connected at once. Prints the median and 99th percentile per client count.
 //! Not criterion: the quantity is a distribution over messages, not a function's run time.
 //!
-//! `cargo bench --bench serve_latency [-- CLIENTS...]` (default 1 100 1000). The source plays
+//! `cargo bench --bench serve_latency [-- CLIENTS...]` (default 1 100 1000). Also printed:
+//! the server-side part (engine → written to each client's socket), from the server's
+//! `touchless_send_latency_seconds` histogram, as the bucket bound the median and p99 fall in. The source plays
 //! the built-in `idle` script rendered at 90 frames per second (the load), and each
 //! client measures 300 `hands` messages.
 
@@ -26,7 +28,10 @@ fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let counts = if args.is_empty() { vec![1, 100, 1000] } else { args };
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("runtime");
-    println!("{:>8} {:>10} {:>12} {:>12} {:>10} {:>10}", "clients", "messages", "median_ms", "p99_ms", "dropped", "fps");
+    println!(
+        "{:>8} {:>10} {:>12} {:>12} {:>16} {:>16} {:>10} {:>10}",
+        "clients", "messages", "median_ms", "p99_ms", "sent_median_ms", "sent_p99_ms", "dropped", "fps"
+    );
     for n in counts {
         rt.block_on(async move {
             let mut file = ServeFile::default();
@@ -72,6 +77,7 @@ fn main() {
                     }
                 }));
             }
+            hub.counters.send_latency.reset();
             let f0 = hub.counters.frames.load(Ordering::Relaxed);
             let t0 = std::time::Instant::now();
             for t in tasks {
@@ -81,12 +87,17 @@ fn main() {
             let mut v = lat.lock().map(|l| l.clone()).unwrap_or_default();
             v.sort_by(f64::total_cmp);
             let q = |p: f64| v.get(((v.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(f64::NAN);
+            // Server side: engine → written to the socket (histogram bucket bounds).
+            let sl = &hub.counters.send_latency;
+            let sq = |p: f64| sl.quantile_us(p).map_or(f64::NAN, |u| u as f64 / 1000.0);
             println!(
-                "{:>8} {:>10} {:>12.3} {:>12.3} {:>10} {:>10.1}",
+                "{:>8} {:>10} {:>12.3} {:>12.3} {:>16} {:>16} {:>10} {:>10.1}",
                 n,
                 v.len(),
                 q(0.5),
                 q(0.99),
+                format!("<= {:.2}", sq(0.5)),
+                format!("<= {:.2}", sq(0.99)),
                 hub.counters.dropped_messages.load(Ordering::Relaxed),
                 fps
             );

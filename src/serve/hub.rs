@@ -42,6 +42,49 @@ pub struct GestureMsg {
     pub events: Vec<GestureEvent>,
 }
 
+/// Upper bounds (µs) of the send-latency histogram buckets.
+pub const SEND_BUCKETS_US: [u64; 12] = [50, 100, 200, 300, 500, 750, 1000, 2000, 5000, 10_000, 50_000, u64::MAX];
+
+/// Time from a frame leaving the engine to its messages being written to a client's socket.
+#[derive(Debug, Default)]
+pub struct SendLatency {
+    pub buckets: [AtomicU64; 12],
+    pub sum_us: AtomicU64,
+    pub count: AtomicU64,
+}
+
+impl SendLatency {
+    pub fn record(&self, us: u64) {
+        let i = SEND_BUCKETS_US.iter().position(|&b| us <= b).unwrap_or(SEND_BUCKETS_US.len() - 1);
+        self.buckets[i].fetch_add(1, Ordering::Relaxed);
+        self.sum_us.fetch_add(us, Ordering::Relaxed);
+        self.count.fetch_add(1, Ordering::Relaxed);
+    }
+    /// The bucket bound below which fraction `q` of the sends fall (µs).
+    pub fn quantile_us(&self, q: f64) -> Option<u64> {
+        let n = self.count.load(Ordering::Relaxed);
+        if n == 0 {
+            return None;
+        }
+        let want = (q * n as f64).ceil() as u64;
+        let mut acc = 0;
+        for (i, b) in self.buckets.iter().enumerate() {
+            acc += b.load(Ordering::Relaxed);
+            if acc >= want {
+                return Some(SEND_BUCKETS_US[i]);
+            }
+        }
+        None
+    }
+    pub fn reset(&self) {
+        for b in &self.buckets {
+            b.store(0, Ordering::Relaxed);
+        }
+        self.sum_us.store(0, Ordering::Relaxed);
+        self.count.store(0, Ordering::Relaxed);
+    }
+}
+
 #[derive(Debug, Default)]
 pub struct Counters {
     pub frames: AtomicU64,
@@ -55,6 +98,7 @@ pub struct Counters {
     pub udp_packets: AtomicU64,
     pub udp_errors: AtomicU64,
     pub gesture_events: AtomicU64,
+    pub send_latency: SendLatency,
 }
 
 /// Per-source state for `/api/status`.
@@ -134,6 +178,19 @@ impl Hub {
         put("udp_errors_total", "counter", "TUIO UDP send errors.", g(&c.udp_errors).to_string());
         put("gesture_events_total", "counter", "Gesture events emitted.", g(&c.gesture_events).to_string());
         put("uptime_seconds", "gauge", "Seconds since start.", format!("{:.1}", self.started.elapsed().as_secs_f64()));
+        let sl = &c.send_latency;
+        let _ = writeln!(
+            out,
+            "# HELP touchless_send_latency_seconds From a frame leaving the engine to its messages written to a WebSocket client.\n# TYPE touchless_send_latency_seconds histogram"
+        );
+        let mut acc = 0;
+        for (i, b) in sl.buckets.iter().enumerate() {
+            acc += b.load(Ordering::Relaxed);
+            let le = if SEND_BUCKETS_US[i] == u64::MAX { "+Inf".to_string() } else { format!("{}", SEND_BUCKETS_US[i] as f64 / 1e6) };
+            let _ = writeln!(out, "touchless_send_latency_seconds_bucket{{le=\"{le}\"}} {acc}");
+        }
+        let _ = writeln!(out, "touchless_send_latency_seconds_sum {}", g(&sl.sum_us) as f64 / 1e6);
+        let _ = writeln!(out, "touchless_send_latency_seconds_count {}", g(&sl.count));
         if let Ok(s) = self.sources.lock() {
             let _ = writeln!(out, "# HELP touchless_stage_ms Median per-frame time of each stage (ms).\n# TYPE touchless_stage_ms gauge");
             for s in s.iter() {

@@ -191,6 +191,7 @@ async fn json_client(socket: WebSocket, st: AppState) {
                     if !send_all(&mut tx, out, &st).await {
                         return;
                     }
+                    st.hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
                 }
                 Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
                 Err(broadcast::error::RecvError::Closed) => break,
