@@ -32,11 +32,14 @@ pub struct PoseConfig {
     /// A hand missing from the input this long is gone (its gestures end); shorter gaps are
     /// bridged.
     pub lost_grace_ms: f64,
+    /// A palm jumping further than this between two frames is taken for another hand: the
+    /// hand's motion and shape history start afresh.
+    pub jump_reset_mm: f32,
 }
 
 impl Default for PoseConfig {
     fn default() -> Self {
-        PoseConfig { count_stable_ms: 70.0, cursor_min_angle_deg: 45.0, pose_grace_ms: 200.0, lost_grace_ms: 150.0 }
+        PoseConfig { count_stable_ms: 70.0, cursor_min_angle_deg: 45.0, pose_grace_ms: 200.0, lost_grace_ms: 150.0, jump_reset_mm: 100.0 }
     }
 }
 

@@ -189,6 +189,20 @@ impl HandState {
     }
 
     pub fn update(&mut self, h: &HandInput, t_ms: f64, cfg: &GestureConfig) {
+        // A palm that jumps further than a hand moves in one frame is another hand under this
+        // id (a tracker swap): its history says nothing about this one. Gestures in progress
+        // are kept (they end by their own rules); what motion and shape changes are measured
+        // against starts afresh.
+        if self.len > 0 {
+            let p = self.now().palm;
+            let d = ((h.palm_mm[0] - p[0]).powi(2) + (h.palm_mm[1] - p[1]).powi(2) + (h.palm_mm[2] - p[2]).powi(2)).sqrt();
+            if d > cfg.pose.jump_reset_mm {
+                self.len = 0;
+                self.last_open_ms = f64::NEG_INFINITY;
+                self.was_closed = false;
+                self.prev_tips_len = 0;
+            }
+        }
         self.seen = true;
         self.last_seen_ms = t_ms;
         self.user = h.user;
