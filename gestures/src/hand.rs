@@ -47,7 +47,6 @@ pub(crate) struct HandState {
     pub count: u8,
     pending: u8,
     pending_since: f64,
-    pub prev_count: u8,
     /// The hand counted as closed (few fingers, on average) in the previous frame.
     pub was_closed: bool,
     /// The last time the hand was open (the grasp's open count held for `open_hold_ms`).
@@ -98,7 +97,6 @@ impl HandState {
             count: h.extended,
             pending: h.extended,
             pending_since: t_ms,
-            prev_count: h.extended,
             was_closed: false,
             last_open_ms: f64::NEG_INFINITY,
             reach_mm: 0.0,
@@ -207,7 +205,6 @@ impl HandState {
         self.last_seen_ms = t_ms;
         self.user = h.user;
         // Steady the finger count.
-        self.prev_count = self.count;
         let raw = h.extended;
         if raw != self.pending {
             self.pending = raw;

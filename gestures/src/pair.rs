@@ -1,8 +1,7 @@
 //! Two-handed gestures of one user: zoom (one finger on each hand, the distance between the
 //! hands changes) and window (both hands in the thumb-and-index pose, the span between them
-//! grows). Each follows the distance between the palms, its rate from the palms' velocities
-//! (the palm filter is smoother than any tip), and an anchor: the distance where the hands
-//! last rested. A gesture begins when the distance has left its anchor by a margin and a
+//! grows). Each follows the distance between the palms (steadier than any tip), its rate over
+//! the last 200 ms of that distance, and an anchor: the distance where the hands last rested. A gesture begins when the distance has left its anchor by a margin and a
 //! ratio, and ends when it rests again (or, for zoom, turns back).
 
 use crate::event::{Direction, GestureEvent, Hands, Kind, Phase, Rect};
@@ -68,16 +67,13 @@ fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
-/// Distance and its rate of change, in 3D or in the image plane.
-fn distance(a: &HandInput, b: &HandInput, planar: bool) -> (f32, f32) {
+/// Distance between the palms, in 3D or in the image plane.
+fn distance(a: &HandInput, b: &HandInput, planar: bool) -> f32 {
     let mut d = sub(a.palm_mm, b.palm_mm);
-    let mut v = sub(a.palm_vel_mm_s, b.palm_vel_mm_s);
     if planar {
         d[2] = 0.0;
-        v[2] = 0.0;
     }
-    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-3);
-    (n, (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / n)
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-3)
 }
 
 struct Params {
@@ -192,7 +188,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
         match (zoom_pose && cfg.zoom.enabled, inputs) {
             (true, Some((a, b))) => {
                 u.zoom.lost_since = None;
-                let (d, _) = distance(a, b, false);
+                let d = distance(a, b, false);
                 let prm = Params {
                     min_change: cfg.zoom.min_change_mm,
                     min_ratio: cfg.zoom.min_ratio,
@@ -230,7 +226,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
         match (window_pose && cfg.window.enabled, inputs) {
             (true, Some((a, b))) => {
                 u.window.lost_since = None;
-                let (d, _) = distance(a, b, true);
+                let d = distance(a, b, true);
                 let prm = Params {
                     min_change: cfg.window.min_growth_mm,
                     min_ratio: cfg.window.min_ratio,
