@@ -2,7 +2,7 @@
 //! `cargo run --example inspect -- SEQ FRAME OUT.png`.
 //! Grey: depth; blue tint: blob; red tint: forearm nodes; white ring: palm circle;
 //! candidates: green tip, red fist, blue wrist, magenta forearm, yellow weak, cyan
-//! duplicate; white crosses: truth tips (extended and visible).
+//! duplicate, orange border; white crosses: truth tips (extended and visible).
 
 use touchless::depth::{self, DepthFrame};
 use touchless::fingertips::{Detector, FingertipConfig, HandObservation, Verdict};
@@ -80,6 +80,7 @@ fn main() -> anyhow::Result<()> {
                     Verdict::Forearm => [255, 0, 255],
                     Verdict::Weak => [255, 255, 0],
                     Verdict::Duplicate => [0, 255, 255],
+                    Verdict::Border => [255, 128, 0],
                 };
                 put(&mut rgb, c.px[0], c.px[1], col, 1);
                 println!("  {:?} geo {:.0} pen {:.2} at {:?}", c.verdict, c.geodesic_mm, c.wrist_penalty, c.px);

@@ -82,6 +82,10 @@ pub struct FingertipConfig {
     /// How much wider (in palm radii) the searched band below the wrist is when the corridor
     /// test is on.
     pub thumb_band_radii: f32,
+    /// A blob that neither crosses the cut nor the image border but spans more than this
+    /// depth (mm) is a whole arm in front of the body: its deepest nodes are taken as where
+    /// the arm leaves it. 0 turns this off.
+    pub floating_arm_depth_mm: f32,
     /// Exit points closer than this belong to one arm (mm).
     pub arm_gap_mm: f32,
     /// An arm needs at least this many exit nodes (fewer join the largest arm).
@@ -112,6 +116,7 @@ impl Default for FingertipConfig {
             corridor_factor: 1.6,
             palm_tie: 1.0,
             thumb_band_radii: 1.0,
+            floating_arm_depth_mm: 150.0,
             arm_gap_mm: 30.0,
             min_arm_nodes: 6,
             arm_merge_mm: 70.0,
@@ -151,6 +156,8 @@ pub enum Verdict {
     Forearm,
     Weak,
     Duplicate,
+    /// The finger leaves the image: the extremum lies on its border.
+    Border,
 }
 
 /// One geodesic extremum and its verdict.

@@ -204,6 +204,20 @@ pub(super) fn build(
             }
         }
     }
+    // A whole arm in front of the body (an elbow tucked in, its end meeting the body across
+    // a depth step) neither crosses the cut nor the border. The thesis's cue (eq. 3.2) still
+    // holds: the forearm is the deepest part of an arm, so its deepest nodes are its exit.
+    // A hand alone (a push, its forearm hidden behind it) is too shallow to count.
+    let deep = det.config.floating_arm_depth_mm;
+    if det.sources.is_empty() && deep > 0.0 && blob.z_max_mm - blob.z_min_mm > deep {
+        let zmax = g.node_pos.iter().fold(0.0f32, |m, p| m.max(p[2]));
+        let zcut = zmax - 0.1 * deep;
+        for (i, p) in g.node_pos.iter().enumerate() {
+            if p[2] >= zcut {
+                det.sources.push(i as u32);
+            }
+        }
+    }
     det.sources.sort_unstable();
     det.sources.dedup();
     // Arms: clusters of exit nodes (gaps of up to `arm_gap_mm` join). Hands that touch make

@@ -103,6 +103,15 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
         if verdict == Verdict::Tip {
             let back = back_point(path, &g.node_pos, pos, 18.0).unwrap_or(centre);
             let mut tip = refine(g.stride, pos, back, z, width, height, k);
+            // A finger that runs off the image ends at the border, not at its tip: the tip
+            // is not seen, and the border pixel is no fingertip.
+            let [u, v] = tip.px;
+            if u < 1.0 || v < 1.0 || u > width as f32 - 2.0 || v > height as f32 - 2.0 {
+                if let Some(c) = out.candidates.last_mut() {
+                    c.verdict = Verdict::Border;
+                }
+                continue;
+            }
             tip.strength = dist3(pos, centre) / beta.max(1.0);
             out.tips.push(tip);
         }
