@@ -105,8 +105,9 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             let mut tip = refine(g.stride, pos, back, z, width, height, k);
             // A finger that runs off the image ends at the border, not at its tip: the tip
             // is not seen, and the border pixel is no fingertip.
+            // (Within two pixels of it: the sensor's outermost pixels are often dropped.)
             let [u, v] = tip.px;
-            if u < 1.0 || v < 1.0 || u > width as f32 - 2.0 || v > height as f32 - 2.0 {
+            if u < 2.5 || v < 2.5 || u > width as f32 - 3.5 || v > height as f32 - 3.5 {
                 if let Some(c) = out.candidates.last_mut() {
                     c.verdict = Verdict::Border;
                 }
