@@ -3,11 +3,16 @@
 //! 1000 clients connected at once. Prints the median and 99th percentile per client count.
 //! Not criterion: the quantity is a distribution over messages, not a function's run time.
 //!
-//! `cargo bench --bench serve_latency [-- CLIENTS...]` (default 1 100 1000). Also printed:
+//! `cargo bench --bench serve_latency [-- CLIENTS...] [replay|render]` (default 1 100 1000,
+//! both sources). Also printed:
 //! the server-side part (engine → written to each client's socket), from the server's
-//! `touchless_send_latency_seconds` histogram, as the bucket bound the median and p99 fall in. The source plays
-//! the built-in `idle` script rendered at 90 frames per second (the load), and each
-//! client measures 300 `hands` messages.
+//! `touchless_send_latency_seconds` histogram, as the bucket bound the median and p99 fall in.
+//! Each client measures 300 `hands` messages of the built-in `idle` script at 90 frames per
+//! second (the load), from two sources in turn:
+//! - `replay`: frames rendered beforehand and replayed from memory, as a camera delivers them
+//!   (the engine thread only tracks), the server's own cost;
+//! - `render`: `synth:idle:clean@90`, rendered live on the engine thread, which then keeps
+//!   one of the two cores busy about half the time and competes with the transports.
 
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -15,7 +20,53 @@ use std::time::Duration;
 
 use futures_util::StreamExt;
 use tokio_tungstenite::tungstenite::Message;
+use touchless::depth::DepthFrame;
+use touchless::serve::source::{self, Source, SourceError, SourceInfo};
 use touchless::serve::{self, hub::DONE_RING, ServeFile};
+
+const SPEC: &str = "synth:idle:clean@90";
+
+/// Frames rendered once, played from memory in a loop.
+struct Replay {
+    info: SourceInfo,
+    frames: Vec<(DepthFrame, f64)>,
+    i: usize,
+    lap_ms: f64,
+    laps: u64,
+}
+
+impl Replay {
+    fn new(n: usize) -> Replay {
+        let mut live = source::open(SPEC, true).expect("synthetic source");
+        let info = live.info().clone();
+        let frames: Vec<(DepthFrame, f64)> = (0..n)
+            .map(|_| {
+                let mut f = DepthFrame::new(info.width, info.height, 1.0);
+                let t = live.next(&mut f).ok().flatten().unwrap_or(0.0);
+                (f, t)
+            })
+            .collect();
+        let lap_ms = n as f64 * 1000.0 / info.fps.max(1.0);
+        Replay { info, frames, i: 0, lap_ms, laps: 0 }
+    }
+}
+
+impl Source for Replay {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError> {
+        if self.i >= self.frames.len() {
+            self.i = 0;
+            self.laps += 1;
+        }
+        let (f, t) = &self.frames[self.i];
+        out.reset(f.width, f.height, f.scale_mm);
+        out.raw.copy_from_slice(&f.raw);
+        self.i += 1;
+        Ok(Some(self.laps as f64 * self.lap_ms + t))
+    }
+}
 
 fn frame_of(text: &str) -> Option<u64> {
     let i = text.find("\"frame\":")? + 8;
@@ -27,19 +78,26 @@ fn frame_of(text: &str) -> Option<u64> {
 fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let counts = if args.is_empty() { vec![1, 100, 1000] } else { args };
+    let picked: Vec<String> = std::env::args().skip(1).filter(|a| a == "replay" || a == "render").collect();
+    let kinds: Vec<&str> = ["replay", "render"].into_iter().filter(|k| picked.is_empty() || picked.iter().any(|p| p == k)).collect();
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("runtime");
     println!(
-        "{:>8} {:>10} {:>12} {:>12} {:>16} {:>16} {:>10} {:>10}",
-        "clients", "messages", "median_ms", "p99_ms", "sent_median_ms", "sent_p99_ms", "dropped", "fps"
+        "{:>8} {:>8} {:>10} {:>12} {:>12} {:>16} {:>16} {:>10} {:>10}",
+        "source", "clients", "messages", "median_ms", "p99_ms", "sent_median_ms", "sent_p99_ms", "dropped", "fps"
     );
-    for n in counts {
+    for (name, n) in kinds.into_iter().flat_map(|s| counts.iter().map(move |&n| (s, n))) {
         rt.block_on(async move {
             let mut file = ServeFile::default();
-            file.server.sources = vec!["synth:idle:clean@90".into()];
+            file.server.sources = vec![SPEC.into()];
             file.server.http = "127.0.0.1:0".into();
             file.server.tuio.clear();
             file.server.client_queue_frames = 64;
-            let running = serve::start(file).await.expect("server");
+            let running = if name == "replay" {
+                serve::start_with_sources(file, vec![Box::new(Replay::new(180))]).await
+            } else {
+                serve::start(file).await
+            }
+            .expect("server");
             let addr = running.addr;
             let hub = running.hub.clone();
             let lat = Arc::new(std::sync::Mutex::new(Vec::<f64>::new()));
@@ -47,7 +105,10 @@ fn main() {
             for _ in 0..n {
                 let (hub, lat) = (hub.clone(), lat.clone());
                 let (mut ws, _) = loop {
-                    match tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await {
+                    // A 4 KiB read buffer, as the server's (tungstenite zeroes the whole
+                    // buffer on every read; its 128 KiB default costs more than the read).
+                    let cfg = tokio_tungstenite::tungstenite::protocol::WebSocketConfig::default().read_buffer_size(4096);
+                    match tokio_tungstenite::connect_async_with_config(format!("ws://{addr}/ws"), Some(cfg), true).await {
                         Ok(c) => break c,
                         Err(_) => tokio::time::sleep(Duration::from_millis(5)).await,
                     }
@@ -91,7 +152,8 @@ fn main() {
             let sl = &hub.counters.send_latency;
             let sq = |p: f64| sl.quantile_us(p).map_or(f64::NAN, |u| u as f64 / 1000.0);
             println!(
-                "{:>8} {:>10} {:>12.3} {:>12.3} {:>16} {:>16} {:>10} {:>10.1}",
+                "{:>8} {:>8} {:>10} {:>12.3} {:>12.3} {:>16} {:>16} {:>10} {:>10.1}",
+                name,
                 n,
                 v.len(),
                 q(0.5),

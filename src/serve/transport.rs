@@ -98,7 +98,7 @@ async fn ws_json_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query
         return r;
     }
     let max = st.max_message_bytes;
-    ws.max_message_size(max).max_frame_size(max).on_upgrade(move |s| json_client(s, st))
+    ws_config(ws, max).on_upgrade(move |s| json_client(s, st))
 }
 
 async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
@@ -106,8 +106,18 @@ async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query
         return r;
     }
     let max = st.max_message_bytes;
-    ws.max_message_size(max).max_frame_size(max).on_upgrade(move |s| tuio_client(s, st))
+    ws_config(ws, max).on_upgrade(move |s| tuio_client(s, st))
 }
+
+/// The message limit, and a read buffer sized for client messages: tungstenite zeroes the
+/// whole buffer on every poll of the read half, which each client task does on every frame it
+/// sends, and the default 128 KiB made that the server's largest per-client cost.
+fn ws_config(ws: WebSocketUpgrade, max: usize) -> WebSocketUpgrade {
+    ws.max_message_size(max).max_frame_size(max).read_buffer_size(READ_BUFFER)
+}
+
+/// Read buffer of each WebSocket (bytes); longer messages take several reads.
+const READ_BUFFER: usize = 4096;
 
 /// Send one message with the stall timeout; `false` when the client must go.
 async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: Message, st: &AppState) -> bool {
