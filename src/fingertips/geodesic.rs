@@ -22,7 +22,9 @@ pub struct Extremum {
 /// (`heads.len()` exceeds the longest edge over `width`), entries are pooled.
 #[derive(Debug, Default)]
 struct Buckets {
-    width: f32,
+    inv_width: f32,
+    /// `heads.len() - 1` (a power of two less one).
+    mask: usize,
     heads: Vec<u32>,
     /// Entries: node, its distance when pushed, next entry in the same bucket.
     entries: Vec<(u32, f32, u32)>,
@@ -34,9 +36,11 @@ const NONE: u32 = u32::MAX;
 
 impl Buckets {
     fn reset(&mut self, width: f32, span: usize) {
-        self.width = width;
+        self.inv_width = 1.0 / width;
+        let len = span.max(2).next_power_of_two();
+        self.mask = len - 1;
         self.heads.clear();
-        self.heads.resize(span.max(2), NONE);
+        self.heads.resize(len, NONE);
         self.entries.clear();
         self.cur = 0;
         self.live = 0;
@@ -44,11 +48,11 @@ impl Buckets {
 
     #[inline]
     fn push(&mut self, d: f32, node: u32) {
-        let abs = (d / self.width) as u32;
+        let abs = (d * self.inv_width) as u32;
         if self.live == 0 || abs < self.cur {
             self.cur = abs;
         }
-        let slot = abs as usize % self.heads.len();
+        let slot = abs as usize & self.mask;
         self.entries.push((node, d, self.heads[slot]));
         self.heads[slot] = (self.entries.len() - 1) as u32;
         self.live += 1;
@@ -61,9 +65,8 @@ impl Buckets {
             self.entries.clear();
             return None;
         }
-        let n = self.heads.len();
         loop {
-            let slot = self.cur as usize % n;
+            let slot = self.cur as usize & self.mask;
             let e = self.heads[slot];
             if e != NONE {
                 let (node, d, next) = self.entries[e as usize];
@@ -247,14 +250,16 @@ impl Geodesic {
                 self.q_push(0.0, s);
             }
         }
-        self.relax_with(g, false);
+        self.relax_with::<false>(g);
     }
 
     fn relax(&mut self, g: &Grid) {
-        self.relax_with(g, true);
+        self.relax_with::<true>(g);
     }
 
-    fn relax_with(&mut self, g: &Grid, skip_forearm: bool) {
+    /// Settle the queue. `SKIP_FOREARM`: leave out excluded nodes (the fingertip search);
+    /// otherwise carry the source labels along (the arms' search).
+    fn relax_with<const SKIP_FOREARM: bool>(&mut self, g: &Grid) {
         while let Some((dk, u)) = self.q_pop() {
             let u = u as usize;
             let du = self.dist[u];
@@ -268,14 +273,14 @@ impl Geodesic {
                     continue;
                 }
                 let v = v as usize;
-                if skip_forearm && g.node_excluded[v] {
+                if SKIP_FOREARM && g.node_excluded[v] {
                     continue;
                 }
                 let nd = du + ed[k];
                 if nd < self.dist[v] {
                     self.dist[v] = nd;
                     self.pred[v] = u as u32;
-                    if !skip_forearm {
+                    if !SKIP_FOREARM {
                         self.label[v] = self.label[u];
                     }
                     self.q_push(nd, v as u32);

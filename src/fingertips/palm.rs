@@ -104,8 +104,14 @@ pub(super) fn build(
             }
             let v = g.cell_node[(ny * gwi + nx) as usize];
             if v >= 0 {
-                let pv = g.node_pos[v as usize];
                 nb[k] = v as u32;
+                // Nodes are numbered row by row: the first four directions point to nodes
+                // already done, whose edge in the opposite direction (7 - k) is this one.
+                if k < 4 {
+                    ed[k] = g.node_edge[v as usize][7 - k];
+                    continue;
+                }
+                let pv = g.node_pos[v as usize];
                 let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
                 ed[k] = e;
                 if e > 0.0 {
@@ -130,12 +136,32 @@ pub(super) fn build(
     for v in dt.iter_mut() {
         *v = FAR;
     }
-    det.stack.clear();
+    // In each row, the cells before its first node and after its last are outside at once
+    // (most of the background); only the background between them (gaps between fingers, and
+    // holes) is flooded from its outside neighbours.
     for y in 0..gh + 2 {
-        for x in 0..pw {
-            if y == 0 || x == 0 || y == gh + 1 || x == pw - 1 {
-                dt[y * pw + x] = 0;
-                det.stack.push((y * pw + x) as u32);
+        let row = &mut dt[y * pw..(y + 1) * pw];
+        let cells = if y == 0 || y == gh + 1 { None } else { Some(&g.cell_node[(y - 1) * gw..y * gw]) };
+        let first = cells.and_then(|c| c.iter().position(|&n| n >= 0));
+        let last = cells.and_then(|c| c.iter().rposition(|&n| n >= 0));
+        match (first, last) {
+            (Some(a), Some(b)) => {
+                row[..=a].fill(0);
+                row[b + 2..].fill(0);
+            }
+            _ => row.fill(0),
+        }
+    }
+    det.stack.clear();
+    for y in 1..=gh {
+        for x in 1..=gw {
+            let i = y * pw + x;
+            if dt[i] != 0
+                && g.cell_node[(y - 1) * gw + x - 1] < 0
+                && (dt[i - 1] == 0 || dt[i + 1] == 0 || dt[i - pw] == 0 || dt[i + pw] == 0)
+            {
+                dt[i] = 0;
+                det.stack.push(i as u32);
             }
         }
     }
