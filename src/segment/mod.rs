@@ -287,11 +287,13 @@ impl Segmenter {
         let cont = self.config.continuity_mm;
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
         let mut next_label: u16 = 0;
-        for seed in 0..lw * lh {
+        // Seeds row by row (no division per cell: most cells are background).
+        let seeds = (0..lh).flat_map(|sy| (0..lw).map(move |sx| (sy, sx)));
+        for (sy, sx) in seeds {
+            let seed = sy * lw + sx;
             if self.label[seed] != 0 {
                 continue;
             }
-            let (sy, sx) = (seed / lw, seed - (seed / lw) * lw);
             let zs = self.z[sy * LATTICE * w + sx * LATTICE];
             if !(zs > near && zs < cut) {
                 continue;
