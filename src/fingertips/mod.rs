@@ -68,6 +68,11 @@ pub struct FingertipConfig {
     /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
     pub neck_mm: f32,
     pub neck_factor: f32,
+    /// An extremum within `knuckle_strength` fist radii of the palm centre whose neck is
+    /// wider than `knuckle_neck` forearm half-widths (palm radii when the forearm is not
+    /// seen) is the knuckle of a curled finger.
+    pub knuckle_strength: f32,
+    pub knuckle_neck: f32,
     /// The neck and prominence limits in forearm half-widths, when the forearm is seen.
     pub neck_arm_factor: f32,
     pub prominence_arm_factor: f32,
@@ -111,6 +116,8 @@ impl Default for FingertipConfig {
             neck_mm: 25.0,
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
+            knuckle_strength: 1.2,
+            knuckle_neck: 0.4,
             prominence_arm_factor: 4.0,
             wrist_band_mm: 40.0,
             corridor_factor: 1.6,

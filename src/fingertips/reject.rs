@@ -76,7 +76,11 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             let along = dx * d[0] + dy * d[1];
             along > 0.9 * r_px && along > 0.7 * (dx * dx + dy * dy).sqrt()
         });
-        let verdict = if dist3(pos, centre) <= beta || neck > neck_max {
+        // A knuckle of a curled finger passes the fist sphere only just, and is wide: a
+        // fingertip that close to the sphere is a narrow one.
+        let unit = split.arm_radius_mm.unwrap_or(r);
+        let knuckle = dist3(pos, centre) < cfg.knuckle_strength * beta && neck > cfg.knuckle_neck * unit;
+        let verdict = if dist3(pos, centre) <= beta || neck > neck_max || knuckle {
             Verdict::Fist
         } else if toward_arm || g.node_forearm.get(ex.node).copied().unwrap_or(false) {
             Verdict::Forearm
