@@ -73,6 +73,9 @@ pub struct FingertipConfig {
     /// seen) is the knuckle of a curled finger.
     pub knuckle_strength: f32,
     pub knuckle_neck: f32,
+    /// A forearm half-width above this many palm radii is not trusted as the hand's size
+    /// (0 trusts every one).
+    pub arm_palm_max: f32,
     /// The neck and prominence limits in forearm half-widths, when the forearm is seen.
     pub neck_arm_factor: f32,
     pub prominence_arm_factor: f32,
@@ -93,8 +96,9 @@ pub struct FingertipConfig {
     pub floating_arm_depth_mm: f32,
     /// Exit points closer than this belong to one arm (mm).
     pub arm_gap_mm: f32,
-    /// An arm needs at least this many exit nodes (fewer join the largest arm).
-    pub min_arm_nodes: usize,
+    /// An arm's exit must be at least this long (mm, in grid nodes at the blob's depth);
+    /// shorter ones join the largest arm.
+    pub min_arm_exit_mm: f32,
     /// Exit clusters whose centres are closer than this (mm, in x and y) are one arm.
     pub arm_merge_mm: f32,
 }
@@ -116,6 +120,7 @@ impl Default for FingertipConfig {
             neck_mm: 25.0,
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
+            arm_palm_max: 1.5,
             knuckle_strength: 1.2,
             knuckle_neck: 0.4,
             prominence_arm_factor: 4.0,
@@ -125,7 +130,7 @@ impl Default for FingertipConfig {
             thumb_band_radii: 1.0,
             floating_arm_depth_mm: 150.0,
             arm_gap_mm: 30.0,
-            min_arm_nodes: 6,
+            min_arm_exit_mm: 18.0,
             arm_merge_mm: 70.0,
         }
     }

@@ -309,14 +309,17 @@ pub(super) fn build(
         sizes[l as usize] += 1;
     }
     let largest = (0..8).max_by_key(|&l| sizes[l]).unwrap_or(0) as u8;
+    // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
+    // distance.
+    let min_nodes = (det.config.min_arm_exit_mm / (stride as f32 * pitch).max(1e-3)).ceil().max(1.0) as usize;
     for l in det.source_label.iter_mut() {
-        if sizes[*l as usize] < det.config.min_arm_nodes {
+        if sizes[*l as usize] < min_nodes {
             *l = largest;
         }
     }
     det.arms.clear();
     for l in 0..8u8 {
-        if sizes[l as usize] >= det.config.min_arm_nodes {
+        if sizes[l as usize] >= min_nodes {
             det.arms.push(l);
         }
     }
@@ -465,10 +468,12 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     };
     // The forearm's half-width: the 80th percentile of the distance transform just below
     // the wrist (the centre line's value, not the edges').
+    // A forearm much wider than the palm is not one forearm (an arm folded against the
+    // body, two arms side by side): the palm is the better measure then.
     let arm_radius_mm = if arm.is_some() && det.arm_widths.len() >= 5 {
         let v = &mut det.arm_widths;
         v.sort_unstable_by(f32::total_cmp);
-        Some(v[(v.len() * 4 / 5).min(v.len() - 1)])
+        Some(v[(v.len() * 4 / 5).min(v.len() - 1)]).filter(|&a| cfg.arm_palm_max <= 0.0 || a <= cfg.arm_palm_max * radius_mm)
     } else {
         None
     };
