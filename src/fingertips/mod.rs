@@ -90,6 +90,9 @@ pub struct FingertipConfig {
     /// How much wider (in palm radii) the searched band below the wrist is when the corridor
     /// test is on.
     pub thumb_band_radii: f32,
+    /// Boundary nodes this close to the segmentation's cut (mm) are where an arm leaves the
+    /// blob, as its crossings of the cut are; 0 turns this off.
+    pub deep_exit_mm: f32,
     /// A blob that neither crosses the cut nor the image border but spans more than this
     /// depth (mm) is a whole arm in front of the body: its deepest nodes are taken as where
     /// the arm leaves it. 0 turns this off.
@@ -128,6 +131,7 @@ impl Default for FingertipConfig {
             corridor_factor: 1.6,
             palm_tie: 1.0,
             thumb_band_radii: 1.0,
+            deep_exit_mm: 25.0,
             floating_arm_depth_mm: 150.0,
             arm_gap_mm: 30.0,
             min_arm_exit_mm: 18.0,
@@ -330,7 +334,7 @@ impl Detector {
             return;
         }
         let exits = seg.exits.get(blob.exit_range.0 as usize..blob.exit_range.1 as usize).unwrap_or(&[]);
-        if palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits).is_none() {
+        if palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits, seg.cut_mm).is_none() {
             return;
         }
         self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;

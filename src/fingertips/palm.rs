@@ -33,6 +33,7 @@ pub(super) fn build(
     blob: &Blob,
     pixels: &[u32],
     exits: &[u32],
+    cut_mm: f32,
 ) -> Option<()> {
     let w = width as usize;
     let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
@@ -227,6 +228,17 @@ pub(super) fn build(
                 if let Some(n) = cell_of(g, p) {
                     det.sources.push(n);
                 }
+            }
+        }
+    }
+    // An arm that ends just in front of the cut (an elbow tucked in, meeting the body across
+    // a depth step rather than crossing the cut) leaves there too: its boundary nodes within
+    // `deep_exit_mm` of the cut are exits (only the boundary crosses the cut).
+    let band = det.config.deep_exit_mm;
+    if band > 0.0 && cut_mm > 0.0 {
+        for (i, p) in g.node_pos.iter().enumerate() {
+            if p[2] >= cut_mm - band && g.node_nbr[i].contains(&u32::MAX) {
+                det.sources.push(i as u32);
             }
         }
     }
