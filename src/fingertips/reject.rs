@@ -109,9 +109,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             let mut tip = refine(g.stride, pos, back, z, width, height, k);
             // A finger that runs off the image ends at the border, not at its tip: the tip
             // is not seen, and the border pixel is no fingertip.
-            // (Within two pixels of it: the sensor's outermost pixels are often dropped.)
-            let [u, v] = tip.px;
-            if u < 2.5 || v < 2.5 || u > width as f32 - 3.5 || v > height as f32 - 3.5 {
+            if runs_off(tip, z, width, height) {
                 if let Some(c) = out.candidates.last_mut() {
                     c.verdict = Verdict::Border;
                 }
@@ -156,6 +154,28 @@ fn neck_radius(path: &[u32], pos: &[[f32; 3]], radius: &[f32], mm: f32) -> f32 {
 /// The path vertex about `mm` (3D) back from the tip, for the finger's direction.
 fn back_point(path: &[u32], pos: &[[f32; 3]], tip: [f32; 3], mm: f32) -> Option<[f32; 3]> {
     path.iter().rev().map(|&i| pos[i as usize]).find(|&p| dist3(p, tip) >= mm)
+}
+
+/// Whether the surface at `tip` continues to the image border: within `BORDER_PX` of an
+/// edge, every pixel from the tip outwards to that edge holds a reading within 15 mm of the
+/// tip's depth (or the tip lies on the outermost pixel itself, with a dropped pixel beyond).
+fn runs_off(tip: Tip, z: &[f32], width: u32, height: u32) -> bool {
+    const BORDER_PX: i32 = 5;
+    let (w, h) = (width as i32, height as i32);
+    let (u, v) = (tip.px[0].round() as i32, tip.px[1].round() as i32);
+    let zt = tip.pos_mm[2];
+    let at = |x: i32, y: i32| -> bool {
+        (0..w).contains(&x) && (0..h).contains(&y) && {
+            let zp = z[y as usize * width as usize + x as usize];
+            zp > 0.0 && (zp - zt).abs() < 15.0
+        }
+    };
+    // (steps to the edge, direction) for each edge near the tip.
+    let edges = [(u, (-1, 0)), (w - 1 - u, (1, 0)), (v, (0, -1)), (h - 1 - v, (0, 1))];
+    edges.iter().any(|&(steps, (dx, dy))| {
+        // The sensor's outermost pixels are often dropped: the last two steps may be empty.
+        (0..=BORDER_PX).contains(&steps) && (1..=steps).all(|s| s >= steps - 1 || at(u + s * dx, v + s * dy))
+    })
 }
 
 /// Move a grid tip to the full-resolution blob pixel furthest along the finger.
