@@ -217,6 +217,8 @@ pub struct RotateConfig {
     /// Begins when the hand has turned this far from where it rested.
     pub begin_deg: f32,
     pub rest_speed_deg_s: f32,
+    /// The roll rate is measured over this window (ms).
+    pub rate_window_ms: f64,
     pub end_rest_ms: f64,
     /// Lateral palm speed above which turning is not counted (it is a swipe or a wave).
     pub max_palm_speed_mm_s: f32,
@@ -229,6 +231,7 @@ impl Default for RotateConfig {
             min_fingers: 4,
             begin_deg: 40.0,
             rest_speed_deg_s: 25.0,
+            rate_window_ms: 200.0,
             end_rest_ms: 250.0,
             max_palm_speed_mm_s: 300.0,
         }

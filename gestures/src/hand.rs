@@ -20,6 +20,9 @@ pub(crate) struct Sample {
     /// This frame looks closed: no tip, or one tip much nearer the palm than the open
     /// hand's tips were (a knuckle or the thumb on a fist, not an extended finger).
     pub fist: bool,
+    /// The accumulated roll (degrees) and whether it was measured in this frame.
+    pub roll: f32,
+    pub roll_valid: bool,
 }
 
 /// Continuous single-hand gestures in progress.
@@ -267,8 +270,20 @@ impl HandState {
         if valid {
             let d = (sum / n as f32).to_degrees();
             self.roll_deg += d;
-            let rate = if dt > 1e-4 { d / dt } else { 0.0 };
-            self.roll_rate_deg_s = if self.roll_valid { 0.5 * self.roll_rate_deg_s + 0.5 * rate } else { rate };
+            // The rate over the last `rate_window_ms` of measured roll: frame-to-frame turns
+            // of a far hand are mostly depth noise (a few degrees per frame, tens of degrees
+            // per second), which would never let a rotation rest and end.
+            let w = cfg.rotate.rate_window_ms;
+            let then = self.back(w);
+            let span = ((t_ms - then.t_ms) / 1000.0) as f32;
+            let rate = if then.roll_valid && span > 0.5 * (w / 1000.0) as f32 {
+                (self.roll_deg - then.roll) / span
+            } else if dt > 1e-4 {
+                d / dt
+            } else {
+                0.0
+            };
+            self.roll_rate_deg_s = rate;
             self.roll_invalid_since = None;
         } else {
             self.roll_rate_deg_s = 0.0;
@@ -293,7 +308,8 @@ impl HandState {
             _ => false,
         };
         // History.
-        self.ring[self.head] = Sample { t_ms, palm: h.palm_mm, count: self.count, raw, fist };
+        self.ring[self.head] =
+            Sample { t_ms, palm: h.palm_mm, count: self.count, raw, fist, roll: self.roll_deg, roll_valid: self.roll_valid };
         self.head = (self.head + 1) % HISTORY;
         self.len = (self.len + 1).min(HISTORY);
         // Open: over `open_hold_ms` the reported count averages within half a finger of the
