@@ -53,6 +53,9 @@ pub struct SwipeConfig {
     pub min_distance_vertical_mm: f32,
     /// The palm's speed along the axis at the moment of recognition.
     pub min_speed_mm_s: f32,
+    /// The speed is the palm's mean over this last stretch of the motion (ms): a tracker's
+    /// instantaneous velocity of a far hand jumps with depth noise.
+    pub speed_window_ms: f64,
     pub window_ms: f64,
     /// The axis' displacement over the other image axis' and over the depth change.
     pub dominance: f32,
@@ -78,6 +81,7 @@ impl Default for SwipeConfig {
             min_distance_mm: 65.0,
             min_distance_vertical_mm: 50.0,
             min_speed_mm_s: 450.0,
+            speed_window_ms: 100.0,
             window_ms: 300.0,
             dominance: 2.0,
             cooldown_ms: 450.0,

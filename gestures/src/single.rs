@@ -29,6 +29,15 @@ fn swipe_motion(h: &HandState, vel: [f32; 3], cfg: &crate::config::SwipeConfig) 
     }
     let (now, then) = (h.now(), h.back(cfg.window_ms));
     let d = [now.palm[0] - then.palm[0], now.palm[1] - then.palm[1], now.palm[2] - then.palm[2]];
+    // The speed over the last `speed_window_ms`, or the tracker's velocity before there is
+    // that much history.
+    let recent = h.back(cfg.speed_window_ms);
+    let span = ((now.t_ms - recent.t_ms) / 1000.0) as f32;
+    let vel = if span > 0.5 * (cfg.speed_window_ms / 1000.0) as f32 {
+        [(now.palm[0] - recent.palm[0]) / span, (now.palm[1] - recent.palm[1]) / span, (now.palm[2] - recent.palm[2]) / span]
+    } else {
+        vel
+    };
     let (ax, ay, az) = (d[0].abs(), d[1].abs(), d[2].abs());
     // One step carrying most of the motion is a tracking glitch, not a stroke.
     let glitch = |axis: usize, total: f32| h.max_step(cfg.window_ms, axis) > cfg.max_step_fraction * total;

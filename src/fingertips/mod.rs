@@ -84,6 +84,9 @@ pub struct FingertipConfig {
     /// Near the wrist, forearm nodes further than this many palm radii from the arm's axis
     /// are hand (a thumb held out sideways); 0 turns the test off.
     pub corridor_factor: f32,
+    /// A palm found narrower than this fraction of the widest node up to twice as far back
+    /// is a digit held out: the wider one is the palm (0 turns this off).
+    pub palm_narrow: f32,
     /// Palm candidates at least this fraction of the widest distance-transform value tie;
     /// the one nearest the wrist wins (1 turns the tie-break off).
     pub palm_tie: f32,
@@ -130,6 +133,7 @@ impl Default for FingertipConfig {
             wrist_band_mm: 40.0,
             corridor_factor: 1.6,
             palm_tie: 1.0,
+            palm_narrow: 0.5,
             thumb_band_radii: 1.0,
             deep_exit_mm: 25.0,
             floating_arm_depth_mm: 150.0,

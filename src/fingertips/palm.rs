@@ -378,6 +378,13 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let far = (0..nn).filter(|&i| mine(i)).map(|i| de[i]).fold(0.0f32, f32::max);
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
             let c0 = argmax(g, &|i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, &|i| mine(i)))?;
+            // A long digit held out sideways (a thumb, an index) can be the far end itself;
+            // the window behind it then holds only the digit. A palm much wider than what
+            // was found, somewhat further back, is the palm.
+            let (lo, c0) = match argmax(g, &|i| mine(i) && de[i] >= far - 2.0 * cfg.palm_back_mm[1] && de[i] <= hi) {
+                Some(w) if g.node_radius[c0] < cfg.palm_narrow * g.node_radius[w] => (far - 2.0 * cfg.palm_back_mm[1], w),
+                _ => (lo, c0),
+            };
             // Curled fingers can make a second maximum of the distance transform, nearly as
             // wide as the palm and further from the wrist; the choice between them would flip
             // from frame to frame. Of the nodes within `palm_tie` of the widest, take the one
