@@ -4,6 +4,9 @@ use super::{Detector, Grid};
 use crate::depth::Intrinsics;
 use crate::segment::Blob;
 
+/// Exit nodes kept for the arm clustering.
+pub(crate) const MAX_EXITS: usize = 1024;
+
 /// The result of the split.
 #[derive(Debug, Clone, Copy)]
 pub struct Split {
@@ -258,6 +261,16 @@ pub(super) fn build(
     }
     det.sources.sort_unstable();
     det.sources.dedup();
+    // The arm clustering below is quadratic in the exit nodes: a frame whose every node is
+    // an exit (noise, a blob filling the image) keeps an even sample of them.
+    if det.sources.len() > MAX_EXITS {
+        let step = det.sources.len().div_ceil(MAX_EXITS);
+        let mut k = 0;
+        det.sources.retain(|_| {
+            k += 1;
+            (k - 1) % step == 0
+        });
+    }
     // Arms: clusters of exit nodes (gaps of up to `arm_gap_mm` join). Hands that touch make
     // one blob with two arms; each node then belongs to the arm it is geodesically nearest.
     det.source_label.clear();

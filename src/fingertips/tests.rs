@@ -90,3 +90,41 @@ fn bucket_queue_matches_the_binary_heap() {
         assert!(compared > 50, "{name}: compared {compared} candidates");
     }
 }
+
+/// A blob whose every node is a boundary node near the cut (a noisy patch at the back of
+/// the interaction volume, holes everywhere) makes every node an arm exit: the exits kept
+/// for the quadratic arm clustering are capped, the arms stay at most 8, and the frame is
+/// processed (it used to take minutes).
+#[test]
+fn exits_everywhere_are_capped() {
+    let (w, h) = (640u32, 480u32);
+    let k = crate::depth::Intrinsics { fx: 575.0, fy: 575.0, cx: 320.0, cy: 240.0 };
+    let mut f = DepthFrame::new(w, h, 1.0);
+    let mut x = 12345u32;
+    for v in 100..350 {
+        for u in 200..450 {
+            x = x.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            let p = (v * w + u) as usize;
+            // Depth just in front of the far plane, and a hole every few pixels.
+            f.raw[p] = if (x >> 16) % 5 == 0 { 0 } else { 600 + ((x >> 8) % 19) as u16 };
+        }
+    }
+    let cfg =
+        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 620.0, ..Default::default() };
+    let mut seg = Segmenter::new(cfg);
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert!(!sgm.blobs.is_empty(), "the patch is a blob");
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let mut n = 0;
+    for b in sgm.blobs.clone() {
+        det.run(&sgm, &seg.z, &k, &b, &mut obs, &mut n);
+        assert!(det.sources.len() <= super::palm::MAX_EXITS, "{} exits kept", det.sources.len());
+        assert!(det.arms.len() <= 8);
+    }
+    assert!(n <= 8 * sgm.blobs.len());
+    for o in &obs[..n] {
+        assert!(o.tips.iter().all(|t| t.pos_mm.iter().all(|c| c.is_finite())));
+    }
+}
