@@ -211,5 +211,34 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
             }
         }
     }
+    // The tip pixel's own reading is the noisiest of the finger (a silhouette pixel; on a
+    // structured-light sensor a thin finger's end is smeared by the correlation window): its
+    // depth is the median of the finger's readings within `DEPTH_RADIUS_PX` of it.
+    const DEPTH_RADIUS_PX: i32 = 1;
+    const OUTLIER_MM: f32 = 4.0;
+    let [bu, bv] = best.1;
+    let (bu, bv) = (bu as i32, bv as i32);
+    let mut zs = [0.0f32; 25];
+    let mut n = 0;
+    for v in (bv - DEPTH_RADIUS_PX).max(0)..=(bv + DEPTH_RADIUS_PX).min(h - 1) {
+        for u in (bu - DEPTH_RADIUS_PX).max(0)..=(bu + DEPTH_RADIUS_PX).min(w - 1) {
+            let zp = z[v as usize * width as usize + u as usize];
+            if zp > 0.0 && (zp - best.0[2]).abs() <= 15.0 && n < zs.len() {
+                zs[n] = zp;
+                n += 1;
+            }
+        }
+    }
+    if n >= 3 {
+        let v = &mut zs[..n];
+        v.sort_unstable_by(f32::total_cmp);
+        let zm = v[n / 2];
+        // Only a reading that stands out from its neighbours is replaced: on a low-noise
+        // sensor the pixel's own depth is the surface, and the neighbours lie a little
+        // further back on the rounded fingertip.
+        if (best.0[2] - zm).abs() > OUTLIER_MM {
+            best.0 = k.camera_from_image(best.1[0], best.1[1], zm);
+        }
+    }
     Tip { pos_mm: best.0, px: best.1, strength: 0.0 }
 }
