@@ -180,8 +180,11 @@ async fn json_client(socket: WebSocket, st: AppState) {
         return;
     }
     let mut sub = Subscription::default();
+    // Made once, not per wake-up: each client task wakes every frame.
+    let mut stop = std::pin::pin!(shutdown.changed());
     loop {
         tokio::select! {
+            biased;
             r = frames.recv() => match r {
                 Ok(m) => {
                     if !sub.source_ok(m.source) {
@@ -260,7 +263,7 @@ async fn json_client(socket: WebSocket, st: AppState) {
                     break;
                 }
             },
-            _ = shutdown.changed() => {
+            _ = &mut stop => {
                 let _ = tx.send(Message::Close(None)).await;
                 break;
             }
