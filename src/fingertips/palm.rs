@@ -361,6 +361,12 @@ pub(super) fn build(
     Some(())
 }
 
+/// The node of the widest distance-transform value among those `keep` accepts.
+#[inline]
+fn argmax(g: &Grid, keep: impl Fn(usize) -> bool) -> Option<usize> {
+    (0..g.node_pos.len()).filter(|&i| keep(i)).max_by(|&a, &b| g.node_radius[a].total_cmp(&g.node_radius[b]))
+}
+
 /// Find the palm of the hand on arm `arm` (or, with no arm, of the whole blob) and mark
 /// every node that is not that hand as forearm.
 pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<Split> {
@@ -371,16 +377,13 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     g.node_forearm.resize(nn, false);
     g.node_excluded.clear();
     g.node_excluded.resize(nn, false);
-    let argmax = |g: &Grid, keep: &dyn Fn(usize) -> bool| -> Option<usize> {
-        (0..g.node_pos.len()).filter(|&i| keep(i)).max_by(|&a, &b| g.node_radius[a].total_cmp(&g.node_radius[b]))
-    };
     det.arm_widths.clear();
     let centre = match arm {
         None => {
             // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
             // three quarters of the depth range are hand, and nothing is forearm.
             let wdepth = blob.z_max_mm - 0.25 * (blob.z_max_mm - blob.z_min_mm);
-            argmax(g, &|i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, &|_| true))?
+            argmax(g, |i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, |_| true))?
         }
         Some(arm) => {
             // Geodesic distance from the arm's exit. The hand is the far end: its furthest
@@ -390,11 +393,11 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let mine = |i: usize| lab[i] == arm && de[i].is_finite();
             let far = (0..nn).filter(|&i| mine(i)).map(|i| de[i]).fold(0.0f32, f32::max);
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
-            let c0 = argmax(g, &|i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, &|i| mine(i)))?;
+            let c0 = argmax(g, |i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, |i| mine(i)))?;
             // A long digit held out sideways (a thumb, an index) can be the far end itself;
             // the window behind it then holds only the digit. A palm much wider than what
             // was found, somewhat further back, is the palm.
-            let (lo, c0) = match argmax(g, &|i| mine(i) && de[i] >= far - 2.0 * cfg.palm_back_mm[1] && de[i] <= hi) {
+            let (lo, c0) = match argmax(g, |i| mine(i) && de[i] >= far - 2.0 * cfg.palm_back_mm[1] && de[i] <= hi) {
                 Some(w) if g.node_radius[c0] < cfg.palm_narrow * g.node_radius[w] => (far - 2.0 * cfg.palm_back_mm[1], w),
                 _ => (lo, c0),
             };
