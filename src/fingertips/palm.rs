@@ -393,7 +393,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let mine = |i: usize| lab[i] == arm && de[i].is_finite();
             let far = (0..nn).filter(|&i| mine(i)).map(|i| de[i]).fold(0.0f32, f32::max);
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
-            let c0 = argmax(g, |i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, |i| mine(i)))?;
+            let c0 = argmax(g, |i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, mine))?;
             // A long digit held out sideways (a thumb, an index) can be the far end itself;
             // the window behind it then holds only the digit. A palm much wider than what
             // was found, somewhat further back, is the palm.
