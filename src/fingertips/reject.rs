@@ -212,13 +212,14 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
         }
     }
     // The tip pixel's own reading is the noisiest of the finger (a silhouette pixel; on a
-    // structured-light sensor a thin finger's end is smeared by the correlation window): its
-    // depth is the median of the finger's readings within `DEPTH_RADIUS_PX` of it.
+    // structured-light sensor a thin finger's end is smeared by the correlation window): it
+    // is checked against the median of the finger's readings within `DEPTH_RADIUS_PX`.
     const DEPTH_RADIUS_PX: i32 = 1;
+    const WINDOW: usize = ((2 * DEPTH_RADIUS_PX + 1) * (2 * DEPTH_RADIUS_PX + 1)) as usize;
     const OUTLIER_MM: f32 = 4.0;
     let [bu, bv] = best.1;
     let (bu, bv) = (bu as i32, bv as i32);
-    let mut zs = [0.0f32; 25];
+    let mut zs = [0.0f32; WINDOW];
     let mut n = 0;
     for v in (bv - DEPTH_RADIUS_PX).max(0)..=(bv + DEPTH_RADIUS_PX).min(h - 1) {
         for u in (bu - DEPTH_RADIUS_PX).max(0)..=(bu + DEPTH_RADIUS_PX).min(w - 1) {
