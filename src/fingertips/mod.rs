@@ -384,7 +384,8 @@ impl Detector {
         g.node_label.reserve(nodes);
         self.dt.reserve(nodes + 4 * (nodes as f64).sqrt() as usize + 8);
         self.geo.reserve(nodes);
-        self.sources.reserve(nodes);
+        // Exit pixels and boundary nodes near the cut, before duplicates are removed.
+        self.sources.reserve(2 * nodes);
         self.source_label.reserve(nodes);
         self.arm_widths.reserve(nodes);
         self.stack.reserve(nodes + 4 * (nodes as f64).sqrt() as usize + 8);
