@@ -9,6 +9,20 @@ use futures_util::{SinkExt, StreamExt};
 use tokio_tungstenite::tungstenite::Message;
 use touchless::serve::{self, ServeFile};
 
+/// A server on a free loopback port playing `sources`, with no TUIO targets.
+fn loopback(sources: &[&str]) -> ServeFile {
+    let mut file = ServeFile::default();
+    file.server.sources = sources.iter().map(|s| s.to_string()).collect();
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio.clear();
+    file
+}
+
+/// A snapshot of every source's status.
+fn source_status(hub: &touchless::serve::hub::Hub) -> Vec<touchless::serve::hub::SourceStatus> {
+    hub.sources.lock().map(|s| s.clone()).expect("status")
+}
+
 async fn next_json(ws: &mut (impl StreamExt<Item = Result<Message, tokio_tungstenite::tungstenite::Error>> + Unpin)) -> serde_json::Value {
     loop {
         let m = tokio::time::timeout(Duration::from_secs(20), ws.next()).await.expect("a message in time").expect("open").expect("ok");
@@ -220,10 +234,7 @@ async fn refuses_to_listen_beyond_loopback_without_a_token() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_token_is_checked() {
-    let mut file = ServeFile::default();
-    file.server.sources = vec!["synth:idle".into()];
-    file.server.http = "127.0.0.1:0".into();
-    file.server.tuio.clear();
+    let mut file = loopback(&["synth:idle"]);
     file.server.token = Some("s3cret".into());
     let running = serve::start(file).await.expect("starts");
     let addr = running.addr;
@@ -237,11 +248,8 @@ async fn a_token_is_checked() {
 /// the same server keeps every frame, in order.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_stalled_client_is_dropped_and_others_keep_their_stream() {
-    let mut file = ServeFile::default();
     // A fast source with a large preview on every frame fills a stalled socket quickly.
-    file.server.sources = vec!["synth:idle:clean@60".into()];
-    file.server.http = "127.0.0.1:0".into();
-    file.server.tuio.clear();
+    let mut file = loopback(&["synth:idle:clean@60"]);
     file.server.preview_fps = 60.0;
     file.server.stall_timeout_ms = 300;
     file.server.client_queue_frames = 256;
@@ -280,10 +288,7 @@ async fn a_stalled_client_is_dropped_and_others_keep_their_stream() {
 /// Two sources at once, each on its own engine thread: both stream, tagged with their id.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn several_sources_stream_tagged() {
-    let mut file = ServeFile::default();
-    file.server.sources = vec!["synth:swipe".into(), "synth:idle:kinect".into()];
-    file.server.http = "127.0.0.1:0".into();
-    file.server.tuio.clear();
+    let file = loopback(&["synth:swipe", "synth:idle:kinect"]);
     let running = serve::start(file).await.expect("starts");
     let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{}/ws", running.addr)).await.expect("connect");
     let hello = next_json(&mut ws).await;
@@ -349,25 +354,22 @@ async fn a_vanishing_source_is_reported_and_reopened() {
     }
     let (gone, reopened) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
     let flaky = Flaky { inner: source::open("synth:idle", true).expect("synth"), gone: gone.clone(), reopened: reopened.clone() };
-    let mut file = ServeFile::default();
-    file.server.http = "127.0.0.1:0".into();
-    file.server.tuio.clear();
-    let running =
-        serve::start_with_sources(file, vec![Box::new(flaky), source::open("synth:swipe", true).expect("synth")]).await.expect("starts");
-    let status = |hub: &touchless::serve::hub::Hub| hub.sources.lock().map(|s| s.clone()).expect("status");
+    let running = serve::start_with_sources(loopback(&[]), vec![Box::new(flaky), source::open("synth:swipe", true).expect("synth")])
+        .await
+        .expect("starts");
     tokio::time::sleep(Duration::from_millis(1200)).await;
-    assert_eq!(status(&running.hub)[0].state, "running");
+    assert_eq!(source_status(&running.hub)[0].state, "running");
     gone.store(true, Ordering::Relaxed);
     tokio::time::sleep(Duration::from_millis(1500)).await;
-    let s = status(&running.hub);
+    let s = source_status(&running.hub);
     assert_eq!(s[0].state, "error", "{:?}", s[0]);
     assert!(s[0].last_error.as_deref().is_some_and(|e| e.contains("unplugged")), "{:?}", s[0]);
     let other_before = s[1].frames;
     tokio::time::sleep(Duration::from_millis(800)).await;
-    assert!(status(&running.hub)[1].frames > other_before, "the other source kept streaming");
+    assert!(source_status(&running.hub)[1].frames > other_before, "the other source kept streaming");
     gone.store(false, Ordering::Relaxed);
     tokio::time::sleep(Duration::from_millis(2000)).await;
-    let s = status(&running.hub);
+    let s = source_status(&running.hub);
     assert!(reopened.load(Ordering::Relaxed), "the source was reopened");
     assert_eq!(s[0].state, "running", "{:?}", s[0]);
     running.stop().await;
@@ -377,13 +379,10 @@ async fn a_vanishing_source_is_reported_and_reopened() {
 /// /api/status and keeps trying; the other source streams.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_camera_missing_at_start_is_waited_for() {
-    let mut file = ServeFile::default();
-    file.server.sources = vec!["openni2".into(), "synth:idle".into()];
-    file.server.http = "127.0.0.1:0".into();
-    file.server.tuio.clear();
+    let file = loopback(&["openni2", "synth:idle"]);
     let running = serve::start(file).await.expect("starts without the camera");
     tokio::time::sleep(Duration::from_millis(1500)).await;
-    let s = running.hub.sources.lock().map(|s| s.clone()).expect("status");
+    let s = source_status(&running.hub);
     assert_eq!(s[0].state, "error", "{:?}", s[0]);
     let e = s[0].last_error.clone().unwrap_or_default();
     assert!(e.contains("OpenNI2") || e.contains("libOpenNI2"), "{e}");
