@@ -13,6 +13,10 @@
 //!   (the engine thread only tracks), the server's own cost;
 //! - `render`: `synth:idle:clean@90`, rendered live on the engine thread, which then keeps
 //!   one of the two cores busy about half the time and competes with the transports.
+//!
+//! Environment: `TOUCHLESS_BENCH_MESSAGES` (messages per client, default 300, more for a
+//! profile), `CLIENT_THREADS` (default 0: the clients share the server's two-thread runtime;
+//! N: they run on a runtime of their own, as browsers are processes of their own).
 
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -27,6 +31,7 @@ use touchless::serve::{self, hub::DONE_RING, ServeFile};
 const SPEC: &str = "synth:idle:clean@90";
 
 /// Frames rendered once, played from memory in a loop.
+#[derive(Clone)]
 struct Replay {
     info: SourceInfo,
     frames: Vec<(DepthFrame, f64)>,
@@ -80,12 +85,21 @@ fn main() {
     let counts = if args.is_empty() { vec![1, 100, 1000] } else { args };
     let picked: Vec<String> = std::env::args().skip(1).filter(|a| a == "replay" || a == "render").collect();
     let kinds: Vec<&str> = ["replay", "render"].into_iter().filter(|k| picked.is_empty() || picked.iter().any(|p| p == k)).collect();
+    // Messages each client measures (`TOUCHLESS_BENCH_MESSAGES`, default 300).
+    let per_client: usize = std::env::var("TOUCHLESS_BENCH_MESSAGES").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
+    let replay = kinds.contains(&"replay").then(|| Replay::new(180));
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("runtime");
     println!(
         "{:>8} {:>8} {:>10} {:>12} {:>12} {:>16} {:>16} {:>10} {:>10}",
         "source", "clients", "messages", "median_ms", "p99_ms", "sent_median_ms", "sent_p99_ms", "dropped", "fps"
     );
+    // Clients on their own runtime (CLIENT_THREADS, 0 = the server's), as a browser is its own process.
+    let ct: usize = std::env::var("CLIENT_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+    let crt = (ct > 0).then(|| tokio::runtime::Builder::new_multi_thread().worker_threads(ct).enable_all().build().expect("runtime"));
+    let clients_handle = crt.as_ref().map(|r| r.handle().clone()).unwrap_or_else(|| rt.handle().clone());
     for (name, n) in kinds.into_iter().flat_map(|s| counts.iter().map(move |&n| (s, n))) {
+        let replay = replay.clone();
+        let clients = clients_handle.clone();
         rt.block_on(async move {
             let mut file = ServeFile::default();
             file.server.sources = vec![SPEC.into()];
@@ -93,7 +107,7 @@ fn main() {
             file.server.tuio.clear();
             file.server.client_queue_frames = 64;
             let running = if name == "replay" {
-                serve::start_with_sources(file, vec![Box::new(Replay::new(180))]).await
+                serve::start_with_sources(file, vec![Box::new(replay.expect("replay frames"))]).await
             } else {
                 serve::start(file).await
             }
@@ -113,9 +127,9 @@ fn main() {
                         Err(_) => tokio::time::sleep(Duration::from_millis(5)).await,
                     }
                 };
-                tasks.push(tokio::spawn(async move {
+                tasks.push(clients.spawn(async move {
                     let mut mine = Vec::new();
-                    let until = tokio::time::Instant::now() + Duration::from_secs(60);
+                    let until = tokio::time::Instant::now() + Duration::from_secs(60 + per_client as u64 / 30);
                     while let Ok(Some(Ok(m))) = tokio::time::timeout_at(until, ws.next()).await {
                         let now = hub.started.elapsed().as_nanos() as u64;
                         if let Message::Text(t) = m {
@@ -129,7 +143,7 @@ fn main() {
                                 }
                             }
                         }
-                        if mine.len() >= 300 {
+                        if mine.len() >= per_client {
                             break;
                         }
                     }
