@@ -146,8 +146,9 @@ impl Geodesic {
         self.buckets.heads.reserve(1024);
     }
 
-    /// Find up to `count` extrema from `centre` over the nodes of `g` not excluded.
-    pub fn run(&mut self, g: &Grid, centre: usize, count: usize, out: &mut Vec<Extremum>) {
+    /// Find up to `count` extrema from `centre` over the nodes of `g` not excluded, stopping
+    /// at the first whose distance falls below `min_mm` (every later one is nearer still).
+    pub fn run(&mut self, g: &Grid, centre: usize, count: usize, min_mm: f32, out: &mut Vec<Extremum>) {
         out.clear();
         self.paths.clear();
         let n = g.node_pos.len();
@@ -178,6 +179,9 @@ impl Geodesic {
                 }
             }
             let Some(e) = best else { break };
+            if bd < min_mm {
+                break;
+            }
             let start = self.paths.len() as u32;
             let mut x = e;
             let mut guard = 0;

@@ -358,7 +358,10 @@ impl Detector {
             o.arm_dir_px = split.arm_dir;
             o.arm_radius_mm = split.arm_radius_mm;
             let t2 = std::time::Instant::now();
-            self.geo.run(&self.grid, split.centre, self.config.candidates, &mut self.extrema);
+            // Extrema only get weaker as sources are added: the search stops at the first
+            // that is too weak to be a finger.
+            let weakest = reject::prominence_mm(&self.config, &split);
+            self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema);
             let t3 = std::time::Instant::now();
             reject::classify(self, &split, z, seg.width, seg.height, k, &mut out[*n]);
             let t4 = std::time::Instant::now();

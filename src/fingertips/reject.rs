@@ -10,6 +10,13 @@ fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
     (x * x + y * y + z * z).sqrt()
 }
 
+/// The geodesic distance (to the nearest earlier source) below which an extremum is too
+/// weak to be a finger (mm).
+pub(super) fn prominence_mm(cfg: &super::FingertipConfig, split: &Split) -> f32 {
+    let r = split.radius_mm.max(5.0);
+    split.arm_radius_mm.map_or(cfg.prominence_factor * r, |a| cfg.prominence_arm_factor * a)
+}
+
 /// The wrist penalty of eq. 3.9: the fraction of path vertices inside the wrist ellipse
 /// (Mahalanobis distance below 3, eq. 3.8) from which the path goes deeper. "Deeper" is
 /// judged `ahead` vertices on (about 12 mm of path) against `rise_mm` plus the depth noise
@@ -57,7 +64,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
     // forearm's width when it is seen (pose-independent), else the palm's.
     let beta = split.arm_radius_mm.map_or(cfg.fist_factor * r, |a| cfg.fist_arm_factor * a);
     let neck_max = split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a);
-    let prominence = split.arm_radius_mm.map_or(cfg.prominence_factor * r, |a| cfg.prominence_arm_factor * a);
+    let prominence = prominence_mm(&cfg, split);
     let pitch_mm = g.stride as f32 * centre[2].max(1.0) / k.fx as f32;
     let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
     let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
