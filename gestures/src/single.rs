@@ -278,10 +278,14 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         let index_stays = h.count == 1 && input.tips.iter().any(|tp| tp.id == a.tip);
                         let long = t - a.since_ms >= cfg.cursor.min_cursor_ms;
                         // Steady: the palm's net motion over the last 150 ms (robust to the
-                        // frame-to-frame jitter a velocity estimate amplifies).
+                        // frame-to-frame jitter a velocity estimate amplifies). A history
+                        // shorter than half of that (just restarted by a tracker swap, whose
+                        // new hand changed the pose) shows no steadiness.
                         let (now, then) = (h.now(), h.back(150.0));
-                        let dt = ((now.t_ms - then.t_ms) / 1000.0).max(1e-3) as f32;
-                        let steady = norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]) / dt <= cfg.cursor.max_select_speed_mm_s;
+                        let span = now.t_ms - then.t_ms;
+                        let dt = (span / 1000.0).max(1e-3) as f32;
+                        let steady = span >= 75.0
+                            && norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]) / dt <= cfg.cursor.max_select_speed_mm_s;
                         let mut end = GestureEvent::new(Kind::Cursor, Phase::End, a.id, user, Hands::one(id), t);
                         if let Some(p) = pos_mm {
                             end.position = Some(cfg.touch.to_screen_clamped(p));

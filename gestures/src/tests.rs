@@ -304,6 +304,26 @@ fn cursor_then_thumb_retracts_selects() {
 }
 
 #[test]
+fn a_tracker_swap_under_the_cursor_is_no_select() {
+    // The cursor hand's id jumps to another hand 150 mm away that shows the index alone:
+    // the pose changed because the hand did, not because the thumb retracted.
+    let mut r = Run::new();
+    r.hold(&[cursor_hand(1, HOME)], 600.0);
+    r.frame.t_ms = r.t;
+    let h = &mut r.frame.hands[0];
+    h.tips.retain(|t| t.id == 101);
+    h.extended = 1;
+    h.palm_mm[0] += 150.0;
+    for t in h.tips.iter_mut() {
+        t.pos_mm[0] += 150.0;
+    }
+    r.g.process(&r.frame, &mut r.events, &mut r.touches);
+    r.all.extend_from_slice(&r.events);
+    assert_eq!(r.onsets(Kind::Cursor).len(), 1);
+    assert!(r.onsets(Kind::Select).is_empty(), "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
+}
+
+#[test]
 fn a_v_sign_is_no_cursor_and_two_cursors_make_a_window() {
     let mut r = Run::new();
     let v = H { id: 1, user: 0, palm: HOME, tips: vec![(-12.0, 95.0), (12.0, 95.0)], letter: None };
