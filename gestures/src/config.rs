@@ -195,6 +195,9 @@ pub struct GraspConfig {
     /// ...nearer the palm than this fraction of the open hand's tips (an extended index is
     /// not a fist).
     pub closed_reach: f32,
+    /// ...and, where the input gives the hand's extent, reaching less far than this fraction
+    /// of the open hand's extent (tips lost by the tracker are no fist).
+    pub closed_extent: f32,
     pub cooldown_ms: f64,
 }
 
@@ -207,6 +210,7 @@ impl Default for GraspConfig {
             max_close_ms: 450.0,
             closed_window_ms: 150.0,
             closed_reach: 0.75,
+            closed_extent: 0.8,
             cooldown_ms: 800.0,
         }
     }

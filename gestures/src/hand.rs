@@ -56,6 +56,8 @@ pub(crate) struct HandState {
     pub last_open_ms: f64,
     /// Mean distance of the open hand's tips from the palm (mm), 0 until seen open.
     pub reach_mm: f32,
+    /// The open hand's extent (mm), when the input measures it.
+    pub open_extent_mm: f32,
     // Cursor pose (thumb-and-index "L").
     pub l_shape: bool,
     pub pose_since: Option<f64>,
@@ -103,6 +105,7 @@ impl HandState {
             was_closed: false,
             last_open_ms: f64::NEG_INFINITY,
             reach_mm: 0.0,
+            open_extent_mm: 0.0,
             l_shape: false,
             pose_since: None,
             index_tip: None,
@@ -302,11 +305,23 @@ impl HandState {
             let mean = h.tips.iter().map(|t| dist(t.pos_mm)).sum::<f32>() / h.tips.len().max(1) as f32;
             self.reach_mm = if self.reach_mm > 0.0 { 0.9 * self.reach_mm + 0.1 * mean } else { mean };
         }
-        let fist = match h.tips.len() {
-            0 => true,
-            1 => self.reach_mm > 0.0 && dist(h.tips[0].pos_mm) < cfg.grasp.closed_reach * self.reach_mm,
-            _ => false,
+        if let Some(e) = h.extent_mm.filter(|e| e.is_finite() && *e > 0.0) {
+            if raw >= 4 {
+                self.open_extent_mm = if self.open_extent_mm > 0.0 { 0.9 * self.open_extent_mm + 0.1 * e } else { e };
+            }
+        }
+        // A hand whose tips were lost but which reaches as far as when it was open (the
+        // tracker, not the hand, lost them) is no fist.
+        let shrunk = match h.extent_mm.filter(|e| e.is_finite()) {
+            Some(e) if self.open_extent_mm > 0.0 => e < cfg.grasp.closed_extent * self.open_extent_mm,
+            _ => true,
         };
+        let fist = shrunk
+            && match h.tips.len() {
+                0 => true,
+                1 => self.reach_mm > 0.0 && dist(h.tips[0].pos_mm) < cfg.grasp.closed_reach * self.reach_mm,
+                _ => false,
+            };
         // History.
         self.ring[self.head] =
             Sample { t_ms, palm: h.palm_mm, count: self.count, raw, fist, roll: self.roll_deg, roll_valid: self.roll_valid };

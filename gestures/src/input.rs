@@ -56,6 +56,9 @@ pub struct HandInput {
     pub tips: Vec<TipInput>,
     /// Number of extended fingers (usually `tips.len()`).
     pub extended: u8,
+    /// How far the hand reaches from the palm centre (mm), when the tracker measures it: a
+    /// fist reaches much less far than an open hand, whatever tips were found.
+    pub extent_mm: Option<f32>,
     /// The 21 joints of the spec's order, when a model fit supplies them.
     pub joints: Option<[[f32; 3]; 21]>,
     pub letter: Option<LetterInput>,

@@ -30,6 +30,8 @@ struct Run {
     all: Vec<GestureEvent>,
     touches: Vec<Touch>,
     frame: FrameInput,
+    /// The extent every hand reports, if any.
+    extent: Option<f32>,
 }
 
 impl Run {
@@ -42,6 +44,7 @@ impl Run {
             all: Vec::new(),
             touches: Vec::new(),
             frame: FrameInput::default(),
+            extent: None,
         }
     }
     fn step(&mut self, hands: &[H]) {
@@ -72,6 +75,7 @@ impl Run {
                 palm_mm: h.palm,
                 palm_vel_mm_s: v,
                 extended: tips.len() as u8,
+                extent_mm: self.extent,
                 tips,
                 joints: None,
                 letter: h.letter.map(|(letter, confidence)| LetterInput { letter, confidence }),
@@ -213,6 +217,20 @@ fn push_open_and_point_and_not_slow() {
     r.hold(&[h.clone()], 300.0);
     r.motion(1500.0, |s| vec![at(h.clone(), 0.0, 0.0, -150.0 * s)]);
     assert!(r.onsets(Kind::Push).is_empty(), "a slow approach is no push");
+}
+
+#[test]
+fn lost_tips_on_a_hand_that_still_reaches_out_are_no_grasp() {
+    // The tracker loses every tip of an open hand, but the hand still reaches as far as it
+    // did: no fist. The same loss with the hand's extent halved is a grasp.
+    for (extent, grasps) in [(118.0, 0), (60.0, 1)] {
+        let mut r = Run::new();
+        r.extent = Some(120.0);
+        r.hold(&[hand(1, HOME, 5)], 600.0);
+        r.extent = Some(extent);
+        r.hold(&[hand(1, HOME, 0)], 400.0);
+        assert_eq!(r.onsets(Kind::Grasp).len(), grasps, "extent {extent}");
+    }
 }
 
 #[test]

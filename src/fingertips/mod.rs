@@ -216,6 +216,9 @@ pub struct HandObservation {
     pub arm_radius_mm: Option<f32>,
     /// Unit image direction from the palm centre towards the forearm, if known.
     pub arm_dir_px: Option<[f32; 2]>,
+    /// How far the hand reaches from the palm centre (mm, 3D): its furthest point that is
+    /// not forearm. An open hand reaches about twice as far as a fist, whatever the tips.
+    pub extent_mm: f32,
     pub tips: Vec<Tip>,
     pub candidates: Vec<Candidate>,
 }
@@ -231,6 +234,7 @@ impl HandObservation {
         self.candidates.clear();
         self.arm_dir_px = None;
         self.palm_radius_mm = 0.0;
+        self.extent_mm = 0.0;
     }
 }
 
@@ -357,6 +361,7 @@ impl Detector {
             o.palm_radius_mm = split.radius_mm;
             o.arm_dir_px = split.arm_dir;
             o.arm_radius_mm = split.arm_radius_mm;
+            o.extent_mm = palm::extent_mm(&self.grid, arm, split.centre);
             let t2 = std::time::Instant::now();
             // Extrema only get weaker as sources are added: the search stops at the first
             // that is too weak to be a finger.

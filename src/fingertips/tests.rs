@@ -128,3 +128,41 @@ fn exits_everywhere_are_capped() {
         assert!(o.tips.iter().all(|t| t.pos_mm.iter().all(|c| c.is_finite())));
     }
 }
+
+#[test]
+fn a_fist_reaches_less_far_than_an_open_hand() {
+    // The grasp script's frames, by their truth: an open hand (five extended fingers) and a
+    // fist (none). The fist's extent must be well below the open hand's.
+    let sensor = SensorModel::new(SensorKind::Tof);
+    let script = builtin("grasp", &sensor).expect("builtin");
+    let mut s = Synth::new(script, sensor, 3).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let (mut open, mut fist) = (Vec::new(), Vec::new());
+    for i in (0..s.frames()).step_by(3) {
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let Some(ext) = truth.hands.first().and_then(|h| h.extended) else { continue };
+        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&f, &sensor.intrinsics, &mut sgm);
+        let mut n = 0;
+        for b in sgm.blobs.clone() {
+            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+        }
+        if n != 1 {
+            continue;
+        }
+        let e = obs[0].extent_mm;
+        assert!(e.is_finite() && e > 0.0, "frame {i}: extent {e}");
+        match ext.iter().filter(|&&x| x).count() {
+            5 => open.push(e),
+            0 => fist.push(e),
+            _ => {}
+        }
+    }
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
+    assert!(open.len() >= 5 && fist.len() >= 5, "open {} fist {}", open.len(), fist.len());
+    assert!(mean(&fist) < 0.75 * mean(&open), "fist {:.0} mm, open {:.0} mm", mean(&fist), mean(&open));
+}

@@ -117,6 +117,8 @@ pub struct TrackedHand {
     pub palm_vel_mm_s: [f32; 3],
     pub palm_px: [f32; 2],
     pub palm_radius_mm: f32,
+    /// How far the hand reaches from its palm centre (mm), as last observed.
+    pub extent_mm: f32,
     pub tips: Vec<TrackedTip>,
     /// The user the hand belongs to (see [`users`]).
     pub user: u32,
@@ -174,6 +176,7 @@ struct HandTrack {
     palm: Kalman3,
     misses: u32,
     radius_mm: f32,
+    extent_mm: f32,
     palm_px: [f32; 2],
     /// The palm as last observed, and how far it moved at this frame's observation.
     palm_obs: [f32; 3],
@@ -290,6 +293,7 @@ impl Tracker {
                 h.matched = true;
                 h.obs = Some(c);
                 h.radius_mm = o.palm_radius_mm;
+                h.extent_mm = o.extent_mm;
                 h.palm_px = o.palm_px;
             }
         }
@@ -304,6 +308,7 @@ impl Tracker {
                     palm: Kalman3::new(o.palm_mm, &np),
                     misses: 0,
                     radius_mm: o.palm_radius_mm,
+                    extent_mm: o.extent_mm,
                     palm_px: o.palm_px,
                     palm_obs: o.palm_mm,
                     shift: [0.0; 3],
@@ -353,6 +358,7 @@ impl Tracker {
             oh.palm_vel_mm_s = h.palm.vel();
             oh.palm_px = k.image_from_camera(oh.palm_mm).unwrap_or(h.palm_px);
             oh.palm_radius_mm = h.radius_mm;
+            oh.extent_mm = h.extent_mm;
             for t in &mut h.tips {
                 if t.misses > report_blind || t.hits < confirm {
                     continue;
