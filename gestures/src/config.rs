@@ -106,6 +106,8 @@ pub struct PushConfig {
     pub cooldown_ms: f64,
     /// An open-hand push needs at least this many fingers at its start; a point push exactly one.
     pub open_min_fingers: u8,
+    /// The palm's depth path within the window at most this many times its net approach.
+    pub max_path_ratio: f32,
 }
 
 impl Default for PushConfig {
@@ -118,6 +120,7 @@ impl Default for PushConfig {
             dominance: 1.5,
             cooldown_ms: 700.0,
             open_min_fingers: 3,
+            max_path_ratio: 2.0,
         }
     }
 }

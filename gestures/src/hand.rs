@@ -168,6 +168,21 @@ impl HandState {
         m
     }
 
+    /// The palm's path length along `axis` within `window_ms` (the sum of its steps).
+    pub fn path(&self, window_ms: f64, axis: usize) -> f32 {
+        let now = self.now();
+        let mut sum = 0.0f32;
+        for k in 1..self.len {
+            let a = self.ring[(self.head + HISTORY - k) % HISTORY];
+            let b = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
+            if now.t_ms - b.t_ms > window_ms {
+                break;
+            }
+            sum += (a.palm[axis] - b.palm[axis]).abs();
+        }
+        sum
+    }
+
     /// Whether every frame within `window_ms` looks closed, and the number of frames.
     pub fn closed_over(&self, window_ms: f64) -> (bool, usize) {
         let now = self.now();

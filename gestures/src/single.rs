@@ -146,7 +146,10 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             let (now, then) = (h.now(), h.back(cfg.push.window_ms));
             let dz = now.palm[2] - then.palm[2];
             let lateral = norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]);
-            let glitch = h.max_step(cfg.push.window_ms, 2) > cfg.swipe.max_step_fraction * -dz;
+            // A push goes one way: a palm depth that jumps back and forth (the palm centre
+            // landing on curled fingers and off again) travels much further than it gets.
+            let glitch = h.max_step(cfg.push.window_ms, 2) > cfg.swipe.max_step_fraction * -dz
+                || h.path(cfg.push.window_ms, 2) > cfg.push.max_path_ratio * -dz;
             if -dz >= cfg.push.min_distance_mm && -vel[2] >= cfg.push.min_speed_mm_s && -dz >= cfg.push.dominance * lateral && !glitch {
                 let shape_of = |c: u8| {
                     if c >= cfg.push.open_min_fingers {

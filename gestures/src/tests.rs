@@ -220,6 +220,19 @@ fn push_open_and_point_and_not_slow() {
 }
 
 #[test]
+fn a_palm_depth_jumping_back_and_forth_is_no_push() {
+    // Scratching: the palm centre lands on the curling fingers and off again, its depth
+    // jumping by 25-30 mm a frame (no single step most of the motion); over 270 ms it nets
+    // 70 mm towards the sensor, but travels three times that.
+    let mut r = Run::new();
+    r.hold(&[hand(1, [0.0, 50.0, 400.0], 5)], 600.0);
+    for z in [372.0, 396.0, 368.0, 392.0, 364.0, 388.0, 358.0, 330.0] {
+        r.step(&[hand(1, [0.0, 50.0, z], 5)]);
+    }
+    assert!(r.onsets(Kind::Push).is_empty(), "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
+}
+
+#[test]
 fn lost_tips_on_a_hand_that_still_reaches_out_are_no_grasp() {
     // The tracker loses every tip of an open hand, but the hand still reaches as far as it
     // did: no fist. The same loss with the hand's extent halved is a grasp.
