@@ -233,6 +233,8 @@ pub struct RotateConfig {
     pub end_rest_ms: f64,
     /// Lateral palm speed above which turning is not counted (it is a swipe or a wave).
     pub max_palm_speed_mm_s: f32,
+    /// The roll's path since it last rested at most this many times its net turn.
+    pub max_path_ratio: f32,
 }
 
 impl Default for RotateConfig {
@@ -245,6 +247,7 @@ impl Default for RotateConfig {
             rate_window_ms: 200.0,
             end_rest_ms: 250.0,
             max_palm_speed_mm_s: 300.0,
+            max_path_ratio: 1.5,
         }
     }
 }

@@ -72,6 +72,8 @@ pub(crate) struct HandState {
     prev_tips_len: usize,
     prev_t_ms: f64,
     pub roll_anchor: f32,
+    /// The roll's path since the anchor was set (degrees, every turn counted positive).
+    pub roll_path: f32,
     pub roll_rest_since: Option<f64>,
     // Recogniser state.
     pub last_swipe_ms: f64,
@@ -117,6 +119,7 @@ impl HandState {
             prev_tips_len: 0,
             prev_t_ms: t_ms,
             roll_anchor: 0.0,
+            roll_path: 0.0,
             roll_rest_since: None,
             last_swipe_ms: f64::NEG_INFINITY,
             last_swipe_dir: None,
@@ -288,6 +291,7 @@ impl HandState {
         if valid {
             let d = (sum / n as f32).to_degrees();
             self.roll_deg += d;
+            self.roll_path += d.abs();
             // The rate over the last `rate_window_ms` of measured roll: frame-to-frame turns
             // of a far hand are mostly depth noise (a few degrees per frame, tens of degrees
             // per second), which would never let a rotation rest and end.

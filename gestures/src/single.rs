@@ -214,9 +214,14 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 None => {
                     if !h.roll_valid || resting || h.rotate.is_some() {
                         h.roll_anchor = h.roll_deg;
+                        h.roll_path = 0.0;
                     }
                     let turned = h.roll_deg - h.roll_anchor;
-                    if cfg.enabled && h.roll_valid && !h.busy && turned.abs() >= cfg.begin_deg && speed < cfg.max_palm_speed_mm_s {
+                    // A turn goes one way: a roll that jitters back and forth (a far hand's
+                    // palm centre jumping) travels much further than it gets.
+                    let one_way = h.roll_path <= cfg.max_path_ratio * turned.abs();
+                    if cfg.enabled && h.roll_valid && !h.busy && turned.abs() >= cfg.begin_deg && speed < cfg.max_palm_speed_mm_s && one_way
+                    {
                         let a = Active { id: new_id, since_ms: t, anchor: h.roll_anchor, tip: 0, letter: ' ' };
                         new_id = new_id.wrapping_add(1).max(1);
                         h.rotate = Some(a);
@@ -238,6 +243,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     if phase == Phase::End {
                         h.rotate = None;
                         h.roll_anchor = h.roll_deg;
+                        h.roll_path = 0.0;
                     }
                 }
             }

@@ -274,6 +274,23 @@ fn grasp_from_open_to_fist_quickly_only() {
 }
 
 #[test]
+fn a_roll_jittering_back_and_forth_is_no_rotation() {
+    // A far hand's tips turn 20 degrees one way and 10 back, frame after frame: the roll nets
+    // 60 degrees but travels nearly three times that.
+    let mut r = Run::new();
+    let h = hand(1, HOME, 5);
+    r.hold(&[h.clone()], 400.0);
+    for off in [20.0f32, 10.0, 30.0, 20.0, 40.0, 30.0, 50.0, 40.0, 60.0] {
+        let mut x = h.clone();
+        for t in &mut x.tips {
+            t.0 += off;
+        }
+        r.step(&[x]);
+    }
+    assert!(r.onsets(Kind::Rotate).is_empty(), "{:?}", r.onsets(Kind::Rotate));
+}
+
+#[test]
 fn rotate_cw_and_ccw_and_not_small_turns() {
     for (deg, dir) in [(70.0f32, Direction::Ccw), (-70.0, Direction::Cw)] {
         let mut r = Run::new();
