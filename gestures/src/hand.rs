@@ -155,35 +155,25 @@ impl HandState {
         best
     }
 
-    /// Over the samples within `window_ms`: the largest single-frame step of the palm along
-    /// `axis`, in mm. A tracking glitch moves the palm in one step; a real motion in many.
-    pub fn max_step(&self, window_ms: f64, axis: usize) -> f32 {
+    /// The palm's frame-to-frame steps along `axis` (mm, unsigned) over the samples within
+    /// `window_ms`, newest first.
+    fn steps(&self, window_ms: f64, axis: usize) -> impl Iterator<Item = f32> + '_ {
         let now = self.now();
-        let mut m = 0.0f32;
-        for k in 1..self.len {
-            let a = self.ring[(self.head + HISTORY - k) % HISTORY];
-            let b = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
-            if now.t_ms - b.t_ms > window_ms {
-                break;
-            }
-            m = m.max((a.palm[axis] - b.palm[axis]).abs());
-        }
-        m
+        (1..self.len)
+            .map(move |k| (self.ring[(self.head + HISTORY - k) % HISTORY], self.ring[(self.head + HISTORY - 1 - k) % HISTORY]))
+            .take_while(move |(_, b)| now.t_ms - b.t_ms <= window_ms)
+            .map(move |(a, b)| (a.palm[axis] - b.palm[axis]).abs())
+    }
+
+    /// The largest single-frame step of the palm along `axis` within `window_ms` (mm). A
+    /// tracking glitch moves the palm in one step; a real motion in many.
+    pub fn max_step(&self, window_ms: f64, axis: usize) -> f32 {
+        self.steps(window_ms, axis).fold(0.0, f32::max)
     }
 
     /// The palm's path length along `axis` within `window_ms` (the sum of its steps).
     pub fn path(&self, window_ms: f64, axis: usize) -> f32 {
-        let now = self.now();
-        let mut sum = 0.0f32;
-        for k in 1..self.len {
-            let a = self.ring[(self.head + HISTORY - k) % HISTORY];
-            let b = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
-            if now.t_ms - b.t_ms > window_ms {
-                break;
-            }
-            sum += (a.palm[axis] - b.palm[axis]).abs();
-        }
-        sum
+        self.steps(window_ms, axis).sum()
     }
 
     /// Whether every frame within `window_ms` looks closed, and the number of frames.
