@@ -41,7 +41,9 @@ use crate::segment::{Blob, Segmentation};
 pub struct FingertipConfig {
     /// Spacing of the working grid (mm).
     pub grid_pitch_mm: f32,
-    /// Geodesic extrema searched per hand (the thesis uses 7).
+    /// Geodesic extrema searched per hand at most (the thesis uses 7); the search ends early
+    /// at the first extremum too weak to be a finger, so the diagnostic candidate list can be
+    /// shorter.
     pub candidates: usize,
     /// Wrist path-penalty threshold θ (eq. 3.10; 0.3 as in the thesis).
     pub wrist_threshold: f32,
