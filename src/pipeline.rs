@@ -70,6 +70,7 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
             palm_vel_mm_s: h.palm_vel_mm_s,
             extended: h.tips.len().min(u8::MAX as usize) as u8,
             extent_mm: (h.extent_mm > 0.0).then_some(h.extent_mm),
+            depth_mm: (h.depth_mm > 0.0).then_some(h.depth_mm),
             tips,
             joints: None,
             letter: None,

@@ -108,6 +108,10 @@ pub struct PushConfig {
     pub open_min_fingers: u8,
     /// The palm's depth path within the window at most this many times its net approach.
     pub max_path_ratio: f32,
+    /// Where the input gives the hand's mean surface depth, it must approach by at least
+    /// this fraction of the palm's approach: curling fingers that cover the palm centre move
+    /// its depth, not the whole hand's (0 turns the test off).
+    pub min_hand_fraction: f32,
 }
 
 impl Default for PushConfig {
@@ -121,6 +125,7 @@ impl Default for PushConfig {
             cooldown_ms: 700.0,
             open_min_fingers: 3,
             max_path_ratio: 2.0,
+            min_hand_fraction: 0.5,
         }
     }
 }
@@ -349,6 +354,9 @@ impl GestureConfig {
         }
         if self.swipe.window_ms > 1500.0 || self.push.window_ms > 1500.0 {
             return Err("swipe.window_ms and push.window_ms must be at most 1500 (the history kept)".into());
+        }
+        if !(0.0..=1.0).contains(&self.push.min_hand_fraction) {
+            return Err("push.min_hand_fraction must be between 0 and 1".into());
         }
         if self.letter.off_confidence > self.letter.on_confidence {
             return Err("letter.off_confidence must not exceed letter.on_confidence".into());

@@ -13,6 +13,8 @@ const PREV_TIPS: usize = 8;
 pub(crate) struct Sample {
     pub t_ms: f64,
     pub palm: [f32; 3],
+    /// Mean depth of the hand's surface (mm), NaN when the input does not give it.
+    pub depth: f32,
     /// The steadied finger count.
     pub count: u8,
     /// The count as reported.
@@ -332,8 +334,16 @@ impl HandState {
                 _ => false,
             };
         // History.
-        self.ring[self.head] =
-            Sample { t_ms, palm: h.palm_mm, count: self.count, raw, fist, roll: self.roll_deg, roll_valid: self.roll_valid };
+        self.ring[self.head] = Sample {
+            t_ms,
+            palm: h.palm_mm,
+            depth: h.depth_mm.unwrap_or(f32::NAN),
+            count: self.count,
+            raw,
+            fist,
+            roll: self.roll_deg,
+            roll_valid: self.roll_valid,
+        };
         self.head = (self.head + 1) % HISTORY;
         self.len = (self.len + 1).min(HISTORY);
         // Open: over `open_hold_ms` the reported count averages within half a finger of the

@@ -59,6 +59,9 @@ pub struct HandInput {
     /// How far the hand reaches from the palm centre (mm), when the tracker measures it: a
     /// fist reaches much less far than an open hand, whatever tips were found.
     pub extent_mm: Option<f32>,
+    /// Mean depth of the hand's surface (mm), when the tracker measures it: it moves with the
+    /// whole hand, not with a palm centre that curling fingers cover.
+    pub depth_mm: Option<f32>,
     /// The 21 joints of the spec's order, when a model fit supplies them.
     pub joints: Option<[[f32; 3]; 21]>,
     pub letter: Option<LetterInput>,

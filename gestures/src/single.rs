@@ -149,7 +149,9 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             // A push goes one way: a palm depth that jumps back and forth (the palm centre
             // landing on curled fingers and off again) travels much further than it gets.
             let glitch = h.max_step(cfg.push.window_ms, 2) > cfg.swipe.max_step_fraction * -dz
-                || h.path(cfg.push.window_ms, 2) > cfg.push.max_path_ratio * -dz;
+                || h.path(cfg.push.window_ms, 2) > cfg.push.max_path_ratio * -dz
+                // The whole hand approaches too, where its surface depth is measured.
+                || (now.depth.is_finite() && then.depth.is_finite() && then.depth - now.depth < cfg.push.min_hand_fraction * -dz);
             if -dz >= cfg.push.min_distance_mm && -vel[2] >= cfg.push.min_speed_mm_s && -dz >= cfg.push.dominance * lateral && !glitch {
                 let shape_of = |c: u8| {
                     if c >= cfg.push.open_min_fingers {

@@ -32,6 +32,8 @@ struct Run {
     frame: FrameInput,
     /// The extent every hand reports, if any.
     extent: Option<f32>,
+    /// The mean surface depth every hand reports, as a function of its palm's depth, if any.
+    depth: Option<fn(f32) -> f32>,
 }
 
 impl Run {
@@ -45,6 +47,7 @@ impl Run {
             touches: Vec::new(),
             frame: FrameInput::default(),
             extent: None,
+            depth: None,
         }
     }
     fn step(&mut self, hands: &[H]) {
@@ -76,6 +79,7 @@ impl Run {
                 palm_vel_mm_s: v,
                 extended: tips.len() as u8,
                 extent_mm: self.extent,
+                depth_mm: self.depth.map(|f| f(h.palm[2])),
                 tips,
                 joints: None,
                 letter: h.letter.map(|(letter, confidence)| LetterInput { letter, confidence }),
@@ -230,6 +234,26 @@ fn a_palm_depth_jumping_back_and_forth_is_no_push() {
         r.step(&[hand(1, [0.0, 50.0, z], 5)]);
     }
     assert!(r.onsets(Kind::Push).is_empty(), "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_palm_centre_that_dips_while_the_hand_stays_is_no_push() {
+    // Curling fingers cover the palm centre: its depth dips 55 mm in four frames, and the
+    // palm moves little sideways, but the hand's surface as a whole stays where it was.
+    // Without the surface depth that is a push; with a surface that follows the palm it is
+    // one still; with a surface that stays put it is none.
+    let steady: fn(f32) -> f32 = |_| 395.0;
+    let follows: fn(f32) -> f32 = |z| z - 5.0;
+    for (depth, pushes) in [(None, 1), (Some(follows), 1), (Some(steady), 0)] {
+        let mut r = Run::new();
+        r.depth = depth;
+        r.hold(&[hand(1, [0.0, 50.0, 400.0], 5)], 600.0);
+        for z in [396.0, 385.0, 368.0, 345.0] {
+            r.step(&[hand(1, [0.0, 50.0, z], 5)]);
+        }
+        r.hold(&[hand(1, [0.0, 50.0, 400.0], 5)], 300.0);
+        assert_eq!(r.onsets(Kind::Push).len(), pushes, "surface {:?}", depth.map(|f| f(345.0)));
+    }
 }
 
 #[test]

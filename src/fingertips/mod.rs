@@ -221,6 +221,10 @@ pub struct HandObservation {
     /// How far the hand reaches from the palm centre (mm, 3D): its furthest point that is
     /// not forearm. An open hand reaches about twice as far as a fist, whatever the tips.
     pub extent_mm: f32,
+    /// Mean depth of the hand's surface (mm): its nodes that are not forearm. Steadier than
+    /// the palm centre's depth, which jumps by a finger's thickness when curling fingers
+    /// cover it; the whole hand moves only when the hand does.
+    pub depth_mm: f32,
     pub tips: Vec<Tip>,
     pub candidates: Vec<Candidate>,
 }
@@ -237,6 +241,7 @@ impl HandObservation {
         self.arm_dir_px = None;
         self.palm_radius_mm = 0.0;
         self.extent_mm = 0.0;
+        self.depth_mm = 0.0;
     }
 }
 
@@ -363,7 +368,7 @@ impl Detector {
             o.palm_radius_mm = split.radius_mm;
             o.arm_dir_px = split.arm_dir;
             o.arm_radius_mm = split.arm_radius_mm;
-            o.extent_mm = palm::extent_mm(&self.grid, arm, split.centre);
+            (o.extent_mm, o.depth_mm) = palm::reach(&self.grid, arm, split.centre);
             let t2 = std::time::Instant::now();
             // Extrema only get weaker as sources are added: the search stops at the first
             // that is too weak to be a finger.

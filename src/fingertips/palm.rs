@@ -361,18 +361,20 @@ pub(super) fn build(
     Some(())
 }
 
-/// The furthest (3D) distance from the palm centre `centre` of the hand's nodes on arm `arm`
-/// that are not forearm (mm).
-pub(super) fn extent_mm(g: &Grid, arm: Option<u8>, centre: usize) -> f32 {
+/// Of the hand's nodes on arm `arm` that are not forearm: the furthest (3D) distance from
+/// the palm centre `centre` (mm), and their mean depth (mm).
+pub(super) fn reach(g: &Grid, arm: Option<u8>, centre: usize) -> (f32, f32) {
     let c = g.node_pos[centre];
-    let mut best = 0.0f32;
+    let (mut best, mut zsum, mut n) = (0.0f32, 0.0f64, 0u32);
     for (i, p) in g.node_pos.iter().enumerate() {
         if g.node_forearm.get(i).copied().unwrap_or(false) || arm.is_some_and(|a| g.node_label.get(i) != Some(&a)) {
             continue;
         }
         best = best.max((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2));
+        zsum += p[2] as f64;
+        n += 1;
     }
-    best.sqrt()
+    (best.sqrt(), if n > 0 { (zsum / n as f64) as f32 } else { c[2] })
 }
 
 /// The node of the widest distance-transform value among those `keep` accepts.

@@ -156,6 +156,9 @@ fn a_fist_reaches_less_far_than_an_open_hand() {
         }
         let e = obs[0].extent_mm;
         assert!(e.is_finite() && e > 0.0, "frame {i}: extent {e}");
+        // The hand's mean surface depth lies on the hand, near its palm.
+        let (dz, pz) = (obs[0].depth_mm, obs[0].palm_mm[2]);
+        assert!(dz.is_finite() && (dz - pz).abs() < 60.0, "frame {i}: surface depth {dz}, palm depth {pz}");
         match ext.iter().filter(|&&x| x).count() {
             5 => open.push(e),
             0 => fist.push(e),

@@ -119,6 +119,8 @@ pub struct TrackedHand {
     pub palm_radius_mm: f32,
     /// How far the hand reaches from its palm centre (mm), as last observed.
     pub extent_mm: f32,
+    /// Mean depth of the hand's surface (mm), as last observed (0 when not measured).
+    pub depth_mm: f32,
     pub tips: Vec<TrackedTip>,
     /// The user the hand belongs to (see [`users`]).
     pub user: u32,
@@ -177,6 +179,7 @@ struct HandTrack {
     misses: u32,
     radius_mm: f32,
     extent_mm: f32,
+    depth_mm: f32,
     palm_px: [f32; 2],
     /// The palm as last observed, and how far it moved at this frame's observation.
     palm_obs: [f32; 3],
@@ -294,6 +297,7 @@ impl Tracker {
                 h.obs = Some(c);
                 h.radius_mm = o.palm_radius_mm;
                 h.extent_mm = o.extent_mm;
+                h.depth_mm = o.depth_mm;
                 h.palm_px = o.palm_px;
             }
         }
@@ -309,6 +313,7 @@ impl Tracker {
                     misses: 0,
                     radius_mm: o.palm_radius_mm,
                     extent_mm: o.extent_mm,
+                    depth_mm: o.depth_mm,
                     palm_px: o.palm_px,
                     palm_obs: o.palm_mm,
                     shift: [0.0; 3],
@@ -359,6 +364,7 @@ impl Tracker {
             oh.palm_px = k.image_from_camera(oh.palm_mm).unwrap_or(h.palm_px);
             oh.palm_radius_mm = h.radius_mm;
             oh.extent_mm = h.extent_mm;
+            oh.depth_mm = h.depth_mm;
             for t in &mut h.tips {
                 if t.misses > report_blind || t.hits < confirm {
                     continue;
