@@ -225,9 +225,12 @@ pub(super) fn build(
         }
     }
     if det.sources.is_empty() {
+        // Blob pixels lie on the segmentation lattice: its outermost rows and columns are
+        // the border (the image's last row or column may fall between lattice points).
+        let l = crate::segment::LATTICE;
         for &p in pixels {
             let (x, y) = (p as usize % w, p as usize / w);
-            if x == 0 || y == 0 || x + 1 == w || y + 1 == hgt {
+            if x < l || y < l || x + l >= w || y + l >= hgt {
                 if let Some(n) = cell_of(g, p) {
                     det.sources.push(n);
                 }
