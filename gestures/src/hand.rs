@@ -178,6 +178,22 @@ impl HandState {
         self.steps(window_ms, axis).sum()
     }
 
+    /// Of the frames within `window_ms`: how many there are, and how many reported a finger
+    /// count that `pred` accepts.
+    pub fn raw_counts(&self, window_ms: f64, pred: impl Fn(u8) -> bool) -> (usize, usize) {
+        let now = self.now();
+        let (mut n, mut hits) = (0usize, 0usize);
+        for k in 0..self.len {
+            let s = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
+            if now.t_ms - s.t_ms > window_ms {
+                break;
+            }
+            n += 1;
+            hits += pred(s.raw) as usize;
+        }
+        (n, hits)
+    }
+
     /// Whether every frame within `window_ms` looks closed, and the number of frames.
     pub fn closed_over(&self, window_ms: f64) -> (bool, usize) {
         let now = self.now();

@@ -162,7 +162,20 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         None
                     }
                 };
-                if let Some(shape) = shape_of(then.count).or(shape_of(now.count)) {
+                // The shape the hand showed over the window, by majority of the reported counts:
+                // a count that flickers (4, 6, 4, 5, ...) never holds long enough to be the
+                // steadied count, which then still says what the hand showed before.
+                let open = cfg.push.open_min_fingers;
+                let (frames, opens) = h.raw_counts(cfg.push.window_ms, |c| c >= open);
+                let (_, points) = h.raw_counts(cfg.push.window_ms, |c| c == 1);
+                let voted = if 2 * opens > frames {
+                    Some(Shape::Open)
+                } else if 2 * points > frames {
+                    Some(Shape::Point)
+                } else {
+                    None
+                };
+                if let Some(shape) = voted.or(shape_of(then.count)).or(shape_of(now.count)) {
                     let at =
                         if shape == Shape::Point { h.index_tip.map(|(_, p)| p).or(input.tips.first().map(|t| t.pos_mm)) } else { None };
                     let p = at.unwrap_or(input.palm_mm);

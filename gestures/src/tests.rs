@@ -224,6 +224,28 @@ fn push_open_and_point_and_not_slow() {
 }
 
 #[test]
+fn a_push_takes_its_shape_from_the_counts_it_showed_even_when_they_flicker() {
+    // The hand pointed (one finger) long enough for that to be its steadied count; then the
+    // tracker reports 3-5 tips, never the same count for three frames, so the steadied count
+    // stays at one. The push that follows is an open-hand push all the same.
+    let mut r = Run::new();
+    r.hold(&[hand(1, HOME, 1)], 600.0);
+    let flicker = [4, 5, 3, 5, 4, 5, 3, 4, 5, 4, 3, 5];
+    let mut k = 0;
+    r.motion(300.0, |_| {
+        k += 1;
+        vec![hand(1, HOME, flicker[k % flicker.len()])]
+    });
+    r.motion(300.0, |s| {
+        k += 1;
+        vec![at(hand(1, HOME, flicker[k % flicker.len()]), 0.0, 0.0, -150.0 * s)]
+    });
+    let p = r.onsets(Kind::Push);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].shape, Some(Shape::Open));
+}
+
+#[test]
 fn a_palm_depth_jumping_back_and_forth_is_no_push() {
     // Scratching: the palm centre lands on the curling fingers and off again, its depth
     // jumping by 25-30 mm a frame (no single step most of the motion); over 270 ms it nets
