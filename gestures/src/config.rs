@@ -118,8 +118,8 @@ impl Default for PushConfig {
     fn default() -> Self {
         PushConfig {
             enabled: true,
-            min_distance_mm: 55.0,
-            min_speed_mm_s: 350.0,
+            min_distance_mm: 40.0,
+            min_speed_mm_s: 250.0,
             window_ms: 300.0,
             dominance: 1.5,
             cooldown_ms: 700.0,
