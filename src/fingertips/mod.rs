@@ -107,6 +107,10 @@ pub struct FingertipConfig {
     /// An arm's exit must be at least this long (mm, in grid nodes at the blob's depth);
     /// shorter ones join the largest arm.
     pub min_arm_exit_mm: f32,
+    /// With no exit across the cut, the arm leaves through the image border: only where the
+    /// border nodes lie within this depth (mm) of the deepest of them. 0 keeps every border
+    /// node.
+    pub border_arm_band_mm: f32,
     /// Exit clusters whose centres are closer than this (mm, in x and y) are one arm.
     pub arm_merge_mm: f32,
 }
@@ -141,6 +145,7 @@ impl Default for FingertipConfig {
             floating_arm_depth_mm: 150.0,
             arm_gap_mm: 30.0,
             min_arm_exit_mm: 18.0,
+            border_arm_band_mm: 40.0,
             arm_merge_mm: 70.0,
         }
     }

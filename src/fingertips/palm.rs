@@ -236,6 +236,14 @@ pub(super) fn build(
                 }
             }
         }
+        // A hand so near that its fingers, thumb and forearm all run off the image: the arm
+        // is the deepest of them (the thesis's cue, eq. 3.2), so only the border nodes near
+        // the deepest one are its exit.
+        let band = det.config.border_arm_band_mm;
+        if band > 0.0 {
+            let zmax = det.sources.iter().fold(0.0f32, |m, &n| m.max(g.node_pos[n as usize][2]));
+            det.sources.retain(|&n| g.node_pos[n as usize][2] >= zmax - band);
+        }
     }
     // An arm that ends just in front of the cut (an elbow tucked in, meeting the body across
     // a depth step rather than crossing the cut) leaves there too: its boundary nodes within

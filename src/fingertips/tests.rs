@@ -169,3 +169,40 @@ fn a_fist_reaches_less_far_than_an_open_hand() {
     assert!(open.len() >= 5 && fist.len() >= 5, "open {} fist {}", open.len(), fist.len());
     assert!(mean(&fist) < 0.75 * mean(&open), "fist {:.0} mm, open {:.0} mm", mean(&fist), mean(&open));
 }
+
+#[test]
+fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
+    // The end of a push, a large hand 160-250 mm from the sensor: the fingers run off the
+    // top, the thumb off the side and the forearm off the bottom, and the body behind is
+    // hidden, so no exit crosses the cut. Every border would make an arm (and a hand) of
+    // its own; the forearm, the deepest, is the only one.
+    let sensor = SensorModel::new(SensorKind::Tof);
+    let script = builtin("push", &sensor).expect("builtin");
+    let (mut script, _) = script.randomised(1225, Some(1.15));
+    for h in &mut script.hands {
+        h.shape.scale = 1.15;
+    }
+    let mut s = Synth::new(script, sensor, 1225).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let (mut near, mut one) = (0, 0);
+    for i in 0..s.frames() {
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&f, &sensor.intrinsics, &mut sgm);
+        // The hand's own blob (the elbow behind it may make another).
+        let Some(b) = sgm.blobs.iter().copied().min_by(|a, b| a.z_min_mm.total_cmp(&b.z_min_mm)) else { continue };
+        if truth.hands.len() != 1 || b.exit_range.0 != b.exit_range.1 || b.z_min_mm > 250.0 {
+            continue;
+        }
+        let mut n = 0;
+        det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+        near += 1;
+        one += (n == 1) as usize;
+    }
+    assert!(near >= 10, "only {near} near frames");
+    assert!(one as f32 >= 0.9 * near as f32, "one hand in {one} of {near} near frames");
+}
