@@ -63,6 +63,10 @@ pub struct SegmentConfig {
     /// touches across a depth step of at most `attach_mm` (a finger behind its neighbour).
     pub attach_min_area_mm2: f32,
     pub attach_mm: f32,
+    /// A hand that reaches neither the cut nor the border joins a piece that does (its own
+    /// forearm, seen behind it) across a depth step of at most this (mm): a hand pushed near
+    /// the sensor meets its forearm across a steep step.
+    pub floating_attach_mm: f32,
 }
 
 impl Default for SegmentConfig {
@@ -81,6 +85,7 @@ impl Default for SegmentConfig {
             max_hands: 4,
             attach_min_area_mm2: 300.0,
             attach_mm: 80.0,
+            floating_attach_mm: 300.0,
         }
     }
 }
@@ -399,7 +404,7 @@ impl Segmenter {
                     let zq = self.z[ny as usize * LATTICE * w + nx as usize * LATTICE];
                     let step = (zq - zp).abs();
                     // A floating hand may meet its forearm across a steeper step.
-                    let limit = if floating { 2.0 * self.config.attach_mm } else { self.config.attach_mm };
+                    let limit = if floating { self.config.floating_attach_mm } else { self.config.attach_mm };
                     if step <= limit && best.is_none_or(|(s, _)| step < s) {
                         best = Some((step, (l - 1) as usize));
                     }
@@ -503,6 +508,31 @@ mod tests {
             assert!((body - want).abs() < 60.0, "{name}: body front {body}, expected about {want}");
             assert_eq!(out.blobs.len(), hands, "{name}: blobs {:?}", out.blobs);
         }
+    }
+
+    #[test]
+    fn a_hand_pushed_near_the_sensor_keeps_its_forearm() {
+        // The end of a push: the hand 160-250 mm from the sensor meets its forearm across a
+        // steep depth step, and the forearm's far end alone reaches the body. It must join
+        // the hand, not stand as a second hand.
+        let sensor = SensorModel::new(SensorKind::Tof);
+        let (script, _) = builtin("push", &sensor).expect("builtin").randomised(1226, Some(1.0));
+        let mut s = Synth::new(script, sensor, 1226).expect("synth");
+        let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+        let mut seg = Segmenter::new(SegmentConfig::default());
+        let mut out = Segmentation::default();
+        let (mut near, mut one) = (0, 0);
+        for i in 0..s.frames() {
+            let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+            let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+            seg.run(&f, &sensor.intrinsics, &mut out);
+            if truth.hands.len() == 1 && out.blobs.iter().any(|b| b.z_min_mm < 250.0) {
+                near += 1;
+                one += (out.blobs.len() == 1) as usize;
+            }
+        }
+        assert!(near >= 10, "only {near} near frames");
+        assert!(one as f32 >= 0.9 * near as f32, "one blob in {one} of {near} near frames");
     }
 
     #[test]
