@@ -111,6 +111,15 @@ pub struct FingertipConfig {
     /// border nodes lie within this depth (mm) of the deepest of them. 0 keeps every border
     /// node.
     pub border_arm_band_mm: f32,
+    /// When the furthest point from the arms' exits lies at least `second_arm_mm` away
+    /// (geodesically) and within `second_arm_depth_mm` of the exits' mean depth, it is the
+    /// end of a second arm (two touching hands, one arm with no exit), not a hand: it becomes
+    /// an exit too. `second_arm_mm` 0 turns this off.
+    pub second_arm_mm: f32,
+    pub second_arm_depth_mm: f32,
+    /// ...and when that end is at least this wide (mm, half-width): a forearm's end, not a
+    /// fingertip.
+    pub second_arm_width_mm: f32,
     /// Exit clusters whose centres are closer than this (mm, in x and y) are one arm.
     pub arm_merge_mm: f32,
 }
@@ -146,6 +155,9 @@ impl Default for FingertipConfig {
             arm_gap_mm: 30.0,
             min_arm_exit_mm: 18.0,
             border_arm_band_mm: 40.0,
+            second_arm_mm: 300.0,
+            second_arm_depth_mm: 90.0,
+            second_arm_width_mm: 15.0,
             arm_merge_mm: 70.0,
         }
     }

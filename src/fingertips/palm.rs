@@ -270,6 +270,51 @@ pub(super) fn build(
             }
         }
     }
+    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
+    // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
+    // distance.
+    let min_nodes = (det.config.min_arm_exit_mm / (stride as f32 * pitch).max(1e-3)).ceil().max(1.0) as usize;
+    arms(det, gap_cells, min_nodes);
+    // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
+    // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
+    // is then the furthest point from that exit, and would be taken for the hand. It is an
+    // exit of its own.
+    let (reach, depth) = (det.config.second_arm_mm, det.config.second_arm_depth_mm);
+    if reach > 0.0 && !det.sources.is_empty() {
+        let g = &det.grid;
+        let de = &g.node_exit_dist;
+        let far = de.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max);
+        let exit_z = det.sources.iter().map(|&n| g.node_pos[n as usize][2]).sum::<f32>() / det.sources.len() as f32;
+        if far >= reach {
+            let (mut zs, mut n, mut wide) = (0.0f32, 0usize, 0.0f32);
+            for (i, &d) in de.iter().enumerate() {
+                if d.is_finite() && d >= far - det.config.arm_gap_mm {
+                    zs += g.node_pos[i][2];
+                    n += 1;
+                    wide = wide.max(g.node_radius[i]);
+                }
+            }
+            // A forearm ends wide; a hand's furthest point is a fingertip.
+            if n >= min_nodes && zs / n as f32 >= exit_z - depth && wide >= det.config.second_arm_width_mm {
+                let before = det.sources.len();
+                for i in 0..de.len() {
+                    if de[i].is_finite() && de[i] >= far - det.config.arm_gap_mm {
+                        det.sources.push(i as u32);
+                    }
+                }
+                if det.sources.len() > before {
+                    arms(det, gap_cells, min_nodes);
+                }
+            }
+        }
+    }
+    Some(())
+}
+
+/// Cluster the exit nodes in `det.sources` into arms (`det.arms`, `det.source_label`) and
+/// label every node with its geodesically nearest arm and the distance to its exit.
+fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize) {
+    let g: &mut Grid = &mut det.grid;
     det.sources.sort_unstable();
     det.sources.dedup();
     // The arm clustering below is quadratic in the exit nodes: a frame whose every node is
@@ -286,7 +331,6 @@ pub(super) fn build(
     // one blob with two arms; each node then belongs to the arm it is geodesically nearest.
     det.source_label.clear();
     det.source_label.resize(det.sources.len(), u8::MAX);
-    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     let mut arms = 0u8;
     let gwl = g.gw as i64;
     for i in 0..det.sources.len() {
@@ -345,9 +389,6 @@ pub(super) fn build(
         sizes[l as usize] += 1;
     }
     let largest = (0..8).max_by_key(|&l| sizes[l]).unwrap_or(0) as u8;
-    // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
-    // distance.
-    let min_nodes = (det.config.min_arm_exit_mm / (stride as f32 * pitch).max(1e-3)).ceil().max(1.0) as usize;
     for l in det.source_label.iter_mut() {
         if sizes[*l as usize] < min_nodes {
             *l = largest;
@@ -369,7 +410,6 @@ pub(super) fn build(
         g.node_label.clear();
         g.node_label.extend_from_slice(&det.geo.label);
     }
-    Some(())
 }
 
 /// Of the hand's nodes on arm `arm` that are not forearm: the furthest (3D) distance from
