@@ -184,7 +184,9 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
     }
     let mut s = Synth::new(script, sensor, 1225).expect("synth");
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let mut seg = Segmenter::new(SegmentConfig::default());
+    // Its forearm seen behind it stays a blob of its own (no join across the steep step), so
+    // the hand's blob has no exit at all.
+    let mut seg = Segmenter::new(SegmentConfig { floating_attach_mm: 0.0, ..Default::default() });
     let mut det = Detector::new(FingertipConfig::default());
     let mut sgm = crate::segment::Segmentation::default();
     let mut obs: Vec<HandObservation> = Vec::new();
