@@ -291,6 +291,10 @@ pub(super) fn build(
                 if d.is_finite() && d >= far - det.config.arm_gap_mm {
                     zs += g.node_pos[i][2];
                     n += 1;
+                }
+                // Its width a little further back (the very end of a rounded forearm is
+                // thin too).
+                if d.is_finite() && d >= far - 2.0 * det.config.arm_gap_mm {
                     wide = wide.max(g.node_radius[i]);
                 }
             }
