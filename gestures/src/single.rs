@@ -302,14 +302,20 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         let index_stays = h.count == 1 && input.tips.iter().any(|tp| tp.id == a.tip);
                         let long = t - a.since_ms >= cfg.cursor.min_cursor_ms;
                         // Steady: the palm's net motion over the last 150 ms (robust to the
-                        // frame-to-frame jitter a velocity estimate amplifies). A history
-                        // shorter than half of that (just restarted by a tracker swap, whose
-                        // new hand changed the pose) shows no steadiness.
-                        let (now, then) = (h.now(), h.back(150.0));
-                        let span = now.t_ms - then.t_ms;
-                        let dt = (span / 1000.0).max(1e-3) as f32;
-                        let steady = span >= 75.0
-                            && norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]) / dt <= cfg.cursor.max_select_speed_mm_s;
+                        // frame-to-frame jitter a velocity estimate amplifies), measured from
+                        // the window's oldest frame or, if that one glitched (the palm centre
+                        // jumping for a frame), from the next. A history shorter than half of
+                        // that (just restarted by a tracker swap, whose new hand changed the
+                        // pose) shows no steadiness.
+                        let now = h.now();
+                        let slow = |then: crate::hand::Sample| {
+                            let span = now.t_ms - then.t_ms;
+                            let dt = (span / 1000.0).max(1e-3) as f32;
+                            span >= 75.0
+                                && norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]) / dt <= cfg.cursor.max_select_speed_mm_s
+                        };
+                        let then = h.back(150.0);
+                        let steady = slow(then) || slow(h.back(now.t_ms - then.t_ms - 1.0));
                         let mut end = GestureEvent::new(Kind::Cursor, Phase::End, a.id, user, Hands::one(id), t);
                         if let Some(p) = pos_mm {
                             end.position = Some(cfg.touch.to_screen_clamped(p));

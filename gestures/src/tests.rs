@@ -398,6 +398,31 @@ fn cursor_then_thumb_retracts_selects() {
 }
 
 #[test]
+fn a_palm_glitch_just_before_the_thumb_retracts_still_selects() {
+    // One frame's palm centre jumps 50 mm (the tracker's palm landing on the wrist for a
+    // frame) just before the thumb retracts. When the count settles on one finger, that
+    // frame is the oldest of the steadiness window; the hand itself was steady.
+    let mut r = Run::new();
+    r.hold(&[cursor_hand(1, HOME)], 600.0);
+    for k in 0..10 {
+        r.frame.t_ms = r.t;
+        let h = &mut r.frame.hands[0];
+        h.palm_vel_mm_s = [0.0; 3];
+        h.palm_mm = HOME;
+        if k == 0 {
+            h.palm_mm[1] += 50.0;
+        } else {
+            h.tips.retain(|t| t.id == 101);
+            h.extended = 1;
+        }
+        r.g.process(&r.frame, &mut r.events, &mut r.touches);
+        r.all.extend_from_slice(&r.events);
+        r.t += DT;
+    }
+    assert_eq!(r.onsets(Kind::Select).len(), 1, "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
+}
+
+#[test]
 fn a_tracker_swap_under_the_cursor_is_no_select() {
     // The cursor hand's id jumps to another hand 150 mm away that shows the index alone:
     // the pose changed because the hand did, not because the thumb retracted.
