@@ -279,13 +279,13 @@ pub(super) fn build(
     // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
     // is then the furthest point from that exit, and would be taken for the hand. It is an
     // exit of its own.
-    let (reach, depth) = (det.config.second_arm_mm, det.config.second_arm_depth_mm);
-    if reach > 0.0 && !det.sources.is_empty() {
+    let (far_min, depth) = (det.config.second_arm_mm, det.config.second_arm_depth_mm);
+    if far_min > 0.0 && !det.sources.is_empty() {
         let g = &det.grid;
         let de = &g.node_exit_dist;
         let far = de.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max);
         let exit_z = det.sources.iter().map(|&n| g.node_pos[n as usize][2]).sum::<f32>() / det.sources.len() as f32;
-        if far >= reach {
+        if far >= far_min {
             let (mut zs, mut n, mut wide) = (0.0f32, 0usize, 0.0f32);
             for (i, &d) in de.iter().enumerate() {
                 if d.is_finite() && d >= far - det.config.arm_gap_mm {
