@@ -64,12 +64,13 @@ fn main() -> anyhow::Result<()> {
             }
             put(&mut rgb, obs.palm_px[0], obs.palm_px[1], [255, 255, 255], 1);
             println!(
-                "blob area {:.0} mm² z {:.0}-{:.0} exits {} palm r {:.1} mm arm {:?}",
+                "blob area {:.0} mm² z {:.0}-{:.0} exits {} palm r {:.1} mm arm r {:?} mm arm {:?}",
                 b.area_mm2,
                 b.z_min_mm,
                 b.z_max_mm,
                 b.exit_range.1 - b.exit_range.0,
                 obs.palm_radius_mm,
+                obs.arm_radius_mm,
                 obs.arm_dir_px
             );
             for c in &obs.candidates {

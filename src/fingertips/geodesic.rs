@@ -34,6 +34,9 @@ struct Buckets {
 
 const NONE: u32 = u32::MAX;
 
+/// At most this many extrema per search are left out of its count.
+pub const MAX_SKIPPED: usize = 6;
+
 impl Buckets {
     fn reset(&mut self, width: f32, span: usize) {
         self.inv_width = 1.0 / width;
@@ -148,7 +151,8 @@ impl Geodesic {
 
     /// Find up to `count` extrema from `centre` over the nodes of `g` not excluded, stopping
     /// at the first whose distance falls below `min_mm` (every later one is nearer still).
-    pub fn run(&mut self, g: &Grid, centre: usize, count: usize, min_mm: f32, out: &mut Vec<Extremum>) {
+    /// Extrema `skip` accepts do not count towards `count` (at most `MAX_SKIPPED` of them).
+    pub fn run(&mut self, g: &Grid, centre: usize, count: usize, min_mm: f32, out: &mut Vec<Extremum>, skip: impl Fn(usize) -> bool) {
         out.clear();
         self.paths.clear();
         let n = g.node_pos.len();
@@ -162,7 +166,11 @@ impl Geodesic {
         self.dist[centre] = 0.0;
         self.q_start(g);
         self.q_push(0.0, centre as u32);
-        for k in 0..count {
+        let (mut counted, mut skipped) = (0, 0);
+        for k in 0..count + MAX_SKIPPED {
+            if counted == count {
+                break;
+            }
             self.relax(g);
             if k == 0 {
                 self.from_centre.clear();
@@ -196,6 +204,11 @@ impl Geodesic {
             }
             self.paths[start as usize..].reverse();
             out.push(Extremum { node: e, distance_mm: bd, path: (start, self.paths.len() as u32) });
+            if skipped < MAX_SKIPPED && skip(e) {
+                skipped += 1;
+            } else {
+                counted += 1;
+            }
             self.dist[e] = 0.0;
             self.pred[e] = e as u32;
             self.q_push(0.0, e as u32);

@@ -30,6 +30,10 @@ pub mod geodesic;
 pub mod palm;
 pub mod reject;
 
+/// Extrema one search can return: `candidates` (at most 16) and the forearm extrema it
+/// does not count.
+pub const MAX_EXTREMA: usize = 16 + geodesic::MAX_SKIPPED;
+
 use serde::{Deserialize, Serialize};
 
 use crate::depth::Intrinsics;
@@ -43,7 +47,8 @@ pub struct FingertipConfig {
     pub grid_pitch_mm: f32,
     /// Geodesic extrema searched per hand at most (the thesis uses 7); the search ends early
     /// at the first extremum too weak to be a finger, so the diagnostic candidate list can be
-    /// shorter.
+    /// shorter. Forearm extrema do not count (up to `geodesic::MAX_SKIPPED`), so the list
+    /// can also be longer.
     pub candidates: usize,
     /// Wrist path-penalty threshold θ (eq. 3.10; 0.3 as in the thesis).
     pub wrist_threshold: f32,
@@ -249,7 +254,7 @@ pub struct HandObservation {
 impl HandObservation {
     /// An observation with room for every candidate and tip, so filling it never allocates.
     pub fn with_capacity() -> Self {
-        HandObservation { tips: Vec::with_capacity(16), candidates: Vec::with_capacity(16), ..Default::default() }
+        HandObservation { tips: Vec::with_capacity(MAX_EXTREMA), candidates: Vec::with_capacity(MAX_EXTREMA), ..Default::default() }
     }
 
     fn clear(&mut self) {
@@ -390,7 +395,8 @@ impl Detector {
             // Extrema only get weaker as sources are added: the search stops at the first
             // that is too weak to be a finger.
             let weakest = reject::prominence_mm(&self.config, &split);
-            self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema);
+            let on_arm = reject::forearm_test(&self.grid, &split, k);
+            self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema, on_arm);
             let t3 = std::time::Instant::now();
             reject::classify(self, &split, z, seg.width, seg.height, k, &mut out[*n]);
             let t4 = std::time::Instant::now();
@@ -423,7 +429,7 @@ impl Detector {
         self.stack.reserve(nodes + 4 * (nodes as f64).sqrt() as usize + 8);
         self.scratch_visit.reserve(nodes);
         self.scratch_seen.reserve(nodes);
-        self.extrema.reserve(16);
+        self.extrema.reserve(MAX_EXTREMA);
     }
 
     /// Image position and forearm flag of every grid node of the last hand (for drawing).

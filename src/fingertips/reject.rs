@@ -53,6 +53,33 @@ pub fn wrist_penalty(
     score as f32 / path.len() as f32
 }
 
+/// Whether image point `px` points back along the arm from the palm centre `cpx`: beyond
+/// 0.9 palm radii (`r_px`) towards it, within 45° of its direction.
+#[inline]
+fn points_at_arm(split: &Split, cpx: [f32; 2], r_px: f32, px: [f32; 2]) -> bool {
+    split.arm_dir.is_some_and(|d| {
+        let (dx, dy) = (px[0] - cpx[0], px[1] - cpx[1]);
+        let along = dx * d[0] + dy * d[1];
+        along > 0.9 * r_px && along > 0.7 * (dx * dx + dy * dy).sqrt()
+    })
+}
+
+/// Whether `node` lies on the forearm band the search may cross (a digit's tip lies beyond
+/// it).
+#[inline]
+fn on_forearm(g: &super::Grid, node: usize) -> bool {
+    g.node_forearm.get(node).copied().unwrap_or(false)
+}
+
+/// The test `classify` rejects forearm extrema by (pointing back along the arm, or lying on
+/// the forearm band), as a predicate over nodes: the search does not count such extrema
+/// against its budget, so a forearm seen in several pieces cannot crowd out a finger.
+pub(super) fn forearm_test<'a>(g: &'a super::Grid, split: &'a Split, k: &Intrinsics) -> impl Fn(usize) -> bool + 'a {
+    let cpx = g.node_px[split.centre];
+    let r_px = split.radius_mm.max(5.0) * k.fx as f32 / g.node_pos[split.centre][2].max(1.0);
+    move |node| points_at_arm(split, cpx, r_px, g.node_px[node]) || on_forearm(g, node)
+}
+
 pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32, height: u32, k: &Intrinsics, out: &mut HandObservation) {
     let cfg = det.config;
     let g = &det.grid;
@@ -76,20 +103,14 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             .wrist
             .map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
-        // Pointing back along the arm (beyond 0.9 palm radii towards it, within 45° of it), or
-        // lying on the forearm band the search may cross (a digit's tip lies beyond it).
-        let toward_arm = split.arm_dir.is_some_and(|d| {
-            let (dx, dy) = (px[0] - cpx[0], px[1] - cpx[1]);
-            let along = dx * d[0] + dy * d[1];
-            along > 0.9 * r_px && along > 0.7 * (dx * dx + dy * dy).sqrt()
-        });
+        let toward_arm = points_at_arm(split, cpx, r_px, px);
         // A knuckle of a curled finger passes the fist sphere only just, and is wide: a
         // fingertip that close to the sphere is a narrow one.
         let unit = split.arm_radius_mm.unwrap_or(r);
         let knuckle = dist3(pos, centre) < cfg.knuckle_strength * beta && neck > cfg.knuckle_neck * unit;
         let verdict = if dist3(pos, centre) <= beta || neck > neck_max || knuckle {
             Verdict::Fist
-        } else if toward_arm || g.node_forearm.get(ex.node).copied().unwrap_or(false) {
+        } else if toward_arm || on_forearm(g, ex.node) {
             Verdict::Forearm
         } else if penalty >= cfg.wrist_threshold {
             Verdict::Wrist

@@ -243,3 +243,64 @@ fn two_touching_hands_with_one_arm_exit_are_two_hands() {
     }
     assert!(found[1] as f32 >= 1.2 * found[0] as f32, "without / with the second-arm rule: {found:?}");
 }
+
+/// A star-shaped grid: arms of `lens` nodes leaving a centre node along the four axes, 1 mm
+/// apart; returns the grid and each arm's end node.
+fn star(lens: [usize; 4]) -> (Grid, [usize; 4]) {
+    let r = *lens.iter().max().unwrap_or(&1);
+    let gw = 2 * r + 1;
+    let mut g = Grid { gw, gh: gw, stride: 1, ..Default::default() };
+    g.cell_node = vec![-1; gw * gw];
+    let mut add = |g: &mut Grid, x: usize, y: usize| {
+        if g.cell_node[y * gw + x] < 0 {
+            g.cell_node[y * gw + x] = g.node_pos.len() as i32;
+            g.node_cell.push((y * gw + x) as u32);
+            g.node_pos.push([x as f32, y as f32, 500.0]);
+            g.node_px.push([x as f32, y as f32]);
+        }
+        g.cell_node[y * gw + x] as usize
+    };
+    add(&mut g, r, r);
+    let dirs = [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)];
+    let mut ends = [0; 4];
+    for (a, &(dx, dy)) in dirs.iter().enumerate() {
+        for s in 1..=lens[a] as i64 {
+            ends[a] = add(&mut g, (r as i64 + s * dx) as usize, (r as i64 + s * dy) as usize);
+        }
+    }
+    let nn = g.node_pos.len();
+    for i in 0..nn {
+        let (cx, cy) = ((g.node_cell[i] as usize % gw) as i64, (g.node_cell[i] as usize / gw) as i64);
+        let (mut nb, mut ed) = ([u32::MAX; 8], [0.0f32; 8]);
+        for (k, (dx, dy)) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().enumerate() {
+            let (x, y) = (cx + dx, cy + dy);
+            if (0..gw as i64).contains(&x) && (0..gw as i64).contains(&y) && g.cell_node[y as usize * gw + x as usize] >= 0 {
+                nb[k] = g.cell_node[y as usize * gw + x as usize] as u32;
+                ed[k] = ((dx * dx + dy * dy) as f32).sqrt();
+            }
+        }
+        g.node_nbr.push(nb);
+        g.node_edge.push(ed);
+    }
+    g.node_excluded = vec![false; nn];
+    g.min_edge = 1.0;
+    g.max_edge = 2f32.sqrt();
+    (g, ends)
+}
+
+/// Extrema the search is told to skip (forearm pieces) do not use up its budget: asked for
+/// two, it still returns the two longest arms that are not skipped.
+#[test]
+fn skipped_extrema_do_not_count_towards_the_candidates() {
+    let (g, ends) = star([12, 10, 8, 6]);
+    let mut geo = geodesic::Geodesic::new();
+    let mut out = Vec::new();
+    geo.run(&g, 0, 2, 1.0, &mut out, |_| false);
+    assert_eq!(out.iter().map(|e| e.node).collect::<Vec<_>>(), vec![ends[0], ends[1]]);
+    geo.run(&g, 0, 2, 1.0, &mut out, |n| n == ends[0]);
+    assert_eq!(out.iter().map(|e| e.node).collect::<Vec<_>>(), vec![ends[0], ends[1], ends[2]]);
+    assert_eq!(out[2].distance_mm, 8.0);
+    // Every extremum skipped: the search still ends, after MAX_SKIPPED extra ones.
+    geo.run(&g, 0, 1, 1.0, &mut out, |_| true);
+    assert_eq!(out.len(), 1 + geodesic::MAX_SKIPPED);
+}
