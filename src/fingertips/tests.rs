@@ -251,7 +251,7 @@ fn star(lens: [usize; 4]) -> (Grid, [usize; 4]) {
     let gw = 2 * r + 1;
     let mut g = Grid { gw, gh: gw, stride: 1, ..Default::default() };
     g.cell_node = vec![-1; gw * gw];
-    let mut add = |g: &mut Grid, x: usize, y: usize| {
+    let add = |g: &mut Grid, x: usize, y: usize| {
         if g.cell_node[y * gw + x] < 0 {
             g.cell_node[y * gw + x] = g.node_pos.len() as i32;
             g.node_cell.push((y * gw + x) as u32);
