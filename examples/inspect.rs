@@ -82,6 +82,7 @@ fn main() -> anyhow::Result<()> {
                     Verdict::Weak => [255, 255, 0],
                     Verdict::Duplicate => [0, 255, 255],
                     Verdict::Border => [255, 128, 0],
+                    Verdict::Surplus => [128, 128, 128],
                 };
                 put(&mut rgb, c.px[0], c.px[1], col, 1);
                 println!("  {:?} geo {:.0} pen {:.2} at {:?}", c.verdict, c.geodesic_mm, c.wrist_penalty, c.px);

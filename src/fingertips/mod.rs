@@ -202,6 +202,9 @@ pub enum Verdict {
     Duplicate,
     /// The finger leaves the image: the extremum lies on its border.
     Border,
+    /// A sixth tip: a hand has five fingers, and the five found first (the furthest from
+    /// every earlier source) are kept.
+    Surplus,
 }
 
 /// One geodesic extremum and its verdict.

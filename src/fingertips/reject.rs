@@ -118,6 +118,8 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             Verdict::Weak
         } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
             Verdict::Duplicate
+        } else if out.tips.len() >= 5 {
+            Verdict::Surplus
         } else {
             Verdict::Tip
         };

@@ -28,6 +28,7 @@ pub(crate) fn detect_script(name: &str, kind: SensorKind, seed: u64, step: usize
             det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
         }
         for o in &obs[..n] {
+            assert!(o.tips.len() <= 5, "a hand has five fingers: {} tips", o.tips.len());
             found.extend(o.tips.iter().map(|t| t.pos_mm));
         }
         dets += found.len();
