@@ -4,10 +4,12 @@
 //!   `window_ms`, dominating the other axis and depth, and still moves fast that way. The
 //!   user's other hand joins the swipe when it moved the same way; when it moved the
 //!   opposite way (hands apart or together) it is no swipe at all.
-//! - **push**: the same towards the sensor; its shape is the finger count at its start.
+//! - **push**: the same towards the sensor; its shape is the majority of the finger counts
+//!   over its window, and a hand that showed no finger in most of it makes no push.
 //! - **grasp**: the steadied count falls to none within `max_close_ms` of an open hand.
 //! - **rotate**: the hand's roll (from the persistent tips turning about the palm) leaves
-//!   its resting angle by `begin_deg`; ends when it rests again.
+//!   its resting angle by `begin_deg` while the frame still shows `min_fingers` tips; ends
+//!   when it rests again.
 //! - **cursor and select**: the thumb-and-index pose held makes a cursor under the index tip;
 //!   the thumb retracting while the index stays is the select, at the cursor's position.
 //! - **letter**: the input letter held with confidence, with hysteresis.
@@ -168,6 +170,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 let open = cfg.push.open_min_fingers;
                 let (frames, opens) = h.raw_counts(cfg.push.window_ms, |c| c >= open);
                 let (_, points) = h.raw_counts(cfg.push.window_ms, |c| c == 1);
+                let (_, fists) = h.raw_counts(cfg.push.window_ms, |c| c == 0);
                 let voted = if 2 * opens > frames {
                     Some(Shape::Open)
                 } else if 2 * points > frames {
@@ -175,7 +178,10 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 } else {
                     None
                 };
-                if let Some(shape) = voted.or(shape_of(then.count)).or(shape_of(now.count)) {
+                // A hand that showed no finger in most of the window is a fist (or lost its
+                // fingers): neither an open push nor a pointing one, whatever it showed before.
+                let fallback = if 2 * fists > frames { None } else { shape_of(then.count).or(shape_of(now.count)) };
+                if let Some(shape) = voted.or(fallback) {
                     let at =
                         if shape == Shape::Point { h.index_tip.map(|(_, p)| p).or(input.tips.first().map(|t| t.pos_mm)) } else { None };
                     let p = at.unwrap_or(input.palm_mm);
@@ -235,7 +241,16 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     // A turn goes one way: a roll that jitters back and forth (a far hand's
                     // palm centre jumping) travels much further than it gets.
                     let one_way = h.roll_path <= cfg.max_path_ratio * turned.abs();
-                    if cfg.enabled && h.roll_valid && !h.busy && turned.abs() >= cfg.begin_deg && speed < cfg.max_palm_speed_mm_s && one_way
+                    // The fingers are still out: a hand curling them moves its remaining tips
+                    // about the palm, which reads as a turn.
+                    let open = h.now().raw >= cfg.min_fingers;
+                    if cfg.enabled
+                        && h.roll_valid
+                        && open
+                        && !h.busy
+                        && turned.abs() >= cfg.begin_deg
+                        && speed < cfg.max_palm_speed_mm_s
+                        && one_way
                     {
                         let a = Active { id: new_id, since_ms: t, anchor: h.roll_anchor, tip: 0, letter: ' ' };
                         new_id = new_id.wrapping_add(1).max(1);

@@ -337,6 +337,35 @@ fn a_roll_jittering_back_and_forth_is_no_rotation() {
 }
 
 #[test]
+fn fingers_curling_are_no_rotation() {
+    // An open hand curls three fingers: the two tips left (still tracked) sweep about the
+    // palm by 25 degrees a frame before the steadied count has followed the drop.
+    let mut r = Run::new();
+    let h = hand(1, HOME, 5);
+    r.hold(&[h.clone()], 400.0);
+    for off in [25.0f32, 50.0] {
+        let mut x = hand(1, HOME, 2);
+        for t in &mut x.tips {
+            t.0 += off;
+        }
+        r.step(&[x]);
+    }
+    assert!(r.onsets(Kind::Rotate).is_empty(), "{:?}", r.onsets(Kind::Rotate));
+}
+
+#[test]
+fn a_push_by_a_hand_that_shows_no_finger_is_no_push() {
+    // The hand was open, then its tips were lost (a fist, or fingers hidden) before it moved
+    // towards the sensor: the steadied count at the window's start still says open.
+    let mut r = Run::new();
+    r.hold(&[hand(1, HOME, 5)], 600.0);
+    r.step(&[hand(1, HOME, 0)]);
+    r.step(&[hand(1, HOME, 0)]);
+    r.motion(270.0, |s| vec![at(hand(1, HOME, 0), 0.0, 0.0, -80.0 * s)]);
+    assert!(r.onsets(Kind::Push).is_empty(), "{:?}", r.onsets(Kind::Push));
+}
+
+#[test]
 fn rotate_cw_and_ccw_and_not_small_turns() {
     for (deg, dir) in [(70.0f32, Direction::Ccw), (-70.0, Direction::Cw)] {
         let mut r = Run::new();
