@@ -11,7 +11,8 @@
 //!   its resting angle by `begin_deg` while the frame still shows `min_fingers` tips; ends
 //!   when it rests again.
 //! - **cursor and select**: the thumb-and-index pose held makes a cursor under the index tip;
-//!   the thumb retracting while the index stays is the select, at the cursor's position.
+//!   the thumb retracting while the index stays is the select, at the cursor's position,
+//!   if most frames of the cursor's life showed the two tips.
 //! - **letter**: the input letter held with confidence, with hysteresis.
 
 use crate::event::{Direction, GestureEvent, Hands, Kind, Phase, Shape};
@@ -331,12 +332,19 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         };
                         let then = h.back(150.0);
                         let steady = slow(then) || slow(h.back(now.t_ms - then.t_ms - 1.0));
+                        // The pose was held: most frames of the cursor's life, before the
+                        // thumb's last 100 ms, showed two tips. A second tip that flickers in
+                        // and out (a resting hand's knuckle) makes a cursor, but no select.
+                        let life = t - a.since_ms;
+                        let (all, twos) = h.raw_counts(life, |c| c == 2);
+                        let (last, last_twos) = h.raw_counts(100.0, |c| c == 2);
+                        let held = 2 * (twos - last_twos) > all - last;
                         let mut end = GestureEvent::new(Kind::Cursor, Phase::End, a.id, user, Hands::one(id), t);
                         if let Some(p) = pos_mm {
                             end.position = Some(cfg.touch.to_screen_clamped(p));
                             end.position_mm = Some(p);
                         }
-                        if index_stays && long && steady && !h.busy && !partner_pose {
+                        if index_stays && long && steady && held && !h.busy && !partner_pose {
                             let gid = g.new_id();
                             let mut e = GestureEvent::new(Kind::Select, Phase::Instant, gid, user, Hands::one(id), t);
                             e.position = end.position;

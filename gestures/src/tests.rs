@@ -452,6 +452,33 @@ fn a_palm_glitch_just_before_the_thumb_retracts_still_selects() {
 }
 
 #[test]
+fn a_second_tip_flickering_under_the_cursor_is_no_select() {
+    // A resting hand: the index is out, a knuckle beside it shows as a second tip in one
+    // frame of three. The counts never settle on one, so a cursor begins and lives; when the
+    // knuckle finally stays away, that is no thumb retracting.
+    let mut r = Run::new();
+    r.hold(&[cursor_hand(1, HOME)], 300.0);
+    for k in 0..28 {
+        r.frame.t_ms = r.t;
+        let h = &mut r.frame.hands[0];
+        h.palm_vel_mm_s = [0.0; 3];
+        let both = k < 18 && k % 3 == 2;
+        let c = cursor_hand(1, HOME);
+        h.tips.clear();
+        h.tips.extend(c.tips.iter().enumerate().filter(|&(j, _)| both || j == 1).map(|(j, &(a, d))| {
+            let a = (a as f32).to_radians();
+            TipInput { id: 100 + j as u32, pos_mm: [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0], finger: None }
+        }));
+        h.extended = h.tips.len() as u8;
+        r.g.process(&r.frame, &mut r.events, &mut r.touches);
+        r.all.extend_from_slice(&r.events);
+        r.t += DT;
+    }
+    assert_eq!(r.onsets(Kind::Cursor).len(), 1, "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
+    assert!(r.onsets(Kind::Select).is_empty(), "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
+}
+
+#[test]
 fn a_tracker_swap_under_the_cursor_is_no_select() {
     // The cursor hand's id jumps to another hand 150 mm away that shows the index alone:
     // the pose changed because the hand did, not because the thumb retracted.
