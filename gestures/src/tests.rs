@@ -466,7 +466,7 @@ fn a_second_tip_flickering_under_the_cursor_is_no_select() {
         let c = cursor_hand(1, HOME);
         h.tips.clear();
         h.tips.extend(c.tips.iter().enumerate().filter(|&(j, _)| both || j == 1).map(|(j, &(a, d))| {
-            let a = (a as f32).to_radians();
+            let a = a.to_radians();
             TipInput { id: 100 + j as u32, pos_mm: [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0], finger: None }
         }));
         h.extended = h.tips.len() as u8;
