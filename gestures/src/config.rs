@@ -27,6 +27,10 @@ pub struct PoseConfig {
     /// Two tips are a thumb-and-index "L" (cursor pose) when the angle between them, seen from
     /// the palm, is at least this.
     pub cursor_min_angle_deg: f32,
+    /// ...and, with the fingers unknown, when the nearer tip lies at least this fraction of
+    /// the further one's distance from the palm (image plane): an extended thumb reaches most
+    /// of the way the index does; a curled thumb or a knuckle beside the palm does not.
+    pub cursor_min_reach_ratio: f32,
     /// A two-handed gesture survives its pose lapsing (a finger count flickering) this long.
     pub pose_grace_ms: f64,
     /// A hand missing from the input this long is gone (its gestures end); shorter gaps are
@@ -39,7 +43,14 @@ pub struct PoseConfig {
 
 impl Default for PoseConfig {
     fn default() -> Self {
-        PoseConfig { count_stable_ms: 70.0, cursor_min_angle_deg: 45.0, pose_grace_ms: 200.0, lost_grace_ms: 150.0, jump_reset_mm: 100.0 }
+        PoseConfig {
+            count_stable_ms: 70.0,
+            cursor_min_angle_deg: 45.0,
+            cursor_min_reach_ratio: 0.5,
+            pose_grace_ms: 200.0,
+            lost_grace_ms: 150.0,
+            jump_reset_mm: 100.0,
+        }
     }
 }
 
@@ -354,6 +365,9 @@ impl GestureConfig {
         }
         if self.swipe.window_ms > 1500.0 || self.push.window_ms > 1500.0 {
             return Err("swipe.window_ms and push.window_ms must be at most 1500 (the history kept)".into());
+        }
+        if !(0.0..=1.0).contains(&self.pose.cursor_min_reach_ratio) {
+            return Err("pose.cursor_min_reach_ratio must be between 0 and 1".into());
         }
         if !(0.0..=1.0).contains(&self.push.min_hand_fraction) {
             return Err("push.min_hand_fraction must be between 0 and 1".into());

@@ -256,7 +256,8 @@ impl HandState {
             let (na, nb) = ((va[0] * va[0] + va[1] * va[1]).sqrt(), (vb[0] * vb[0] + vb[1] * vb[1]).sqrt());
             let cos = if na > 1e-3 && nb > 1e-3 { (va[0] * vb[0] + va[1] * vb[1]) / (na * nb) } else { 1.0 };
             let wide = cos.clamp(-1.0, 1.0).acos().to_degrees() >= cfg.pose.cursor_min_angle_deg;
-            self.l_shape = known || (unknown && wide);
+            let reach = na.min(nb) >= cfg.pose.cursor_min_reach_ratio * na.max(nb);
+            self.l_shape = known || (unknown && wide && reach);
             // The index: named, else the higher tip in the image (the thumb sits lower).
             let index = match (a.finger, b.finger) {
                 (Some(Finger::Index), _) => a,

@@ -452,6 +452,23 @@ fn a_palm_glitch_just_before_the_thumb_retracts_still_selects() {
 }
 
 #[test]
+fn a_curled_thumb_beside_the_index_is_no_cursor_pose() {
+    // The second tip lies 80 degrees off the index but only 38 mm from the palm (the index
+    // 95 mm): a curled thumb's knuckle, not a thumb held out. No cursor, then no select.
+    let mut r = Run::new();
+    let h = H { id: 1, user: 0, palm: HOME, tips: vec![(-80.0, 38.0), (0.0, 95.0)], letter: None };
+    r.hold(&[h.clone()], 600.0);
+    r.hold(&[H { tips: vec![(0.0, 95.0)], ..h.clone() }], 300.0);
+    assert!(r.onsets(Kind::Cursor).is_empty(), "{:?}", r.onsets(Kind::Cursor));
+    assert!(r.onsets(Kind::Select).is_empty());
+    // The same hand with the thumb held out makes both.
+    let mut r = Run::new();
+    r.hold(&[H { tips: vec![(-80.0, 70.0), (0.0, 95.0)], ..h.clone() }], 600.0);
+    r.hold(&[H { tips: vec![(0.0, 95.0)], ..h }], 300.0);
+    assert_eq!(r.onsets(Kind::Cursor).len(), 1);
+}
+
+#[test]
 fn a_second_tip_flickering_under_the_cursor_is_no_select() {
     // A resting hand: the index is out, a knuckle beside it shows as a second tip in one
     // frame of three. The counts never settle on one, so a cursor begins and lives; when the
