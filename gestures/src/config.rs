@@ -119,6 +119,13 @@ pub struct PushConfig {
     pub open_min_fingers: u8,
     /// The palm's depth path within the window at most this many times its net approach.
     pub max_path_ratio: f32,
+    /// One frame's step at most this fraction of the window's net approach: a larger one is
+    /// the palm centre jumping (onto curled fingers, the wrist), not the hand moving...
+    pub max_step_fraction: f32,
+    /// ...unless the hand's surface depth (where the input gives it) moved at least this
+    /// fraction as far the same way in that frame: a fast push moves 30-40 mm in one frame,
+    /// its whole surface with it.
+    pub step_follow: f32,
     /// Where the input gives the hand's mean surface depth, it must approach by at least
     /// this fraction of the palm's approach: curling fingers that cover the palm centre move
     /// its depth, not the whole hand's (0 turns the test off).
@@ -136,6 +143,8 @@ impl Default for PushConfig {
             cooldown_ms: 700.0,
             open_min_fingers: 3,
             max_path_ratio: 2.0,
+            max_step_fraction: 0.5,
+            step_follow: 0.7,
             min_hand_fraction: 0.5,
         }
     }
@@ -368,6 +377,9 @@ impl GestureConfig {
         }
         if !(0.0..=1.0).contains(&self.pose.cursor_min_reach_ratio) {
             return Err("pose.cursor_min_reach_ratio must be between 0 and 1".into());
+        }
+        if !(self.push.max_step_fraction.is_finite() && self.push.max_step_fraction > 0.0) || !self.push.step_follow.is_finite() {
+            return Err("push.max_step_fraction must be positive and push.step_follow a number".into());
         }
         if !(0.0..=1.0).contains(&self.push.min_hand_fraction) {
             return Err("push.min_hand_fraction must be between 0 and 1".into());

@@ -173,6 +173,27 @@ impl HandState {
         self.steps(window_ms, axis).fold(0.0, f32::max)
     }
 
+    /// The largest single-frame depth step of the palm within `window_ms` that the hand's
+    /// surface depth did not follow (moving less than `follow` times as far the same way, or
+    /// not measured) (mm). A palm centre that jumps onto curled fingers moves alone; a hand
+    /// pushed fast moves its whole surface in the same frame.
+    pub fn max_lone_step(&self, window_ms: f64, follow: f32) -> f32 {
+        let now = self.now();
+        (1..self.len)
+            .map(|k| (self.ring[(self.head + HISTORY - k) % HISTORY], self.ring[(self.head + HISTORY - 1 - k) % HISTORY]))
+            .take_while(|(_, b)| now.t_ms - b.t_ms <= window_ms)
+            .map(|(a, b)| {
+                let (palm, surface) = (a.palm[2] - b.palm[2], a.depth - b.depth);
+                let followed = surface.is_finite() && palm * surface > 0.0 && surface.abs() >= follow * palm.abs();
+                if followed {
+                    0.0
+                } else {
+                    palm.abs()
+                }
+            })
+            .fold(0.0, f32::max)
+    }
+
     /// The palm's path length along `axis` within `window_ms` (the sum of its steps).
     pub fn path(&self, window_ms: f64, axis: usize) -> f32 {
         self.steps(window_ms, axis).sum()

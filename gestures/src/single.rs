@@ -151,7 +151,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             let lateral = norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]);
             // A push goes one way: a palm depth that jumps back and forth (the palm centre
             // landing on curled fingers and off again) travels much further than it gets.
-            let glitch = h.max_step(cfg.push.window_ms, 2) > cfg.swipe.max_step_fraction * -dz
+            let glitch = h.max_lone_step(cfg.push.window_ms, cfg.push.step_follow) > cfg.push.max_step_fraction * -dz
                 || h.path(cfg.push.window_ms, 2) > cfg.push.max_path_ratio * -dz
                 // The whole hand approaches too, where its surface depth is measured.
                 || (now.depth.is_finite() && then.depth.is_finite() && then.depth - now.depth < cfg.push.min_hand_fraction * -dz);

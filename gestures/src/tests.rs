@@ -246,6 +246,26 @@ fn a_push_takes_its_shape_from_the_counts_it_showed_even_when_they_flicker() {
 }
 
 #[test]
+fn a_fast_push_fires_on_its_first_big_step_when_the_whole_hand_moves() {
+    // 12 mm, then 36 mm in one frame: that step is 75% of the approach. With the hand's
+    // surface moving along it is a fast push, recognised on that very frame; with the surface
+    // staying put it is the palm centre jumping, and no push.
+    for (follows, pushes) in [(true, 1), (false, 0)] {
+        let mut r = Run::new();
+        r.depth = Some(if follows { |z| z + 15.0 } else { |_| 415.0 });
+        let h = hand(1, HOME, 5);
+        r.hold(&[h.clone()], 600.0);
+        r.step(&[at(h.clone(), 0.0, 0.0, -12.0)]);
+        r.step(&[at(h.clone(), 0.0, 0.0, -48.0)]);
+        let p = r.onsets(Kind::Push);
+        assert_eq!(p.len(), pushes, "surface follows: {follows}: {p:?}");
+        if let Some(p) = p.first() {
+            assert_eq!(p.t_ms, r.t - DT, "on the frame of the big step");
+        }
+    }
+}
+
+#[test]
 fn a_palm_depth_jumping_back_and_forth_is_no_push() {
     // Scratching: the palm centre lands on the curling fingers and off again, its depth
     // jumping by 25-30 mm a frame (no single step most of the motion); over 270 ms it nets
