@@ -378,7 +378,7 @@ impl GestureConfig {
         if !(0.0..=1.0).contains(&self.pose.cursor_min_reach_ratio) {
             return Err("pose.cursor_min_reach_ratio must be between 0 and 1".into());
         }
-        if !(self.push.max_step_fraction.is_finite() && self.push.max_step_fraction > 0.0) || !self.push.step_follow.is_finite() {
+        if !(self.push.max_step_fraction.is_finite() && self.push.max_step_fraction > 0.0 && self.push.step_follow.is_finite()) {
             return Err("push.max_step_fraction must be positive and push.step_follow a number".into());
         }
         if !(0.0..=1.0).contains(&self.push.min_hand_fraction) {
