@@ -68,12 +68,34 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
             side: h.side,
             palm_mm: h.palm_mm,
             palm_vel_mm_s: h.palm_vel_mm_s,
-            extended: h.tips.len().min(u8::MAX as usize) as u8,
+            // Fingers running off the image are extended too (their tips are not reported).
+            extended: (h.tips.len() + h.border_tips as usize).min(5) as u8,
             extent_mm: (h.extent_mm > 0.0).then_some(h.extent_mm),
             depth_mm: (h.depth_mm > 0.0).then_some(h.depth_mm),
             tips,
             joints: None,
             letter: None,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::{TrackedHand, TrackedTip};
+
+    #[test]
+    fn fingers_running_off_the_image_count_as_extended() {
+        let tip = TrackedTip { id: 7, pos_mm: [0.0, -80.0, 400.0], px: [160.0, 60.0], blind: 0 };
+        let mut f = TrackedFrame::default();
+        f.set_for_test(vec![
+            TrackedHand { id: 1, tips: vec![tip], border_tips: 2, ..Default::default() },
+            TrackedHand { id: 2, tips: vec![tip; 4], border_tips: 3, ..Default::default() },
+        ]);
+        let (mut input, mut spare) = (FrameInput::default(), Vec::new());
+        to_gesture_input(&f, 0.0, &mut input, &mut spare);
+        assert_eq!(input.hands[0].extended, 3, "one tip seen, two fingers off the image");
+        assert_eq!(input.hands[0].tips.len(), 1, "no tip is made up for them");
+        assert_eq!(input.hands[1].extended, 5, "a hand has five fingers at most");
     }
 }

@@ -251,6 +251,9 @@ pub struct HandObservation {
     /// cover it; the whole hand moves only when the hand does.
     pub depth_mm: f32,
     pub tips: Vec<Tip>,
+    /// Fingers found running off the image (their tips unseen, so not in `tips`): extended
+    /// fingers all the same, for the finger count.
+    pub border_tips: u8,
     pub candidates: Vec<Candidate>,
 }
 
@@ -263,6 +266,7 @@ impl HandObservation {
     fn clear(&mut self) {
         self.tips.clear();
         self.candidates.clear();
+        self.border_tips = 0;
         self.arm_dir_px = None;
         self.palm_radius_mm = 0.0;
         self.extent_mm = 0.0;

@@ -143,6 +143,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
                 if let Some(c) = out.candidates.last_mut() {
                     c.verdict = Verdict::Border;
                 }
+                out.border_tips = out.border_tips.saturating_add(1);
                 continue;
             }
             tip.strength = dist3(pos, centre) / beta.max(1.0);

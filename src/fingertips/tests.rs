@@ -191,7 +191,7 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
     let mut det = Detector::new(FingertipConfig::default());
     let mut sgm = crate::segment::Segmentation::default();
     let mut obs: Vec<HandObservation> = Vec::new();
-    let (mut near, mut one) = (0, 0);
+    let (mut near, mut one, mut counted) = (0, 0, 0);
     for i in 0..s.frames() {
         let truth = s.render_frame(i, &mut d, &mut l, &mut p);
         let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
@@ -205,9 +205,17 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
         det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
         near += 1;
         one += (n == 1) as usize;
+        // The fingers running off the top are counted, though their tips are not seen.
+        if n == 1 {
+            let o = &obs[0];
+            let off = o.candidates.iter().filter(|c| c.verdict == Verdict::Border).count();
+            assert_eq!(o.border_tips as usize, off);
+            counted += (o.border_tips > 0) as usize;
+        }
     }
     assert!(near >= 10, "only {near} near frames");
     assert!(one as f32 >= 0.9 * near as f32, "one hand in {one} of {near} near frames");
+    assert!(counted as f32 >= 0.5 * near as f32, "fingers off the image counted in {counted} of {near} near frames");
 }
 
 #[test]

@@ -121,6 +121,8 @@ pub struct TrackedHand {
     pub extent_mm: f32,
     /// Mean depth of the hand's surface (mm), as last observed (0 when not measured).
     pub depth_mm: f32,
+    /// Extended fingers running off the image in this frame's observation (no tip seen).
+    pub border_tips: u8,
     pub tips: Vec<TrackedTip>,
     /// The user the hand belongs to (see [`users`]).
     pub user: u32,
@@ -180,6 +182,7 @@ struct HandTrack {
     radius_mm: f32,
     extent_mm: f32,
     depth_mm: f32,
+    border_tips: u8,
     palm_px: [f32; 2],
     /// The palm as last observed, and how far it moved at this frame's observation.
     palm_obs: [f32; 3],
@@ -298,6 +301,7 @@ impl Tracker {
                 h.radius_mm = o.palm_radius_mm;
                 h.extent_mm = o.extent_mm;
                 h.depth_mm = o.depth_mm;
+                h.border_tips = o.border_tips;
                 h.palm_px = o.palm_px;
             }
         }
@@ -314,6 +318,7 @@ impl Tracker {
                     radius_mm: o.palm_radius_mm,
                     extent_mm: o.extent_mm,
                     depth_mm: o.depth_mm,
+                    border_tips: o.border_tips,
                     palm_px: o.palm_px,
                     palm_obs: o.palm_mm,
                     shift: [0.0; 3],
@@ -365,6 +370,7 @@ impl Tracker {
             oh.palm_radius_mm = h.radius_mm;
             oh.extent_mm = h.extent_mm;
             oh.depth_mm = h.depth_mm;
+            oh.border_tips = h.border_tips;
             for t in &mut h.tips {
                 if t.misses > report_blind || t.hits < confirm {
                     continue;
