@@ -126,6 +126,11 @@ pub struct PushConfig {
     /// fraction as far the same way in that frame: a fast push moves 30-40 mm in one frame,
     /// its whole surface with it.
     pub step_follow: f32,
+    /// Where the palm centre's depth jitters too much for the tests above (a hand so near
+    /// the sensor that it fills the image), the hand's surface depth may carry the push: it
+    /// must approach `min_distance_mm`, one way and in several steps, and the palm's approach
+    /// agree with it within this factor (palm/surface between it and its inverse).
+    pub surface_agreement: f32,
     /// Where the input gives the hand's mean surface depth, it must approach by at least
     /// this fraction of the palm's approach: curling fingers that cover the palm centre move
     /// its depth, not the whole hand's (0 turns the test off).
@@ -145,6 +150,7 @@ impl Default for PushConfig {
             max_path_ratio: 2.0,
             max_step_fraction: 0.5,
             step_follow: 0.7,
+            surface_agreement: 0.75,
             min_hand_fraction: 0.5,
         }
     }
@@ -380,6 +386,9 @@ impl GestureConfig {
         }
         if !(self.push.max_step_fraction.is_finite() && self.push.max_step_fraction > 0.0 && self.push.step_follow.is_finite()) {
             return Err("push.max_step_fraction must be positive and push.step_follow a number".into());
+        }
+        if !(self.push.surface_agreement > 0.0 && self.push.surface_agreement <= 1.0) {
+            return Err("push.surface_agreement must be in (0, 1]".into());
         }
         if !(0.0..=1.0).contains(&self.push.min_hand_fraction) {
             return Err("push.min_hand_fraction must be between 0 and 1".into());

@@ -194,6 +194,29 @@ impl HandState {
             .fold(0.0, f32::max)
     }
 
+    /// The hand's surface depth steps (mm, unsigned) over the samples within `window_ms`,
+    /// newest first; infinite where a sample has no surface depth.
+    fn surface_steps(&self, window_ms: f64) -> impl Iterator<Item = f32> + '_ {
+        let now = self.now();
+        (1..self.len)
+            .map(move |k| (self.ring[(self.head + HISTORY - k) % HISTORY], self.ring[(self.head + HISTORY - 1 - k) % HISTORY]))
+            .take_while(move |(_, b)| now.t_ms - b.t_ms <= window_ms)
+            .map(|(a, b)| {
+                let d = (a.depth - b.depth).abs();
+                if d.is_finite() {
+                    d
+                } else {
+                    f32::INFINITY
+                }
+            })
+    }
+
+    /// The largest and the sum of the surface depth's steps within `window_ms` (infinite if
+    /// a sample has none).
+    pub fn surface_motion(&self, window_ms: f64) -> (f32, f32) {
+        self.surface_steps(window_ms).fold((0.0, 0.0), |(m, s), d| (m.max(d), s + d))
+    }
+
     /// The palm's path length along `axis` within `window_ms` (the sum of its steps).
     pub fn path(&self, window_ms: f64, axis: usize) -> f32 {
         self.steps(window_ms, axis).sum()

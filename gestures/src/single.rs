@@ -4,7 +4,8 @@
 //!   `window_ms`, dominating the other axis and depth, and still moves fast that way. The
 //!   user's other hand joins the swipe when it moved the same way; when it moved the
 //!   opposite way (hands apart or together) it is no swipe at all.
-//! - **push**: the same towards the sensor; its shape is the majority of the finger counts
+//! - **push**: the same towards the sensor (or the hand's surface depth, where the palm centre
+//!   jitters); its shape is the majority of the finger counts
 //!   over its window, and a hand that showed no finger in most of it makes no push.
 //! - **grasp**: the steadied count falls to none within `max_close_ms` of an open hand.
 //! - **rotate**: the hand's roll (from the persistent tips turning about the palm) leaves
@@ -155,6 +156,21 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 || h.path(cfg.push.window_ms, 2) > cfg.push.max_path_ratio * -dz
                 // The whole hand approaches too, where its surface depth is measured.
                 || (now.depth.is_finite() && then.depth.is_finite() && then.depth - now.depth < cfg.push.min_hand_fraction * -dz);
+            // The same on the hand's surface depth, which a palm centre jumping about (a hand
+            // so near the sensor that it fills the image) does not move: the surface
+            // approached far and one way, in several steps, and the palm came along.
+            let measured = now.depth.is_finite() && then.depth.is_finite();
+            let surface = then.depth - now.depth;
+            let surface_push = measured && {
+                let (step, path) = h.surface_motion(cfg.push.window_ms);
+                surface >= cfg.push.min_distance_mm
+                    && path <= cfg.push.max_path_ratio * surface
+                    && step <= cfg.push.max_step_fraction * surface
+                    && -dz >= cfg.push.surface_agreement * surface
+                    && -dz * cfg.push.surface_agreement <= surface
+            };
+            let dz = if !glitch || !surface_push { dz } else { -surface };
+            let glitch = glitch && !surface_push;
             if -dz >= cfg.push.min_distance_mm && -vel[2] >= cfg.push.min_speed_mm_s && -dz >= cfg.push.dominance * lateral && !glitch {
                 let shape_of = |c: u8| {
                     if c >= cfg.push.open_min_fingers {

@@ -266,6 +266,28 @@ fn a_fast_push_fires_on_its_first_big_step_when_the_whole_hand_moves() {
 }
 
 #[test]
+fn a_push_whose_palm_centre_jitters_is_carried_by_the_hand_surface() {
+    // A hand near the sensor: its palm centre's depth jumps ±18 mm from frame to frame while
+    // the whole hand pushes 100 mm, so the palm's path is far longer than its approach. The
+    // surface depth approaches smoothly: a push. The same palm with a surface that stays put
+    // (fingers curling under a jumping palm centre) is none.
+    for (moves, pushes) in [(true, 1), (false, 0)] {
+        let mut r = Run::new();
+        r.depth = Some(|z| z);
+        let h = hand(1, HOME, 5);
+        r.hold(&[h.clone()], 600.0);
+        let jitter = [18.0, -18.0, 18.0, -18.0, 18.0, -18.0, 18.0, -18.0, 18.0];
+        for (k, j) in jitter.iter().enumerate() {
+            let dz = if moves { -100.0 * (k as f32 + 1.0) / jitter.len() as f32 } else { 0.0 };
+            // The surface depth is the palm's without the jitter.
+            r.depth = Some(if k % 2 == 0 { |z| z - 18.0 } else { |z| z + 18.0 });
+            r.step(&[at(h.clone(), 0.0, 0.0, dz + j)]);
+        }
+        assert_eq!(r.onsets(Kind::Push).len(), pushes, "surface moves: {moves}: {:?}", r.onsets(Kind::Push));
+    }
+}
+
+#[test]
 fn a_palm_depth_jumping_back_and_forth_is_no_push() {
     // Scratching: the palm centre lands on the curling fingers and off again, its depth
     // jumping by 25-30 mm a frame (no single step most of the motion); over 270 ms it nets
