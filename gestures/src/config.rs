@@ -266,6 +266,10 @@ pub struct RotateConfig {
     pub max_palm_speed_mm_s: f32,
     /// The roll's path since it last rested at most this many times its net turn.
     pub max_path_ratio: f32,
+    /// A rotation also ends when the hand turns back this far from the furthest it turned
+    /// (a turn one way, then the other, with no rest the roll rate shows between: a far
+    /// hand's noisy tips); the turn back can begin a rotation of its own. 0 turns this off.
+    pub reverse_deg: f32,
 }
 
 impl Default for RotateConfig {
@@ -279,6 +283,7 @@ impl Default for RotateConfig {
             end_rest_ms: 250.0,
             max_palm_speed_mm_s: 300.0,
             max_path_ratio: 1.5,
+            reverse_deg: 25.0,
         }
     }
 }

@@ -76,6 +76,8 @@ pub(crate) struct HandState {
     pub roll_anchor: f32,
     /// The roll's path since the anchor was set (degrees, every turn counted positive).
     pub roll_path: f32,
+    /// During a rotation: the roll furthest from its anchor in the rotation's direction.
+    pub roll_extreme: f32,
     pub roll_rest_since: Option<f64>,
     // Recogniser state.
     pub last_swipe_ms: f64,
@@ -121,6 +123,7 @@ impl HandState {
             prev_tips_len: 0,
             prev_t_ms: t_ms,
             roll_anchor: 0.0,
+            roll_extreme: 0.0,
             roll_path: 0.0,
             roll_rest_since: None,
             last_swipe_ms: f64::NEG_INFINITY,

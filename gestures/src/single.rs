@@ -10,7 +10,7 @@
 //! - **grasp**: the steadied count falls to none within `max_close_ms` of an open hand.
 //! - **rotate**: the hand's roll (from the persistent tips turning about the palm) leaves
 //!   its resting angle by `begin_deg` while the frame still shows `min_fingers` tips; ends
-//!   when it rests again.
+//!   when it rests again or turns back `reverse_deg`.
 //! - **cursor and select**: the thumb-and-index pose held makes a cursor under the index tip;
 //!   the thumb retracting while the index stays is the select, at the cursor's position,
 //!   if most frames of the cursor's life showed the two tips.
@@ -272,6 +272,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         let a = Active { id: new_id, since_ms: t, anchor: h.roll_anchor, tip: 0, letter: ' ' };
                         new_id = new_id.wrapping_add(1).max(1);
                         h.rotate = Some(a);
+                        h.roll_extreme = h.roll_deg;
                         let mut e = GestureEvent::new(Kind::Rotate, Phase::Begin, a.id, user, Hands::one(id), t);
                         e.direction = Some(if turned > 0.0 { Direction::Ccw } else { Direction::Cw });
                         e.angle_deg = Some(turned);
@@ -282,15 +283,27 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     let turned = h.roll_deg - a.anchor;
                     let rested = h.roll_rest_since.is_some_and(|s| t - s >= cfg.end_rest_ms);
                     let lost = h.roll_invalid_since.is_some_and(|s| t - s >= cfg.end_rest_ms);
-                    let phase = if rested || lost || h.busy { Phase::End } else { Phase::Update };
+                    // The furthest the hand turned, and whether it has turned back far since.
+                    let sign = (h.roll_extreme - a.anchor).signum();
+                    if (h.roll_deg - h.roll_extreme) * sign > 0.0 {
+                        h.roll_extreme = h.roll_deg;
+                    }
+                    let reversed = cfg.reverse_deg > 0.0 && (h.roll_extreme - h.roll_deg) * sign >= cfg.reverse_deg;
+                    let phase = if rested || lost || reversed || h.busy { Phase::End } else { Phase::Update };
                     let mut e = GestureEvent::new(Kind::Rotate, phase, a.id, user, Hands::one(id), t);
                     e.direction = Some(if turned > 0.0 { Direction::Ccw } else { Direction::Cw });
                     e.angle_deg = Some(turned);
                     events.push(e);
                     if phase == Phase::End {
                         h.rotate = None;
-                        h.roll_anchor = h.roll_deg;
-                        h.roll_path = 0.0;
+                        if reversed && !(rested || lost || h.busy) {
+                            // The turn back counts from where the hand turned it.
+                            h.roll_anchor = h.roll_extreme;
+                            h.roll_path = (h.roll_deg - h.roll_extreme).abs();
+                        } else {
+                            h.roll_anchor = h.roll_deg;
+                            h.roll_path = 0.0;
+                        }
                     }
                 }
             }

@@ -408,6 +408,29 @@ fn a_push_by_a_hand_that_shows_no_finger_is_no_push() {
 }
 
 #[test]
+fn a_turn_one_way_then_the_other_without_a_rest_is_two_rotations() {
+    let mut r = Run::new();
+    let h = hand(1, HOME, 5);
+    let turned = |deg: f32| {
+        let mut x = h.clone();
+        for t in &mut x.tips {
+            t.0 += deg;
+        }
+        x
+    };
+    r.hold(&[h.clone()], 400.0);
+    r.motion(700.0, |s| vec![turned(70.0 * s)]);
+    r.motion(1400.0, |s| vec![turned(70.0 - 140.0 * s)]);
+    r.hold(&[turned(-70.0)], 600.0);
+    let e = r.onsets(Kind::Rotate);
+    assert_eq!(e.iter().map(|e| e.direction).collect::<Vec<_>>(), vec![Some(Direction::Ccw), Some(Direction::Cw)], "{e:?}");
+    let ends: Vec<_> = r.all.iter().filter(|e| e.kind == Kind::Rotate && e.phase == Phase::End).collect();
+    assert_eq!(ends.len(), 2, "every begin has its end");
+    // The second one's angle counts from where the first one turned to.
+    assert!((ends[1].angle_deg.expect("angle") + 140.0).abs() < 10.0, "{:?}", ends[1]);
+}
+
+#[test]
 fn rotate_cw_and_ccw_and_not_small_turns() {
     for (deg, dir) in [(70.0f32, Direction::Ccw), (-70.0, Direction::Cw)] {
         let mut r = Run::new();
