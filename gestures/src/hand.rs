@@ -160,14 +160,18 @@ impl HandState {
         best
     }
 
-    /// The palm's frame-to-frame steps along `axis` (mm, unsigned) over the samples within
-    /// `window_ms`, newest first.
-    fn steps(&self, window_ms: f64, axis: usize) -> impl Iterator<Item = f32> + '_ {
+    /// Consecutive samples (newer, older) within `window_ms` of the newest, newest first.
+    fn pairs(&self, window_ms: f64) -> impl Iterator<Item = (Sample, Sample)> + '_ {
         let now = self.now();
         (1..self.len)
             .map(move |k| (self.ring[(self.head + HISTORY - k) % HISTORY], self.ring[(self.head + HISTORY - 1 - k) % HISTORY]))
             .take_while(move |(_, b)| now.t_ms - b.t_ms <= window_ms)
-            .map(move |(a, b)| (a.palm[axis] - b.palm[axis]).abs())
+    }
+
+    /// The palm's frame-to-frame steps along `axis` (mm, unsigned) over the samples within
+    /// `window_ms`, newest first.
+    fn steps(&self, window_ms: f64, axis: usize) -> impl Iterator<Item = f32> + '_ {
+        self.pairs(window_ms).map(move |(a, b)| (a.palm[axis] - b.palm[axis]).abs())
     }
 
     /// The largest single-frame step of the palm along `axis` within `window_ms` (mm). A
@@ -181,10 +185,7 @@ impl HandState {
     /// not measured) (mm). A palm centre that jumps onto curled fingers moves alone; a hand
     /// pushed fast moves its whole surface in the same frame.
     pub fn max_lone_step(&self, window_ms: f64, follow: f32) -> f32 {
-        let now = self.now();
-        (1..self.len)
-            .map(|k| (self.ring[(self.head + HISTORY - k) % HISTORY], self.ring[(self.head + HISTORY - 1 - k) % HISTORY]))
-            .take_while(|(_, b)| now.t_ms - b.t_ms <= window_ms)
+        self.pairs(window_ms)
             .map(|(a, b)| {
                 let (palm, surface) = (a.palm[2] - b.palm[2], a.depth - b.depth);
                 let followed = surface.is_finite() && palm * surface > 0.0 && surface.abs() >= follow * palm.abs();
@@ -197,13 +198,10 @@ impl HandState {
             .fold(0.0, f32::max)
     }
 
-    /// The hand's surface depth steps (mm, unsigned) over the samples within `window_ms`,
-    /// newest first; infinite where a sample has no surface depth.
-    fn surface_steps(&self, window_ms: f64) -> impl Iterator<Item = f32> + '_ {
-        let now = self.now();
-        (1..self.len)
-            .map(move |k| (self.ring[(self.head + HISTORY - k) % HISTORY], self.ring[(self.head + HISTORY - 1 - k) % HISTORY]))
-            .take_while(move |(_, b)| now.t_ms - b.t_ms <= window_ms)
+    /// The largest and the sum of the hand's surface depth steps within `window_ms` (mm;
+    /// infinite if a sample has no surface depth).
+    pub fn surface_motion(&self, window_ms: f64) -> (f32, f32) {
+        self.pairs(window_ms)
             .map(|(a, b)| {
                 let d = (a.depth - b.depth).abs();
                 if d.is_finite() {
@@ -212,12 +210,7 @@ impl HandState {
                     f32::INFINITY
                 }
             })
-    }
-
-    /// The largest and the sum of the surface depth's steps within `window_ms` (infinite if
-    /// a sample has none).
-    pub fn surface_motion(&self, window_ms: f64) -> (f32, f32) {
-        self.surface_steps(window_ms).fold((0.0, 0.0), |(m, s), d| (m.max(d), s + d))
+            .fold((0.0, 0.0), |(m, s), d| (m.max(d), s + d))
     }
 
     /// The palm's path length along `axis` within `window_ms` (the sum of its steps).

@@ -152,15 +152,15 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             let lateral = norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]);
             // A push goes one way: a palm depth that jumps back and forth (the palm centre
             // landing on curled fingers and off again) travels much further than it gets.
+            let measured = now.depth.is_finite() && then.depth.is_finite();
+            let surface = then.depth - now.depth;
             let glitch = h.max_lone_step(cfg.push.window_ms, cfg.push.step_follow) > cfg.push.max_step_fraction * -dz
                 || h.path(cfg.push.window_ms, 2) > cfg.push.max_path_ratio * -dz
                 // The whole hand approaches too, where its surface depth is measured.
-                || (now.depth.is_finite() && then.depth.is_finite() && then.depth - now.depth < cfg.push.min_hand_fraction * -dz);
+                || (measured && surface < cfg.push.min_hand_fraction * -dz);
             // The same on the hand's surface depth, which a palm centre jumping about (a hand
             // so near the sensor that it fills the image) does not move: the surface
             // approached far and one way, in several steps, and the palm came along.
-            let measured = now.depth.is_finite() && then.depth.is_finite();
-            let surface = then.depth - now.depth;
             let surface_push = measured && {
                 let (step, path) = h.surface_motion(cfg.push.window_ms);
                 surface >= cfg.push.min_distance_mm
@@ -169,8 +169,8 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     && -dz >= cfg.push.surface_agreement * surface
                     && -dz * cfg.push.surface_agreement <= surface
             };
-            let dz = if !glitch || !surface_push { dz } else { -surface };
-            let glitch = glitch && !surface_push;
+            // Where the palm's motion is a glitch, the surface's carries the push.
+            let (dz, glitch) = if glitch && surface_push { (-surface, false) } else { (dz, glitch) };
             if -dz >= cfg.push.min_distance_mm && -vel[2] >= cfg.push.min_speed_mm_s && -dz >= cfg.push.dominance * lateral && !glitch {
                 let shape_of = |c: u8| {
                     if c >= cfg.push.open_min_fingers {
