@@ -116,6 +116,14 @@ fn at(mut h: H, dx: f32, dy: f32, dz: f32) -> H {
     h
 }
 
+/// `h` with every tip turned by `deg` about the palm (the hand's roll).
+fn turned(mut h: H, deg: f32) -> H {
+    for t in &mut h.tips {
+        t.0 += deg;
+    }
+    h
+}
+
 const HOME: [f32; 3] = [0.0, 0.0, 600.0];
 
 #[test]
@@ -369,11 +377,7 @@ fn a_roll_jittering_back_and_forth_is_no_rotation() {
     let h = hand(1, HOME, 5);
     r.hold(&[h.clone()], 400.0);
     for off in [20.0f32, 10.0, 30.0, 20.0, 40.0, 30.0, 50.0, 40.0, 60.0] {
-        let mut x = h.clone();
-        for t in &mut x.tips {
-            t.0 += off;
-        }
-        r.step(&[x]);
+        r.step(&[turned(h.clone(), off)]);
     }
     assert!(r.onsets(Kind::Rotate).is_empty(), "{:?}", r.onsets(Kind::Rotate));
 }
@@ -386,11 +390,7 @@ fn fingers_curling_are_no_rotation() {
     let h = hand(1, HOME, 5);
     r.hold(&[h.clone()], 400.0);
     for off in [25.0f32, 50.0] {
-        let mut x = hand(1, HOME, 2);
-        for t in &mut x.tips {
-            t.0 += off;
-        }
-        r.step(&[x]);
+        r.step(&[turned(hand(1, HOME, 2), off)]);
     }
     assert!(r.onsets(Kind::Rotate).is_empty(), "{:?}", r.onsets(Kind::Rotate));
 }
@@ -411,17 +411,10 @@ fn a_push_by_a_hand_that_shows_no_finger_is_no_push() {
 fn a_turn_one_way_then_the_other_without_a_rest_is_two_rotations() {
     let mut r = Run::new();
     let h = hand(1, HOME, 5);
-    let turned = |deg: f32| {
-        let mut x = h.clone();
-        for t in &mut x.tips {
-            t.0 += deg;
-        }
-        x
-    };
     r.hold(&[h.clone()], 400.0);
-    r.motion(700.0, |s| vec![turned(70.0 * s)]);
-    r.motion(1400.0, |s| vec![turned(70.0 - 140.0 * s)]);
-    r.hold(&[turned(-70.0)], 600.0);
+    r.motion(700.0, |s| vec![turned(h.clone(), 70.0 * s)]);
+    r.motion(1400.0, |s| vec![turned(h.clone(), 70.0 - 140.0 * s)]);
+    r.hold(&[turned(h.clone(), -70.0)], 600.0);
     let e = r.onsets(Kind::Rotate);
     assert_eq!(e.iter().map(|e| e.direction).collect::<Vec<_>>(), vec![Some(Direction::Ccw), Some(Direction::Cw)], "{e:?}");
     let ends: Vec<_> = r.all.iter().filter(|e| e.kind == Kind::Rotate && e.phase == Phase::End).collect();
@@ -436,15 +429,8 @@ fn rotate_cw_and_ccw_and_not_small_turns() {
         let mut r = Run::new();
         let h = hand(1, HOME, 5);
         r.hold(&[h.clone()], 400.0);
-        let turned = |s: f32| {
-            let mut x = h.clone();
-            for t in &mut x.tips {
-                t.0 += deg * s;
-            }
-            x
-        };
-        r.motion(700.0, |s| vec![turned(s)]);
-        r.hold(&[turned(1.0)], 600.0);
+        r.motion(700.0, |s| vec![turned(h.clone(), deg * s)]);
+        r.hold(&[turned(h.clone(), deg)], 600.0);
         let e = r.onsets(Kind::Rotate);
         assert_eq!(e.len(), 1, "{e:?}");
         assert_eq!(e[0].direction, Some(dir));
@@ -454,13 +440,7 @@ fn rotate_cw_and_ccw_and_not_small_turns() {
     let mut r = Run::new();
     let h = hand(1, HOME, 5);
     r.hold(&[h.clone()], 400.0);
-    r.motion(700.0, |s| {
-        let mut x = h.clone();
-        for t in &mut x.tips {
-            t.0 += 20.0 * s;
-        }
-        vec![x]
-    });
+    r.motion(700.0, |s| vec![turned(h.clone(), 20.0 * s)]);
     assert!(r.onsets(Kind::Rotate).is_empty(), "20 degrees is no rotation");
 }
 
