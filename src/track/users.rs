@@ -1,8 +1,10 @@
 //! Which user each hand belongs to, and its side. Two-handed gestures need the two hands of
 //! one user; the depth stream does not say whose a hand is, so hands are paired by place: a
 //! new hand joins the user whose single hand is nearest, within a reach in x and in depth,
-//! else it starts a new user. A hand keeps its user while its track lives. A user showing
-//! both hands faces the sensor, so the hand at larger camera x is the user's left.
+//! else it starts a new user. A hand keeps its user while its track lives, also through the
+//! frames where the tracker holds the track without reporting it (a hand missed for a frame
+//! or two comes back with its user, not as a new user). A user showing both hands faces the
+//! sensor, so the hand at larger camera x is the user's left.
 //! Cost: O(hands²) per frame, fixed tables, no allocation.
 
 use touchless_gestures::Side;
@@ -13,18 +15,32 @@ use super::{TrackedFrame, MAX_HAND_TRACKS};
 pub const PAIR_MAX_DX_MM: f32 = 700.0;
 /// Largest depth difference between them.
 pub const PAIR_MAX_DZ_MM: f32 = 350.0;
+/// A hand unseen for this many frames is forgotten (hand ids are never reused, so a
+/// remembered id is the same hand).
+pub const MEMORY_FRAMES: u32 = 90;
+/// Hands remembered at most (present and recently unseen).
+const KNOWN: usize = 2 * MAX_HAND_TRACKS;
+
+#[derive(Debug, Clone, Copy)]
+struct Known {
+    hand: u32,
+    user: u32,
+    side: Option<Side>,
+    /// Frames since the hand was last reported.
+    unseen: u32,
+}
 
 #[derive(Debug, Clone)]
 pub struct Users {
-    /// (hand id, user id, side) of the hands of the last frame.
-    known: [(u32, u32, Option<Side>); MAX_HAND_TRACKS],
+    /// The hands of the last frames, present or unseen for at most `MEMORY_FRAMES`.
+    known: [Known; KNOWN],
     len: usize,
     next_user: u32,
 }
 
 impl Default for Users {
     fn default() -> Self {
-        Users { known: [(0, 0, None); MAX_HAND_TRACKS], len: 0, next_user: 0 }
+        Users { known: [Known { hand: 0, user: 0, side: None, unseen: 0 }; KNOWN], len: 0, next_user: 0 }
     }
 }
 
@@ -39,9 +55,9 @@ impl Users {
         // Known hands keep their user.
         let mut assigned = [false; MAX_HAND_TRACKS];
         for i in 0..n {
-            if let Some(&(_, u, side)) = self.known[..self.len].iter().find(|k| k.0 == hands[i].id) {
-                hands[i].user = u;
-                hands[i].side = side;
+            if let Some(k) = self.known[..self.len].iter().find(|k| k.hand == hands[i].id) {
+                hands[i].user = k.user;
+                hands[i].side = k.side;
                 assigned[i] = true;
             }
         }
@@ -82,10 +98,28 @@ impl Users {
                 hands[i].side = Some(if hands[i].palm_mm[0] > hands[j].palm_mm[0] { Side::Left } else { Side::Right });
             }
         }
-        self.len = n;
-        for i in 0..n {
-            self.known[i] = (hands[i].id, hands[i].user, hands[i].side);
+        // Remember: this frame's hands, then the unseen ones not yet forgotten (most
+        // recently seen first, as many as fit).
+        let mut kept = [Known { hand: 0, user: 0, side: None, unseen: 0 }; KNOWN];
+        let mut len = 0;
+        for h in &hands[..n] {
+            kept[len] = Known { hand: h.id, user: h.user, side: h.side, unseen: 0 };
+            len += 1;
         }
+        let mut old: [Known; KNOWN] = self.known;
+        let old = &mut old[..self.len];
+        old.sort_unstable_by_key(|k| k.unseen);
+        for k in old.iter() {
+            if len == KNOWN {
+                break;
+            }
+            if k.unseen < MEMORY_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand) {
+                kept[len] = Known { unseen: k.unseen + 1, ..*k };
+                len += 1;
+            }
+        }
+        self.known = kept;
+        self.len = len;
     }
 }
 
@@ -121,6 +155,31 @@ mod tests {
         u.assign(&mut f2);
         assert_eq!(f2.hands()[0].user, h[0].user);
         assert_eq!(f2.hands()[1].user, h[1].user);
+    }
+
+    #[test]
+    fn a_hand_missed_for_a_few_frames_keeps_its_user() {
+        let mut u = Users::default();
+        let mut f = frame(&[(1, [-300.0, 0.0, 800.0]), (2, [0.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        let user = f.hands()[0].user;
+        assert_eq!(f.hands()[1].user, user);
+        // Hand 1 missed, then hand 2 missed while hand 1 is back, then both.
+        for hands in
+            [vec![(2, [0.0, 0.0, 800.0])], vec![(1, [-300.0, 0.0, 800.0])], vec![(1, [-300.0, 0.0, 800.0]), (2, [0.0, 0.0, 800.0])]]
+        {
+            let mut f = frame(&hands);
+            u.assign(&mut f);
+            assert!(f.hands().iter().all(|h| h.user == user), "{:?}", f.hands().iter().map(|h| (h.id, h.user)).collect::<Vec<_>>());
+        }
+        // Forgotten after `MEMORY_FRAMES` unseen: hand 2 then starts a user of its own.
+        for _ in 0..MEMORY_FRAMES + 1 {
+            let mut f = frame(&[(1, [-3000.0, 0.0, 800.0])]);
+            u.assign(&mut f);
+        }
+        let mut f = frame(&[(2, [0.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        assert_ne!(f.hands()[0].user, user);
     }
 
     #[test]
