@@ -85,7 +85,10 @@ fn main() -> anyhow::Result<()> {
                     Verdict::Surplus => [128, 128, 128],
                 };
                 put(&mut rgb, c.px[0], c.px[1], col, 1);
-                println!("  {:?} geo {:.0} pen {:.2} at {:?}", c.verdict, c.geodesic_mm, c.wrist_penalty, c.px);
+                println!(
+                    "  {:?} geo {:.0} pen {:.2} neck {:.1} euclid {:.0} at {:?}",
+                    c.verdict, c.geodesic_mm, c.wrist_penalty, c.neck_mm, c.euclid_mm, c.px
+                );
             }
             for t in &obs.tips {
                 put(&mut rgb, t.px[0], t.px[1], [0, 255, 0], 0);
