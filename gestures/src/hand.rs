@@ -285,8 +285,11 @@ impl HandState {
         if t_ms - self.pending_since >= cfg.pose.count_stable_ms || self.len == 0 {
             self.count = self.pending;
         }
-        // The cursor pose: two tips at a wide angle, or a known thumb and index.
-        if h.tips.len() == 2 {
+        // The cursor pose: two tips at a wide angle, or a known thumb and index. Judged only
+        // when the two tips are the only extended fingers: beside a finger that runs off the
+        // image (an index held up out of view), a second tip is some other finger or a
+        // flicker, and the shape judged before stands.
+        if h.tips.len() == 2 && h.extended == 2 {
             let (a, b) = (h.tips[0], h.tips[1]);
             let known =
                 matches!((a.finger, b.finger), (Some(Finger::Thumb), Some(Finger::Index)) | (Some(Finger::Index), Some(Finger::Thumb)));

@@ -13,7 +13,9 @@
 //!   when it rests again or turns back `reverse_deg`.
 //! - **cursor and select**: the thumb-and-index pose held makes a cursor under the index tip;
 //!   the thumb retracting while the index stays is the select, at the cursor's position,
-//!   if most frames of the cursor's life showed the two tips.
+//!   if most frames of the cursor's life showed the two fingers. The index may be an
+//!   extended finger out of view (a hand near the sensor, its index up off the image): the
+//!   cursor then stays where the index was last seen.
 //! - **letter**: the input letter held with confidence, with hysteresis.
 
 use crate::event::{Direction, GestureEvent, Hands, Kind, Phase, Shape};
@@ -335,6 +337,11 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     // (two tips still, the index among them, the angle closing).
                     let folding = h.count == 2 && input.tips.iter().any(|tp| tp.id == a.tip);
                     if (h.in_cursor_pose() || folding) && !h.busy && !partner_pose {
+                        // The index found again under a new track (after running off the
+                        // image, or a tracker swap) is the cursor's index from now on.
+                        if let Some((tip, _)) = h.index_tip.filter(|&(tip, _)| tip != a.tip) {
+                            g.hands[i].cursor = Some(Active { tip, ..a });
+                        }
                         let mut e = GestureEvent::new(Kind::Cursor, Phase::Update, a.id, user, Hands::one(id), t);
                         if let Some(p) = pos_mm {
                             e.position = Some(cfg.touch.to_screen_clamped(p));
@@ -343,8 +350,11 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         events.push(e);
                     } else {
                         // The pose is gone. The thumb retracted (one finger left, the index
-                        // still tracked) while the hand was steady: a select.
-                        let index_stays = h.count == 1 && input.tips.iter().any(|tp| tp.id == a.tip);
+                        // still tracked, or the one finger left unseen: an index that ran off
+                        // the image, the thumb having been the tip in view) while the hand was
+                        // steady: a select.
+                        let index_off = input.tips.is_empty() && input.extended == 1;
+                        let index_stays = h.count == 1 && (index_off || input.tips.iter().any(|tp| tp.id == a.tip));
                         let long = t - a.since_ms >= cfg.cursor.min_cursor_ms;
                         // Steady: the palm's net motion over the last 150 ms (robust to the
                         // frame-to-frame jitter a velocity estimate amplifies), measured from

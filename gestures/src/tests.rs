@@ -540,6 +540,83 @@ fn a_second_tip_flickering_under_the_cursor_is_no_select() {
     assert!(r.onsets(Kind::Select).is_empty(), "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
 }
 
+/// Frames of a cursor hand whose index (track 101) has run off the top of the image: the
+/// thumb (track 100) is the one tip in view, the index counts as an unseen extended finger.
+/// Every fourth frame shows a stray second tip beside the thumb (a knuckle), which is no
+/// cursor shape. Then the thumb retracts: `after` extended fingers are left, none in view.
+fn index_off_the_image(r: &mut Run, after: u8) {
+    let thumb = |d: f32| {
+        let a = (-80.0f32).to_radians();
+        [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0]
+    };
+    for k in 0..30 {
+        r.frame.t_ms = r.t;
+        let h = &mut r.frame.hands[0];
+        h.palm_vel_mm_s = [0.0; 3];
+        h.tips.clear();
+        if k < 20 {
+            h.tips.push(TipInput { id: 100, pos_mm: thumb(75.0), finger: None });
+            if k % 4 == 3 {
+                h.tips.push(TipInput { id: 200 + k, pos_mm: thumb(60.0).map(|c| c + 12.0), finger: None });
+            }
+            h.extended = h.tips.len() as u8 + 1;
+        } else {
+            h.extended = after;
+        }
+        r.g.process(&r.frame, &mut r.events, &mut r.touches);
+        r.all.extend_from_slice(&r.events);
+        r.t += DT;
+    }
+}
+
+#[test]
+fn the_thumb_retracting_selects_with_the_index_off_the_image() {
+    // A hand near the sensor, its index held up out of view: the cursor lives on the thumb
+    // and the unseen index, and the thumb retracting is a select.
+    let mut r = Run::new();
+    r.hold(&[cursor_hand(1, HOME)], 600.0);
+    index_off_the_image(&mut r, 1);
+    assert_eq!(r.onsets(Kind::Cursor).len(), 1, "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
+    assert_eq!(r.onsets(Kind::Select).len(), 1, "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
+    // The whole hand closing (nothing left extended) is no select.
+    let mut r = Run::new();
+    r.hold(&[cursor_hand(1, HOME)], 600.0);
+    index_off_the_image(&mut r, 0);
+    assert!(r.onsets(Kind::Select).is_empty(), "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
+}
+
+#[test]
+fn the_cursor_follows_its_index_to_a_new_track() {
+    // The index is lost for a few frames and found again under a new track id; the thumb
+    // then retracts, leaving the new track: a select.
+    let mut r = Run::new();
+    r.hold(&[cursor_hand(1, HOME)], 600.0);
+    for k in 0..24 {
+        r.frame.t_ms = r.t;
+        let h = &mut r.frame.hands[0];
+        h.palm_vel_mm_s = [0.0; 3];
+        let c = cursor_hand(1, HOME);
+        h.tips.clear();
+        for (j, &(a, d)) in c.tips.iter().enumerate() {
+            // 0..4: the index lost; 4..16: the index back as track 150; then the thumb gone.
+            let id = match j {
+                0 if k >= 16 => continue,
+                0 => 100,
+                _ if k < 4 => continue,
+                _ => 150,
+            };
+            let a = a.to_radians();
+            h.tips.push(TipInput { id, pos_mm: [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0], finger: None });
+        }
+        h.extended = if k < 4 { 2 } else { h.tips.len() as u8 };
+        r.g.process(&r.frame, &mut r.events, &mut r.touches);
+        r.all.extend_from_slice(&r.events);
+        r.t += DT;
+    }
+    assert_eq!(r.onsets(Kind::Cursor).len(), 1, "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
+    assert_eq!(r.onsets(Kind::Select).len(), 1, "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
+}
+
 #[test]
 fn a_tracker_swap_under_the_cursor_is_no_select() {
     // The cursor hand's id jumps to another hand 150 mm away that shows the index alone:
