@@ -21,7 +21,7 @@ pub struct Pipeline {
     pub gestures_ns: u64,
     input: FrameInput,
     /// Tip buffers of hands no longer in `input`, for reuse.
-    spare: Vec<Vec<TipInput>>,
+    spare: Vec<HandInput>,
 }
 
 impl Pipeline {
@@ -53,15 +53,16 @@ impl Pipeline {
 }
 
 /// Fill the gesture layer's input from the tracker's output, reusing `input`'s buffers.
-pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInput, spare: &mut Vec<Vec<TipInput>>) {
-    for mut h in input.hands.drain(..) {
-        h.tips.clear();
-        spare.push(std::mem::take(&mut h.tips));
-    }
+/// Hands of earlier frames (`spare`) are reused with their buffers.
+pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInput, spare: &mut Vec<HandInput>) {
+    spare.extend(input.hands.drain(..));
     input.t_ms = t_ms;
     for h in tracked.hands() {
-        let mut tips = spare.pop().unwrap_or_default();
+        let (mut tips, mut unseen_mm) = spare.pop().map(|s| (s.tips, s.unseen_mm)).unwrap_or_default();
+        tips.clear();
         tips.extend(h.tips.iter().map(|t| TipInput { id: t.id, pos_mm: t.pos_mm, finger: None }));
+        unseen_mm.clear();
+        unseen_mm.extend_from_slice(&h.border_mm[..(h.border_tips as usize).min(5)]);
         input.hands.push(HandInput {
             id: h.id,
             user: h.user,
@@ -70,6 +71,7 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
             palm_vel_mm_s: h.palm_vel_mm_s,
             // Fingers running off the image are extended too (their tips are not reported).
             extended: (h.tips.len() + h.border_tips as usize).min(5) as u8,
+            unseen_mm,
             extent_mm: (h.extent_mm > 0.0).then_some(h.extent_mm),
             depth_mm: (h.depth_mm > 0.0).then_some(h.depth_mm),
             tips,
@@ -89,13 +91,24 @@ mod tests {
         let tip = TrackedTip { id: 7, pos_mm: [0.0, -80.0, 400.0], px: [160.0, 60.0], blind: 0 };
         let mut f = TrackedFrame::default();
         f.set_for_test(vec![
-            TrackedHand { id: 1, tips: vec![tip], border_tips: 2, ..Default::default() },
+            TrackedHand {
+                id: 1,
+                tips: vec![tip],
+                border_tips: 2,
+                border_mm: [[1.0, -90.0, 400.0], [20.0, -95.0, 400.0], [0.0; 3], [0.0; 3], [0.0; 3]],
+                ..Default::default()
+            },
             TrackedHand { id: 2, tips: vec![tip; 4], border_tips: 3, ..Default::default() },
         ]);
         let (mut input, mut spare) = (FrameInput::default(), Vec::new());
         to_gesture_input(&f, 0.0, &mut input, &mut spare);
         assert_eq!(input.hands[0].extended, 3, "one tip seen, two fingers off the image");
         assert_eq!(input.hands[0].tips.len(), 1, "no tip is made up for them");
+        assert_eq!(input.hands[0].unseen_mm, vec![[1.0, -90.0, 400.0], [20.0, -95.0, 400.0]], "where they leave the image");
+        // Reusing the buffers next frame keeps nothing of the last.
+        to_gesture_input(&f, 33.0, &mut input, &mut spare);
+        assert_eq!(input.hands[0].unseen_mm.len(), 2);
+        assert_eq!(input.hands[1].tips.len(), 4);
         assert_eq!(input.hands[1].extended, 5, "a hand has five fingers at most");
     }
 }

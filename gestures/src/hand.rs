@@ -2,12 +2,14 @@
 //! and the hand's accumulated roll in the image plane. Fixed-size; nothing grows.
 
 use crate::config::GestureConfig;
-use crate::input::{Finger, HandInput};
+use crate::input::{Finger, HandInput, TipInput};
 
 /// Samples kept per hand: ~2.8 s at 90 fps, enough for every recogniser's window.
 pub(crate) const HISTORY: usize = 256;
 /// Tips remembered from the previous frame (for the roll).
 const PREV_TIPS: usize = 8;
+/// The track id standing for an extended finger out of view (no tracker gives it).
+pub const UNSEEN_TIP: u32 = u32::MAX;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Sample {
@@ -63,6 +65,7 @@ pub(crate) struct HandState {
     // Cursor pose (thumb-and-index "L").
     pub l_shape: bool,
     pub pose_since: Option<f64>,
+    /// The index's track id ([`UNSEEN_TIP`] while it is out of view) and position.
     pub index_tip: Option<(u32, [f32; 3])>,
     // Roll (degrees, positive counter-clockwise as the user sees it), accumulated from the
     // turning of the tips that persist between frames.
@@ -285,12 +288,18 @@ impl HandState {
         if t_ms - self.pending_since >= cfg.pose.count_stable_ms || self.len == 0 {
             self.count = self.pending;
         }
-        // The cursor pose: two tips at a wide angle, or a known thumb and index. Judged only
-        // when the two tips are the only extended fingers: beside a finger that runs off the
-        // image (an index held up out of view), a second tip is some other finger or a
-        // flicker, and the shape judged before stands.
-        if h.tips.len() == 2 && h.extended == 2 {
-            let (a, b) = (h.tips[0], h.tips[1]);
+        // The cursor pose: two fingers at a wide angle, or a known thumb and index. Judged
+        // only when the two are the only extended fingers: the two tips, or one tip and a
+        // finger out of view (a hand near the sensor, its index held up off the image; where
+        // it leaves the image stands in for its tip). Beside a third finger out of view, a
+        // second tip is some other finger or a flicker, and the shape judged before stands.
+        let unseen = (h.tips.len() == 1 && h.extended == 2 && h.unseen_mm.len() == 1).then(|| TipInput {
+            id: UNSEEN_TIP,
+            pos_mm: h.unseen_mm[0],
+            finger: None,
+        });
+        if (h.tips.len() == 2 && h.extended == 2) || unseen.is_some() {
+            let (a, b) = (h.tips[0], unseen.unwrap_or_else(|| h.tips[1]));
             let known =
                 matches!((a.finger, b.finger), (Some(Finger::Thumb), Some(Finger::Index)) | (Some(Finger::Index), Some(Finger::Thumb)));
             let unknown = a.finger.is_none() || b.finger.is_none();
@@ -301,7 +310,7 @@ impl HandState {
             let wide = cos.clamp(-1.0, 1.0).acos().to_degrees() >= cfg.pose.cursor_min_angle_deg;
             let reach = na.min(nb) >= cfg.pose.cursor_min_reach_ratio * na.max(nb);
             self.l_shape = known || (unknown && wide && reach);
-            // The index: named, else the higher tip in the image (the thumb sits lower).
+            // The index: named, else the higher one in the image (the thumb sits lower).
             let index = match (a.finger, b.finger) {
                 (Some(Finger::Index), _) => a,
                 (_, Some(Finger::Index)) => b,
@@ -310,8 +319,12 @@ impl HandState {
             };
             self.index_tip = Some((index.id, index.pos_mm));
         } else if let Some((id, _)) = self.index_tip {
-            // Follow the index track while it lives.
-            self.index_tip = h.tips.iter().find(|t| t.id == id).map(|t| (t.id, t.pos_mm));
+            // Follow the index while it lives: its track, or while out of view, where it
+            // leaves the image.
+            self.index_tip = match id {
+                UNSEEN_TIP => h.unseen_mm.first().map(|&p| (id, p)),
+                _ => h.tips.iter().find(|t| t.id == id).map(|t| (t.id, t.pos_mm)),
+            };
         }
         let pose = self.count == 2 && self.l_shape;
         if pose {

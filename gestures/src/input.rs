@@ -54,8 +54,12 @@ pub struct HandInput {
     pub palm_vel_mm_s: [f32; 3],
     /// Fingertip tracks of the extended fingers.
     pub tips: Vec<TipInput>,
-    /// Number of extended fingers (usually `tips.len()`).
+    /// Number of extended fingers (usually `tips.len()`; more when some are out of view).
     pub extended: u8,
+    /// Where extended fingers whose tips are out of view leave the image (mm, camera
+    /// frame), when the tracker knows: a hand near the sensor with its index held up off the
+    /// image. `extended` counts them.
+    pub unseen_mm: Vec<[f32; 3]>,
     /// How far the hand reaches from the palm centre (mm), when the tracker measures it: a
     /// fist reaches much less far than an open hand, whatever tips were found.
     pub extent_mm: Option<f32>,

@@ -335,7 +335,9 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 Some(a) => {
                     // The cursor lives while the pose holds, and while the thumb folds in
                     // (two tips still, the index among them, the angle closing).
-                    let folding = h.count == 2 && input.tips.iter().any(|tp| tp.id == a.tip);
+                    let index_here =
+                        input.tips.iter().any(|tp| tp.id == a.tip) || (a.tip == crate::hand::UNSEEN_TIP && !input.unseen_mm.is_empty());
+                    let folding = h.count == 2 && index_here;
                     if (h.in_cursor_pose() || folding) && !h.busy && !partner_pose {
                         // The index found again under a new track (after running off the
                         // image, or a tracker swap) is the cursor's index from now on.

@@ -78,6 +78,7 @@ impl Run {
                 palm_mm: h.palm,
                 palm_vel_mm_s: v,
                 extended: tips.len() as u8,
+                unseen_mm: Vec::new(),
                 extent_mm: self.extent,
                 depth_mm: self.depth.map(|f| f(h.palm[2])),
                 tips,
@@ -583,6 +584,44 @@ fn the_thumb_retracting_selects_with_the_index_off_the_image() {
     r.hold(&[cursor_hand(1, HOME)], 600.0);
     index_off_the_image(&mut r, 0);
     assert!(r.onsets(Kind::Select).is_empty(), "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_cursor_on_the_thumb_and_an_index_out_of_view() {
+    // The index is never seen: it leaves the top of the image where `unseen_mm` says. The
+    // thumb out to the side and the index's exit make the cursor shape, the cursor sits at
+    // the exit, and the thumb retracting selects. With the thumb beside the exit (no L) there
+    // is no cursor.
+    let exit = [HOME[0], HOME[1] - 60.0, HOME[2] - 10.0];
+    for (thumb_deg, cursors) in [(-80.0f32, 1), (-15.0, 0)] {
+        let mut r = Run::new();
+        for k in 0..40 {
+            r.frame.t_ms = r.t;
+            r.frame.hands.clear();
+            let a = thumb_deg.to_radians();
+            let mut h = HandInput { id: 1, palm_mm: HOME, extended: 2, unseen_mm: vec![exit], ..Default::default() };
+            if k < 30 {
+                h.tips.push(TipInput {
+                    id: 100,
+                    pos_mm: [HOME[0] + 75.0 * a.sin(), HOME[1] - 75.0 * a.cos(), HOME[2] - 10.0],
+                    finger: None,
+                });
+            } else {
+                h.extended = 1;
+            }
+            r.frame.hands.push(h);
+            r.g.process(&r.frame, &mut r.events, &mut r.touches);
+            r.all.extend_from_slice(&r.events);
+            r.t += DT;
+        }
+        let log = r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>();
+        let c = r.onsets(Kind::Cursor);
+        assert_eq!(c.len(), cursors, "thumb at {thumb_deg}: {log:?}");
+        assert_eq!(r.onsets(Kind::Select).len(), cursors, "thumb at {thumb_deg}: {log:?}");
+        if let Some(c) = c.first() {
+            assert_eq!(c.position_mm, Some(exit), "the cursor sits where the index leaves the image");
+        }
+    }
 }
 
 #[test]

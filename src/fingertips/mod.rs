@@ -254,6 +254,8 @@ pub struct HandObservation {
     /// Fingers found running off the image (their tips unseen, so not in `tips`): extended
     /// fingers all the same, for the finger count.
     pub border_tips: u8,
+    /// Where each of them leaves the image (mm, camera frame): the first `border_tips`.
+    pub border_mm: [[f32; 3]; 5],
     pub candidates: Vec<Candidate>,
 }
 

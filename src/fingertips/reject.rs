@@ -143,7 +143,10 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
                 if let Some(c) = out.candidates.last_mut() {
                     c.verdict = Verdict::Border;
                 }
-                out.border_tips = out.border_tips.saturating_add(1);
+                if let Some(b) = out.border_mm.get_mut(out.border_tips as usize) {
+                    *b = tip.pos_mm;
+                    out.border_tips += 1;
+                }
                 continue;
             }
             tip.strength = dist3(pos, centre) / beta.max(1.0);

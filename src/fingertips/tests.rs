@@ -210,6 +210,12 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
             let o = &obs[0];
             let off = o.candidates.iter().filter(|c| c.verdict == Verdict::Border).count();
             assert_eq!(o.border_tips as usize, off);
+            // Where they leave the image: near its border, at the hand's depth.
+            for b in &o.border_mm[..(o.border_tips as usize).min(5)] {
+                let px = sensor.intrinsics.image_from_camera(*b).expect("in front of the sensor");
+                let edge = px[0].min(px[1]).min(sensor.width as f32 - 1.0 - px[0]).min(sensor.height as f32 - 1.0 - px[1]);
+                assert!(edge <= 6.0 && (b[2] - o.palm_mm[2]).abs() < 150.0, "border point {b:?} at {px:?}");
+            }
             counted += (o.border_tips > 0) as usize;
         }
     }

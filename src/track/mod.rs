@@ -123,6 +123,8 @@ pub struct TrackedHand {
     pub depth_mm: f32,
     /// Extended fingers running off the image in this frame's observation (no tip seen).
     pub border_tips: u8,
+    /// Where they leave the image (mm, camera frame): the first `border_tips`.
+    pub border_mm: [[f32; 3]; 5],
     pub tips: Vec<TrackedTip>,
     /// The user the hand belongs to (see [`users`]).
     pub user: u32,
@@ -183,6 +185,7 @@ struct HandTrack {
     extent_mm: f32,
     depth_mm: f32,
     border_tips: u8,
+    border_mm: [[f32; 3]; 5],
     palm_px: [f32; 2],
     /// The palm as last observed, and how far it moved at this frame's observation.
     palm_obs: [f32; 3],
@@ -302,6 +305,7 @@ impl Tracker {
                 h.extent_mm = o.extent_mm;
                 h.depth_mm = o.depth_mm;
                 h.border_tips = o.border_tips;
+                h.border_mm = o.border_mm;
                 h.palm_px = o.palm_px;
             }
         }
@@ -319,6 +323,7 @@ impl Tracker {
                     extent_mm: o.extent_mm,
                     depth_mm: o.depth_mm,
                     border_tips: o.border_tips,
+                    border_mm: o.border_mm,
                     palm_px: o.palm_px,
                     palm_obs: o.palm_mm,
                     shift: [0.0; 3],
@@ -371,6 +376,7 @@ impl Tracker {
             oh.extent_mm = h.extent_mm;
             oh.depth_mm = h.depth_mm;
             oh.border_tips = h.border_tips;
+            oh.border_mm = h.border_mm;
             for t in &mut h.tips {
                 if t.misses > report_blind || t.hits < confirm {
                     continue;
