@@ -55,7 +55,7 @@ impl Pipeline {
 /// Fill the gesture layer's input from the tracker's output, reusing `input`'s buffers.
 /// Hands of earlier frames (`spare`) are reused with their buffers.
 pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInput, spare: &mut Vec<HandInput>) {
-    spare.extend(input.hands.drain(..));
+    spare.append(&mut input.hands);
     input.t_ms = t_ms;
     for h in tracked.hands() {
         let (mut tips, mut unseen_mm) = spare.pop().map(|s| (s.tips, s.unseen_mm)).unwrap_or_default();
