@@ -72,6 +72,7 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
             // Fingers running off the image are extended too (their tips are not reported).
             extended: (h.tips.len() + h.border_tips as usize).min(5) as u8,
             unseen_mm,
+            closed: Some(h.closed),
             extent_mm: (h.extent_mm > 0.0).then_some(h.extent_mm),
             depth_mm: (h.depth_mm > 0.0).then_some(h.depth_mm),
             tips,

@@ -269,7 +269,11 @@ impl HandState {
         if self.len > 0 {
             let p = self.now().palm;
             let d = ((h.palm_mm[0] - p[0]).powi(2) + (h.palm_mm[1] - p[1]).powi(2) + (h.palm_mm[2] - p[2]).powi(2)).sqrt();
-            if d > cfg.pose.jump_reset_mm {
+            // A fist the tracker still sees closed keeps its history: a fist pointed at the
+            // sensor has no palm to centre on, and its centre moves between the fist and
+            // the wrist from frame to frame.
+            let fist_moved = h.closed == Some(true) && self.now().fist;
+            if d > cfg.pose.jump_reset_mm && !fist_moved {
                 self.len = 0;
                 self.last_open_ms = f64::NEG_INFINITY;
                 self.was_closed = false;
@@ -400,12 +404,14 @@ impl HandState {
             Some(e) if self.open_extent_mm > 0.0 => e < cfg.grasp.closed_extent * self.open_extent_mm,
             _ => true,
         };
-        let fist = shrunk
-            && match h.tips.len() {
-                0 => true,
-                1 => self.reach_mm > 0.0 && dist(h.tips[0].pos_mm) < cfg.grasp.closed_reach * self.reach_mm,
-                _ => false,
-            };
+        // Or the tracker saw a fist, with at most its front taken for a tip.
+        let fist = (h.closed == Some(true) && h.tips.len() <= 1)
+            || (shrunk
+                && match h.tips.len() {
+                    0 => true,
+                    1 => self.reach_mm > 0.0 && dist(h.tips[0].pos_mm) < cfg.grasp.closed_reach * self.reach_mm,
+                    _ => false,
+                });
         // History.
         self.ring[self.head] = Sample {
             t_ms,

@@ -66,6 +66,9 @@ pub struct HandInput {
     /// Mean depth of the hand's surface (mm), when the tracker measures it: it moves with the
     /// whole hand, not with a palm centre that curling fingers cover.
     pub depth_mm: Option<f32>,
+    /// The tracker's own view that the hand is closed (a fist), when it has one: a fist
+    /// pointed at the sensor can hide its shape from the tips and extent alone.
+    pub closed: Option<bool>,
     /// The 21 joints of the spec's order, when a model fit supplies them.
     pub joints: Option<[[f32; 3]; 21]>,
     pub letter: Option<LetterInput>,

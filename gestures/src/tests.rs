@@ -32,6 +32,8 @@ struct Run {
     frame: FrameInput,
     /// The extent every hand reports, if any.
     extent: Option<f32>,
+    /// The tracker's closed-hand view every hand reports, if any.
+    closed: Option<bool>,
     /// The mean surface depth every hand reports, as a function of its palm's depth, if any.
     depth: Option<fn(f32) -> f32>,
 }
@@ -47,6 +49,7 @@ impl Run {
             touches: Vec::new(),
             frame: FrameInput::default(),
             extent: None,
+            closed: None,
             depth: None,
         }
     }
@@ -79,6 +82,7 @@ impl Run {
                 palm_vel_mm_s: v,
                 extended: tips.len() as u8,
                 unseen_mm: Vec::new(),
+                closed: self.closed,
                 extent_mm: self.extent,
                 depth_mm: self.depth.map(|f| f(h.palm[2])),
                 tips,
@@ -368,6 +372,31 @@ fn grasp_from_open_to_fist_quickly_only() {
     }
     assert!(r.onsets(Kind::Grasp).is_empty(), "open to point");
     assert!(r2.onsets(Kind::Grasp).is_empty(), "slow close");
+}
+
+#[test]
+fn a_fist_the_tracker_sees_closed_is_a_grasp_though_its_palm_jumps() {
+    // A fist pointed at the sensor: after two frames, the tracker's palm lands on the
+    // forearm, 110 mm down and 40 mm deeper, and the fist's front is one tip 120 mm above
+    // it; the extent is then larger than the open hand's. Only the tracker's closed view tells it is a fist, and the
+    // palm's jump is no tracker swap. Without that view there is no grasp.
+    for (closed, grasps) in [(Some(true), 1), (None, 0)] {
+        let mut r = Run::new();
+        r.extent = Some(110.0);
+        r.closed = closed.map(|_| false);
+        r.hold(&[hand(1, HOME, 5)], 600.0);
+        r.hold(&[hand(1, HOME, 2)], 40.0);
+        // Two frames of the fist centred right, then the palm on the forearm.
+        r.extent = Some(60.0);
+        r.closed = closed;
+        r.hold(&[hand(1, HOME, 0)], 60.0);
+        r.extent = Some(200.0);
+        let forearm = H { tips: vec![(0.0, 120.0)], ..at(hand(1, HOME, 0), 0.0, 110.0, 40.0) };
+        r.hold(&[forearm.clone()], 100.0);
+        r.hold(&[at(hand(1, HOME, 0), 0.0, 20.0, 0.0)], 40.0);
+        r.hold(&[forearm], 300.0);
+        assert_eq!(r.onsets(Kind::Grasp).len(), grasps, "closed view {closed:?}");
+    }
 }
 
 #[test]

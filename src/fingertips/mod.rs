@@ -94,6 +94,14 @@ pub struct FingertipConfig {
     /// A palm found narrower than this fraction of the widest node up to twice as far back
     /// is a digit held out: the wider one is the palm (0 turns this off).
     pub palm_narrow: f32,
+    /// A hand whose far end (its last `fist_front_mm`, geodesically, from the arm's exit) is
+    /// at least `fist_front_ratio` palm radii wide, and whose only fingertip, if any, lies
+    /// there, is closed (`HandObservation::closed`): curled fingers, not fingertips. A fist
+    /// pointed at the sensor is shorter than the palm window, which then reaches the
+    /// forearm: the palm is found there and the fist's front taken for a fingertip.
+    /// `fist_front_ratio` 0 turns this off.
+    pub fist_front_mm: f32,
+    pub fist_front_ratio: f32,
     /// Palm candidates at least this fraction of the widest distance-transform value tie;
     /// the one nearest the wrist wins (1 turns the tie-break off).
     pub palm_tie: f32,
@@ -154,6 +162,8 @@ impl Default for FingertipConfig {
             corridor_factor: 1.6,
             palm_tie: 1.0,
             palm_narrow: 0.5,
+            fist_front_mm: 50.0,
+            fist_front_ratio: 0.7,
             thumb_band_radii: 1.0,
             deep_exit_mm: 25.0,
             floating_arm_depth_mm: 150.0,
@@ -182,6 +192,8 @@ impl FingertipConfig {
             self.depth_rise_mm,
             self.merge_mm,
             self.extremity_mm,
+            self.fist_front_mm,
+            self.fist_front_ratio,
         ];
         if v.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || self.grid_pitch_mm < 0.5 {
             return Err("fingertips values must be non-negative numbers, grid_pitch_mm at least 0.5".into());
@@ -256,6 +268,9 @@ pub struct HandObservation {
     pub border_tips: u8,
     /// Where each of them leaves the image (mm, camera frame): the first `border_tips`.
     pub border_mm: [[f32; 3]; 5],
+    /// The hand looks closed: its far end is as wide as a palm (curled fingers), and no
+    /// fingertip was found elsewhere (see `FingertipConfig::fist_front_ratio`).
+    pub closed: bool,
     pub candidates: Vec<Candidate>,
 }
 
@@ -269,6 +284,7 @@ impl HandObservation {
         self.tips.clear();
         self.candidates.clear();
         self.border_tips = 0;
+        self.closed = false;
         self.arm_dir_px = None;
         self.palm_radius_mm = 0.0;
         self.extent_mm = 0.0;

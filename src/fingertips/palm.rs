@@ -22,6 +22,11 @@ pub struct Split {
     /// cylinder looks equally wide from every side, so it measures the hand's size whatever
     /// the pose.
     pub arm_radius_mm: Option<f32>,
+    /// The node of the hand furthest (geodesically) from its arm's exit, and the widest
+    /// half-width (mm) within `fist_front_mm` of it: a fingertip's few millimetres on an
+    /// open hand, a palm's width on a fist's curled fingers.
+    pub far_node: Option<usize>,
+    pub front_radius_mm: f32,
 }
 
 /// Build the grid for `blob`, its distance transform, and the arms: where they leave the
@@ -449,6 +454,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     g.node_excluded.clear();
     g.node_excluded.resize(nn, false);
     det.arm_widths.clear();
+    let (mut far_node, mut front_radius_mm) = (None, 0.0f32);
     let centre = match arm {
         None => {
             // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
@@ -465,6 +471,8 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let far = (0..nn).filter(|&i| mine(i)).map(|i| de[i]).fold(0.0f32, f32::max);
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
             let c0 = argmax(g, |i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, mine))?;
+            far_node = (0..nn).filter(|&i| mine(i)).max_by(|&a, &b| de[a].total_cmp(&de[b]));
+            front_radius_mm = argmax(g, |i| mine(i) && de[i] > far - cfg.fist_front_mm).map_or(0.0, |f| g.node_radius[f]);
             // A long digit held out sideways (a thumb, an index) can be the far end itself;
             // the window behind it then holds only the digit. A palm much wider than what
             // was found, somewhat further back, is the palm.
@@ -583,5 +591,5 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     } else {
         None
     };
-    Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm })
+    Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm, far_node, front_radius_mm })
 }

@@ -153,6 +153,13 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             out.tips.push(tip);
         }
     }
+    // Closed: a wide far end, and no fingertip but at that far end (a fist's front).
+    if let Some(f) = split.far_node.filter(|_| cfg.fist_front_ratio > 0.0) {
+        let far = g.node_pos[f];
+        let at_front = |p: [f32; 3]| dist3(p, far) < cfg.fist_front_mm;
+        let tips_at_front = out.candidates.iter().filter(|c| c.verdict == Verdict::Tip).all(|c| at_front(c.pos_mm));
+        out.closed = split.front_radius_mm >= cfg.fist_front_ratio * r && out.tips.len() <= 1 && out.border_tips == 0 && tips_at_front;
+    }
 }
 
 /// The median distance-transform radius of the path's last `mm` (3D length) before the

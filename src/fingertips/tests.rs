@@ -319,3 +319,50 @@ fn skipped_extrema_do_not_count_towards_the_candidates() {
     geo.run(&g, 0, 1, 1.0, &mut out, |_| true);
     assert_eq!(out.len(), 1 + geodesic::MAX_SKIPPED);
 }
+
+#[test]
+fn a_fist_pointed_at_the_sensor_looks_closed() {
+    // A small hand (0.85) closing to a fist pointed at the sensor, its forearm reaching back
+    // and down. The fist is shorter than the palm window and no wider than the forearm, so in
+    // many frames the palm is found on the forearm and the fist's front taken for a
+    // fingertip. Its wide far end says it is closed; the open hand's fingers do not.
+    let sensor = SensorModel::new(SensorKind::Tof);
+    let (script, _) = builtin("grasp", &sensor).expect("builtin").randomised(1705, Some(0.85));
+    let mut s = Synth::new(script, sensor, 1705).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let mut det = Detector::new(FingertipConfig::default());
+    let (mut fists, mut tipped, mut closed, mut open, mut open_closed) = (0, 0, 0, 0, 0);
+    for i in 0..s.frames() {
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let Some(ext) = truth.hands.first().and_then(|h| h.extended) else { continue };
+        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&f, &sensor.intrinsics, &mut sgm);
+        let mut n = 0;
+        for b in sgm.blobs.clone() {
+            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+        }
+        if n != 1 {
+            continue;
+        }
+        match ext.iter().filter(|&&x| x).count() {
+            0 => {
+                fists += 1;
+                tipped += (!obs[0].tips.is_empty()) as usize;
+                closed += (obs[0].closed && !obs[0].tips.is_empty()) as usize;
+            }
+            5 => {
+                open += 1;
+                open_closed += obs[0].closed as usize;
+            }
+            _ => {}
+        }
+    }
+    eprintln!("fists {fists}, with a tip {tipped}, of those closed {closed}; open {open}, closed {open_closed}");
+    assert!(fists >= 20 && tipped >= 10, "fists {fists}, with a tip {tipped}");
+    // Measured when this was written: 18 of the 25 fist frames with a tip look closed.
+    assert!(closed as f32 >= 0.6 * tipped as f32, "closed in {closed} of {tipped} fist frames with a tip");
+    assert_eq!(open_closed, 0, "an open hand is never closed");
+}

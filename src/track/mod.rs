@@ -125,6 +125,8 @@ pub struct TrackedHand {
     pub border_tips: u8,
     /// Where they leave the image (mm, camera frame): the first `border_tips`.
     pub border_mm: [[f32; 3]; 5],
+    /// The last observation looked closed (`HandObservation::closed`).
+    pub closed: bool,
     pub tips: Vec<TrackedTip>,
     /// The user the hand belongs to (see [`users`]).
     pub user: u32,
@@ -186,6 +188,7 @@ struct HandTrack {
     depth_mm: f32,
     border_tips: u8,
     border_mm: [[f32; 3]; 5],
+    closed: bool,
     palm_px: [f32; 2],
     /// The palm as last observed, and how far it moved at this frame's observation.
     palm_obs: [f32; 3],
@@ -306,6 +309,7 @@ impl Tracker {
                 h.depth_mm = o.depth_mm;
                 h.border_tips = o.border_tips;
                 h.border_mm = o.border_mm;
+                h.closed = o.closed;
                 h.palm_px = o.palm_px;
             }
         }
@@ -324,6 +328,7 @@ impl Tracker {
                     depth_mm: o.depth_mm,
                     border_tips: o.border_tips,
                     border_mm: o.border_mm,
+                    closed: o.closed,
                     palm_px: o.palm_px,
                     palm_obs: o.palm_mm,
                     shift: [0.0; 3],
@@ -377,6 +382,7 @@ impl Tracker {
             oh.depth_mm = h.depth_mm;
             oh.border_tips = h.border_tips;
             oh.border_mm = h.border_mm;
+            oh.closed = h.closed;
             for t in &mut h.tips {
                 if t.misses > report_blind || t.hits < confirm {
                     continue;
