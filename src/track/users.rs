@@ -26,9 +26,13 @@ struct Known {
     hand: u32,
     user: u32,
     side: Option<Side>,
+    /// Palm where the hand was last reported (mm).
+    palm: [f32; 3],
     /// Frames since the hand was last reported.
     unseen: u32,
 }
+
+const NO_ONE: Known = Known { hand: 0, user: 0, side: None, palm: [0.0; 3], unseen: 0 };
 
 #[derive(Debug, Clone)]
 pub struct Users {
@@ -40,7 +44,7 @@ pub struct Users {
 
 impl Default for Users {
     fn default() -> Self {
-        Users { known: [Known { hand: 0, user: 0, side: None, unseen: 0 }; KNOWN], len: 0, next_user: 0 }
+        Users { known: [NO_ONE; KNOWN], len: 0, next_user: 0 }
     }
 }
 
@@ -61,23 +65,36 @@ impl Users {
                 assigned[i] = true;
             }
         }
-        // New hands: join the nearest user that shows one hand, else a new user.
+        // New hands: join the nearest user that shows one hand, else a new user. Failing one
+        // in view, a user none of whose hands is in view, but one of them was lately, counts
+        // with that one hand where it was last seen: the other hand appearing meanwhile is
+        // the user's too (and the remembered hand, back, then finds its partner).
         for i in 0..n {
             if assigned[i] {
                 continue;
             }
             let p = hands[i].palm_mm;
             let mut best: Option<(u32, f32)> = None;
+            let consider = |best: &mut Option<(u32, f32)>, u: u32, count: usize, q: [f32; 3]| {
+                let (dx, dz) = ((p[0] - q[0]).abs(), (p[2] - q[2]).abs());
+                if count == 1 && dx <= PAIR_MAX_DX_MM && dz <= PAIR_MAX_DZ_MM && best.is_none_or(|(_, d)| dx < d) {
+                    *best = Some((u, dx));
+                }
+            };
             for j in 0..n {
                 if j == i || !assigned[j] {
                     continue;
                 }
                 let u = hands[j].user;
-                let count = (0..n).filter(|&k| assigned[k] && hands[k].user == u).count();
-                let q = hands[j].palm_mm;
-                let (dx, dz) = ((p[0] - q[0]).abs(), (p[2] - q[2]).abs());
-                if count == 1 && dx <= PAIR_MAX_DX_MM && dz <= PAIR_MAX_DZ_MM && best.is_none_or(|(_, d)| dx < d) {
-                    best = Some((u, dx));
+                consider(&mut best, u, (0..n).filter(|&k| assigned[k] && hands[k].user == u).count(), hands[j].palm_mm);
+            }
+            // (Only when no user in view can take it.)
+            if best.is_none() {
+                for k in &self.known[..self.len] {
+                    let present = (0..n).any(|j| assigned[j] && hands[j].user == k.user);
+                    if !present && k.unseen < MEMORY_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand) {
+                        consider(&mut best, k.user, self.known[..self.len].iter().filter(|o| o.user == k.user).count(), k.palm);
+                    }
                 }
             }
             hands[i].user = match best {
@@ -100,10 +117,10 @@ impl Users {
         }
         // Remember: this frame's hands, then the unseen ones not yet forgotten (most
         // recently seen first, as many as fit).
-        let mut kept = [Known { hand: 0, user: 0, side: None, unseen: 0 }; KNOWN];
+        let mut kept = [NO_ONE; KNOWN];
         let mut len = 0;
         for h in &hands[..n] {
-            kept[len] = Known { hand: h.id, user: h.user, side: h.side, unseen: 0 };
+            kept[len] = Known { hand: h.id, user: h.user, side: h.side, palm: h.palm_mm, unseen: 0 };
             len += 1;
         }
         let mut old: [Known; KNOWN] = self.known;
@@ -180,6 +197,25 @@ mod tests {
         let mut f = frame(&[(2, [0.0, 0.0, 800.0])]);
         u.assign(&mut f);
         assert_ne!(f.hands()[0].user, user);
+    }
+
+    #[test]
+    fn a_hand_appearing_while_its_partner_is_missed_joins_the_partners_user() {
+        // Hand 1 is seen, then missed for a few frames; hand 2 appears meanwhile, beside it.
+        // Hand 1 back keeps its user, and hand 2 has joined that user.
+        let mut u = Users::default();
+        let mut f = frame(&[(1, [-300.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        let user = f.hands()[0].user;
+        let mut f = frame(&[]);
+        u.assign(&mut f);
+        let mut f = frame(&[(2, [0.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        assert_eq!(f.hands()[0].user, user, "the new hand joins the missed hand's user");
+        let mut f = frame(&[(1, [-300.0, 0.0, 800.0]), (2, [0.0, 0.0, 800.0])]);
+        u.assign(&mut f);
+        assert!(f.hands().iter().all(|h| h.user == user));
+        assert!(f.hands().iter().all(|h| h.side.is_some()), "two hands of one user have sides");
     }
 
     #[test]
