@@ -111,6 +111,12 @@ impl Run {
             self.step(&hs);
         }
     }
+    /// Process `self.frame` as a test edited it, and advance the clock a frame.
+    fn again(&mut self) {
+        self.g.process(&self.frame, &mut self.events, &mut self.touches);
+        self.all.extend_from_slice(&self.events);
+        self.t += DT;
+    }
     fn onsets(&self, kind: Kind) -> Vec<GestureEvent> {
         self.all.iter().filter(|e| e.kind == kind && e.is_onset()).copied().collect()
     }
@@ -491,9 +497,7 @@ fn cursor_then_thumb_retracts_selects() {
         h.tips.retain(|t| t.id == 101);
         h.extended = 1;
         h.palm_vel_mm_s = [0.0; 3];
-        r.g.process(&r.frame, &mut r.events, &mut r.touches);
-        r.all.extend_from_slice(&r.events);
-        r.t += DT;
+        r.again();
     }
     assert_eq!(r.onsets(Kind::Cursor).len(), 1);
     let sel = r.onsets(Kind::Select);
@@ -519,9 +523,7 @@ fn a_palm_glitch_just_before_the_thumb_retracts_still_selects() {
             h.tips.retain(|t| t.id == 101);
             h.extended = 1;
         }
-        r.g.process(&r.frame, &mut r.events, &mut r.touches);
-        r.all.extend_from_slice(&r.events);
-        r.t += DT;
+        r.again();
     }
     assert_eq!(r.onsets(Kind::Select).len(), 1, "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
 }
@@ -562,9 +564,7 @@ fn a_second_tip_flickering_under_the_cursor_is_no_select() {
             TipInput { id: 100 + j as u32, pos_mm: [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0], finger: None }
         }));
         h.extended = h.tips.len() as u8;
-        r.g.process(&r.frame, &mut r.events, &mut r.touches);
-        r.all.extend_from_slice(&r.events);
-        r.t += DT;
+        r.again();
     }
     assert_eq!(r.onsets(Kind::Cursor).len(), 1, "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
     assert!(r.onsets(Kind::Select).is_empty(), "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
@@ -593,9 +593,7 @@ fn index_off_the_image(r: &mut Run, after: u8) {
         } else {
             h.extended = after;
         }
-        r.g.process(&r.frame, &mut r.events, &mut r.touches);
-        r.all.extend_from_slice(&r.events);
-        r.t += DT;
+        r.again();
     }
 }
 
@@ -639,9 +637,7 @@ fn a_cursor_on_the_thumb_and_an_index_out_of_view() {
                 h.extended = 1;
             }
             r.frame.hands.push(h);
-            r.g.process(&r.frame, &mut r.events, &mut r.touches);
-            r.all.extend_from_slice(&r.events);
-            r.t += DT;
+            r.again();
         }
         let log = r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>();
         let c = r.onsets(Kind::Cursor);
@@ -677,9 +673,7 @@ fn the_cursor_follows_its_index_to_a_new_track() {
             h.tips.push(TipInput { id, pos_mm: [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0], finger: None });
         }
         h.extended = if k < 4 { 2 } else { h.tips.len() as u8 };
-        r.g.process(&r.frame, &mut r.events, &mut r.touches);
-        r.all.extend_from_slice(&r.events);
-        r.t += DT;
+        r.again();
     }
     assert_eq!(r.onsets(Kind::Cursor).len(), 1, "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
     assert_eq!(r.onsets(Kind::Select).len(), 1, "{:?}", r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>());
@@ -699,8 +693,7 @@ fn a_tracker_swap_under_the_cursor_is_no_select() {
     for t in h.tips.iter_mut() {
         t.pos_mm[0] += 150.0;
     }
-    r.g.process(&r.frame, &mut r.events, &mut r.touches);
-    r.all.extend_from_slice(&r.events);
+    r.again();
     assert_eq!(r.onsets(Kind::Cursor).len(), 1);
     assert!(r.onsets(Kind::Select).is_empty(), "{:?}", r.all.iter().map(|e| (e.kind, e.phase)).collect::<Vec<_>>());
 }

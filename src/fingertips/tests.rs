@@ -45,6 +45,39 @@ pub(crate) fn detect_script(name: &str, kind: SensorKind, seed: u64, step: usize
     (truth_n, hit, dets)
 }
 
+/// Render every `step`-th frame of built-in script `name` (randomised with `seed`, and hand
+/// scale `scale`, when `randomise`), segment it, detect on every blob with `cfg`, and give
+/// `f` the frame's index, its truth and the observations.
+fn observe_script(
+    (name, kind, seed): (&str, SensorKind, u64),
+    (randomise, scale): (bool, Option<f32>),
+    step: usize,
+    cfg: FingertipConfig,
+    mut f: impl FnMut(usize, &FrameTruth, &[HandObservation]),
+) {
+    let sensor = SensorModel::new(kind);
+    let mut script = builtin(name, &sensor).expect("builtin");
+    if randomise {
+        script = script.randomised(seed, scale).0;
+    }
+    let mut s = Synth::new(script, sensor, seed).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut det = Detector::new(cfg);
+    let mut obs: Vec<HandObservation> = Vec::new();
+    for i in (0..s.frames()).step_by(step) {
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let frame = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&frame, &sensor.intrinsics, &mut sgm);
+        let mut n = 0;
+        for b in sgm.blobs.clone() {
+            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+        }
+        f(i, &truth, &obs[..n]);
+    }
+}
+
 /// A regression floor, just under what the detector measured when this was written
 /// (recall 0.86, precision 0.79 on this sequence, frame by frame without tracking). The
 /// issue's targets are measured with `touchless eval` on held-out sequences, not here.
@@ -134,26 +167,11 @@ fn exits_everywhere_are_capped() {
 fn a_fist_reaches_less_far_than_an_open_hand() {
     // The grasp script's frames, by their truth: an open hand (five extended fingers) and a
     // fist (none). The fist's extent must be well below the open hand's.
-    let sensor = SensorModel::new(SensorKind::Tof);
-    let script = builtin("grasp", &sensor).expect("builtin");
-    let mut s = Synth::new(script, sensor, 3).expect("synth");
-    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let mut seg = Segmenter::new(SegmentConfig::default());
-    let mut det = Detector::new(FingertipConfig::default());
-    let mut sgm = crate::segment::Segmentation::default();
-    let mut obs: Vec<HandObservation> = Vec::new();
     let (mut open, mut fist) = (Vec::new(), Vec::new());
-    for i in (0..s.frames()).step_by(3) {
-        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
-        let Some(ext) = truth.hands.first().and_then(|h| h.extended) else { continue };
-        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
-        seg.run(&f, &sensor.intrinsics, &mut sgm);
-        let mut n = 0;
-        for b in sgm.blobs.clone() {
-            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
-        }
-        if n != 1 {
-            continue;
+    observe_script(("grasp", SensorKind::Tof, 3), (false, None), 3, FingertipConfig::default(), |i, truth, obs| {
+        let Some(ext) = truth.hands.first().and_then(|h| h.extended) else { return };
+        if obs.len() != 1 {
+            return;
         }
         let e = obs[0].extent_mm;
         assert!(e.is_finite() && e > 0.0, "frame {i}: extent {e}");
@@ -165,7 +183,7 @@ fn a_fist_reaches_less_far_than_an_open_hand() {
             0 => fist.push(e),
             _ => {}
         }
-    }
+    });
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
     assert!(open.len() >= 5 && fist.len() >= 5, "open {} fist {}", open.len(), fist.len());
     assert!(mean(&fist) < 0.75 * mean(&open), "fist {:.0} mm, open {:.0} mm", mean(&fist), mean(&open));
@@ -326,26 +344,11 @@ fn a_fist_pointed_at_the_sensor_looks_closed() {
     // and down. The fist is shorter than the palm window and no wider than the forearm, so in
     // many frames the palm is found on the forearm and the fist's front taken for a
     // fingertip. Its wide far end says it is closed; the open hand's fingers do not.
-    let sensor = SensorModel::new(SensorKind::Tof);
-    let (script, _) = builtin("grasp", &sensor).expect("builtin").randomised(1705, Some(0.85));
-    let mut s = Synth::new(script, sensor, 1705).expect("synth");
-    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let mut seg = Segmenter::new(SegmentConfig::default());
-    let mut sgm = crate::segment::Segmentation::default();
-    let mut obs: Vec<HandObservation> = Vec::new();
-    let mut det = Detector::new(FingertipConfig::default());
     let (mut fists, mut tipped, mut closed, mut open, mut open_closed) = (0, 0, 0, 0, 0);
-    for i in 0..s.frames() {
-        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
-        let Some(ext) = truth.hands.first().and_then(|h| h.extended) else { continue };
-        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
-        seg.run(&f, &sensor.intrinsics, &mut sgm);
-        let mut n = 0;
-        for b in sgm.blobs.clone() {
-            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
-        }
-        if n != 1 {
-            continue;
+    observe_script(("grasp", SensorKind::Tof, 1705), (true, Some(0.85)), 1, FingertipConfig::default(), |_, truth, obs| {
+        let Some(ext) = truth.hands.first().and_then(|h| h.extended) else { return };
+        if obs.len() != 1 {
+            return;
         }
         match ext.iter().filter(|&&x| x).count() {
             0 => {
@@ -359,7 +362,7 @@ fn a_fist_pointed_at_the_sensor_looks_closed() {
             }
             _ => {}
         }
-    }
+    });
     eprintln!("fists {fists}, with a tip {tipped}, of those closed {closed}; open {open}, closed {open_closed}");
     assert!(fists >= 20 && tipped >= 10, "fists {fists}, with a tip {tipped}");
     // Measured when this was written: 18 of the 25 fist frames with a tip look closed.
