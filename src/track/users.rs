@@ -123,8 +123,7 @@ impl Users {
             kept[len] = Known { hand: h.id, user: h.user, side: h.side, palm: h.palm_mm, unseen: 0 };
             len += 1;
         }
-        let mut old: [Known; KNOWN] = self.known;
-        let old = &mut old[..self.len];
+        let old = &mut self.known[..self.len];
         old.sort_unstable_by_key(|k| k.unseen);
         for k in old.iter() {
             if len == KNOWN {
