@@ -65,14 +65,7 @@ impl Run {
                 .tips
                 .iter()
                 .enumerate()
-                .map(|(k, &(a, r))| {
-                    let a = a.to_radians();
-                    TipInput {
-                        id: h.id * 100 + k as u32,
-                        pos_mm: [h.palm[0] + r * a.sin(), h.palm[1] - r * a.cos(), h.palm[2] - 10.0],
-                        finger: None,
-                    }
-                })
+                .map(|(k, &(a, r))| TipInput { id: h.id * 100 + k as u32, pos_mm: tip_pos(h.palm, a, r), finger: None })
                 .collect::<Vec<_>>();
             self.frame.hands.push(HandInput {
                 id: h.id,
@@ -120,6 +113,12 @@ impl Run {
     fn onsets(&self, kind: Kind) -> Vec<GestureEvent> {
         self.all.iter().filter(|e| e.kind == kind && e.is_onset()).copied().collect()
     }
+}
+
+/// A tip `r` mm from `palm` at `deg` degrees in the image plane (0 = up), 10 mm nearer.
+fn tip_pos(palm: [f32; 3], deg: f32, r: f32) -> [f32; 3] {
+    let a = deg.to_radians();
+    [palm[0] + r * a.sin(), palm[1] - r * a.cos(), palm[2] - 10.0]
 }
 
 fn at(mut h: H, dx: f32, dy: f32, dz: f32) -> H {
@@ -559,9 +558,10 @@ fn a_second_tip_flickering_under_the_cursor_is_no_select() {
         let both = k < 18 && k % 3 == 2;
         let c = cursor_hand(1, HOME);
         h.tips.clear();
-        h.tips.extend(c.tips.iter().enumerate().filter(|&(j, _)| both || j == 1).map(|(j, &(a, d))| {
-            let a = a.to_radians();
-            TipInput { id: 100 + j as u32, pos_mm: [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0], finger: None }
+        h.tips.extend(c.tips.iter().enumerate().filter(|&(j, _)| both || j == 1).map(|(j, &(a, d))| TipInput {
+            id: 100 + j as u32,
+            pos_mm: tip_pos(HOME, a, d),
+            finger: None,
         }));
         h.extended = h.tips.len() as u8;
         r.again();
@@ -575,10 +575,7 @@ fn a_second_tip_flickering_under_the_cursor_is_no_select() {
 /// Every fourth frame shows a stray second tip beside the thumb (a knuckle), which is no
 /// cursor shape. Then the thumb retracts: `after` extended fingers are left, none in view.
 fn index_off_the_image(r: &mut Run, after: u8) {
-    let thumb = |d: f32| {
-        let a = (-80.0f32).to_radians();
-        [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0]
-    };
+    let thumb = |d: f32| tip_pos(HOME, -80.0, d);
     for k in 0..30 {
         r.frame.t_ms = r.t;
         let h = &mut r.frame.hands[0];
@@ -625,14 +622,9 @@ fn a_cursor_on_the_thumb_and_an_index_out_of_view() {
         for k in 0..40 {
             r.frame.t_ms = r.t;
             r.frame.hands.clear();
-            let a = thumb_deg.to_radians();
             let mut h = HandInput { id: 1, palm_mm: HOME, extended: 2, unseen_mm: vec![exit], ..Default::default() };
             if k < 30 {
-                h.tips.push(TipInput {
-                    id: 100,
-                    pos_mm: [HOME[0] + 75.0 * a.sin(), HOME[1] - 75.0 * a.cos(), HOME[2] - 10.0],
-                    finger: None,
-                });
+                h.tips.push(TipInput { id: 100, pos_mm: tip_pos(HOME, thumb_deg, 75.0), finger: None });
             } else {
                 h.extended = 1;
             }
@@ -669,8 +661,7 @@ fn the_cursor_follows_its_index_to_a_new_track() {
                 _ if k < 4 => continue,
                 _ => 150,
             };
-            let a = a.to_radians();
-            h.tips.push(TipInput { id, pos_mm: [HOME[0] + d * a.sin(), HOME[1] - d * a.cos(), HOME[2] - 10.0], finger: None });
+            h.tips.push(TipInput { id, pos_mm: tip_pos(HOME, a, d), finger: None });
         }
         h.extended = if k < 4 { 2 } else { h.tips.len() as u8 };
         r.again();
