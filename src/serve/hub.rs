@@ -26,11 +26,20 @@ pub struct FrameMsg {
     pub hands_json: Utf8Bytes,
     pub touches_json: Utf8Bytes,
     pub preview_json: Option<Utf8Bytes>,
-    pub tuio1: Vec<Bytes>,
-    pub tuio2: Bytes,
     /// For clients that filter by user: the data to encode again.
     pub hands: Vec<TrackedHand>,
     pub touches: Vec<Touch>,
+}
+
+/// One frame of one source in TUIO, encoded after the JSON frame is published (so the
+/// WebSocket JSON clients do not wait for it) and only while a TUIO transport listens.
+#[derive(Debug)]
+pub struct TuioMsg {
+    pub source: u32,
+    pub frame: u64,
+    /// TUIO 1.1: one bundle per profile (`2Dcur`, `3Dcur`, `2Dblb`).
+    pub tuio1: Vec<Bytes>,
+    pub tuio2: Bytes,
 }
 
 #[derive(Debug)]
@@ -129,6 +138,7 @@ pub struct Hub {
     pub done_ns: Vec<AtomicU64>,
     pub frames: broadcast::Sender<Arc<FrameMsg>>,
     pub gestures: broadcast::Sender<Arc<GestureMsg>>,
+    pub tuio: broadcast::Sender<Arc<TuioMsg>>,
     pub counters: Counters,
     pub sources: Mutex<Vec<SourceStatus>>,
     pub descs: Mutex<Vec<SourceDesc>>,
@@ -141,6 +151,7 @@ impl Hub {
             done_ns: (0..DONE_RING).map(|_| AtomicU64::new(0)).collect(),
             frames: broadcast::channel(frame_queue.max(1)).0,
             gestures: broadcast::channel(gesture_queue.max(1)).0,
+            tuio: broadcast::channel(frame_queue.max(1)).0,
             counters: Counters::default(),
             sources: Mutex::new(Vec::new()),
             descs: Mutex::new(Vec::new()),

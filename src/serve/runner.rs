@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use axum::body::Bytes;
 use rosc::OscTime;
 
-use super::hub::{FrameMsg, GestureMsg, Hub};
+use super::hub::{FrameMsg, GestureMsg, Hub, TuioMsg};
 use super::source::Source;
 use crate::depth::DepthFrame;
 use crate::engine::EngineConfig;
@@ -31,18 +31,16 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Downsample the depth to about 80 columns, one byte per pixel (255 near, 1 far, 0 none).
+/// The range is that of the sampled pixels, so the whole frame is never scanned.
 fn preview(frame: &DepthFrame, out: &mut Vec<u8>) -> (u32, u32, f32, f32) {
     let step = (frame.width / 80).max(1);
     let (w, h) = (frame.width / step, frame.height / step);
-    let (near, far) = frame.depth_range_mm().unwrap_or((0.0, 1.0));
+    let samples = || (0..h).flat_map(move |y| (0..w).map(move |x| frame.mm(x * step, y * step)));
+    let (near, far) = samples().filter(|&z| z > 0.0).fold((f32::MAX, 0.0f32), |(lo, hi), z| (lo.min(z), hi.max(z)));
+    let (near, far) = if far > 0.0 { (near, far) } else { (0.0, 1.0) };
     let span = (far - near).max(1.0);
     out.clear();
-    for y in 0..h {
-        for x in 0..w {
-            let z = frame.mm(x * step, y * step);
-            out.push(if z > 0.0 { (255.0 - 254.0 * ((z - near) / span).clamp(0.0, 1.0)) as u8 } else { 0 });
-        }
-    }
+    out.extend(samples().map(|z| if z > 0.0 { (255.0 - 254.0 * ((z - near) / span).clamp(0.0, 1.0)) as u8 } else { 0 }));
     (w, h, near, far)
 }
 
@@ -123,8 +121,6 @@ pub fn spawn(
             }
             let hands = pipeline.tracked.hands();
             let cfg = &config.gestures.touch;
-            let unix = std::time::SystemTime::now();
-            let osc_time = OscTime::try_from(unix).unwrap_or(OscTime { seconds: 0, fractional: 1 });
             let preview_json = (n % preview_every == 0).then(|| {
                 let (w, h, near, far) = preview(&frame, &mut prev_buf);
                 ws_json::preview_msg(id, n, t_ms, w, h, near, far, &prev_buf).into()
@@ -137,15 +133,6 @@ pub fn spawn(
                 hands_json: ws_json::hands_msg(id, n, t_ms, hands, |_| true).into(),
                 touches_json: ws_json::touches_msg(id, n, t_ms, &pipeline.touches, |_| true).into(),
                 preview_json,
-                tuio1: tuio::tuio1_bundles(&pipeline.tracked, n as i32, &source1, cfg).into_iter().map(Bytes::from).collect(),
-                tuio2: Bytes::from(tuio::tuio2_bundle(
-                    &pipeline.tracked,
-                    n as i32,
-                    osc_time,
-                    (frame.width, frame.height),
-                    &source_name,
-                    cfg,
-                )),
                 hands: hands.to_vec(),
                 touches: pipeline.touches.clone(),
             };
@@ -164,6 +151,24 @@ pub fn spawn(
                     t_ms,
                     json: json.into(),
                     events: pipeline.events.clone(),
+                }));
+            }
+            // TUIO after JSON, and only while a TUIO transport listens.
+            if hub.tuio.receiver_count() > 0 {
+                let unix = std::time::SystemTime::now();
+                let osc_time = OscTime::try_from(unix).unwrap_or(OscTime { seconds: 0, fractional: 1 });
+                let _ = hub.tuio.send(Arc::new(TuioMsg {
+                    source: id,
+                    frame: n,
+                    tuio1: tuio::tuio1_bundles(&pipeline.tracked, n as i32, &source1, cfg).into_iter().map(Bytes::from).collect(),
+                    tuio2: Bytes::from(tuio::tuio2_bundle(
+                        &pipeline.tracked,
+                        n as i32,
+                        osc_time,
+                        (frame.width, frame.height),
+                        &source_name,
+                        cfg,
+                    )),
                 }));
             }
             Hub::inc(&hub.counters.frames, 1);

@@ -273,7 +273,7 @@ async fn json_client(socket: WebSocket, st: AppState) {
 
 async fn tuio_client(socket: WebSocket, st: AppState) {
     let _g = Gauge::new("tuio", st.hub.clone());
-    let mut frames = st.hub.frames.subscribe();
+    let mut frames = st.hub.tuio.subscribe();
     let mut shutdown = st.shutdown.clone();
     let (mut tx, mut rx) = socket.split();
     loop {
@@ -309,7 +309,7 @@ pub async fn udp_sender(hub: Arc<Hub>, tuio1: Vec<SocketAddr>, tuio2: Vec<Socket
             return;
         }
     };
-    let mut frames = hub.frames.subscribe();
+    let mut frames = hub.tuio.subscribe();
     let mut warned = false;
     loop {
         tokio::select! {
