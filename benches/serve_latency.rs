@@ -16,7 +16,9 @@
 //!
 //! Environment: `TOUCHLESS_BENCH_MESSAGES` (messages per client, default 300, more for a
 //! profile), `CLIENT_THREADS` (default 0: the clients share the server's two-thread runtime;
-//! N: they run on a runtime of their own, as browsers are processes of their own).
+//! N: they run on a runtime of their own, as browsers are processes of their own), `CLIENT=lean`
+//! (minimal raw-TCP WebSocket readers instead of tokio-tungstenite clients, to tell the
+//! server's cost from the clients').
 
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -80,6 +82,81 @@ fn frame_of(text: &str) -> Option<u64> {
     rest[..end].parse().ok()
 }
 
+/// A minimal WebSocket reader on a raw TCP stream: the handshake, then unmasked server
+/// frames parsed in place from one reused buffer (no copy, no UTF-8 check, no allocation per
+/// message), so that the client's own cost on the shared cores is as small as a client's can
+/// be. Records the latency of each `hands` message when the read that completes it returns.
+async fn lean_client(addr: std::net::SocketAddr, hub: Arc<touchless::serve::hub::Hub>, per_client: usize) -> Vec<f64> {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut s = loop {
+        match tokio::net::TcpStream::connect(addr).await {
+            Ok(s) => break s,
+            Err(_) => tokio::time::sleep(Duration::from_millis(5)).await,
+        }
+    };
+    let _ = s.set_nodelay(true);
+    let req = format!(
+        "GET /ws HTTP/1.1\r\nHost: {addr}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
+    );
+    if s.write_all(req.as_bytes()).await.is_err() {
+        return Vec::new();
+    }
+    let mut buf = vec![0u8; 1 << 16];
+    let (mut have, mut at) = (0usize, None);
+    // The response head.
+    while at.is_none() {
+        match s.read(&mut buf[have..]).await {
+            Ok(0) | Err(_) => return Vec::new(),
+            Ok(k) => have += k,
+        }
+        at = buf[..have].windows(4).position(|w| w == b"\r\n\r\n").map(|i| i + 4);
+    }
+    let mut start = at.unwrap_or(0);
+    let mut mine = Vec::with_capacity(per_client);
+    let until = tokio::time::Instant::now() + Duration::from_secs(60 + per_client as u64 / 30);
+    while mine.len() < per_client {
+        // Parse every whole frame in buf[start..have].
+        loop {
+            let b = &buf[start..have];
+            if b.len() < 2 {
+                break;
+            }
+            let (len, head) = match b[1] & 0x7f {
+                126 if b.len() >= 4 => (u16::from_be_bytes([b[2], b[3]]) as usize, 4),
+                127 if b.len() >= 10 => (u64::from_be_bytes(b[2..10].try_into().unwrap_or([0; 8])) as usize, 10),
+                126 | 127 => break,
+                l => (l as usize, 2),
+            };
+            if b.len() < head + len {
+                break;
+            }
+            let payload = &b[head..head + len];
+            if b[0] & 0x0f == 1 && payload.starts_with(b"{\"type\":\"hands\"") {
+                if let Some(f) = std::str::from_utf8(&payload[..payload.len().min(80)]).ok().and_then(frame_of) {
+                    let now = hub.started.elapsed().as_nanos() as u64;
+                    let done = hub.done_ns[f as usize % DONE_RING].load(Ordering::Relaxed);
+                    if done > 0 && now >= done {
+                        mine.push((now - done) as f64 / 1e6);
+                    }
+                }
+            }
+            start += head + len;
+        }
+        // Keep the unparsed tail at the front.
+        buf.copy_within(start..have, 0);
+        have -= start;
+        start = 0;
+        if have == buf.len() {
+            buf.resize(buf.len() * 2, 0);
+        }
+        match tokio::time::timeout_at(until, s.read(&mut buf[have..])).await {
+            Ok(Ok(k)) if k > 0 => have += k,
+            _ => break,
+        }
+    }
+    mine
+}
+
 fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let counts = if args.is_empty() { vec![1, 100, 1000] } else { args };
@@ -94,6 +171,8 @@ fn main() {
         "source", "clients", "messages", "median_ms", "p99_ms", "sent_median_ms", "sent_p99_ms", "dropped", "fps"
     );
     // Clients on their own runtime (CLIENT_THREADS, 0 = the server's), as a browser is its own process.
+    // CLIENT=lean: minimal raw-TCP WebSocket readers instead of tokio-tungstenite clients.
+    let lean = std::env::var("CLIENT").is_ok_and(|c| c == "lean");
     let ct: usize = std::env::var("CLIENT_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
     let crt = (ct > 0).then(|| tokio::runtime::Builder::new_multi_thread().worker_threads(ct).enable_all().build().expect("runtime"));
     let clients_handle = crt.as_ref().map(|r| r.handle().clone()).unwrap_or_else(|| rt.handle().clone());
@@ -118,6 +197,15 @@ fn main() {
             let mut tasks = Vec::new();
             for _ in 0..n {
                 let (hub, lat) = (hub.clone(), lat.clone());
+                if lean {
+                    tasks.push(clients.spawn(async move {
+                        let mine = lean_client(addr, hub, per_client).await;
+                        if let Ok(mut l) = lat.lock() {
+                            l.extend(mine);
+                        }
+                    }));
+                    continue;
+                }
                 let (mut ws, _) = loop {
                     // A 4 KiB read buffer, as the server's (tungstenite zeroes the whole
                     // buffer on every read; its 128 KiB default costs more than the read).
