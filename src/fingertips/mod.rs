@@ -135,6 +135,10 @@ pub struct FingertipConfig {
     pub second_arm_width_mm: f32,
     /// Exit clusters whose centres are closer than this (mm, in x and y) are one arm.
     pub arm_merge_mm: f32,
+    /// Each fingertip is reported this far (mm) behind the surface point found, along its
+    /// viewing ray: the sensor sees the front of the rounded fingertip, while the tip (its
+    /// extreme point) lies on its silhouette at about the depth of the finger's axis.
+    pub tip_depth_mm: f32,
 }
 
 impl Default for FingertipConfig {
@@ -174,6 +178,7 @@ impl Default for FingertipConfig {
             second_arm_depth_mm: 90.0,
             second_arm_width_mm: 15.0,
             arm_merge_mm: 70.0,
+            tip_depth_mm: 2.0,
         }
     }
 }
@@ -184,19 +189,26 @@ impl FingertipConfig {
             return Err(format!("fingertips.candidates {} must be 1..=16", self.candidates));
         }
         let v = [
-            self.grid_pitch_mm,
-            self.wrist_threshold,
-            self.fist_factor,
-            self.split_factor,
-            self.prominence_factor,
-            self.depth_rise_mm,
-            self.merge_mm,
-            self.extremity_mm,
-            self.fist_front_mm,
-            self.fist_front_ratio,
+            ("grid_pitch_mm", self.grid_pitch_mm),
+            ("wrist_threshold", self.wrist_threshold),
+            ("fist_factor", self.fist_factor),
+            ("split_factor", self.split_factor),
+            ("prominence_factor", self.prominence_factor),
+            ("depth_rise_mm", self.depth_rise_mm),
+            ("merge_mm", self.merge_mm),
+            ("extremity_mm", self.extremity_mm),
+            ("fist_front_mm", self.fist_front_mm),
+            ("fist_front_ratio", self.fist_front_ratio),
+            ("tip_depth_mm", self.tip_depth_mm),
         ];
-        if v.iter().any(|x| !(x.is_finite() && *x >= 0.0)) || self.grid_pitch_mm < 0.5 {
-            return Err("fingertips values must be non-negative numbers, grid_pitch_mm at least 0.5".into());
+        if let Some((key, x)) = v.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
+            return Err(format!("fingertips.{key} {x} must be a non-negative number"));
+        }
+        if self.grid_pitch_mm < 0.5 {
+            return Err(format!("fingertips.grid_pitch_mm {} must be at least 0.5", self.grid_pitch_mm));
+        }
+        if self.tip_depth_mm > 20.0 {
+            return Err(format!("fingertips.tip_depth_mm {} must be at most 20 (a fingertip's radius is under 10 mm)", self.tip_depth_mm));
         }
         Ok(())
     }

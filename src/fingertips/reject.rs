@@ -150,6 +150,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
                 continue;
             }
             tip.strength = dist3(pos, centre) / beta.max(1.0);
+            tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
             out.tips.push(tip);
         }
     }
@@ -160,6 +161,18 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
         let tips_at_front = out.candidates.iter().filter(|c| c.verdict == Verdict::Tip).all(|c| at_front(c.pos_mm));
         out.closed = split.front_radius_mm >= cfg.fist_front_ratio * r && out.tips.len() <= 1 && out.border_tips == 0 && tips_at_front;
     }
+}
+
+/// `p` moved `mm` further along its viewing ray (its pixel stays the same). The sensor sees
+/// the front of the rounded fingertip; the tip, its extreme point, lies on the silhouette at
+/// about the depth of the finger's axis, a few millimetres behind the nearest reading.
+fn behind(p: [f32; 3], mm: f32) -> [f32; 3] {
+    let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+    if n.is_nan() || n <= 0.0 || mm == 0.0 {
+        return p;
+    }
+    let s = 1.0 + mm / n;
+    [p[0] * s, p[1] * s, p[2] * s]
 }
 
 /// The median distance-transform radius of the path's last `mm` (3D length) before the

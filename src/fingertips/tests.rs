@@ -369,3 +369,44 @@ fn a_fist_pointed_at_the_sensor_looks_closed() {
     assert!(closed as f32 >= 0.6 * tipped as f32, "closed in {closed} of {tipped} fist frames with a tip");
     assert_eq!(open_closed, 0, "an open hand is never closed");
 }
+
+/// Mean signed error (mm) along the viewing ray, and count, of the detected tips within
+/// 10 mm of a scored truth tip on `name` (time-of-flight), every 3rd frame.
+fn ray_bias(name: &str, seed: u64, cfg: FingertipConfig) -> (f64, usize) {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    observe_script((name, SensorKind::Tof, seed), (true, None), 3, cfg, |_, truth, obs| {
+        for h in &truth.hands {
+            for (_, tp) in h.scored_tips() {
+                let near = obs.iter().flat_map(|o| &o.tips).map(|t| t.pos_mm).min_by(|a, b| {
+                    let d = |q: &[f32; 3]| (0..3).map(|i| (q[i] as f64 - tp[i]).powi(2)).sum::<f64>();
+                    d(a).total_cmp(&d(b))
+                });
+                let Some(q) = near else { continue };
+                let e: Vec<f64> = (0..3).map(|i| q[i] as f64 - tp[i]).collect();
+                if e.iter().map(|x| x * x).sum::<f64>().sqrt() > 10.0 {
+                    continue;
+                }
+                let len = (tp[0] * tp[0] + tp[1] * tp[1] + tp[2] * tp[2]).sqrt();
+                sum += (0..3).map(|i| e[i] * tp[i] / len).sum::<f64>();
+                n += 1;
+            }
+        }
+    });
+    (sum / n.max(1) as f64, n)
+}
+
+#[test]
+fn tips_are_reported_at_the_fingertip_not_its_front_surface() {
+    // The nearest reading on a rounded fingertip lies in front of the tip's extreme point,
+    // which sits on the silhouette at about the depth of the finger's axis: without the
+    // correction the tips come out nearer the sensor than the truth.
+    let raw = ray_bias("counting", 21, FingertipConfig { tip_depth_mm: 0.0, ..FingertipConfig::default() });
+    let fixed = ray_bias("counting", 21, FingertipConfig::default());
+    eprintln!(
+        "mean error along the viewing ray: {:.2} mm uncorrected ({} tips), {:.2} mm corrected ({} tips)",
+        raw.0, raw.1, fixed.0, fixed.1
+    );
+    assert!(raw.1 > 100 && fixed.1 > 100, "too few tips matched: {} and {}", raw.1, fixed.1);
+    assert!(raw.0 < -1.5, "uncorrected tips lie {:.2} mm along the ray", raw.0);
+    assert!(fixed.0.abs() < 1.25, "corrected tips lie {:.2} mm along the ray", fixed.0);
+}
