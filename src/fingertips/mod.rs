@@ -139,6 +139,10 @@ pub struct FingertipConfig {
     /// viewing ray: the sensor sees the front of the rounded fingertip, while the tip (its
     /// extreme point) lies on its silhouette at about the depth of the finger's axis.
     pub tip_depth_mm: f32,
+    /// Two hands on one arm's exit (forearms that cross before they leave the blob): a node
+    /// whose straight distance from the arm's far end exceeds what one branch allows by this
+    /// much (mm) is a second hand's (see `palm::fork`). 0 turns this off.
+    pub fork_mm: f32,
 }
 
 impl Default for FingertipConfig {
@@ -179,6 +183,7 @@ impl Default for FingertipConfig {
             second_arm_width_mm: 15.0,
             arm_merge_mm: 70.0,
             tip_depth_mm: 2.0,
+            fork_mm: 250.0,
         }
     }
 }
@@ -200,6 +205,7 @@ impl FingertipConfig {
             ("fist_front_mm", self.fist_front_mm),
             ("fist_front_ratio", self.fist_front_ratio),
             ("tip_depth_mm", self.tip_depth_mm),
+            ("fork_mm", self.fork_mm),
         ];
         if let Some((key, x)) = v.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
             return Err(format!("fingertips.{key} {x} must be a non-negative number"));

@@ -1,5 +1,6 @@
 //! The working grid, the palm centre and the hand/forearm split.
 
+use super::reject::dist3;
 use super::{Detector, Grid};
 use crate::depth::Intrinsics;
 use crate::segment::Blob;
@@ -317,7 +318,55 @@ pub(super) fn build(
             }
         }
     }
+    fork(det);
     Some(())
+}
+
+/// Two hands on one arm's exit: forearms that cross or touch before they leave the blob
+/// (arms folded, hands apart) make a Y whose two ends are both hands. The far end `a` of an
+/// arm is one. A node `b` is the end of a branch `(d_a(b) + d(b) - d(a)) / 2` long, where `d`
+/// is the distance from the exit and `d_a` from `a` (geodesic both): about 0 along one arm
+/// however bent, a finger's length between one hand's fingers. A branch at least `fork_mm`
+/// long is a second hand's: the arm's nodes nearer (geodesically) to its end than to `a`
+/// become an arm of their own. The straight distance `|a b|` is never more than `d_a(b)`: the
+/// Dijkstra from `a` is run only when `|a b| + d(b) - d(a)` already reaches `fork_mm`.
+fn fork(det: &mut Detector) {
+    let min = det.config.fork_mm;
+    if min <= 0.0 {
+        return;
+    }
+    let arms_before = det.arms.len();
+    for ai in 0..arms_before {
+        let arm = det.arms[ai];
+        let g = &det.grid;
+        let (de, lab) = (&g.node_exit_dist, &g.node_label);
+        let nn = g.node_pos.len();
+        let mine = |i: usize| lab[i] == arm && de[i].is_finite();
+        let Some(a) = (0..nn).filter(|&i| mine(i)).max_by(|&x, &y| de[x].total_cmp(&de[y])) else { continue };
+        let pa = g.node_pos[a];
+        let straight = |i: usize| dist3(pa, g.node_pos[i]) + de[i] - de[a];
+        if !(0..nn).any(|i| mine(i) && straight(i) >= min) {
+            continue;
+        }
+        det.geo.from_sources(&det.grid, &[a as u32], &[arm]);
+        let (g, da) = (&det.grid, &det.geo.dist);
+        let (de, lab) = (&g.node_exit_dist, &g.node_label);
+        let mine = |i: usize| lab[i] == arm && de[i].is_finite() && da[i].is_finite();
+        let branch = |i: usize| 0.5 * (da[i] + de[i] - de[a]);
+        let Some(b) = (0..nn).filter(|&i| mine(i)).max_by(|&x, &y| branch(x).total_cmp(&branch(y))) else { continue };
+        if branch(b) < min {
+            continue;
+        }
+        let Some(new) = (0..8u8).find(|l| !det.arms.contains(l) && !det.source_label.contains(l)) else { return };
+        det.geo.from_sources(&det.grid, &[a as u32, b as u32], &[arm, new]);
+        let g = &mut det.grid;
+        for i in 0..nn {
+            if g.node_label[i] == arm && g.node_exit_dist[i].is_finite() && det.geo.label[i] == new {
+                g.node_label[i] = new;
+            }
+        }
+        det.arms.push(new);
+    }
 }
 
 /// Cluster the exit nodes in `det.sources` into arms (`det.arms`, `det.source_label`) and

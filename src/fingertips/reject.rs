@@ -5,7 +5,7 @@ use super::{Candidate, Detector, HandObservation, Tip, Verdict};
 use crate::depth::Intrinsics;
 
 #[inline]
-fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
+pub(super) fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
     let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
     (x * x + y * y + z * z).sqrt()
 }

@@ -277,6 +277,56 @@ fn two_touching_hands_with_one_arm_exit_are_two_hands() {
     assert!(found[1] as f32 >= 1.2 * found[0] as f32, "without / with the second-arm rule: {found:?}");
 }
 
+#[test]
+fn two_hands_whose_forearms_cross_are_two_hands() {
+    // Two hands held apart, their forearms crossing in front of the body: the two arms meet
+    // before they reach the cut and leave the blob through one exit. One arm, two far ends:
+    // the second hand was lost. The Y's second branch is a hand's (`fork_mm`).
+    let sensor = SensorModel::new(SensorKind::Tof);
+    let (script, _) = builtin("two-hands", &sensor).expect("builtin").randomised(701, Some(1.0));
+    let mut s = Synth::new(script, sensor, 701).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let (mut merged, mut found) = (0usize, [0usize; 2]);
+    for (k, cfg) in [FingertipConfig { fork_mm: 0.0, ..Default::default() }, FingertipConfig::default()].into_iter().enumerate() {
+        let mut det = Detector::new(cfg);
+        for i in 200..230.min(s.frames()) {
+            let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+            let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+            seg.run(&f, &sensor.intrinsics, &mut sgm);
+            if truth.hands.len() != 2 || sgm.blobs.len() != 1 {
+                continue;
+            }
+            merged += (k == 0) as usize;
+            let mut n = 0;
+            det.run(&sgm, &seg.z, &sensor.intrinsics, &sgm.blobs[0].clone(), &mut obs, &mut n);
+            let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
+            let wrist =
+                |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
+            found[k] += (n == 2 && truth.hands.iter().all(|h| wrist(h).is_some_and(near))) as usize;
+        }
+    }
+    eprintln!("{merged} frames with both hands in one blob; both palms found without / with the fork: {found:?}");
+    assert!(merged >= 5, "only {merged} frames with both hands in one blob");
+    assert!(found[1] >= found[0] + merged / 2, "without / with the fork: {found:?} of {merged}");
+}
+
+#[test]
+fn an_arm_folded_back_on_itself_is_one_hand() {
+    // Letters signed with the forearm raised from a low elbow, the upper arm beside it: a V
+    // whose two branches touch, a bent arm's longest detour short of a second hand's branch.
+    // The fork adds no one-hand frame seen as two hands (a 200 mm fork added 15 here).
+    let mut extra = [0usize; 2];
+    for (k, cfg) in [FingertipConfig { fork_mm: 0.0, ..Default::default() }, FingertipConfig::default()].into_iter().enumerate() {
+        observe_script(("letters", SensorKind::Kinect, 1), (true, None), 2, cfg, |_, truth, obs| {
+            extra[k] += (truth.hands.len() == 1 && obs.len() > 1) as usize;
+        });
+    }
+    assert!(extra[1] <= extra[0], "one-hand frames seen as two hands without / with the fork: {extra:?}");
+}
+
 /// A star-shaped grid: arms of `lens` nodes leaving a centre node along the four axes, 1 mm
 /// apart; returns the grid and each arm's end node.
 fn star(lens: [usize; 4]) -> (Grid, [usize; 4]) {
