@@ -92,6 +92,7 @@ fn main() -> anyhow::Result<()> {
             }
             for t in &obs.tips {
                 put(&mut rgb, t.px[0], t.px[1], [0, 255, 0], 0);
+                println!("  tip at {:?} {:?} mm", t.px, t.pos_mm.map(|v| (v * 10.0).round() / 10.0));
             }
         }
     }

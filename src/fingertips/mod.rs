@@ -143,6 +143,12 @@ pub struct FingertipConfig {
     /// whose straight distance from the arm's far end exceeds what one branch allows by this
     /// much (mm) is a second hand's (see `palm::fork`). 0 turns this off.
     pub fork_mm: f32,
+    /// How far back along its path (mm, 3D) a tip's finger direction is taken from, for the
+    /// full-resolution refinement that moves the tip to the pixel furthest along the finger.
+    /// Depth noise of a few millimetres on the tip and on a point 18 mm back could tilt the
+    /// direction by 30° or more in depth, and the refinement then stopped short of the tip;
+    /// 50 mm back, at the finger's base or the palm's edge, the direction is the finger's.
+    pub finger_axis_mm: f32,
 }
 
 impl Default for FingertipConfig {
@@ -184,6 +190,7 @@ impl Default for FingertipConfig {
             arm_merge_mm: 70.0,
             tip_depth_mm: 2.0,
             fork_mm: 250.0,
+            finger_axis_mm: 50.0,
         }
     }
 }
@@ -206,6 +213,7 @@ impl FingertipConfig {
             ("fist_front_ratio", self.fist_front_ratio),
             ("tip_depth_mm", self.tip_depth_mm),
             ("fork_mm", self.fork_mm),
+            ("finger_axis_mm", self.finger_axis_mm),
         ];
         if let Some((key, x)) = v.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
             return Err(format!("fingertips.{key} {x} must be a non-negative number"));

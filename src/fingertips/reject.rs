@@ -135,7 +135,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
             verdict,
         });
         if verdict == Verdict::Tip {
-            let back = back_point(path, &g.node_pos, pos, 18.0).unwrap_or(centre);
+            let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
             let mut tip = refine(g.stride, pos, back, z, width, height, k);
             // A finger that runs off the image ends at the border, not at its tip: the tip
             // is not seen, and the border pixel is no fingertip.

@@ -327,6 +327,32 @@ fn an_arm_folded_back_on_itself_is_one_hand() {
     assert!(extra[1] <= extra[0], "one-hand frames seen as two hands without / with the fork: {extra:?}");
 }
 
+#[test]
+fn the_finger_direction_from_its_base_finds_the_tip() {
+    // The refinement moves each tip to the full-resolution pixel furthest along its finger.
+    // Taken over the last 18 mm, the direction was tilted in depth by the noise on two
+    // readings, and the tip stayed short of the fingertip; from 50 mm back it is the finger's.
+    let hits = |cfg: FingertipConfig| {
+        let (mut hit, mut n) = (0usize, 0usize);
+        observe_script(("edge", SensorKind::Tof, 708), (true, Some(1.2)), 2, cfg, |_, truth, obs| {
+            for h in &truth.hands {
+                for (_, tp) in h.scored_tips() {
+                    n += 1;
+                    let d = |q: [f32; 3]| (0..3).map(|i| (q[i] as f64 - tp[i]).powi(2)).sum::<f64>().sqrt();
+                    hit += obs.iter().flat_map(|o| &o.tips).any(|t| d(t.pos_mm) <= 10.0) as usize;
+                }
+            }
+        });
+        (hit, n)
+    };
+    let short = hits(FingertipConfig { finger_axis_mm: 18.0, ..Default::default() });
+    let long = hits(FingertipConfig::default());
+    eprintln!("tips within 10 mm: {short:?} with an 18 mm axis, {long:?} with the default");
+    assert!(long.1 > 300, "too few truth tips: {}", long.1);
+    // Measured when this was written: 653 and 661 of 677.
+    assert!(long.0 as f64 >= short.0 as f64 + 0.008 * long.1 as f64, "18 mm: {short:?}, default: {long:?}");
+}
+
 /// A star-shaped grid: arms of `lens` nodes leaving a centre node along the four axes, 1 mm
 /// apart; returns the grid and each arm's end node.
 fn star(lens: [usize; 4]) -> (Grid, [usize; 4]) {
