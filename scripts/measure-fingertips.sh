@@ -2,16 +2,18 @@
 # Re-measure fingertip tracking on the held-out set of issue 3's closing note: scripts never
 # used in tuning, seeds 300-305 (tof) and 400-405 (kinect), hand scales 0.8-1.2.
 # Usage: scripts/measure-fingertips.sh [OUT_DIR]   (builds the release binary first)
+# BASE=B renders a fresh set instead: time-of-flight seeds B..B+5, Kinect B+100..B+105.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-target/heldout}
 cargo build --release --quiet
 t=target/release/touchless
 scales=(0.8 0.9 1.0 1.1 1.2 0.85)
+base=${BASE:-300}
 i=0
 for sc in two-hands push grasp rotate edge swipe-two-hands; do
-  "$t" synth --script "$sc" --out "$out/$sc-tof" --seed $((300 + i)) --hand-scale "${scales[$i]}" --force > /dev/null
-  "$t" synth --script "$sc" --sensor kinect --out "$out/$sc-kinect" --seed $((400 + i)) --hand-scale "${scales[$(((i + 3) % 6))]}" --force > /dev/null
+  "$t" synth --script "$sc" --out "$out/$sc-tof" --seed $((base + i)) --hand-scale "${scales[$i]}" --force > /dev/null
+  "$t" synth --script "$sc" --sensor kinect --out "$out/$sc-kinect" --seed $((base + 100 + i)) --hand-scale "${scales[$(((i + 3) % 6))]}" --force > /dev/null
   i=$((i + 1))
 done
 echo "== time-of-flight"
