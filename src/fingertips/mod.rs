@@ -476,6 +476,8 @@ impl Detector {
         // Exit pixels and boundary nodes near the cut, before duplicates are removed.
         self.sources.reserve(2 * nodes);
         self.source_label.reserve(nodes);
+        // Arm labels: at most 8 (exit clusters and forks).
+        self.arms.reserve(8);
         self.arm_widths.reserve(nodes);
         self.stack.reserve(nodes + 4 * (nodes as f64).sqrt() as usize + 8);
         self.scratch_visit.reserve(nodes);
