@@ -328,8 +328,10 @@ pub(super) fn build(
 /// is the distance from the exit and `d_a` from `a` (geodesic both): about 0 along one arm
 /// however bent, a finger's length between one hand's fingers. A branch at least `fork_mm`
 /// long is a second hand's: the arm's nodes nearer (geodesically) to its end than to `a`
-/// become an arm of their own. The straight distance `|a b|` is never more than `d_a(b)`: the
-/// Dijkstra from `a` is run only when `|a b| + d(b) - d(a)` already reaches `fork_mm`.
+/// become an arm of their own. A first, cheap condition comes before the Dijkstra from `a`:
+/// some node's straight-line excess `|a b| + d(b) - d(a)` (never more than the geodesic
+/// one, `2 x` its branch) must itself reach `fork_mm`; two hands apart pass it, and a frame
+/// with one hand seldom runs the extra search.
 fn fork(det: &mut Detector) {
     let min = det.config.fork_mm;
     if min <= 0.0 {
