@@ -242,57 +242,26 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
     assert!(counted as f32 >= 0.5 * near as f32, "fingers off the image counted in {counted} of {near} near frames");
 }
 
-#[test]
-fn two_touching_hands_with_one_arm_exit_are_two_hands() {
-    // Two hands swiping together, thumbs touching, forearms hanging in front of the body:
-    // one forearm's end lies within the cut's band (an exit), the other's just in front of
-    // it. The second forearm's end is then the furthest point from the only exit, and was
-    // taken for a hand; it is an arm's exit of its own (wide, and as deep as the exit).
-    let sensor = SensorModel::new(SensorKind::Kinect);
-    let (script, _) = builtin("swipe-two-hands", &sensor).expect("builtin").randomised(1321, Some(0.9));
-    let mut s = Synth::new(script, sensor, 1321).expect("synth");
-    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let mut seg = Segmenter::new(SegmentConfig::default());
-    let mut sgm = crate::segment::Segmentation::default();
-    let mut obs: Vec<HandObservation> = Vec::new();
-    let mut found = [0usize; 2];
-    for (k, cfg) in [FingertipConfig { second_arm_mm: 0.0, ..Default::default() }, FingertipConfig::default()].into_iter().enumerate() {
-        let mut det = Detector::new(cfg);
-        for i in 0..s.frames() {
-            let truth = s.render_frame(i, &mut d, &mut l, &mut p);
-            let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
-            seg.run(&f, &sensor.intrinsics, &mut sgm);
-            if truth.hands.len() != 2 || sgm.blobs.len() != 1 {
-                continue;
-            }
-            let mut n = 0;
-            det.run(&sgm, &seg.z, &sensor.intrinsics, &sgm.blobs[0].clone(), &mut obs, &mut n);
-            // Both palms found: each truth wrist has a palm within 80 mm.
-            let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
-            let wrist =
-                |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
-            found[k] += truth.hands.iter().all(|h| wrist(h).is_some_and(near)) as usize;
-        }
-    }
-    assert!(found[1] as f32 >= 1.2 * found[0] as f32, "without / with the second-arm rule: {found:?}");
-}
-
-#[test]
-fn two_hands_whose_forearms_cross_are_two_hands() {
-    // Two hands held apart, their forearms crossing in front of the body: the two arms meet
-    // before they reach the cut and leave the blob through one exit. One arm, two far ends:
-    // the second hand was lost. The Y's second branch is a hand's (`fork_mm`).
-    let sensor = SensorModel::new(SensorKind::Tof);
-    let (script, _) = builtin("two-hands", &sensor).expect("builtin").randomised(701, Some(1.0));
-    let mut s = Synth::new(script, sensor, 701).expect("synth");
+/// Over frames `frames` of built-in script `name` (randomised with `seed` and hand scale
+/// `scale`) in which both truth hands fall in one blob, detect with each of `cfgs`: returns
+/// how many such frames there are, and per config in how many every truth wrist has a palm
+/// within 80 mm.
+fn both_palms_in_one_blob(
+    (name, kind, seed, scale): (&str, SensorKind, u64, f32),
+    frames: std::ops::Range<usize>,
+    cfgs: [FingertipConfig; 2],
+) -> (usize, [usize; 2]) {
+    let sensor = SensorModel::new(kind);
+    let (script, _) = builtin(name, &sensor).expect("builtin").randomised(seed, Some(scale));
+    let mut s = Synth::new(script, sensor, seed).expect("synth");
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
     let mut seg = Segmenter::new(SegmentConfig::default());
     let mut sgm = crate::segment::Segmentation::default();
     let mut obs: Vec<HandObservation> = Vec::new();
     let (mut merged, mut found) = (0usize, [0usize; 2]);
-    for (k, cfg) in [FingertipConfig { fork_mm: 0.0, ..Default::default() }, FingertipConfig::default()].into_iter().enumerate() {
+    for (k, cfg) in cfgs.into_iter().enumerate() {
         let mut det = Detector::new(cfg);
-        for i in 200..230.min(s.frames()) {
+        for i in frames.start..frames.end.min(s.frames()) {
             let truth = s.render_frame(i, &mut d, &mut l, &mut p);
             let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
             seg.run(&f, &sensor.intrinsics, &mut sgm);
@@ -305,9 +274,30 @@ fn two_hands_whose_forearms_cross_are_two_hands() {
             let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
             let wrist =
                 |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
-            found[k] += (n == 2 && truth.hands.iter().all(|h| wrist(h).is_some_and(near))) as usize;
+            found[k] += truth.hands.iter().all(|h| wrist(h).is_some_and(near)) as usize;
         }
     }
+    (merged, found)
+}
+
+#[test]
+fn two_touching_hands_with_one_arm_exit_are_two_hands() {
+    // Two hands swiping together, thumbs touching, forearms hanging in front of the body:
+    // one forearm's end lies within the cut's band (an exit), the other's just in front of
+    // it. The second forearm's end is then the furthest point from the only exit, and was
+    // taken for a hand; it is an arm's exit of its own (wide, and as deep as the exit).
+    let cfgs = [FingertipConfig { second_arm_mm: 0.0, ..Default::default() }, FingertipConfig::default()];
+    let (_, found) = both_palms_in_one_blob(("swipe-two-hands", SensorKind::Kinect, 1321, 0.9), 0..usize::MAX, cfgs);
+    assert!(found[1] as f32 >= 1.2 * found[0] as f32, "without / with the second-arm rule: {found:?}");
+}
+
+#[test]
+fn two_hands_whose_forearms_cross_are_two_hands() {
+    // Two hands held apart, their forearms crossing in front of the body: the two arms meet
+    // before they reach the cut and leave the blob through one exit. One arm, two far ends:
+    // the second hand was lost. The Y's second branch is a hand's (`fork_mm`).
+    let cfgs = [FingertipConfig { fork_mm: 0.0, ..Default::default() }, FingertipConfig::default()];
+    let (merged, found) = both_palms_in_one_blob(("two-hands", SensorKind::Tof, 701, 1.0), 200..230, cfgs);
     eprintln!("{merged} frames with both hands in one blob; both palms found without / with the fork: {found:?}");
     assert!(merged >= 5, "only {merged} frames with both hands in one blob");
     assert!(found[1] >= found[0] + merged / 2, "without / with the fork: {found:?} of {merged}");
