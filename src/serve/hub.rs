@@ -35,8 +35,6 @@ pub struct FrameMsg {
 /// WebSocket JSON clients do not wait for it) and only while a TUIO transport listens.
 #[derive(Debug)]
 pub struct TuioMsg {
-    pub source: u32,
-    pub frame: u64,
     /// TUIO 1.1: one bundle per profile (`2Dcur`, `3Dcur`, `2Dblb`).
     pub tuio1: Vec<Bytes>,
     pub tuio2: Bytes,

@@ -158,8 +158,6 @@ pub fn spawn(
                 let unix = std::time::SystemTime::now();
                 let osc_time = OscTime::try_from(unix).unwrap_or(OscTime { seconds: 0, fractional: 1 });
                 let _ = hub.tuio.send(Arc::new(TuioMsg {
-                    source: id,
-                    frame: n,
                     tuio1: tuio::tuio1_bundles(&pipeline.tracked, n as i32, &source1, cfg).into_iter().map(Bytes::from).collect(),
                     tuio2: Bytes::from(tuio::tuio2_bundle(
                         &pipeline.tracked,
