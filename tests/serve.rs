@@ -165,11 +165,24 @@ async fn websocket_tuio_and_http_end_to_end() {
     assert!(pong);
     assert_eq!(kinds.into_iter().collect::<Vec<_>>(), vec!["touches".to_string()]);
 
+    // A client that vanishes without a closing handshake (a tab killed) sent nothing bad.
+    let (mut gone, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("connect");
+    assert_eq!(next_json(&mut gone).await["type"], "hello");
+    drop(gone);
     // An over-long message closes that client only.
     let big = format!(r#"{{"type":"ping","pad":"{}"}}"#, "x".repeat(64 * 1024));
     let _ = ws.send(Message::Text(big.into())).await;
     let (mut ws2, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("the server still accepts");
     assert_eq!(next_json(&mut ws2).await["type"], "hello");
+    // Both are gone once only `ws2` is connected: the two hostile messages and the over-long
+    // one are the bad messages; the vanished client is not.
+    let clients = || running.hub.counters.ws_clients.load(std::sync::atomic::Ordering::Relaxed);
+    let t1 = Instant::now();
+    while clients() > 1 && t1.elapsed() < Duration::from_secs(10) {
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    assert_eq!(clients(), 1);
+    assert_eq!(running.hub.counters.bad_client_messages.load(std::sync::atomic::Ordering::Relaxed), 3);
     ws2.send(Message::Text(r#"{"type":"subscribe","channels":["preview"]}"#.into())).await.expect("send");
     while next_json(&mut ws2).await["type"] != "preview" {}
     let types = validate_seen();

@@ -257,8 +257,12 @@ async fn json_client(socket: WebSocket, st: AppState) {
                 Some(Ok(Message::Close(_))) | None => break,
                 Some(Ok(_)) => {}
                 Some(Err(e)) => {
-                    // Over-long messages end here: the protocol error closes the socket.
-                    Hub::inc(&st.hub.counters.bad_client_messages, 1);
+                    // Over-long messages end here: the protocol error closes the socket. A
+                    // client that just went away (a tab closed, the network dropped) sent
+                    // nothing bad.
+                    if is_protocol_violation(&e) {
+                        Hub::inc(&st.hub.counters.bad_client_messages, 1);
+                    }
                     tracing::debug!("client read error: {e}");
                     break;
                 }
@@ -269,6 +273,27 @@ async fn json_client(socket: WebSocket, st: AppState) {
             }
         }
     }
+}
+
+/// Whether a WebSocket read error is the client's doing (an over-long message, a malformed
+/// frame, invalid UTF-8), not its connection going away (reset, closed without a handshake).
+fn is_protocol_violation(e: &axum::Error) -> bool {
+    use tungstenite::error::{Error as WsError, ProtocolError};
+    let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(s) = src {
+        if let Some(t) = s.downcast_ref::<WsError>() {
+            return !matches!(
+                t,
+                WsError::ConnectionClosed
+                    | WsError::AlreadyClosed
+                    | WsError::Io(_)
+                    | WsError::Protocol(ProtocolError::ResetWithoutClosingHandshake)
+            );
+        }
+        src = s.source();
+    }
+    // An error of another kind (not from the WebSocket layer): count it, it is rare.
+    true
 }
 
 async fn tuio_client(socket: WebSocket, st: AppState) {
