@@ -165,9 +165,13 @@ pub struct Segmenter {
     pub config: SegmentConfig,
     /// Depth in mm per pixel (0 = none), for the last frame.
     pub z: Vec<f32>,
-    /// Component label per pixel (0 none).
+    /// Depth at the lattice points (mm), padded by one point of 0 (no reading) on every
+    /// side, so the flood fill needs no bounds tests.
+    lz: Vec<f32>,
+    /// Component label per lattice point (0 none), padded like `lz`.
     label: Vec<u16>,
-    stack: Vec<u32>,
+    /// Flood-fill stack: padded lattice index and lattice coordinates.
+    stack: Vec<(u32, u32, u32)>,
     hist: Vec<f32>,
     comp_pixels: Vec<u32>,
     comp_exits: Vec<u32>,
@@ -183,6 +187,7 @@ impl Segmenter {
         Segmenter {
             config,
             z: Vec::new(),
+            lz: Vec::new(),
             label: Vec::new(),
             stack: Vec::new(),
             hist: vec![0.0; HIST_BINS],
@@ -275,96 +280,114 @@ impl Segmenter {
         // by the lattice's size (components by `MAX_COMPONENTS`): reserve that once, so no
         // frame ever grows them.
         let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
-        for v in [&mut self.stack, &mut self.comp_pixels, &mut self.comp_exits] {
+        for v in [&mut self.comp_pixels, &mut self.comp_exits] {
             v.reserve(lw * lh);
         }
+        self.stack.reserve(lw * lh);
+        self.lz.reserve((lw + 2) * (lh + 2));
+        self.label.reserve((lw + 2) * (lh + 2));
         self.comps.reserve(MAX_COMPONENTS);
         self.join.reserve(MAX_COMPONENTS);
         self.order.reserve(MAX_COMPONENTS);
         out.pixels.reserve(lw * lh);
         out.exits.reserve(lw * lh);
         out.blobs.reserve(16);
+        let pw = lw + 2;
+        self.lz.clear();
+        self.lz.resize(pw * (lh + 2), 0.0);
+        for ly in 0..lh {
+            let src = &self.z[ly * LATTICE * w..ly * LATTICE * w + w];
+            let dst = &mut self.lz[(ly + 1) * pw + 1..(ly + 1) * pw + 1 + lw];
+            for (d, &z) in dst.iter_mut().zip(src.iter().step_by(LATTICE)) {
+                *d = z;
+            }
+        }
         self.label.clear();
-        self.label.resize(lw * lh, 0);
+        self.label.resize(pw * (lh + 2), 0);
         self.comp_pixels.clear();
         self.comp_exits.clear();
         self.comps.clear();
         let cont = self.config.continuity_mm;
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
         let mut next_label: u16 = 0;
-        // Seeds row by row (no division per cell: most cells are background).
-        let seeds = (0..lh).flat_map(|sy| (0..lw).map(move |sx| (sy, sx)));
-        for (sy, sx) in seeds {
-            let seed = sy * lw + sx;
-            if self.label[seed] != 0 {
-                continue;
-            }
-            let zs = self.z[sy * LATTICE * w + sx * LATTICE];
-            if !(zs > near && zs < cut) {
-                continue;
-            }
-            if next_label as usize >= MAX_COMPONENTS {
-                break; // a frame of pure noise: the first components are enough
-            }
-            next_label += 1;
-            let start = self.comp_pixels.len() as u32;
-            let exit_start = self.comp_exits.len() as u32;
-            let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
-            let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
-            self.label[seed] = next_label;
-            self.stack.clear();
-            self.stack.push(seed as u32);
-            while let Some(c) = self.stack.pop() {
-                let c = c as usize;
-                let (lx, ly) = (c % lw, c / lw);
-                let (x, y) = (lx * LATTICE, ly * LATTICE);
-                let p = y * w + x;
-                let zp = self.z[p];
-                self.comp_pixels.push(p as u32);
-                area += zp * zp * cell_area;
-                zlo = zlo.min(zp);
-                zhi = zhi.max(zp);
-                u0 = u0.min(x as u32);
-                u1 = u1.max((x + LATTICE).min(w) as u32);
-                v0 = v0.min(y as u32);
-                v1 = v1.max((y + LATTICE).min(h) as u32);
-                let tol = cont + 0.03 * zp;
-                let mut exit = false;
-                let interior = lx > 0 && ly > 0 && lx + 1 < lw && ly + 1 < lh;
-                for (dx, dy) in [(-1i32, -1i32), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                    if !interior {
-                        let (nx, ny) = (lx as i32 + dx, ly as i32 + dy);
-                        if nx < 0 || ny < 0 || nx as usize >= lw || ny as usize >= lh {
+        // The 8 neighbours of a lattice point, as offsets in the padded lattice.
+        let pwi = pw as isize;
+        let nbrs: [(isize, u32, u32); 8] = [
+            (-pwi - 1, u32::MAX, u32::MAX),
+            (-pwi, 0, u32::MAX),
+            (-pwi + 1, 1, u32::MAX),
+            (-1, u32::MAX, 0),
+            (1, 1, 0),
+            (pwi - 1, u32::MAX, 1),
+            (pwi, 0, 1),
+            (pwi + 1, 1, 1),
+        ];
+        let (lz, label, stack) = (&self.lz[..], &mut self.label[..], &mut self.stack);
+        'seeds: for sy in 0..lh {
+            for sx in 0..lw {
+                let seed = (sy + 1) * pw + sx + 1;
+                if label[seed] != 0 {
+                    continue;
+                }
+                let zs = lz[seed];
+                if !(zs > near && zs < cut) {
+                    continue;
+                }
+                if next_label as usize >= MAX_COMPONENTS {
+                    break 'seeds; // a frame of pure noise: the first components are enough
+                }
+                next_label += 1;
+                let start = self.comp_pixels.len() as u32;
+                let exit_start = self.comp_exits.len() as u32;
+                let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
+                let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
+                label[seed] = next_label;
+                stack.clear();
+                stack.push((seed as u32, sx as u32, sy as u32));
+                while let Some((c, lx, ly)) = stack.pop() {
+                    let c = c as usize;
+                    let (x, y) = (lx as usize * LATTICE, ly as usize * LATTICE);
+                    let p = y * w + x;
+                    let zp = lz[c];
+                    self.comp_pixels.push(p as u32);
+                    area += zp * zp * cell_area;
+                    zlo = zlo.min(zp);
+                    zhi = zhi.max(zp);
+                    u0 = u0.min(x as u32);
+                    u1 = u1.max((x + LATTICE).min(w) as u32);
+                    v0 = v0.min(y as u32);
+                    v1 = v1.max((y + LATTICE).min(h) as u32);
+                    let tol = cont + 0.03 * zp;
+                    let mut exit = false;
+                    for (o, dx, dy) in nbrs {
+                        let q = c.wrapping_add_signed(o);
+                        let zq = lz[q];
+                        if zq <= 0.0 || (zq - zp).abs() > tol {
                             continue;
                         }
+                        if zq >= cut {
+                            exit = true;
+                        } else if zq > near && label[q] == 0 {
+                            label[q] = next_label;
+                            stack.push((q as u32, lx.wrapping_add(dx), ly.wrapping_add(dy)));
+                        }
                     }
-                    let q = (ly as i32 + dy) as usize * lw + (lx as i32 + dx) as usize;
-                    let zq = self.z[(ly as i32 + dy) as usize * LATTICE * w + (lx as i32 + dx) as usize * LATTICE];
-                    if zq <= 0.0 || (zq - zp).abs() > tol {
-                        continue;
-                    }
-                    if zq >= cut {
-                        exit = true;
-                    } else if zq > near && self.label[q] == 0 {
-                        self.label[q] = next_label;
-                        self.stack.push(q as u32);
+                    if exit {
+                        self.comp_exits.push(p as u32);
                     }
                 }
-                if exit {
-                    self.comp_exits.push(p as u32);
-                }
+                let end = self.comp_pixels.len() as u32;
+                // Every component is kept for now (its index is its label - 1); the small ones
+                // may still join a hand below.
+                self.comps.push(Blob {
+                    range: (start, end),
+                    exit_range: (exit_start, self.comp_exits.len() as u32),
+                    bbox: (u0, u1, v0, v1),
+                    area_mm2: area,
+                    z_min_mm: zlo,
+                    z_max_mm: zhi,
+                });
             }
-            let end = self.comp_pixels.len() as u32;
-            // Every component is kept for now (its index is its label - 1); the small ones
-            // may still join a hand below.
-            self.comps.push(Blob {
-                range: (start, end),
-                exit_range: (exit_start, self.comp_exits.len() as u32),
-                bbox: (u0, u1, v0, v1),
-                area_mm2: area,
-                z_min_mm: zlo,
-                z_max_mm: zhi,
-            });
         }
         // A finger seen behind its neighbour (a yawed hand) meets the hand only across a
         // depth step larger than the continuity tolerance, and forms a component of its own.
@@ -390,7 +413,8 @@ impl Segmenter {
                     if nx < 0 || ny < 0 || nx as usize >= lw || ny as usize >= lh {
                         continue;
                     }
-                    let l = self.label[ny as usize * lw + nx as usize];
+                    let q = (ny as usize + 1) * pw + nx as usize + 1;
+                    let l = self.label[q];
                     if l == 0 || (l - 1) as usize == ci {
                         continue;
                     }
@@ -401,7 +425,7 @@ impl Segmenter {
                     if c.area_mm2 >= min_a && other.exit_range.0 == other.exit_range.1 {
                         continue; // a floating hand joins only a piece that reaches the body
                     }
-                    let zq = self.z[ny as usize * LATTICE * w + nx as usize * LATTICE];
+                    let zq = self.lz[q];
                     let step = (zq - zp).abs();
                     // A floating hand may meet its forearm across a steeper step.
                     let limit = if floating { self.config.floating_attach_mm } else { self.config.attach_mm };
