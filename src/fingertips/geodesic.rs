@@ -176,16 +176,20 @@ impl Geodesic {
                 self.from_centre.clear();
                 self.from_centre.extend_from_slice(&self.dist);
             }
-            // The furthest reached node.
-            let mut best = None;
-            let mut bd = 0.0f32;
-            for i in 0..n {
-                let d = self.dist[i];
-                if d.is_finite() && d > bd {
-                    bd = d;
-                    best = Some(i);
+            // The furthest reached node (the first of equals). Distances are non-negative, and
+            // finite positive floats order like their bits: an integer maximum, which
+            // vectorises, then its first position.
+            const INF_BITS: u32 = 0x7f80_0000;
+            let top = self.dist.iter().fold(0u32, |m, d| {
+                let b = d.to_bits();
+                if b < INF_BITS {
+                    m.max(b)
+                } else {
+                    m
                 }
-            }
+            });
+            let bd = f32::from_bits(top);
+            let best = if top == 0 { None } else { self.dist.iter().position(|d| d.to_bits() == top) };
             let Some(e) = best else { break };
             if bd < min_mm {
                 break;

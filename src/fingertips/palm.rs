@@ -101,37 +101,44 @@ pub(super) fn build(
     g.min_edge = f32::INFINITY;
     g.max_edge = 0.0;
     let (gwi, ghi) = (g.gw as isize, g.gh as isize);
-    for i in 0..nn {
-        let cell = g.node_cell[i] as isize;
-        let (cx, cy) = (cell % gwi, cell / gwi);
-        let pu = g.node_pos[i];
-        let mut nb = [u32::MAX; 8];
-        let mut ed = [0.0f32; 8];
-        for (k, (dx, dy)) in [(-1isize, -1isize), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().enumerate() {
-            let (nx, ny) = (cx + dx, cy + dy);
-            if nx < 0 || ny < 0 || nx >= gwi || ny >= ghi {
+    // Nodes are numbered row by row, so the cells are walked in that order (no division to
+    // find a node's cell coordinates).
+    let mut i = 0;
+    for cy in 0..ghi {
+        for cx in 0..gwi {
+            if g.cell_node[(cy * gwi + cx) as usize] < 0 {
                 continue;
             }
-            let v = g.cell_node[(ny * gwi + nx) as usize];
-            if v >= 0 {
-                nb[k] = v as u32;
-                // Nodes are numbered row by row: the first four directions point to nodes
-                // already done, whose edge in the opposite direction (7 - k) is this one.
-                if k < 4 {
-                    ed[k] = g.node_edge[v as usize][7 - k];
+            let pu = g.node_pos[i];
+            let mut nb = [u32::MAX; 8];
+            let mut ed = [0.0f32; 8];
+            for (k, (dx, dy)) in [(-1isize, -1isize), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().enumerate() {
+                let (nx, ny) = (cx + dx, cy + dy);
+                if nx < 0 || ny < 0 || nx >= gwi || ny >= ghi {
                     continue;
                 }
-                let pv = g.node_pos[v as usize];
-                let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
-                ed[k] = e;
-                if e > 0.0 {
-                    g.min_edge = g.min_edge.min(e);
+                let v = g.cell_node[(ny * gwi + nx) as usize];
+                if v >= 0 {
+                    nb[k] = v as u32;
+                    // The first four directions point to nodes already done, whose edge in
+                    // the opposite direction (7 - k) is this one.
+                    if k < 4 {
+                        ed[k] = g.node_edge[v as usize][7 - k];
+                        continue;
+                    }
+                    let pv = g.node_pos[v as usize];
+                    let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
+                    ed[k] = e;
+                    if e > 0.0 {
+                        g.min_edge = g.min_edge.min(e);
+                    }
+                    g.max_edge = g.max_edge.max(e);
                 }
-                g.max_edge = g.max_edge.max(e);
             }
+            g.node_nbr.push(nb);
+            g.node_edge.push(ed);
+            i += 1;
         }
-        g.node_nbr.push(nb);
-        g.node_edge.push(ed);
     }
     // Chamfer (3-4) distance transform on the grid, padded by one background cell on every
     // side so the passes need no bounds tests; the outside of the blob is the boundary.
@@ -208,10 +215,14 @@ pub(super) fn build(
         }
     }
     g.node_radius.clear();
-    for i in 0..nn {
-        let c = g.node_cell[i] as usize;
-        let cells_dist = dt[(c / gw + 1) * pw + c % gw + 1] as f32 / 3.0;
-        g.node_radius.push(cells_dist * stride as f32 * g.node_pos[i][2] / fx);
+    for y in 0..gh {
+        for x in 0..gw {
+            if g.cell_node[y * gw + x] >= 0 {
+                let cells_dist = dt[(y + 1) * pw + x + 1] as f32 / 3.0;
+                let i = g.node_radius.len();
+                g.node_radius.push(cells_dist * stride as f32 * g.node_pos[i][2] / fx);
+            }
+        }
     }
 
     // Where the arm leaves the blob: behind the cut plane, else at the image border.
@@ -519,16 +530,48 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             // behind it.
             let (de, lab) = (&g.node_exit_dist, &g.node_label);
             let mine = |i: usize| lab[i] == arm && de[i].is_finite();
-            let far = (0..nn).filter(|&i| mine(i)).map(|i| de[i]).fold(0.0f32, f32::max);
+            // One pass for the far end, then one for the widest nodes of the windows behind it
+            // (ties go to the last node, as `Iterator::max_by` has them).
+            let (mut far, mut far_i) = (0.0f32, None::<usize>);
+            for i in 0..nn {
+                if mine(i) {
+                    far = far.max(de[i]);
+                    if far_i.is_none_or(|f| de[i].total_cmp(&de[f]).is_ge()) {
+                        far_i = Some(i);
+                    }
+                }
+            }
+            far_node = far_i;
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
-            let c0 = argmax(g, |i| mine(i) && de[i] >= lo && de[i] <= hi).or_else(|| argmax(g, mine))?;
-            far_node = (0..nn).filter(|&i| mine(i)).max_by(|&a, &b| de[a].total_cmp(&de[b]));
-            front_radius_mm = argmax(g, |i| mine(i) && de[i] > far - cfg.fist_front_mm).map_or(0.0, |f| g.node_radius[f]);
+            let (lo_wide, front) = (far - 2.0 * cfg.palm_back_mm[1], far - cfg.fist_front_mm);
+            let r = &g.node_radius;
+            let wider = |best: Option<usize>, i: usize| best.is_none_or(|b| r[i].total_cmp(&r[b]).is_ge());
+            let (mut in_window, mut any, mut in_front, mut in_wide) = (None, None, None, None);
+            for i in 0..nn {
+                if !mine(i) {
+                    continue;
+                }
+                let d = de[i];
+                if wider(any, i) {
+                    any = Some(i);
+                }
+                if d >= lo && d <= hi && wider(in_window, i) {
+                    in_window = Some(i);
+                }
+                if d > front && wider(in_front, i) {
+                    in_front = Some(i);
+                }
+                if d >= lo_wide && d <= hi && wider(in_wide, i) {
+                    in_wide = Some(i);
+                }
+            }
+            let c0 = in_window.or(any)?;
+            front_radius_mm = in_front.map_or(0.0, |f| r[f]);
             // A long digit held out sideways (a thumb, an index) can be the far end itself;
             // the window behind it then holds only the digit. A palm much wider than what
             // was found, somewhat further back, is the palm.
-            let (lo, c0) = match argmax(g, |i| mine(i) && de[i] >= far - 2.0 * cfg.palm_back_mm[1] && de[i] <= hi) {
-                Some(w) if g.node_radius[c0] < cfg.palm_narrow * g.node_radius[w] => (far - 2.0 * cfg.palm_back_mm[1], w),
+            let (lo, c0) = match in_wide {
+                Some(w) if r[c0] < cfg.palm_narrow * r[w] => (lo_wide, w),
                 _ => (lo, c0),
             };
             // Curled fingers can make a second maximum of the distance transform, nearly as
@@ -546,61 +589,75 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             // With the corridor test, the searched band below the wrist is wider by
             // `thumb_band_radii` palm radii, so that a thumb growing beside the wrist is reached.
             let band = cfg.wrist_band_mm + if cfg.corridor_factor > 0.0 { cfg.thumb_band_radii * g.node_radius[c] } else { 0.0 };
-            for i in 0..nn {
-                g.node_forearm[i] = !mine(i) || de[i] < limit;
-                g.node_excluded[i] = !mine(i) || de[i] < limit - band;
-            }
             // A thumb held out sideways grows from the base of the palm, next to the wrist,
             // and lies nearer the exit than the palm: it is not forearm. Near the wrist,
             // forearm nodes lie in a corridor along the arm; nodes further from its axis
-            // than `corridor_factor` palm radii are hand.
-            let r = g.node_radius[c];
+            // than `corridor_factor` palm radii are hand. The corridor's axis runs to the
+            // forearm's centroid, summed in the same pass.
             let (mut ax, mut ay, mut an) = (0.0f32, 0.0f32, 0.0f32);
             for i in 0..nn {
-                if mine(i) && g.node_forearm[i] {
+                let m = mine(i);
+                g.node_forearm[i] = !m || de[i] < limit;
+                g.node_excluded[i] = !m || de[i] < limit - band;
+                if m && g.node_forearm[i] {
                     ax += g.node_pos[i][0];
                     ay += g.node_pos[i][1];
                     an += 1.0;
                 }
             }
+            let r = g.node_radius[c];
             let pc = g.node_pos[c];
             let (dx, dy) = (ax / an.max(1.0) - pc[0], ay / an.max(1.0) - pc[1]);
             let len = (dx * dx + dy * dy).sqrt();
-            if an > 0.0 && len > 1.0 && cfg.corridor_factor > 0.0 {
-                let (ux, uy) = (dx / len, dy / len);
-                for i in 0..nn {
-                    if !(mine(i) && g.node_forearm[i]) || de[i] < limit - band {
-                        continue;
-                    }
+            let corridor = an > 0.0 && len > 1.0 && cfg.corridor_factor > 0.0;
+            let (ux, uy) = if corridor { (dx / len, dy / len) } else { (0.0, 0.0) };
+            // The corridor, and the forearm's widths just below the wrist (read after the
+            // corridor has moved a node to the hand), in one pass.
+            det.arm_widths.clear();
+            for i in 0..nn {
+                if !(mine(i) && g.node_forearm[i]) {
+                    continue;
+                }
+                if corridor && de[i] >= limit - band {
                     let (px, py) = (g.node_pos[i][0] - pc[0], g.node_pos[i][1] - pc[1]);
                     let perp = (px * uy - py * ux).abs();
                     if perp > cfg.corridor_factor * r {
                         g.node_forearm[i] = false;
                         g.node_excluded[i] = false;
+                        continue;
                     }
                 }
-            }
-            det.arm_widths.clear();
-            for i in 0..nn {
-                if mine(i) && g.node_forearm[i] && de[i] < limit && de[i] >= limit - 60.0 {
+                if de[i] < limit && de[i] >= limit - 60.0 {
                     det.arm_widths.push(g.node_radius[i]);
                 }
             }
             c
         }
     };
-    // The arm's direction in the image: towards the forearm's centroid.
-    let mut arm_dir = None;
+    // One pass over the hand's arm: the forearm's centroid (the arm's direction in the image
+    // points to it) and the covariance of all points about the palm centre (the wrist
+    // ellipse, eq. 3.7, centred on that centroid).
+    let c = g.node_px[centre];
     let (mut sx, mut sy, mut sn) = (0.0f32, 0.0f32, 0.0f32);
-    for i in 0..nn {
-        if g.node_forearm[i] && arm.is_none_or(|a| g.node_label.get(i) == Some(&a)) {
-            sx += g.node_px[i][0];
-            sy += g.node_px[i][1];
+    let (mut sxx, mut sxy, mut syy) = (0.0f32, 0.0f32, 0.0f32);
+    let mut n = 0.0f32;
+    for (i, p) in g.node_px.iter().enumerate() {
+        if arm.is_some_and(|a| g.node_label.get(i) != Some(&a)) {
+            continue;
+        }
+        if g.node_forearm[i] {
+            sx += p[0];
+            sy += p[1];
             sn += 1.0;
         }
+        n += 1.0;
+        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
     }
+    let mut arm_dir = None;
     if sn > 0.0 {
-        let c = g.node_px[centre];
         let (dx, dy) = (sx / sn - c[0], sy / sn - c[1]);
         let len = (dx * dx + dy * dy).sqrt();
         if len > 1.0 {
@@ -609,21 +666,6 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     }
     let radius_mm = g.node_radius[centre];
 
-    // Wrist ellipse: covariance of all points about the palm centre (eq. 3.7), centred on
-    // the forearm's centroid.
-    let c = g.node_px[centre];
-    let (mut sxx, mut sxy, mut syy) = (0.0f32, 0.0f32, 0.0f32);
-    let mut n = 0.0f32;
-    for (i, p) in g.node_px.iter().enumerate() {
-        if arm.is_some_and(|a| g.node_label.get(i) != Some(&a)) {
-            continue;
-        }
-        n += 1.0;
-        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
-        sxx += dx * dx;
-        sxy += dx * dy;
-        syy += dy * dy;
-    }
     let n = n.max(1.0);
     let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     let det2 = sxx * syy - sxy * sxy;
@@ -637,8 +679,8 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     // body, two arms side by side): the palm is the better measure then.
     let arm_radius_mm = if arm.is_some() && det.arm_widths.len() >= 5 {
         let v = &mut det.arm_widths;
-        v.sort_unstable_by(f32::total_cmp);
-        Some(v[(v.len() * 4 / 5).min(v.len() - 1)]).filter(|&a| cfg.arm_palm_max <= 0.0 || a <= cfg.arm_palm_max * radius_mm)
+        let k = (v.len() * 4 / 5).min(v.len() - 1);
+        Some(*v.select_nth_unstable_by(k, f32::total_cmp).1).filter(|&a| cfg.arm_palm_max <= 0.0 || a <= cfg.arm_palm_max * radius_mm)
     } else {
         None
     };
