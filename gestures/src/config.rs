@@ -232,6 +232,10 @@ pub struct GraspConfig {
     /// ...and, where the input gives the hand's extent, reaching less far than this fraction
     /// of the open hand's extent (tips lost by the tracker are no fist).
     pub closed_extent: f32,
+    /// No grasp while another hand's palm lies nearer than this (mm, 3D): a hand the tracker
+    /// splits in two (pushed up to the sensor) loses its fingers to the other half, which is
+    /// no fist. 0 turns the test off.
+    pub near_hand_mm: f32,
     pub cooldown_ms: f64,
 }
 
@@ -245,6 +249,7 @@ impl Default for GraspConfig {
             closed_window_ms: 150.0,
             closed_reach: 0.75,
             closed_extent: 0.8,
+            near_hand_mm: 100.0,
             cooldown_ms: 800.0,
         }
     }

@@ -223,9 +223,18 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             let closed = n >= 2 && all;
             let was_closed = std::mem::replace(&mut g.hands[i].was_closed, closed);
             let h = &g.hands[i];
+            let near = cfg.grasp.near_hand_mm;
+            let crowded = near > 0.0
+                && frame.hands.iter().any(|o| {
+                    o.id != id && {
+                        let (a, b) = (o.palm_mm, input.palm_mm);
+                        (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2) < near * near
+                    }
+                });
             if cfg.grasp.enabled
                 && closed
                 && !was_closed
+                && !crowded
                 && t - h.last_open_ms <= cfg.grasp.max_close_ms
                 && h.last_open_ms > h.last_grasp_ms
                 && t - h.last_grasp_ms >= cfg.grasp.cooldown_ms

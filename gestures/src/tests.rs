@@ -380,6 +380,23 @@ fn grasp_from_open_to_fist_quickly_only() {
 }
 
 #[test]
+fn a_hand_split_in_two_is_no_grasp() {
+    // An open hand pushed up to the sensor: the tracker splits it, a second "hand" appears
+    // 40 mm away with some of its fingers, and the first shows none. The same loss of fingers
+    // with no other hand near is a grasp.
+    for (other, grasps) in [(true, 0), (false, 1)] {
+        let mut r = Run::new();
+        r.hold(&[hand(1, HOME, 5)], 600.0);
+        let mut split = vec![hand(1, HOME, 0)];
+        if other {
+            split.push(at(hand(2, HOME, 2), 0.0, 40.0, 0.0));
+        }
+        r.hold(&split, 400.0);
+        assert_eq!(r.onsets(Kind::Grasp).len(), grasps, "second hand {other}");
+    }
+}
+
+#[test]
 fn a_fist_the_tracker_sees_closed_is_a_grasp_though_its_palm_jumps() {
     // A fist pointed at the sensor: after two frames, the tracker's palm lands on the
     // forearm, 110 mm down and 40 mm deeper, and the fist's front is one tip 120 mm above
