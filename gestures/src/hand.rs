@@ -8,8 +8,16 @@ use crate::input::{Finger, HandInput, TipInput};
 pub(crate) const HISTORY: usize = 256;
 /// Tips remembered from the previous frame (for the roll).
 const PREV_TIPS: usize = 8;
-/// The track id standing for an extended finger out of view (no tracker gives it).
+/// The track id standing for an extended finger out of view (no tracker gives it); with two
+/// out of view, for the higher one in the image (the index of a cursor pose).
 pub const UNSEEN_TIP: u32 = u32::MAX;
+/// With two extended fingers out of view, the lower one (the thumb of a cursor pose).
+const UNSEEN_LOWER: u32 = u32::MAX - 1;
+
+/// The highest (least image y) of the points where fingers leave the image.
+fn highest_unseen(h: &HandInput) -> Option<[f32; 3]> {
+    h.unseen_mm.iter().copied().min_by(|a, b| a[1].total_cmp(&b[1]))
+}
 
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Sample {
@@ -293,17 +301,24 @@ impl HandState {
             self.count = self.pending;
         }
         // The cursor pose: two fingers at a wide angle, or a known thumb and index. Judged
-        // only when the two are the only extended fingers: the two tips, or one tip and a
-        // finger out of view (a hand near the sensor, its index held up off the image; where
-        // it leaves the image stands in for its tip). Beside a third finger out of view, a
-        // second tip is some other finger or a flicker, and the shape judged before stands.
-        let unseen = (h.tips.len() == 1 && h.extended == 2 && h.unseen_mm.len() == 1).then(|| TipInput {
-            id: UNSEEN_TIP,
-            pos_mm: h.unseen_mm[0],
-            finger: None,
-        });
-        if (h.tips.len() == 2 && h.extended == 2) || unseen.is_some() {
-            let (a, b) = (h.tips[0], unseen.unwrap_or_else(|| h.tips[1]));
+        // only when the two are the only extended fingers: the two tips, one tip and a finger
+        // out of view (a hand near the sensor, its index held up off the image; where it
+        // leaves the image stands in for its tip), or both out of view (a hand so near that
+        // the index leaves the image at the top and the thumb at the side). Beside a third
+        // finger out of view, a second tip is some other finger or a flicker, and the shape
+        // judged before stands.
+        let unseen = |id: u32, pos_mm: [f32; 3]| TipInput { id, pos_mm, finger: None };
+        let pair = match (h.tips.len(), h.extended, h.unseen_mm.len()) {
+            (2, 2, _) => Some((h.tips[0], h.tips[1])),
+            (1, 2, 1) => Some((h.tips[0], unseen(UNSEEN_TIP, h.unseen_mm[0]))),
+            (0, 2, 2) => {
+                let (p, q) = (h.unseen_mm[0], h.unseen_mm[1]);
+                let (hi, lo) = if p[1] <= q[1] { (p, q) } else { (q, p) };
+                Some((unseen(UNSEEN_TIP, hi), unseen(UNSEEN_LOWER, lo)))
+            }
+            _ => None,
+        };
+        if let Some((a, b)) = pair {
             let known =
                 matches!((a.finger, b.finger), (Some(Finger::Thumb), Some(Finger::Index)) | (Some(Finger::Index), Some(Finger::Thumb)));
             let unknown = a.finger.is_none() || b.finger.is_none();
@@ -326,7 +341,7 @@ impl HandState {
             // Follow the index while it lives: its track, or while out of view, where it
             // leaves the image.
             self.index_tip = match id {
-                UNSEEN_TIP => h.unseen_mm.first().map(|&p| (id, p)),
+                UNSEEN_TIP => highest_unseen(h).map(|p| (id, p)),
                 _ => h.tips.iter().find(|t| t.id == id).map(|t| (t.id, t.pos_mm)),
             };
         }

@@ -659,6 +659,34 @@ fn a_cursor_on_the_thumb_and_an_index_out_of_view() {
 }
 
 #[test]
+fn a_cursor_on_a_thumb_and_an_index_both_out_of_view() {
+    // A hand so near the sensor that the index leaves the image at the top and the thumb at
+    // the side: the two exits make the cursor shape, the cursor sits at the index's exit
+    // (the higher one), and the thumb retracting (one finger left, out of view) selects. Two
+    // fingers leaving the top side by side (index and middle) are no cursor.
+    let index = [HOME[0], HOME[1] - 60.0, HOME[2] - 10.0];
+    for (thumb, cursors) in [([HOME[0] + 70.0, HOME[1] - 10.0, HOME[2] - 10.0], 1), ([HOME[0] + 15.0, HOME[1] - 58.0, HOME[2] - 10.0], 0)] {
+        let mut r = Run::new();
+        for k in 0..40 {
+            r.frame.t_ms = r.t;
+            r.frame.hands.clear();
+            // The exits in either order: the tracker does not sort them.
+            let both = if k % 2 == 0 { vec![index, thumb] } else { vec![thumb, index] };
+            let (extended, unseen_mm) = if k < 30 { (2, both) } else { (1, vec![index]) };
+            r.frame.hands.push(HandInput { id: 1, palm_mm: HOME, extended, unseen_mm, ..Default::default() });
+            r.again();
+        }
+        let log = r.all.iter().map(|e| (e.t_ms, e.kind, e.phase)).collect::<Vec<_>>();
+        let c = r.onsets(Kind::Cursor);
+        assert_eq!(c.len(), cursors, "thumb at {thumb:?}: {log:?}");
+        assert_eq!(r.onsets(Kind::Select).len(), cursors, "thumb at {thumb:?}: {log:?}");
+        if let Some(c) = c.first() {
+            assert_eq!(c.position_mm, Some(index), "the cursor sits where the index leaves the image");
+        }
+    }
+}
+
+#[test]
 fn the_cursor_follows_its_index_to_a_new_track() {
     // The index is lost for a few frames and found again under a new track id; the thumb
     // then retracts, leaving the new track: a select.
