@@ -532,16 +532,12 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let mine = |i: usize| lab[i] == arm && de[i].is_finite();
             // One pass for the far end, then one for the widest nodes of the windows behind it
             // (ties go to the last node, as `Iterator::max_by` has them).
-            let (mut far, mut far_i) = (0.0f32, None::<usize>);
             for i in 0..nn {
-                if mine(i) {
-                    far = far.max(de[i]);
-                    if far_i.is_none_or(|f| de[i].total_cmp(&de[f]).is_ge()) {
-                        far_i = Some(i);
-                    }
+                if mine(i) && far_node.is_none_or(|f| de[i].total_cmp(&de[f]).is_ge()) {
+                    far_node = Some(i);
                 }
             }
-            far_node = far_i;
+            let far = far_node.map_or(0.0, |f| de[f].max(0.0));
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
             let (lo_wide, front) = (far - 2.0 * cfg.palm_back_mm[1], far - cfg.fist_front_mm);
             let r = &g.node_radius;

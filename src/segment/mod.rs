@@ -284,8 +284,6 @@ impl Segmenter {
             v.reserve(lw * lh);
         }
         self.stack.reserve(lw * lh);
-        self.lz.reserve((lw + 2) * (lh + 2));
-        self.label.reserve((lw + 2) * (lh + 2));
         self.comps.reserve(MAX_COMPONENTS);
         self.join.reserve(MAX_COMPONENTS);
         self.order.reserve(MAX_COMPONENTS);
