@@ -52,6 +52,16 @@ fn main() -> anyhow::Result<()> {
         let mut n = 0;
         det.run(&s, &seg.z, &k, &b, &mut obs, &mut n);
         for obs in &obs[..n] {
+            if let Ok(path) = std::env::var("NODES") {
+                let mut text = String::new();
+                for (px, de, r) in det.debug_node_fields() {
+                    text += &format!("{} {} {:.1} {:.1} {:.0}\n", px[0], px[1], de, r, px[2]);
+                }
+                let mut old = std::fs::read_to_string(&path).unwrap_or_default();
+                old += &text;
+                old += "END\n";
+                std::fs::write(path, old)?;
+            }
             for (px, fore) in det.debug_nodes() {
                 if fore {
                     put(&mut rgb, px[0], px[1], [200, 40, 40], 0);

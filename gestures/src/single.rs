@@ -173,7 +173,16 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             };
             // Where the palm's motion is a glitch, the surface's carries the push.
             let (dz, glitch) = if glitch && surface_push { (-surface, false) } else { (dz, glitch) };
-            if -dz >= cfg.push.min_distance_mm && -vel[2] >= cfg.push.min_speed_mm_s && -dz >= cfg.push.dominance * lateral && !glitch {
+            // A hand that was open and now looks closed is grasping: its palm centre moves
+            // onto the fist, which is nearer the sensor than the open palm, and its curled
+            // fingers bring its surface nearer too. One motion, one gesture: the grasp.
+            let closing = now.fist && then.raw >= cfg.push.open_min_fingers;
+            if -dz >= cfg.push.min_distance_mm
+                && -vel[2] >= cfg.push.min_speed_mm_s
+                && -dz >= cfg.push.dominance * lateral
+                && !glitch
+                && !closing
+            {
                 let shape_of = |c: u8| {
                     if c >= cfg.push.open_min_fingers {
                         Some(Shape::Open)

@@ -380,6 +380,21 @@ fn grasp_from_open_to_fist_quickly_only() {
 }
 
 #[test]
+fn a_hand_closing_while_its_palm_comes_nearer_is_a_grasp_not_a_push() {
+    // Closing: the palm centre moves onto the fist, 50 mm nearer the sensor, within 100 ms.
+    // With the fingers kept out, the same approach is an open push.
+    for (closes, grasps, pushes) in [(true, 1, 0), (false, 0, 1)] {
+        let mut r = Run::new();
+        r.hold(&[hand(1, HOME, 5)], 600.0);
+        let fingers = if closes { 0 } else { 5 };
+        r.motion(100.0, |s| vec![at(hand(1, HOME, if s < 0.5 { 2 } else { fingers }), 0.0, 0.0, -50.0 * s)]);
+        r.hold(&[at(hand(1, HOME, fingers), 0.0, 0.0, -50.0)], 500.0);
+        assert_eq!(r.onsets(Kind::Grasp).len(), grasps, "closes {closes}");
+        assert_eq!(r.onsets(Kind::Push).len(), pushes, "closes {closes}");
+    }
+}
+
+#[test]
 fn a_hand_split_in_two_is_no_grasp() {
     // An open hand pushed up to the sensor: the tracker splits it, a second "hand" appears
     // 40 mm away with some of its fingers, and the first shows none. The same loss of fingers

@@ -102,6 +102,20 @@ pub struct FingertipConfig {
     /// `fist_front_ratio` 0 turns this off.
     pub fist_front_mm: f32,
     pub fist_front_ratio: f32,
+    /// A closed hand's palm lies near its knuckles, not in the `palm_back_mm` window, which
+    /// can reach the forearm behind a short fist. The palm is searched within
+    /// `fist_palm_back_mm` (geodesically) of the far end instead when: the far end (its last
+    /// `fist_front_mm`) is at least `fist_palm_ratio` times as wide as the widest node up to
+    /// twice the window back, and covers at least `fist_front_area_mm2` (a mass, not a
+    /// finger's end); the widest node near the far end lies within `fist_palm_reach` of its
+    /// radii of it (knuckles on the palm's rim); and the window's palm lies further back than
+    /// `fist_palm_back_mm`, its disc clear of that node's in the image (a separate part, not
+    /// the palm under curled fingers leaning towards the sensor). `fist_palm_back_mm` 0
+    /// turns this off.
+    pub fist_palm_back_mm: f32,
+    pub fist_palm_ratio: f32,
+    pub fist_palm_reach: f32,
+    pub fist_front_area_mm2: f32,
     /// Palm candidates at least this fraction of the widest distance-transform value tie;
     /// the one nearest the wrist wins (1 turns the tie-break off).
     pub palm_tie: f32,
@@ -178,6 +192,10 @@ impl Default for FingertipConfig {
             palm_narrow: 0.5,
             fist_front_mm: 50.0,
             fist_front_ratio: 0.7,
+            fist_palm_back_mm: 80.0,
+            fist_palm_ratio: 0.5,
+            fist_palm_reach: 3.0,
+            fist_front_area_mm2: 700.0,
             thumb_band_radii: 1.0,
             deep_exit_mm: 25.0,
             floating_arm_depth_mm: 150.0,
@@ -211,6 +229,10 @@ impl FingertipConfig {
             ("extremity_mm", self.extremity_mm),
             ("fist_front_mm", self.fist_front_mm),
             ("fist_front_ratio", self.fist_front_ratio),
+            ("fist_palm_back_mm", self.fist_palm_back_mm),
+            ("fist_palm_ratio", self.fist_palm_ratio),
+            ("fist_palm_reach", self.fist_palm_reach),
+            ("fist_front_area_mm2", self.fist_front_area_mm2),
             ("tip_depth_mm", self.tip_depth_mm),
             ("fork_mm", self.fork_mm),
             ("finger_axis_mm", self.finger_axis_mm),
@@ -322,6 +344,8 @@ impl HandObservation {
 #[derive(Debug, Default)]
 pub struct Grid {
     pub stride: u32,
+    /// 1 / the focal length (px), so a node's footprint is `stride * z * inv_fx` mm wide.
+    pub inv_fx: f32,
     pub u0: u32,
     pub v0: u32,
     pub gw: usize,
@@ -488,6 +512,15 @@ impl Detector {
     /// Image position and forearm flag of every grid node of the last hand (for drawing).
     pub fn debug_nodes(&self) -> impl Iterator<Item = ([f32; 2], bool)> + '_ {
         self.grid.node_px.iter().copied().zip(self.grid.node_forearm.iter().copied())
+    }
+    /// Per node (for `examples/inspect`): image point, geodesic distance from the arm's exit
+    /// (mm) and distance-transform radius (mm).
+    pub fn debug_node_fields(&self) -> impl Iterator<Item = ([f32; 3], f32, f32)> + '_ {
+        let g = &self.grid;
+        g.node_px
+            .iter()
+            .enumerate()
+            .map(|(i, p)| ([p[0], p[1], g.node_pos[i][2]], g.node_exit_dist.get(i).copied().unwrap_or(f32::NAN), g.node_radius[i]))
     }
 }
 

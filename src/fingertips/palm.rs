@@ -54,6 +54,7 @@ pub(super) fn build(
     let (u0, u1, v0, v1) = blob.bbox;
     let g: &mut Grid = &mut det.grid;
     g.stride = stride;
+    g.inv_fx = 1.0 / fx;
     g.u0 = u0;
     g.v0 = v0;
     g.gw = ((u1.saturating_sub(u0)).div_ceil(stride)) as usize;
@@ -542,7 +543,9 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let (lo_wide, front) = (far - 2.0 * cfg.palm_back_mm[1], far - cfg.fist_front_mm);
             let r = &g.node_radius;
             let wider = |best: Option<usize>, i: usize| best.is_none_or(|b| r[i].total_cmp(&r[b]).is_ge());
-            let (mut in_window, mut any, mut in_front, mut in_wide) = (None, None, None, None);
+            let lo_fist = far - cfg.fist_palm_back_mm;
+            let mut front_area = 0.0f32;
+            let (mut in_window, mut any, mut in_front, mut in_wide, mut in_fist) = (None, None, None, None, None);
             for i in 0..nn {
                 if !mine(i) {
                     continue;
@@ -554,11 +557,18 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                 if d >= lo && d <= hi && wider(in_window, i) {
                     in_window = Some(i);
                 }
-                if d > front && wider(in_front, i) {
-                    in_front = Some(i);
+                if d > front {
+                    let side = g.stride as f32 * g.node_pos[i][2] * g.inv_fx;
+                    front_area += side * side;
+                    if wider(in_front, i) {
+                        in_front = Some(i);
+                    }
                 }
                 if d >= lo_wide && d <= hi && wider(in_wide, i) {
                     in_wide = Some(i);
+                }
+                if d >= lo_fist && wider(in_fist, i) {
+                    in_fist = Some(i);
                 }
             }
             let c0 = in_window.or(any)?;
@@ -566,9 +576,35 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             // A long digit held out sideways (a thumb, an index) can be the far end itself;
             // the window behind it then holds only the digit. A palm much wider than what
             // was found, somewhat further back, is the palm.
-            let (lo, c0) = match in_wide {
-                Some(w) if r[c0] < cfg.palm_narrow * r[w] => (lo_wide, w),
-                _ => (lo, c0),
+            let (mut lo, mut hi, c0) = match in_wide {
+                Some(w) if r[c0] < cfg.palm_narrow * r[w] => (lo_wide, hi, w),
+                _ => (lo, hi, c0),
+            };
+            // A closed hand's far end is its knuckles, nearly as wide as the palm: the fist
+            // is shorter than the window, which then reaches the forearm behind it (near the
+            // elbow, wider than a small fist). The fist's palm lies close behind its
+            // knuckles. It is taken there when the far end is wide and massive, the widest
+            // node near it lies within a few of its radii of the far end, and the wider node
+            // found further back is a separate disc: the palm under curled fingers that lean
+            // towards the sensor overlaps the fist in the image, the forearm does not.
+            let widest = in_wide.map_or(r[c0], |w| r[w].max(r[c0]));
+            let apart = |a: usize, b: usize| {
+                let (pa, pb) = (g.node_pos[a], g.node_pos[b]);
+                (pa[0] - pb[0]).hypot(pa[1] - pb[1]) > r[a] + r[b]
+            };
+            let c0 = match in_fist {
+                Some(f)
+                    if cfg.fist_palm_back_mm > 0.0
+                        && de[c0] < lo_fist
+                        && front_radius_mm >= cfg.fist_palm_ratio * widest
+                        && far - de[f] <= cfg.fist_palm_reach * r[f]
+                        && front_area >= cfg.fist_front_area_mm2
+                        && apart(f, c0) =>
+                {
+                    (lo, hi) = (lo_fist, far);
+                    f
+                }
+                _ => c0,
             };
             // Curled fingers can make a second maximum of the distance transform, nearly as
             // wide as the palm and further from the wrist; the choice between them would flip

@@ -476,3 +476,36 @@ fn tips_are_reported_at_the_fingertip_not_its_front_surface() {
     assert!(raw.0 < -1.5, "uncorrected tips lie {:.2} mm along the ray", raw.0);
     assert!(fixed.0.abs() < 1.25, "corrected tips lie {:.2} mm along the ray", fixed.0);
 }
+
+#[test]
+fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
+    // A small hand (0.8) closing to a fist 1.05 m from a Kinect, its forearm reaching back to
+    // an elbow wider than the fist. The palm window then reaches the forearm, and without
+    // the fist's own window the palm is found there, 80-100 mm down the arm, in most fist
+    // frames. Open hands keep their palm.
+    let palm_err = |cfg: FingertipConfig| {
+        let (mut fist, mut fist_off, mut open, mut open_off) = (0, 0, 0, 0);
+        observe_script(("grasp", SensorKind::Kinect, 3825), (true, Some(0.8)), 1, cfg, |_, truth, obs| {
+            let Some(h) = truth.hands.first() else { return };
+            let (Some(ext), Some(p)) = (h.extended, h.palm_estimate()) else { return };
+            if obs.len() != 1 {
+                return;
+            }
+            let q = obs[0].palm_mm;
+            let off = ((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > 50.0;
+            match ext.iter().filter(|&&x| x).count() {
+                0 => (fist, fist_off) = (fist + 1, fist_off + off as usize),
+                5 => (open, open_off) = (open + 1, open_off + off as usize),
+                _ => {}
+            }
+        });
+        (fist, fist_off, open, open_off)
+    };
+    let on = palm_err(FingertipConfig::default());
+    let off = palm_err(FingertipConfig { fist_palm_back_mm: 0.0, ..FingertipConfig::default() });
+    eprintln!("(fist frames, palm off by 50 mm, open frames, off): with the fist window {on:?}, without {off:?}");
+    assert!(on.0 >= 20, "fist frames {}", on.0);
+    assert!(off.1 * 2 >= off.0, "the case this guards: without, the palm is off in {} of {} fist frames", off.1, off.0);
+    assert!(on.1 * 5 <= on.0, "palm off in {} of {} fist frames", on.1, on.0);
+    assert!(on.3 <= off.3, "open hands: palm off in {} frames, {} without", on.3, off.3);
+}
