@@ -83,6 +83,11 @@ pub struct SwipeConfig {
     /// A stroke (or push) whose largest single-frame step is more than this fraction of its
     /// displacement is a tracking glitch, not a motion.
     pub max_step_fraction: f32,
+    /// ...unless (with `tips_witness`) the tips seen from frame to frame moved the same way,
+    /// at least `witness_agreement` times as far, and in steps none larger than that
+    /// fraction of theirs: the palm centre caught up with a hand that really moved.
+    pub tips_witness: bool,
+    pub witness_agreement: f32,
 }
 
 impl Default for SwipeConfig {
@@ -100,6 +105,8 @@ impl Default for SwipeConfig {
             rest_speed_mm_s: 150.0,
             partner_fraction: 0.5,
             max_step_fraction: 0.5,
+            tips_witness: true,
+            witness_agreement: 0.75,
         }
     }
 }
@@ -382,6 +389,7 @@ impl GestureConfig {
             ("zoom.min_change_mm", self.zoom.min_change_mm),
             ("window.min_growth_mm", self.window.min_growth_mm),
             ("rotate.begin_deg", self.rotate.begin_deg),
+            ("swipe.witness_agreement", self.swipe.witness_agreement),
         ];
         for (k, v) in positive {
             if !(v.is_finite() && v > 0.0) {

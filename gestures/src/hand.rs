@@ -35,6 +35,10 @@ pub(crate) struct Sample {
     /// The accumulated roll (degrees) and whether it was measured in this frame.
     pub roll: f32,
     pub roll_valid: bool,
+    /// The tips' accumulated image-plane motion (x, y mm): each frame adds the mean step of
+    /// the tips seen in both frames (nothing with fewer than two). It follows the hand when
+    /// the palm centre slides between palm and wrist.
+    pub flow: [f32; 2],
 }
 
 /// Continuous single-hand gestures in progress.
@@ -189,6 +193,11 @@ impl HandState {
     /// tracking glitch moves the palm in one step; a real motion in many.
     pub fn max_step(&self, window_ms: f64, axis: usize) -> f32 {
         self.steps(window_ms, axis).fold(0.0, f32::max)
+    }
+
+    /// The same for the tips' flow (`Sample::flow`, axis 0 or 1).
+    pub fn max_flow_step(&self, window_ms: f64, axis: usize) -> f32 {
+        self.pairs(window_ms).map(|(a, b)| (a.flow[axis] - b.flow[axis]).abs()).fold(0.0, f32::max)
     }
 
     /// The largest single-frame depth step of the palm within `window_ms` that the hand's
@@ -351,11 +360,16 @@ impl HandState {
         } else {
             self.pose_since = None;
         }
-        // Roll: the mean turn, about the palm, of the tips seen in both frames.
+        // Roll: the mean turn, about the palm, of the tips seen in both frames; and their
+        // mean step (the flow).
         let mut sum = 0.0f32;
         let mut n = 0;
+        let (mut step, mut common) = ([0.0f32; 2], 0u32);
         for t in &h.tips {
             let Some(&(_, p)) = self.prev_tips[..self.prev_tips_len].iter().find(|(id, _)| *id == t.id) else { continue };
+            step[0] += t.pos_mm[0] - p[0];
+            step[1] += t.pos_mm[1] - p[1];
+            common += 1;
             let (ax, ay) = (p[0] - self.now().palm[0], p[1] - self.now().palm[1]);
             let (bx, by) = (t.pos_mm[0] - h.palm_mm[0], t.pos_mm[1] - h.palm_mm[1]);
             if ax.hypot(ay) < 35.0 || bx.hypot(by) < 35.0 {
@@ -428,6 +442,11 @@ impl HandState {
                     _ => false,
                 });
         // History.
+        let mut flow = if self.len > 0 { self.now().flow } else { [0.0; 2] };
+        if self.len > 0 && common >= 2 {
+            flow[0] += step[0] / common as f32;
+            flow[1] += step[1] / common as f32;
+        }
         self.ring[self.head] = Sample {
             t_ms,
             palm: h.palm_mm,
@@ -437,6 +456,7 @@ impl HandState {
             fist,
             roll: self.roll_deg,
             roll_valid: self.roll_valid,
+            flow,
         };
         self.head = (self.head + 1) % HISTORY;
         self.len = (self.len + 1).min(HISTORY);

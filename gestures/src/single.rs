@@ -45,12 +45,25 @@ fn swipe_motion(h: &HandState, vel: [f32; 3], cfg: &crate::config::SwipeConfig) 
         vel
     };
     let (ax, ay, az) = (d[0].abs(), d[1].abs(), d[2].abs());
-    // One step carrying most of the motion is a tracking glitch, not a stroke.
-    let glitch = |axis: usize, total: f32| h.max_step(cfg.window_ms, axis) > cfg.max_step_fraction * total;
-    let dir = if ax >= ay {
-        if glitch(0, ax) {
+    let axis = if ax >= ay { 0 } else { 1 };
+    // One step carrying most of the motion is a tracking glitch, not a stroke, unless the
+    // tips flowed the same way, nearly as far, in many steps: the palm centre caught up with
+    // a hand that really moved (it slid between palm and wrist, the fingers did not). The
+    // stroke's speed is then the tips' (the palm's came in one step, maybe before it).
+    let total = d[axis].abs();
+    let mut vel = vel;
+    if h.max_step(cfg.window_ms, axis) > cfg.max_step_fraction * total {
+        let flow = now.flow[axis] - then.flow[axis];
+        let witnessed = cfg.tips_witness
+            && flow * d[axis] > 0.0
+            && flow.abs() >= cfg.witness_agreement * total
+            && h.max_flow_step(cfg.window_ms, axis) <= cfg.max_step_fraction * flow.abs();
+        if !witnessed || span <= 0.0 {
             return None;
         }
+        vel[axis] = (now.flow[axis] - recent.flow[axis]) / span;
+    }
+    let dir = if axis == 0 {
         if ax < cfg.min_distance_mm || ax < cfg.dominance * ay || ax < cfg.dominance * az || vel[0].abs() < cfg.min_speed_mm_s {
             return None;
         }
@@ -63,9 +76,6 @@ fn swipe_motion(h: &HandState, vel: [f32; 3], cfg: &crate::config::SwipeConfig) 
             Direction::Right
         }
     } else {
-        if glitch(1, ay) {
-            return None;
-        }
         if ay < cfg.min_distance_vertical_mm || ay < cfg.dominance * ax || ay < cfg.dominance * az || vel[1].abs() < cfg.min_speed_mm_s {
             return None;
         }

@@ -169,6 +169,46 @@ fn slow_motion_and_a_single_glitch_are_not_swipes() {
 }
 
 #[test]
+fn a_swipe_whose_palm_catches_up_in_one_step_is_carried_by_its_tips() {
+    // A swipe up of 150 mm over 270 ms. The tracker's palm centre stays on the wrist for the
+    // first half and then catches up in one 90 mm step (it slid between wrist and palm); the
+    // tips, tracked from frame to frame, move smoothly all the way. The tips witness the
+    // stroke. The same palm path with the tips riding on the palm is a glitch, no swipe.
+    for (tips_smooth, swipes) in [(true, 1), (false, 0)] {
+        let mut r = Run::new();
+        let h = hand(1, HOME, 5);
+        r.hold(&[h.clone()], 500.0);
+        let n = 8;
+        for i in 1..=n {
+            let u = i as f32 / n as f32;
+            let real = -150.0 * u * u * (3.0 - 2.0 * u);
+            let palm_dy = if i < n / 2 { 0.0 } else { real };
+            let mut hi = at(h.clone(), 0.0, palm_dy, 0.0);
+            if tips_smooth {
+                // Each tip where the real hand puts it, relative to the lagging palm.
+                let (palm, real_palm) = (hi.palm, at(h.clone(), 0.0, real, 0.0).palm);
+                hi.tips = h
+                    .tips
+                    .iter()
+                    .map(|&(a, rr)| {
+                        let p = tip_pos(real_palm, a, rr);
+                        let (vx, vy) = (p[0] - palm[0], p[1] - palm[1]);
+                        (vx.atan2(-vy).to_degrees(), vx.hypot(vy))
+                    })
+                    .collect();
+            }
+            r.step(&[hi]);
+        }
+        r.hold(&[at(h.clone(), 0.0, -150.0, 0.0)], 600.0);
+        let sw = r.onsets(Kind::Swipe);
+        assert_eq!(sw.len(), swipes, "tips smooth {tips_smooth}: {sw:?}");
+        if swipes == 1 {
+            assert_eq!(sw[0].direction, Some(Direction::Up));
+        }
+    }
+}
+
+#[test]
 fn two_hands_swipe_together_as_one_event() {
     let mut r = Run::new();
     let (a, mut b) = (hand(1, [-150.0, 0.0, 600.0], 5), hand(2, [150.0, 0.0, 600.0], 5));
