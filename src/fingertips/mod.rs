@@ -86,6 +86,9 @@ pub struct FingertipConfig {
     /// The neck and prominence limits in forearm half-widths, when the forearm is seen.
     pub neck_arm_factor: f32,
     pub prominence_arm_factor: f32,
+    /// ...but at most this many palm radii (a forearm seen wide, obliquely, would raise it
+    /// above a short finger's reach); 0 turns the cap off.
+    pub prominence_palm_cap: f32,
     /// The fingertip search may cross this much forearm below the wrist (mm).
     pub wrist_band_mm: f32,
     /// Near the wrist, forearm nodes further than this many palm radii from the arm's axis
@@ -186,6 +189,7 @@ impl Default for FingertipConfig {
             knuckle_strength: 1.2,
             knuckle_neck: 0.4,
             prominence_arm_factor: 4.0,
+            prominence_palm_cap: 4.0,
             wrist_band_mm: 40.0,
             corridor_factor: 1.6,
             palm_tie: 1.0,

@@ -14,7 +14,8 @@ pub(super) fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
 /// weak to be a finger (mm).
 pub(super) fn prominence_mm(cfg: &super::FingertipConfig, split: &Split) -> f32 {
     let r = split.radius_mm.max(5.0);
-    split.arm_radius_mm.map_or(cfg.prominence_factor * r, |a| cfg.prominence_arm_factor * a)
+    let cap = if cfg.prominence_palm_cap > 0.0 { cfg.prominence_palm_cap * r } else { f32::INFINITY };
+    split.arm_radius_mm.map_or(cfg.prominence_factor * r, |a| (cfg.prominence_arm_factor * a).min(cap))
 }
 
 /// The wrist penalty of eq. 3.9: the fraction of path vertices inside the wrist ellipse
