@@ -509,3 +509,26 @@ fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
     assert!(on.1 * 5 <= on.0, "palm off in {} of {} fist frames", on.1, on.0);
     assert!(on.3 <= off.3, "open hands: palm off in {} frames, {} without", on.3, off.3);
 }
+
+#[test]
+fn a_wide_forearm_does_not_raise_the_prominence_above_a_short_finger() {
+    // Measured on a small hand (0.85) at 400 mm whose forearm, seen obliquely, measured wider
+    // than its palm: 4 forearm half-widths asked 112 mm of every finger, and its ring and
+    // little fingers (110 mm) were lost. The cap of 4 palm radii asks 106 mm.
+    let split = |arm: Option<f32>| palm::Split {
+        centre: 0,
+        radius_mm: 26.4,
+        arm_dir: None,
+        wrist: None,
+        arm_radius_mm: arm,
+        far_node: None,
+        front_radius_mm: 0.0,
+    };
+    let cfg = FingertipConfig::default();
+    let uncapped = FingertipConfig { prominence_palm_cap: 0.0, ..cfg };
+    assert!((reject::prominence_mm(&uncapped, &split(Some(28.0))) - 112.0).abs() < 1e-3);
+    assert!((reject::prominence_mm(&cfg, &split(Some(28.0))) - 105.6).abs() < 1e-3);
+    // A forearm narrower than that keeps its own limit, and without one the palm's holds.
+    assert!((reject::prominence_mm(&cfg, &split(Some(20.0))) - 80.0).abs() < 1e-3);
+    assert!((reject::prominence_mm(&cfg, &split(None)) - 0.9 * 26.4).abs() < 1e-3);
+}
