@@ -80,6 +80,9 @@ pub struct SwipeConfig {
     /// The user's other hand joins the swipe when it moved at least this fraction of the
     /// distance the same way.
     pub partner_fraction: f32,
+    /// A hand that swipes the way its partner swiped at most this long ago (ms) completes
+    /// the partner's stroke (it lagged, and was not named in it): no second event.
+    pub partner_join_ms: f64,
     /// A stroke (or push) whose largest single-frame step is more than this fraction of its
     /// displacement is a tracking glitch, not a motion.
     pub max_step_fraction: f32,
@@ -104,6 +107,7 @@ impl Default for SwipeConfig {
             return_block_ms: 900.0,
             rest_speed_mm_s: 150.0,
             partner_fraction: 0.5,
+            partner_join_ms: 250.0,
             max_step_fraction: 0.5,
             tips_witness: true,
             witness_agreement: 0.75,

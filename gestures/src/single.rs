@@ -135,7 +135,16 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 let partner_along = partner.map(|j| along(&g.hands[j], dir, cfg.swipe.window_ms));
                 let threshold = cfg.swipe.partner_fraction * cfg.swipe.min_distance_mm;
                 let opposed = partner_along.is_some_and(|a| a <= -threshold);
-                if cooled && !returning && !opposed {
+                // The partner swiped this way a moment ago, before this hand had moved far
+                // enough to be named in it: this hand completes that stroke, not a new one.
+                let joined_late = partner
+                    .is_some_and(|j| g.hands[j].last_swipe_dir == Some(dir) && t - g.hands[j].last_swipe_ms <= cfg.swipe.partner_join_ms);
+                if joined_late {
+                    let h = &mut g.hands[i];
+                    h.last_swipe_ms = t;
+                    h.last_swipe_dir = Some(dir);
+                    h.rested_since_swipe = false;
+                } else if cooled && !returning && !opposed {
                     let joined = partner.filter(|_| partner_along.is_some_and(|a| a >= threshold));
                     let hands = match joined {
                         Some(j) => Hands::two(id, g.hands[j].id),

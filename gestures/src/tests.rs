@@ -222,6 +222,30 @@ fn two_hands_swipe_together_as_one_event() {
 }
 
 #[test]
+fn a_hand_swiping_just_after_its_partner_joins_the_partners_swipe() {
+    // The user's second hand lags the first by 130 ms: when the first swipe fires, the second
+    // has not moved far enough to be named in it, and it completes the same stroke a few
+    // frames later. One motion, one event.
+    let mut r = Run::new();
+    let (a, mut b) = (hand(1, [-150.0, 0.0, 600.0], 5), hand(2, [150.0, 0.0, 600.0], 5));
+    b.user = 0;
+    r.hold(&[a.clone(), b.clone()], 400.0);
+    let n = 13;
+    for i in 1..=n {
+        let ease = |u: f32| {
+            let u = u.clamp(0.0, 1.0);
+            u * u * (3.0 - 2.0 * u)
+        };
+        let u = i as f32 / (n - 4) as f32;
+        let ub = (i as f32 - 4.0) / (n - 4) as f32;
+        r.step(&[at(a.clone(), 220.0 * ease(u), 0.0, 0.0), at(b.clone(), 220.0 * ease(ub), 0.0, 0.0)]);
+    }
+    r.hold(&[at(a.clone(), 220.0, 0.0, 0.0), at(b.clone(), 220.0, 0.0, 0.0)], 400.0);
+    let s = r.onsets(Kind::Swipe);
+    assert_eq!(s.len(), 1, "{s:?}");
+}
+
+#[test]
 fn zoom_in_and_out_and_no_swipes_from_it() {
     let mut r = Run::new();
     let (a, b) = (hand(1, [-70.0, 0.0, 600.0], 1), hand(2, [70.0, 0.0, 600.0], 1));

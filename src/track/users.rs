@@ -18,6 +18,10 @@ pub const PAIR_MAX_DZ_MM: f32 = 350.0;
 /// A hand unseen for this many frames is forgotten (hand ids are never reused, so a
 /// remembered id is the same hand).
 pub const MEMORY_FRAMES: u32 = 90;
+/// A new hand within this distance (mm) of where a hand was lost at most
+/// `REACQUIRE_FRAMES` ago is that hand back under a new track id.
+pub const REACQUIRE_MM: f32 = 120.0;
+pub const REACQUIRE_FRAMES: u32 = 30;
 /// Hands remembered at most (present and recently unseen).
 const KNOWN: usize = 2 * MAX_HAND_TRACKS;
 
@@ -74,6 +78,22 @@ impl Users {
                 continue;
             }
             let p = hands[i].palm_mm;
+            // A hand appearing where a user's hand was lost a moment ago is that hand back
+            // under a new track id (the tracker dropped it for a few frames), whatever else
+            // the user shows: the user keeps it, unless both its hands are in view already.
+            let back = self.known[..self.len]
+                .iter()
+                .filter(|k| k.unseen < REACQUIRE_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand))
+                .filter(|k| (0..n).filter(|&j| assigned[j] && hands[j].user == k.user).count() < 2)
+                .map(|k| (k.user, ((p[0] - k.palm[0]).powi(2) + (p[1] - k.palm[1]).powi(2) + (p[2] - k.palm[2]).powi(2)).sqrt()))
+                .filter(|&(_, d)| d <= REACQUIRE_MM)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((u, _)) = back {
+                hands[i].user = u;
+                hands[i].side = None;
+                assigned[i] = true;
+                continue;
+            }
             let mut best: Option<(u32, f32)> = None;
             let consider = |best: &mut Option<(u32, f32)>, u: u32, count: usize, q: [f32; 3]| {
                 let (dx, dz) = ((p[0] - q[0]).abs(), (p[2] - q[2]).abs());
@@ -215,6 +235,31 @@ mod tests {
         u.assign(&mut f);
         assert!(f.hands().iter().all(|h| h.user == user));
         assert!(f.hands().iter().all(|h| h.side.is_some()), "two hands of one user have sides");
+    }
+
+    #[test]
+    fn a_hand_back_under_a_new_id_where_one_was_lost_keeps_its_user() {
+        // Both hands of a user; hand 2 is dropped for a few frames, and in the frame it
+        // comes back (as hand 3) hand 1 is missed too. The user still counts two known
+        // hands, so hand 3 would start a user of its own; it appears where hand 2 was lost.
+        let mut u = Users::default();
+        let mut f = frame(&[(1, [-40.0, 30.0, 340.0]), (2, [140.0, 25.0, 340.0])]);
+        u.assign(&mut f);
+        let user = f.hands()[0].user;
+        for _ in 0..5 {
+            let mut f = frame(&[(1, [-40.0, 30.0, 340.0])]);
+            u.assign(&mut f);
+        }
+        let mut f = frame(&[(3, [143.0, 22.0, 339.0])]);
+        u.assign(&mut f);
+        assert_eq!(f.hands()[0].user, user);
+        let mut f = frame(&[(1, [-40.0, 30.0, 340.0]), (3, [143.0, 22.0, 339.0])]);
+        u.assign(&mut f);
+        assert!(f.hands().iter().all(|h| h.user == user));
+        // Far from where any hand was lost, a new hand is no one's returning hand.
+        let mut f = frame(&[(1, [-40.0, 30.0, 340.0]), (3, [143.0, 22.0, 339.0]), (4, [900.0, 0.0, 340.0])]);
+        u.assign(&mut f);
+        assert_ne!(f.hands()[2].user, user);
     }
 
     #[test]
