@@ -247,6 +247,9 @@ pub struct GraspConfig {
     /// splits in two (pushed up to the sensor) loses its fingers to the other half, which is
     /// no fist. 0 turns the test off.
     pub near_hand_mm: f32,
+    /// No grasp by a hand that pushed at most this long ago (ms): pushed up to the sensor,
+    /// its fingers run off the image or merge, which looks like closing.
+    pub after_push_ms: f64,
     pub cooldown_ms: f64,
 }
 
@@ -261,6 +264,7 @@ impl Default for GraspConfig {
             closed_reach: 0.75,
             closed_extent: 0.8,
             near_hand_mm: 100.0,
+            after_push_ms: 500.0,
             cooldown_ms: 800.0,
         }
     }

@@ -266,6 +266,9 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 && t - h.last_open_ms <= cfg.grasp.max_close_ms
                 && h.last_open_ms > h.last_grasp_ms
                 && t - h.last_grasp_ms >= cfg.grasp.cooldown_ms
+                // A hand pushed up to the sensor loses its fingers off the image or into
+                // each other, which looks like closing: the push was the gesture.
+                && t - h.last_push_ms >= cfg.grasp.after_push_ms
             {
                 let gid = g.new_id();
                 let mut e = GestureEvent::new(Kind::Grasp, Phase::Instant, gid, user, Hands::one(id), t);

@@ -459,6 +459,24 @@ fn a_hand_closing_while_its_palm_comes_nearer_is_a_grasp_not_a_push() {
 }
 
 #[test]
+fn a_hand_that_loses_its_fingers_right_after_a_push_is_no_grasp() {
+    // An open push up to the sensor; as it stops, the hand shows no finger (they ran off the
+    // image), and the grasp would fire about 300 ms after the push. The same loss of fingers
+    // with no push before it is a grasp.
+    for (pushes, grasps) in [(true, 0), (false, 1)] {
+        let mut r = Run::new();
+        let h = hand(1, HOME, 5);
+        r.hold(&[h.clone()], 600.0);
+        let dz = if pushes { -150.0 } else { 0.0 };
+        r.motion(300.0, |s| vec![at(h.clone(), 0.0, 0.0, dz * s)]);
+        r.hold(&[at(h.clone(), 0.0, 0.0, dz)], 50.0);
+        r.hold(&[at(hand(1, HOME, 0), 0.0, 0.0, dz)], 500.0);
+        assert_eq!(r.onsets(Kind::Push).len(), pushes as usize, "pushes {pushes}");
+        assert_eq!(r.onsets(Kind::Grasp).len(), grasps, "pushes {pushes}");
+    }
+}
+
+#[test]
 fn a_hand_split_in_two_is_no_grasp() {
     // An open hand pushed up to the sensor: the tracker splits it, a second "hand" appears
     // 40 mm away with some of its fingers, and the first shows none. The same loss of fingers
