@@ -195,7 +195,9 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             // A hand that was open and now looks closed is grasping: its palm centre moves
             // onto the fist, which is nearer the sensor than the open palm, and its curled
             // fingers bring its surface nearer too. One motion, one gesture: the grasp.
-            let closing = now.fist && then.raw >= cfg.push.open_min_fingers;
+            // So is one that goes from open to pointing: curling its fingers moves its palm
+            // centre and surface nearer too.
+            let closing = (now.fist || now.raw <= 1) && then.raw >= cfg.push.open_min_fingers;
             if -dz >= cfg.push.min_distance_mm
                 && -vel[2] >= cfg.push.min_speed_mm_s
                 && -dz >= cfg.push.dominance * lateral

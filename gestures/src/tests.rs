@@ -459,6 +459,22 @@ fn a_hand_closing_while_its_palm_comes_nearer_is_a_grasp_not_a_push() {
 }
 
 #[test]
+fn an_open_hand_curling_to_point_while_its_palm_comes_nearer_is_no_push() {
+    // Curling four fingers moves the palm centre 50 mm nearer within 130 ms; the count goes
+    // from five to one. A pose change, not a push. The pointing push that follows is one.
+    let mut r = Run::new();
+    r.hold(&[hand(1, HOME, 5)], 600.0);
+    r.motion(130.0, |s| vec![at(hand(1, HOME, if s < 0.3 { 5 } else { 1 }), 0.0, 0.0, -50.0 * s)]);
+    r.hold(&[at(hand(1, HOME, 1), 0.0, 0.0, -50.0)], 600.0);
+    assert!(r.onsets(Kind::Push).is_empty(), "{:?}", r.onsets(Kind::Push));
+    r.motion(300.0, |s| vec![at(hand(1, HOME, 1), 0.0, 0.0, -50.0 - 150.0 * s)]);
+    r.hold(&[at(hand(1, HOME, 1), 0.0, 0.0, -200.0)], 400.0);
+    let p = r.onsets(Kind::Push);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].shape, Some(Shape::Point));
+}
+
+#[test]
 fn a_hand_that_loses_its_fingers_right_after_a_push_is_no_grasp() {
     // An open push up to the sensor; as it stops, the hand shows no finger (they ran off the
     // image), and the grasp would fire about 300 ms after the push. The same loss of fingers
