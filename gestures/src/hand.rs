@@ -477,6 +477,13 @@ impl HandState {
         }
     }
 
+    /// Record a swipe by this hand (its cooldown and return-stroke block start now).
+    pub fn swiped(&mut self, t_ms: f64, dir: crate::event::Direction) {
+        self.last_swipe_ms = t_ms;
+        self.last_swipe_dir = Some(dir);
+        self.rested_since_swipe = false;
+    }
+
     pub fn in_cursor_pose(&self) -> bool {
         self.pose_since.is_some()
     }

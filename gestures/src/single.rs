@@ -140,10 +140,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                 let joined_late = partner
                     .is_some_and(|j| g.hands[j].last_swipe_dir == Some(dir) && t - g.hands[j].last_swipe_ms <= cfg.swipe.partner_join_ms);
                 if joined_late {
-                    let h = &mut g.hands[i];
-                    h.last_swipe_ms = t;
-                    h.last_swipe_dir = Some(dir);
-                    h.rested_since_swipe = false;
+                    g.hands[i].swiped(t, dir);
                 } else if cooled && !returning && !opposed {
                     let joined = partner.filter(|_| partner_along.is_some_and(|a| a >= threshold));
                     let hands = match joined {
@@ -155,10 +152,7 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                     e.direction = Some(dir);
                     events.push(e);
                     for k in std::iter::once(i).chain(joined) {
-                        let h = &mut g.hands[k];
-                        h.last_swipe_ms = t;
-                        h.last_swipe_dir = Some(dir);
-                        h.rested_since_swipe = false;
+                        g.hands[k].swiped(t, dir);
                     }
                 }
             }
