@@ -22,9 +22,17 @@ fn main() -> anyhow::Result<()> {
         e.process(&f, &m.intrinsics, r.time_ms(i), &mut out);
         if i >= from {
             let s = e.segmentation();
-            let obs: Vec<usize> = e.observations().iter().map(|o| o.tips.len()).collect();
+            // Per observation: tips seen, fingers running off the image, closed.
+            let obs: Vec<(usize, u8, bool)> = e.observations().iter().map(|o| (o.tips.len(), o.border_tips, o.closed)).collect();
             let hands: Vec<(u32, usize)> = out.hands().iter().map(|h| (h.id, h.tips.len())).collect();
-            println!("{i}: body {:?} cut {:.0} blobs {} obs tips {:?} -> hands {:?}", s.body_mm, s.cut_mm, s.blobs.len(), obs, hands);
+            println!(
+                "{i}: body {:?} cut {:.0} blobs {} obs (tips, border, closed) {:?} -> hands {:?}",
+                s.body_mm,
+                s.cut_mm,
+                s.blobs.len(),
+                obs,
+                hands
+            );
         }
     }
     Ok(())

@@ -62,6 +62,10 @@ pub(crate) struct HandState {
     ring: [Sample; HISTORY],
     head: usize,
     len: usize,
+    /// What the last jump reset cleared (history length, `last_open_ms`, `was_closed`), kept
+    /// for one frame: a palm back where it was before the jump was a one-frame glitch (the
+    /// palm centre landing on the forearm), not another hand, and gets its history back.
+    undo: Option<(usize, f64, bool)>,
     // Steadied finger count.
     pub count: u8,
     pending: u8,
@@ -120,6 +124,7 @@ impl HandState {
             ring: [Sample::default(); HISTORY],
             head: 0,
             len: 0,
+            undo: None,
             count: h.extended,
             pending: h.extended,
             pending_since: t_ms,
@@ -283,14 +288,29 @@ impl HandState {
         // id (a tracker swap): its history says nothing about this one. Gestures in progress
         // are kept (they end by their own rules); what motion and shape changes are measured
         // against starts afresh.
+        let dist = |p: [f32; 3]| ((h.palm_mm[0] - p[0]).powi(2) + (h.palm_mm[1] - p[1]).powi(2) + (h.palm_mm[2] - p[2]).powi(2)).sqrt();
+        // Back, one frame after a jump, to within a jump of where the palm was before it: the
+        // jump was a glitch. Its sample goes (its slot held the oldest sample of a full ring),
+        // the history before it comes back.
+        if let Some((len, last_open_ms, was_closed)) = self.undo.take() {
+            let before = self.ring[(self.head + HISTORY - 2) % HISTORY].palm;
+            if self.len == 1 && len > 0 && dist(before) <= cfg.pose.jump_reset_mm {
+                self.head = (self.head + HISTORY - 1) % HISTORY;
+                self.len = len.min(HISTORY - 1);
+                self.last_open_ms = last_open_ms;
+                self.was_closed = was_closed;
+                // The glitch frame's tips (found about the wrong palm) measure no roll or flow.
+                self.prev_tips_len = 0;
+            }
+        }
         if self.len > 0 {
-            let p = self.now().palm;
-            let d = ((h.palm_mm[0] - p[0]).powi(2) + (h.palm_mm[1] - p[1]).powi(2) + (h.palm_mm[2] - p[2]).powi(2)).sqrt();
+            let d = dist(self.now().palm);
             // A fist the tracker still sees closed keeps its history: a fist pointed at the
             // sensor has no palm to centre on, and its centre moves between the fist and
             // the wrist from frame to frame.
             let fist_moved = h.closed == Some(true) && self.now().fist;
             if d > cfg.pose.jump_reset_mm && !fist_moved {
+                self.undo = Some((self.len, self.last_open_ms, self.was_closed));
                 self.len = 0;
                 self.last_open_ms = f64::NEG_INFINITY;
                 self.was_closed = false;

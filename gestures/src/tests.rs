@@ -306,6 +306,26 @@ fn push_open_and_point_and_not_slow() {
 }
 
 #[test]
+fn a_push_whose_palm_lands_on_the_forearm_for_one_frame_is_a_push() {
+    // Mid-push the palm centre is found 135 mm down the forearm for one frame (a far Kinect
+    // hand), and is back the next. That jump is no tracker swap: the history before it
+    // stands, and the push is recognised, not lost to two history resets.
+    let mut r = Run::new();
+    let h = hand(1, HOME, 5);
+    r.hold(&[h.clone()], 500.0);
+    let mut k = 0;
+    r.motion(300.0, |s| {
+        k += 1;
+        let glitch = if k == 4 { (-30.0, 135.0, 20.0) } else { (0.0, 0.0, 0.0) };
+        vec![at(h.clone(), glitch.0, glitch.1, glitch.2 - 150.0 * s)]
+    });
+    r.hold(&[at(h.clone(), 0.0, 0.0, -150.0)], 300.0);
+    let p = r.onsets(Kind::Push);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(r.onsets(Kind::Swipe).is_empty(), "{:?}", r.onsets(Kind::Swipe));
+}
+
+#[test]
 fn a_push_takes_its_shape_from_the_counts_it_showed_even_when_they_flicker() {
     // The hand pointed (one finger) long enough for that to be its steadied count; then the
     // tracker reports 3-5 tips, never the same count for three frames, so the steadied count
