@@ -22,11 +22,12 @@ fn main() -> anyhow::Result<()> {
         e.process(&f, &m.intrinsics, r.time_ms(i), &mut out);
         if i >= from {
             let s = e.segmentation();
-            // Per observation: tips seen, fingers running off the image, closed.
-            let obs: Vec<(usize, u8, bool)> = e.observations().iter().map(|o| (o.tips.len(), o.border_tips, o.closed)).collect();
+            // Per observation: tips seen, fingers running off the image, closed, reach (mm).
+            let obs: Vec<(usize, u8, bool, i32)> =
+                e.observations().iter().map(|o| (o.tips.len(), o.border_tips, o.closed, o.extent_mm.round() as i32)).collect();
             let hands: Vec<(u32, usize)> = out.hands().iter().map(|h| (h.id, h.tips.len())).collect();
             println!(
-                "{i}: body {:?} cut {:.0} blobs {} obs (tips, border, closed) {:?} -> hands {:?}",
+                "{i}: body {:?} cut {:.0} blobs {} obs (tips, border, closed, reach) {:?} -> hands {:?}",
                 s.body_mm,
                 s.cut_mm,
                 s.blobs.len(),

@@ -234,6 +234,13 @@ pub struct GraspConfig {
     pub open_hold_ms: f64,
     /// ...at most this long before the hand is closed.
     pub max_close_ms: f64,
+    /// A hand whose count over `open_hold_ms` averages at least `weak_open_fingers`, with at
+    /// least one frame showing `open_min_fingers` (an open hand far from the sensor, whose
+    /// count flickers between three and five), is open too, but its grasp must then stay
+    /// closed for `weak_closed_ms` (a scratching hand's curl lasts less). `weak_closed_ms` 0
+    /// turns this off.
+    pub weak_open_fingers: f32,
+    pub weak_closed_ms: f64,
     /// Closed: every frame of this window shows no tip, or one tip (a knuckle or the thumb
     /// on a fist)...
     pub closed_window_ms: f64,
@@ -260,6 +267,8 @@ impl Default for GraspConfig {
             open_min_fingers: 5,
             open_hold_ms: 250.0,
             max_close_ms: 450.0,
+            weak_open_fingers: 3.5,
+            weak_closed_ms: 300.0,
             closed_window_ms: 150.0,
             closed_reach: 0.75,
             closed_extent: 0.8,
@@ -418,6 +427,9 @@ impl GestureConfig {
         }
         if !(0.0..=1.0).contains(&self.push.min_hand_fraction) {
             return Err("push.min_hand_fraction must be between 0 and 1".into());
+        }
+        if !((0.0..=1500.0).contains(&self.grasp.weak_closed_ms) && self.grasp.weak_open_fingers.is_finite()) {
+            return Err("grasp.weak_closed_ms must be between 0 and 1500 (the history kept) and grasp.weak_open_fingers a number".into());
         }
         if self.letter.off_confidence > self.letter.on_confidence {
             return Err("letter.off_confidence must not exceed letter.on_confidence".into());

@@ -62,10 +62,11 @@ pub(crate) struct HandState {
     ring: [Sample; HISTORY],
     head: usize,
     len: usize,
-    /// What the last jump reset cleared (history length, `last_open_ms`, `was_closed`), kept
+    /// What the last jump reset cleared (history length, `last_open_ms`, `was_closed` and
+    /// their weak-open counterparts), kept
     /// for one frame: a palm back where it was before the jump was a one-frame glitch (the
     /// palm centre landing on the forearm), not another hand, and gets its history back.
-    undo: Option<(usize, f64, bool)>,
+    undo: Option<(usize, f64, bool, f64, bool)>,
     // Steadied finger count.
     pub count: u8,
     pending: u8,
@@ -74,6 +75,10 @@ pub(crate) struct HandState {
     pub was_closed: bool,
     /// The last time the hand was open (the grasp's open count held for `open_hold_ms`).
     pub last_open_ms: f64,
+    /// The same for the weak open of `GraspConfig::weak_open_fingers`, and whether the hand
+    /// was closed over `weak_closed_ms` in the previous frame.
+    pub last_weak_open_ms: f64,
+    pub was_weak_closed: bool,
     /// Mean distance of the open hand's tips from the palm (mm), 0 until seen open.
     pub reach_mm: f32,
     /// The open hand's extent (mm), when the input measures it.
@@ -130,6 +135,8 @@ impl HandState {
             pending_since: t_ms,
             was_closed: false,
             last_open_ms: f64::NEG_INFINITY,
+            last_weak_open_ms: f64::NEG_INFINITY,
+            was_weak_closed: false,
             reach_mm: 0.0,
             open_extent_mm: 0.0,
             l_shape: false,
@@ -178,6 +185,13 @@ impl HandState {
             best = s;
         }
         best
+    }
+
+    /// The newest sample older than `window_ms` before the newest one that showed a finger,
+    /// if the history holds one.
+    pub fn last_shown_before(&self, window_ms: f64) -> Option<Sample> {
+        let now = self.now();
+        (1..self.len).map(|k| self.ring[(self.head + HISTORY - 1 - k) % HISTORY]).find(|s| now.t_ms - s.t_ms > window_ms && s.raw > 0)
     }
 
     /// Consecutive samples (newer, older) within `window_ms` of the newest, newest first.
@@ -292,13 +306,15 @@ impl HandState {
         // Back, one frame after a jump, to within a jump of where the palm was before it: the
         // jump was a glitch. Its sample goes (its slot held the oldest sample of a full ring),
         // the history before it comes back.
-        if let Some((len, last_open_ms, was_closed)) = self.undo.take() {
+        if let Some((len, last_open_ms, was_closed, last_weak_open_ms, was_weak_closed)) = self.undo.take() {
             let before = self.ring[(self.head + HISTORY - 2) % HISTORY].palm;
             if self.len == 1 && len > 0 && dist(before) <= cfg.pose.jump_reset_mm {
                 self.head = (self.head + HISTORY - 1) % HISTORY;
                 self.len = len.min(HISTORY - 1);
                 self.last_open_ms = last_open_ms;
                 self.was_closed = was_closed;
+                self.last_weak_open_ms = last_weak_open_ms;
+                self.was_weak_closed = was_weak_closed;
                 // The glitch frame's tips (found about the wrong palm) measure no roll or flow.
                 self.prev_tips_len = 0;
             }
@@ -310,10 +326,12 @@ impl HandState {
             // the wrist from frame to frame.
             let fist_moved = h.closed == Some(true) && self.now().fist;
             if d > cfg.pose.jump_reset_mm && !fist_moved {
-                self.undo = Some((self.len, self.last_open_ms, self.was_closed));
+                self.undo = Some((self.len, self.last_open_ms, self.was_closed, self.last_weak_open_ms, self.was_weak_closed));
                 self.len = 0;
                 self.last_open_ms = f64::NEG_INFINITY;
                 self.was_closed = false;
+                self.last_weak_open_ms = f64::NEG_INFINITY;
+                self.was_weak_closed = false;
                 self.prev_tips_len = 0;
             }
         }
@@ -482,7 +500,7 @@ impl HandState {
         self.len = (self.len + 1).min(HISTORY);
         // Open: over `open_hold_ms` the reported count averages within half a finger of the
         // open count (an open hand's count flickers by one or two as tips come and go).
-        let (mut sum, mut n) = (0u32, 0u32);
+        let (mut sum, mut n, mut most) = (0u32, 0u32, 0u8);
         for k in 0..self.len {
             let s = self.ring[(self.head + HISTORY - 1 - k) % HISTORY];
             if t_ms - s.t_ms > cfg.grasp.open_hold_ms {
@@ -490,10 +508,17 @@ impl HandState {
             }
             sum += s.raw as u32;
             n += 1;
+            most = most.max(s.raw);
         }
         let span = self.history_ms();
-        if n >= 3 && span >= cfg.grasp.open_hold_ms * 0.9 && sum as f32 / n as f32 >= cfg.grasp.open_min_fingers as f32 - 0.5 {
+        let held = n >= 3 && span >= cfg.grasp.open_hold_ms * 0.9;
+        let mean = sum as f32 / n.max(1) as f32;
+        if held && mean >= cfg.grasp.open_min_fingers as f32 - 0.5 {
             self.last_open_ms = t_ms;
+        }
+        // A far open hand, its count flickering between three and five.
+        if held && cfg.grasp.weak_closed_ms > 0.0 && mean >= cfg.grasp.weak_open_fingers && most >= cfg.grasp.open_min_fingers {
+            self.last_weak_open_ms = t_ms;
         }
     }
 

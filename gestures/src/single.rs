@@ -246,6 +246,11 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             let (all, n) = g.hands[i].closed_over(cfg.grasp.closed_window_ms);
             let closed = n >= 2 && all;
             let was_closed = std::mem::replace(&mut g.hands[i].was_closed, closed);
+            // A weakly open hand (see `GraspConfig::weak_open_fingers`) must stay closed longer.
+            let weak_ms = cfg.grasp.weak_closed_ms;
+            let (weak_all, weak_n) = g.hands[i].closed_over(weak_ms);
+            let weak_closed = weak_ms > 0.0 && weak_n >= 2 && weak_all;
+            let was_weak_closed = std::mem::replace(&mut g.hands[i].was_weak_closed, weak_closed);
             let h = &g.hands[i];
             let near = cfg.grasp.near_hand_mm;
             let crowded = near > 0.0
@@ -255,12 +260,22 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
                         (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2) < near * near
                     }
                 });
+            let strict = closed && !was_closed && t - h.last_open_ms <= cfg.grasp.max_close_ms && h.last_open_ms > h.last_grasp_ms;
+            let weak = weak_closed
+                && !was_weak_closed
+                // ...closing at once: its closed run began within `closed_window_ms` of its
+                // last open frame (a hand curling slowly from relaxed lingers on the way).
+                && t - h.last_weak_open_ms <= weak_ms + cfg.grasp.closed_window_ms
+                // ...from the open count itself: the last frame before the closed run that
+                // showed a finger showed about `weak_open_fingers` (a slow curl passes through
+                // two and one).
+                && h.last_shown_before(weak_ms).is_some_and(|s| s.raw as f32 >= cfg.grasp.weak_open_fingers - 0.5)
+                && h.last_weak_open_ms > h.last_grasp_ms
+                // (Its closed run is longer, so is its quiet time after a push; see below.)
+                && t - h.last_push_ms >= cfg.grasp.after_push_ms + (weak_ms - cfg.grasp.closed_window_ms).max(0.0);
             if cfg.grasp.enabled
-                && closed
-                && !was_closed
+                && (strict || weak)
                 && !crowded
-                && t - h.last_open_ms <= cfg.grasp.max_close_ms
-                && h.last_open_ms > h.last_grasp_ms
                 && t - h.last_grasp_ms >= cfg.grasp.cooldown_ms
                 // A hand pushed up to the sensor loses its fingers off the image or into
                 // each other, which looks like closing: the push was the gesture.

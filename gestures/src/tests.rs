@@ -464,6 +464,50 @@ fn grasp_from_open_to_fist_quickly_only() {
 }
 
 #[test]
+fn a_far_open_hand_whose_count_flickers_grasps_when_it_closes_at_once() {
+    // A small hand far from a Kinect: its open count flickers between three and five and
+    // never averages the strict 4.5. Closing at once (three fingers, then none, held) is a
+    // grasp, recognised after the longer closed window. Near misses with the same open
+    // hand: a curl of 150 ms (scratching), and a curl that passes through two and one.
+    let flicker = [3, 5, 3, 4, 3, 5, 3, 3, 4, 5, 3, 3];
+    let open = |r: &mut Run, ms: f64| {
+        let mut k = 0;
+        r.motion(ms, |_| {
+            k += 1;
+            vec![hand(1, HOME, flicker[k % flicker.len()])]
+        });
+    };
+    let mut r = Run::new();
+    open(&mut r, 900.0);
+    let closed_at = r.t;
+    r.hold(&[hand(1, HOME, 0)], 600.0);
+    let g = r.onsets(Kind::Grasp);
+    assert_eq!(g.len(), 1, "{g:?}");
+    assert!(g[0].t_ms - closed_at <= 400.0, "latency {}", g[0].t_ms - closed_at);
+    // With the weak open turned off, no grasp: the strict rule alone misses it.
+    let mut cfg = GestureConfig::default();
+    cfg.grasp.weak_closed_ms = 0.0;
+    let mut r = Run::new();
+    r.g = Gestures::new(cfg);
+    open(&mut r, 900.0);
+    r.hold(&[hand(1, HOME, 0)], 600.0);
+    assert!(r.onsets(Kind::Grasp).is_empty(), "weak open off");
+    let mut r = Run::new();
+    for _ in 0..4 {
+        open(&mut r, 600.0);
+        r.hold(&[hand(1, HOME, 0)], 150.0);
+    }
+    open(&mut r, 600.0);
+    assert!(r.onsets(Kind::Grasp).is_empty(), "scratching: {:?}", r.onsets(Kind::Grasp));
+    let mut r = Run::new();
+    open(&mut r, 900.0);
+    r.hold(&[hand(1, HOME, 2)], 100.0);
+    r.hold(&[hand(1, HOME, 1)], 100.0);
+    r.hold(&[hand(1, HOME, 0)], 600.0);
+    assert!(r.onsets(Kind::Grasp).is_empty(), "slow curl: {:?}", r.onsets(Kind::Grasp));
+}
+
+#[test]
 fn a_hand_closing_while_its_palm_comes_nearer_is_a_grasp_not_a_push() {
     // Closing: the palm centre moves onto the fist, 50 mm nearer the sensor, within 100 ms.
     // With the fingers kept out, the same approach is an open push.
