@@ -250,6 +250,9 @@ pub struct GraspConfig {
     /// ...and, where the input gives the hand's extent, reaching less far than this fraction
     /// of the open hand's extent (tips lost by the tracker are no fist).
     pub closed_extent: f32,
+    /// ...or further than this multiple of it (a fist whose forearm the tracker counted as
+    /// hand: an open hand that only lost its tips keeps its extent). 0 turns this off.
+    pub closed_extent_up: f32,
     /// No grasp while another hand's palm lies nearer than this (mm, 3D): a hand the tracker
     /// splits in two (pushed up to the sensor) loses its fingers to the other half, which is
     /// no fist. 0 turns the test off.
@@ -272,6 +275,7 @@ impl Default for GraspConfig {
             closed_window_ms: 150.0,
             closed_reach: 0.75,
             closed_extent: 0.8,
+            closed_extent_up: 1.15,
             near_hand_mm: 100.0,
             after_push_ms: 500.0,
             cooldown_ms: 800.0,

@@ -466,9 +466,13 @@ impl HandState {
             }
         }
         // A hand whose tips were lost but which reaches as far as when it was open (the
-        // tracker, not the hand, lost them) is no fist.
+        // tracker, not the hand, lost them) is no fist. One that reaches much further has
+        // changed shape too: a fist whose forearm the tracker counted as hand.
         let shrunk = match h.extent_mm.filter(|e| e.is_finite()) {
-            Some(e) if self.open_extent_mm > 0.0 => e < cfg.grasp.closed_extent * self.open_extent_mm,
+            Some(e) if self.open_extent_mm > 0.0 => {
+                let up = cfg.grasp.closed_extent_up;
+                e < cfg.grasp.closed_extent * self.open_extent_mm || (up > 0.0 && e > up * self.open_extent_mm)
+            }
             _ => true,
         };
         // Or the tracker saw a fist, with at most its front taken for a tip.

@@ -425,8 +425,9 @@ fn a_palm_centre_that_dips_while_the_hand_stays_is_no_push() {
 #[test]
 fn lost_tips_on_a_hand_that_still_reaches_out_are_no_grasp() {
     // The tracker loses every tip of an open hand, but the hand still reaches as far as it
-    // did: no fist. The same loss with the hand's extent halved is a grasp.
-    for (extent, grasps) in [(118.0, 0), (60.0, 1)] {
+    // did: no fist. The same loss with the hand's extent halved is a grasp, and so is one
+    // with its extent grown by a third (the tracker counted the fist's forearm as hand).
+    for (extent, grasps) in [(118.0, 0), (60.0, 1), (160.0, 1)] {
         let mut r = Run::new();
         r.extent = Some(120.0);
         r.hold(&[hand(1, HOME, 5)], 600.0);
