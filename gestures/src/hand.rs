@@ -41,6 +41,17 @@ pub(crate) struct Sample {
     pub flow: [f32; 2],
 }
 
+/// The state a jump reset clears: the history's length and the grasp's open and closed
+/// memory.
+#[derive(Debug, Clone, Copy)]
+struct Cleared {
+    len: usize,
+    last_open_ms: f64,
+    was_closed: bool,
+    last_weak_open_ms: f64,
+    was_weak_closed: bool,
+}
+
 /// Continuous single-hand gestures in progress.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Active {
@@ -62,11 +73,10 @@ pub(crate) struct HandState {
     ring: [Sample; HISTORY],
     head: usize,
     len: usize,
-    /// What the last jump reset cleared (history length, `last_open_ms`, `was_closed` and
-    /// their weak-open counterparts), kept
-    /// for one frame: a palm back where it was before the jump was a one-frame glitch (the
-    /// palm centre landing on the forearm), not another hand, and gets its history back.
-    undo: Option<(usize, f64, bool, f64, bool)>,
+    /// What the last jump reset cleared, kept for one frame: a palm back where it was before
+    /// the jump was a one-frame glitch (the palm centre landing on the forearm), not another
+    /// hand, and gets its history back.
+    undo: Option<Cleared>,
     // Steadied finger count.
     pub count: u8,
     pending: u8,
@@ -306,15 +316,15 @@ impl HandState {
         // Back, one frame after a jump, to within a jump of where the palm was before it: the
         // jump was a glitch. Its sample goes (its slot held the oldest sample of a full ring),
         // the history before it comes back.
-        if let Some((len, last_open_ms, was_closed, last_weak_open_ms, was_weak_closed)) = self.undo.take() {
+        if let Some(c) = self.undo.take() {
             let before = self.ring[(self.head + HISTORY - 2) % HISTORY].palm;
-            if self.len == 1 && len > 0 && dist(before) <= cfg.pose.jump_reset_mm {
+            if self.len == 1 && c.len > 0 && dist(before) <= cfg.pose.jump_reset_mm {
                 self.head = (self.head + HISTORY - 1) % HISTORY;
-                self.len = len.min(HISTORY - 1);
-                self.last_open_ms = last_open_ms;
-                self.was_closed = was_closed;
-                self.last_weak_open_ms = last_weak_open_ms;
-                self.was_weak_closed = was_weak_closed;
+                self.len = c.len.min(HISTORY - 1);
+                self.last_open_ms = c.last_open_ms;
+                self.was_closed = c.was_closed;
+                self.last_weak_open_ms = c.last_weak_open_ms;
+                self.was_weak_closed = c.was_weak_closed;
                 // The glitch frame's tips (found about the wrong palm) measure no roll or flow.
                 self.prev_tips_len = 0;
             }
@@ -326,7 +336,13 @@ impl HandState {
             // the wrist from frame to frame.
             let fist_moved = h.closed == Some(true) && self.now().fist;
             if d > cfg.pose.jump_reset_mm && !fist_moved {
-                self.undo = Some((self.len, self.last_open_ms, self.was_closed, self.last_weak_open_ms, self.was_weak_closed));
+                self.undo = Some(Cleared {
+                    len: self.len,
+                    last_open_ms: self.last_open_ms,
+                    was_closed: self.was_closed,
+                    last_weak_open_ms: self.last_weak_open_ms,
+                    was_weak_closed: self.was_weak_closed,
+                });
                 self.len = 0;
                 self.last_open_ms = f64::NEG_INFINITY;
                 self.was_closed = false;
