@@ -3,6 +3,8 @@
 //! Grey: depth; blue tint: blob; red tint: forearm nodes; white ring: palm circle;
 //! candidates: green tip, red fist, blue wrist, magenta forearm, yellow weak, cyan
 //! duplicate, orange border; white crosses: truth tips (extended and visible).
+//! The segmenter is fresh for the frame (no body seen before); with `WARM=1` it first sees
+//! the frames before it, as `touchless track` does.
 
 use touchless::depth::{self, DepthFrame};
 use touchless::fingertips::{Detector, FingertipConfig, HandObservation, Verdict};
@@ -19,6 +21,13 @@ fn main() -> anyhow::Result<()> {
     let k = m.intrinsics;
     let mut seg = Segmenter::new(SegmentConfig::default());
     let mut s = Segmentation::default();
+    if std::env::var_os("WARM").is_some() {
+        for j in 0..i {
+            r.read_frame(j, &mut f)?;
+            seg.run(&f, &k, &mut s);
+        }
+        r.read_frame(i, &mut f)?;
+    }
     seg.run(&f, &k, &mut s);
     let (w, h) = (m.width as usize, m.height as usize);
     let mut rgb = vec![0u8; w * h * 3];

@@ -450,7 +450,7 @@ impl Detector {
             return;
         }
         let exits = seg.exits.get(blob.exit_range.0 as usize..blob.exit_range.1 as usize).unwrap_or(&[]);
-        if palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits, seg.cut_mm).is_none() {
+        if palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits).is_none() {
             return;
         }
         self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;

@@ -42,7 +42,6 @@ pub(super) fn build(
     blob: &Blob,
     pixels: &[u32],
     exits: &[u32],
-    cut_mm: f32,
 ) -> Option<()> {
     let w = width as usize;
     let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
@@ -266,8 +265,10 @@ pub(super) fn build(
     // An arm that ends just in front of the cut (an elbow tucked in, meeting the body across
     // a depth step rather than crossing the cut) leaves there too: its boundary nodes within
     // `deep_exit_mm` of the cut are exits (only the boundary crosses the cut).
-    let band = det.config.deep_exit_mm;
-    if band > 0.0 && cut_mm > 0.0 {
+    // A blob followed up to the far cut near the body (`Blob::near_body`) may reach that cut
+    // with the hand itself: its boundary there is no arm's end.
+    let (band, cut_mm) = (det.config.deep_exit_mm, blob.cut_mm);
+    if band > 0.0 && cut_mm > 0.0 && !blob.near_body {
         for (i, p) in g.node_pos.iter().enumerate() {
             if p[2] >= cut_mm - band && g.node_nbr[i].contains(&u32::MAX) {
                 det.sources.push(i as u32);
@@ -297,8 +298,10 @@ pub(super) fn build(
     // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
     // is then the furthest point from that exit, and would be taken for the hand. It is an
     // exit of its own.
+    // Near the body (`Blob::near_body`) a hand lies as deep as its own arm's exit: the rule
+    // does not apply.
     let (far_min, depth) = (det.config.second_arm_mm, det.config.second_arm_depth_mm);
-    if far_min > 0.0 && !det.sources.is_empty() {
+    if far_min > 0.0 && !det.sources.is_empty() && !blob.near_body {
         let g = &det.grid;
         let de = &g.node_exit_dist;
         let far = de.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max);

@@ -481,8 +481,9 @@ fn tips_are_reported_at_the_fingertip_not_its_front_surface() {
 fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
     // A small hand (0.8) closing to a fist 1.05 m from a Kinect, its forearm reaching back to
     // an elbow wider than the fist. The palm window then reaches the forearm, and without
-    // the fist's own window the palm is found there, 80-100 mm down the arm, in most fist
-    // frames. Open hands keep their palm.
+    // the fist's own window the palm is found there, 80-100 mm down the arm, in 40 of 91
+    // fist frames (in most of them when the segmentation kept 20 mm more forearm). Open
+    // hands keep their palm.
     let palm_err = |cfg: FingertipConfig| {
         let (mut fist, mut fist_off, mut open, mut open_off) = (0, 0, 0, 0);
         observe_script(("grasp", SensorKind::Kinect, 3825), (true, Some(0.8)), 1, cfg, |_, truth, obs| {
@@ -505,7 +506,7 @@ fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
     let off = palm_err(FingertipConfig { fist_palm_back_mm: 0.0, ..FingertipConfig::default() });
     eprintln!("(fist frames, palm off by 50 mm, open frames, off): with the fist window {on:?}, without {off:?}");
     assert!(on.0 >= 20, "fist frames {}", on.0);
-    assert!(off.1 * 2 >= off.0, "the case this guards: without, the palm is off in {} of {} fist frames", off.1, off.0);
+    assert!(off.1 * 3 >= off.0, "the case this guards: without, the palm is off in {} of {} fist frames", off.1, off.0);
     assert!(on.1 * 5 <= on.0, "palm off in {} of {} fist frames", on.1, on.0);
     assert!(on.3 <= off.3, "open hands: palm off in {} frames, {} without", on.3, off.3);
 }

@@ -41,8 +41,22 @@ pub struct SegmentConfig {
     /// With `mode = "volume"`: the interaction volume's near and far depth (mm).
     pub volume_near_mm: f32,
     pub volume_far_mm: f32,
-    /// Hands must be this much nearer than the body's front surface (mm).
+    /// A hand held well in front of the body is cut off this much in front of the body's
+    /// front surface (mm).
     pub body_margin_mm: f32,
+    /// A hand held near the body (a seated user, a hand beside the torso) is followed up to
+    /// this much in front of the body's front surface (mm): the margin only needs to clear
+    /// the body's own relief. Equal to `body_margin_mm`, every hand has that one cut.
+    pub near_body_margin_mm: f32,
+    /// Each candidate's cut lies this far behind its nearest point (mm), between the two
+    /// margins: a hand and the forearm the hand-forearm split needs lie within it.
+    pub arm_depth_mm: f32,
+    /// A candidate near the body reaches at least this far in front of the body's front
+    /// surface somewhere (mm): the relief of clothes and shoulders does not.
+    pub near_body_reach_mm: f32,
+    /// A candidate near the body whose cut runs along more than this fraction of its
+    /// boundary is a bump of the body (a face, a shoulder), not a hand.
+    pub max_exit_fraction: f32,
     /// Physical area that marks a body within a 100 mm slab (mm²).
     pub body_area_mm2: f32,
     /// Without a body in view, hands are taken within this depth of the nearest surface.
@@ -75,7 +89,11 @@ impl Default for SegmentConfig {
             mode: SegmentMode::Auto,
             volume_near_mm: 200.0,
             volume_far_mm: 800.0,
-            body_margin_mm: 80.0,
+            body_margin_mm: 100.0,
+            near_body_margin_mm: 40.0,
+            arm_depth_mm: 200.0,
+            near_body_reach_mm: 80.0,
+            max_exit_fraction: 0.5,
             body_area_mm2: 45_000.0,
             no_body_reach_mm: 350.0,
             body_memory_frames: 90,
@@ -96,8 +114,18 @@ impl SegmentConfig {
         if !(near_mm.is_finite() && far_mm.is_finite() && near_mm >= 0.0 && far_mm > near_mm) {
             return Err(format!("segment.volume_near_mm and volume_far_mm need 0 <= near < far, got {near_mm}..{far_mm}"));
         }
+        if self.near_body_margin_mm > self.body_margin_mm {
+            return Err(format!(
+                "segment.near_body_margin_mm ({}) must not exceed body_margin_mm ({})",
+                self.near_body_margin_mm, self.body_margin_mm
+            ));
+        }
         let pos = [
             self.body_margin_mm,
+            self.near_body_margin_mm,
+            self.arm_depth_mm,
+            self.near_body_reach_mm,
+            self.max_exit_fraction,
             self.body_area_mm2,
             self.no_body_reach_mm,
             self.min_hand_area_mm2,
@@ -126,6 +154,14 @@ pub struct Blob {
     pub area_mm2: f32,
     pub z_min_mm: f32,
     pub z_max_mm: f32,
+    /// This blob's cut: its pixels are nearer, its exits lead to pixels beyond (mm).
+    pub cut_mm: f32,
+    /// The blob lies near the body, so it was followed up to the far cut
+    /// (`near_body_margin_mm`): the hand itself may reach that cut, and its boundary there
+    /// is no sign of an arm's end.
+    pub near_body: bool,
+    /// Lattice points on the blob's boundary (with a neighbour outside it).
+    pub boundary: u32,
 }
 
 impl Blob {
@@ -144,7 +180,8 @@ pub struct Segmentation {
     pub height: u32,
     /// Depth of the body's front surface, when one was found (mm).
     pub body_mm: Option<f32>,
-    /// Candidates are nearer than this (mm).
+    /// Candidates are nearer than this (mm); each blob's own cut (`Blob::cut_mm`) may be
+    /// nearer still.
     pub cut_mm: f32,
     pub blobs: Vec<Blob>,
     /// Pixel indices of all kept blobs.
@@ -178,6 +215,9 @@ pub struct Segmenter {
     comps: Vec<Blob>,
     join: Vec<u32>,
     order: Vec<u32>,
+    /// Component labels of the first pass (at the far cut) and each one's own cut.
+    pass1: Vec<u16>,
+    comp_cut: Vec<f32>,
     smoothed_body: Option<f32>,
     body_unseen: u32,
 }
@@ -196,6 +236,8 @@ impl Segmenter {
             comps: Vec::new(),
             join: Vec::new(),
             order: Vec::new(),
+            pass1: Vec::new(),
+            comp_cut: Vec::new(),
             smoothed_body: None,
             body_unseen: 0,
         }
@@ -269,11 +311,17 @@ impl Segmenter {
                 self.smoothed_body = body;
                 out.body_mm = body;
                 match body {
-                    Some(b) => (0.0, b - self.config.body_margin_mm),
+                    Some(b) => (0.0, b - self.config.near_body_margin_mm.min(self.config.body_margin_mm)),
                     None if zmin.is_finite() => (0.0, zmin + self.config.no_body_reach_mm),
                     None => (0.0, 0.0),
                 }
             }
+        };
+        // A hand well in front of the body is cut `body_margin_mm` in front of it; one near
+        // the body is followed up to `near_body_margin_mm` (the first pass's cut).
+        let cut_near = match (self.config.mode, out.body_mm) {
+            (SegmentMode::Auto, Some(b)) => (b - self.config.body_margin_mm).min(cut),
+            _ => cut,
         };
         out.cut_mm = cut;
         // Lattice: (lw x lh) points at even pixel coordinates. Every buffer below is bounded
@@ -287,6 +335,8 @@ impl Segmenter {
         self.comps.reserve(MAX_COMPONENTS);
         self.join.reserve(MAX_COMPONENTS);
         self.order.reserve(MAX_COMPONENTS);
+        self.comp_cut.reserve(MAX_COMPONENTS);
+        self.pass1.reserve((lw + 2) * (lh + 2));
         out.pixels.reserve(lw * lh);
         out.exits.reserve(lw * lh);
         out.blobs.reserve(16);
@@ -300,92 +350,44 @@ impl Segmenter {
                 *d = z;
             }
         }
-        self.label.clear();
-        self.label.resize(pw * (lh + 2), 0);
-        self.comp_pixels.clear();
-        self.comp_exits.clear();
-        self.comps.clear();
-        let cont = self.config.continuity_mm;
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
-        let mut next_label: u16 = 0;
-        // The 8 neighbours of a lattice point, as offsets in the padded lattice.
-        let pwi = pw as isize;
-        let nbrs: [(isize, u32, u32); 8] = [
-            (-pwi - 1, u32::MAX, u32::MAX),
-            (-pwi, 0, u32::MAX),
-            (-pwi + 1, 1, u32::MAX),
-            (-1, u32::MAX, 0),
-            (1, 1, 0),
-            (pwi - 1, u32::MAX, 1),
-            (pwi, 0, 1),
-            (pwi + 1, 1, 1),
-        ];
-        let (lz, label, stack) = (&self.lz[..], &mut self.label[..], &mut self.stack);
-        'seeds: for sy in 0..lh {
-            for sx in 0..lw {
-                let seed = (sy + 1) * pw + sx + 1;
-                if label[seed] != 0 {
-                    continue;
+        self.flood(w, h, near, cell_area, |_| cut);
+        // Each component's own cut: `arm_depth_mm` behind its nearest point, between the two
+        // margins. A component too large for a hand at the far cut (a hand joined to the
+        // body's relief) takes the near one.
+        if cut_near < cut {
+            let (max_a, depth) = (self.config.max_hand_area_mm2, self.config.arm_depth_mm);
+            let mut cuts = std::mem::take(&mut self.comp_cut);
+            cuts.clear();
+            cuts.extend(self.comps.iter().map(|c| {
+                if c.area_mm2 > max_a {
+                    cut_near
+                } else {
+                    (c.z_min_mm + depth).clamp(cut_near, cut)
                 }
-                let zs = lz[seed];
-                if !(zs > near && zs < cut) {
-                    continue;
-                }
-                if next_label as usize >= MAX_COMPONENTS {
-                    break 'seeds; // a frame of pure noise: the first components are enough
-                }
-                next_label += 1;
-                let start = self.comp_pixels.len() as u32;
-                let exit_start = self.comp_exits.len() as u32;
-                let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
-                let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
-                label[seed] = next_label;
-                stack.clear();
-                stack.push((seed as u32, sx as u32, sy as u32));
-                while let Some((c, lx, ly)) = stack.pop() {
-                    let c = c as usize;
-                    let (x, y) = (lx as usize * LATTICE, ly as usize * LATTICE);
-                    let p = y * w + x;
-                    let zp = lz[c];
-                    self.comp_pixels.push(p as u32);
-                    area += zp * zp * cell_area;
-                    zlo = zlo.min(zp);
-                    zhi = zhi.max(zp);
-                    u0 = u0.min(x as u32);
-                    u1 = u1.max((x + LATTICE).min(w) as u32);
-                    v0 = v0.min(y as u32);
-                    v1 = v1.max((y + LATTICE).min(h) as u32);
-                    let tol = cont + 0.03 * zp;
-                    let mut exit = false;
-                    for (o, dx, dy) in nbrs {
-                        let q = c.wrapping_add_signed(o);
-                        let zq = lz[q];
-                        if zq <= 0.0 || (zq - zp).abs() > tol {
-                            continue;
-                        }
-                        if zq >= cut {
-                            exit = true;
-                        } else if zq > near && label[q] == 0 {
-                            label[q] = next_label;
-                            stack.push((q as u32, lx.wrapping_add(dx), ly.wrapping_add(dy)));
-                        }
-                    }
-                    if exit {
-                        self.comp_exits.push(p as u32);
-                    }
-                }
-                let end = self.comp_pixels.len() as u32;
-                // Every component is kept for now (its index is its label - 1); the small ones
-                // may still join a hand below.
-                self.comps.push(Blob {
-                    range: (start, end),
-                    exit_range: (exit_start, self.comp_exits.len() as u32),
-                    bbox: (u0, u1, v0, v1),
-                    area_mm2: area,
-                    z_min_mm: zlo,
-                    z_max_mm: zhi,
+            }));
+            if cuts.iter().any(|&c| c < cut) {
+                let mut pass1 = std::mem::take(&mut self.pass1);
+                pass1.clear();
+                pass1.extend_from_slice(&self.label);
+                self.flood(w, h, near, cell_area, |seed| match pass1[seed] {
+                    0 => near, // beyond the far cut: no candidate
+                    l => cuts[(l - 1) as usize],
                 });
+                self.pass1 = pass1;
             }
+            // A bump of the body's relief that reaches the far cut (a face, a shoulder) meets
+            // the cut nearly all around; a hand meets it only where its forearm leaves.
+            let bump = self.config.max_exit_fraction;
+            let reach = out.body_mm.map_or(cut_near, |b| b - self.config.near_body_reach_mm);
+            for c in self.comps.iter_mut() {
+                c.near_body = c.cut_mm >= cut;
+                let exits = (c.exit_range.1 - c.exit_range.0) as f32;
+                if c.near_body && (exits > bump * c.boundary as f32 || c.z_min_mm >= reach) {
+                    c.area_mm2 = 0.0; // too small for a hand or a piece of one
+                }
+            }
+            self.comp_cut = cuts;
         }
         // A finger seen behind its neighbour (a yawed hand) meets the hand only across a
         // depth step larger than the continuity tolerance, and forms a component of its own.
@@ -475,6 +477,113 @@ impl Segmenter {
         }
     }
 
+    /// Depth-continuous 8-connected components of the lattice points in `(near, cut)`, where
+    /// `cut_of(seed)` gives the cut of the component grown from padded lattice point `seed`
+    /// (every point of a component has the same one), into `label`, `comps`, `comp_pixels`
+    /// and `comp_exits`.
+    fn flood(&mut self, w: usize, h: usize, near: f32, cell_area: f32, cut_of: impl Fn(usize) -> f32) {
+        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
+        let pw = lw + 2;
+        self.label.clear();
+        self.label.resize(pw * (lh + 2), 0);
+        self.comp_pixels.clear();
+        self.comp_exits.clear();
+        self.comps.clear();
+        let cont = self.config.continuity_mm;
+        let mut next_label: u16 = 0;
+        // The 8 neighbours of a lattice point, as offsets in the padded lattice.
+        let pwi = pw as isize;
+        let nbrs: [(isize, u32, u32); 8] = [
+            (-pwi - 1, u32::MAX, u32::MAX),
+            (-pwi, 0, u32::MAX),
+            (-pwi + 1, 1, u32::MAX),
+            (-1, u32::MAX, 0),
+            (1, 1, 0),
+            (pwi - 1, u32::MAX, 1),
+            (pwi, 0, 1),
+            (pwi + 1, 1, 1),
+        ];
+        let (lz, label, stack) = (&self.lz[..], &mut self.label[..], &mut self.stack);
+        'seeds: for sy in 0..lh {
+            for sx in 0..lw {
+                let seed = (sy + 1) * pw + sx + 1;
+                if label[seed] != 0 {
+                    continue;
+                }
+                let zs = lz[seed];
+                if !(zs > near) {
+                    continue;
+                }
+                let cut = cut_of(seed);
+                if !(zs < cut) {
+                    continue;
+                }
+                if next_label as usize >= MAX_COMPONENTS {
+                    break 'seeds; // a frame of pure noise: the first components are enough
+                }
+                next_label += 1;
+                let start = self.comp_pixels.len() as u32;
+                let exit_start = self.comp_exits.len() as u32;
+                let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
+                let mut boundary = 0u32;
+                let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
+                label[seed] = next_label;
+                stack.clear();
+                stack.push((seed as u32, sx as u32, sy as u32));
+                while let Some((c, lx, ly)) = stack.pop() {
+                    let c = c as usize;
+                    let (x, y) = (lx as usize * LATTICE, ly as usize * LATTICE);
+                    let p = y * w + x;
+                    let zp = lz[c];
+                    self.comp_pixels.push(p as u32);
+                    area += zp * zp * cell_area;
+                    zlo = zlo.min(zp);
+                    zhi = zhi.max(zp);
+                    u0 = u0.min(x as u32);
+                    u1 = u1.max((x + LATTICE).min(w) as u32);
+                    v0 = v0.min(y as u32);
+                    v1 = v1.max((y + LATTICE).min(h) as u32);
+                    let tol = cont + 0.03 * zp;
+                    let (mut exit, mut edge) = (false, false);
+                    for (o, dx, dy) in nbrs {
+                        let q = c.wrapping_add_signed(o);
+                        let zq = lz[q];
+                        if zq <= 0.0 || (zq - zp).abs() > tol {
+                            edge = true;
+                            continue;
+                        }
+                        if zq >= cut {
+                            exit = true;
+                        } else if zq <= near {
+                            edge = true;
+                        } else if label[q] == 0 {
+                            label[q] = next_label;
+                            stack.push((q as u32, lx.wrapping_add(dx), ly.wrapping_add(dy)));
+                        }
+                    }
+                    if exit {
+                        self.comp_exits.push(p as u32);
+                    }
+                    boundary += (exit || edge) as u32;
+                }
+                let end = self.comp_pixels.len() as u32;
+                // Every component is kept for now (its index is its label - 1); the small ones
+                // may still join a hand below.
+                self.comps.push(Blob {
+                    range: (start, end),
+                    exit_range: (exit_start, self.comp_exits.len() as u32),
+                    bbox: (u0, u1, v0, v1),
+                    area_mm2: area,
+                    z_min_mm: zlo,
+                    z_max_mm: zhi,
+                    cut_mm: cut,
+                    near_body: false,
+                    boundary,
+                });
+            }
+        }
+    }
+
     /// The nearest slab of 100 mm holding at least `body_area_mm2`; returns the depth where
     /// that mass begins (the body's front). A slab at the very front of the scene (nothing
     /// in front of it) must hold three times as much: several hands held at one depth can
@@ -555,6 +664,86 @@ mod tests {
         }
         assert!(near >= 10, "only {near} near frames");
         assert!(one as f32 >= 0.9 * near as f32, "one blob in {one} of {near} near frames");
+    }
+
+    /// A seated user's hand held out sideways beside the torso (as in the RealSense captures
+    /// of `shared/data/real`): the torso at 700 mm, the forearm leaving it at 690 mm and
+    /// rising to 640 mm at the wrist, the palm at 635 mm and four fingers reaching 605 mm.
+    /// Returns the frame and whether each pixel is palm or finger.
+    fn hand_beside_the_body() -> (DepthFrame, Vec<bool>) {
+        let (w, h) = (320usize, 240usize);
+        let mut raw = vec![0u16; w * h];
+        let mut hand = vec![false; w * h];
+        let mut put = |x: usize, y: usize, z: f32, is_hand: bool| {
+            raw[y * w + x] = z.round() as u16;
+            hand[y * w + x] = is_hand;
+        };
+        for y in 20..240 {
+            for x in 200..300 {
+                put(x, y, 700.0, false);
+            }
+        }
+        for y in 110..130 {
+            for x in 90..200 {
+                put(x, y, 640.0 + 50.0 * (x - 90) as f32 / 110.0, false);
+            }
+        }
+        for y in 105..135 {
+            for x in 60..90 {
+                put(x, y, 635.0, true);
+            }
+        }
+        for y0 in [106, 114, 122, 130] {
+            for y in y0..y0 + 5 {
+                for x in 34..60 {
+                    put(x, y, 605.0 + 25.0 * (x - 34) as f32 / 26.0, true);
+                }
+            }
+        }
+        (DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 }, hand)
+    }
+
+    #[test]
+    fn a_hand_held_beside_the_body_is_followed_to_its_forearm() {
+        let (f, hand) = hand_beside_the_body();
+        let k = Intrinsics::TOF_320X240;
+        let mut out = Segmentation::default();
+        // One cut `body_margin_mm` in front of the body runs in front of the whole hand.
+        let single = SegmentConfig { near_body_margin_mm: 100.0, ..Default::default() };
+        Segmenter::new(single).run(&f, &k, &mut out);
+        assert!(out.blobs.is_empty(), "one cut at {} found {:?}", out.cut_mm, out.blobs);
+        // Near the body, the hand is followed up to `near_body_margin_mm` in front of it.
+        Segmenter::new(SegmentConfig::default()).run(&f, &k, &mut out);
+        assert_eq!(out.blobs.len(), 1, "{:?}", out.blobs);
+        let b = out.blobs[0];
+        assert!(b.near_body && (b.cut_mm - 660.0).abs() < 25.0, "{b:?}");
+        let lattice_hand = (0..f.raw.len()).filter(|&p| hand[p] && (p % 320) % 2 == 0 && (p / 320) % 2 == 0).count();
+        let kept = out.pixels.iter().filter(|&&p| hand[p as usize]).count();
+        assert!(kept as f32 >= 0.98 * lattice_hand as f32, "kept {kept} of {lattice_hand} hand pixels");
+        let exits = &out.exits[b.exit_range.0 as usize..b.exit_range.1 as usize];
+        assert!(!exits.is_empty() && exits.iter().all(|&p| p % 320 > 100), "exits must lie on the forearm");
+    }
+
+    #[test]
+    fn a_bump_of_the_body_near_the_cut_is_no_hand() {
+        // A face or a shoulder: a mound on the body that comes 70 mm nearer. It reaches the
+        // far cut all around (or not far enough in front of the body).
+        let (w, h) = (320usize, 240usize);
+        let mut raw = vec![0u16; w * h];
+        for y in 20..240 {
+            for x in 100..260 {
+                let r2 = ((x as f32 - 180.0).powi(2) + (y as f32 - 100.0).powi(2)) / 900.0;
+                raw[y * w + x] = (750.0 - 70.0 * (-r2).exp()).round() as u16;
+            }
+        }
+        let f = DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 };
+        let mut out = Segmentation::default();
+        // Either test alone rejects it; with both off it is a candidate.
+        for (reach, frac, found) in [(80.0, 0.5, 0), (0.0, 0.5, 0), (80.0, 1.0, 0), (0.0, 1.0, 1)] {
+            let c = SegmentConfig { near_body_reach_mm: reach, max_exit_fraction: frac, ..Default::default() };
+            Segmenter::new(c).run(&f, &Intrinsics::TOF_320X240, &mut out);
+            assert_eq!(out.blobs.len(), found, "reach {reach} fraction {frac}, body at {:?}: {:?}", out.body_mm, out.blobs);
+        }
     }
 
     #[test]
