@@ -4,11 +4,12 @@
 //! candidates: green tip, red fist, blue wrist, magenta forearm, yellow weak, cyan
 //! duplicate, orange border; white crosses: truth tips (extended and visible).
 //! The segmenter is fresh for the frame (no body seen before); with `WARM=1` it first sees
-//! the frames before it, as `touchless track` does.
+//! the frames before it, as `touchless track` does. `TL_CONFIG=FILE` reads an engine
+//! configuration.
 
 use touchless::depth::{self, DepthFrame};
-use touchless::fingertips::{Detector, FingertipConfig, HandObservation, Verdict};
-use touchless::segment::{SegmentConfig, Segmentation, Segmenter};
+use touchless::fingertips::{Detector, HandObservation, Verdict};
+use touchless::segment::{Segmentation, Segmenter};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -19,7 +20,11 @@ fn main() -> anyhow::Result<()> {
     let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
     r.read_frame(i, &mut f)?;
     let k = m.intrinsics;
-    let mut seg = Segmenter::new(SegmentConfig::default());
+    let cfg = match std::env::var("TL_CONFIG") {
+        Ok(p) => touchless::engine::EngineConfig::from_toml(&std::fs::read_to_string(p)?).map_err(anyhow::Error::msg)?,
+        Err(_) => touchless::engine::EngineConfig::default(),
+    };
+    let mut seg = Segmenter::new(cfg.segment);
     let mut s = Segmentation::default();
     if std::env::var_os("WARM").is_some() {
         for j in 0..i {
@@ -54,7 +59,7 @@ fn main() -> anyhow::Result<()> {
             }
         }
     };
-    let mut det = Detector::new(FingertipConfig::default());
+    let mut det = Detector::new(cfg.fingertips);
     let mut obs: Vec<HandObservation> = Vec::new();
     println!("body {:?} cut {} blobs {}", s.body_mm, s.cut_mm, s.blobs.len());
     for b in s.blobs.clone() {

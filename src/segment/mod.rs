@@ -359,13 +359,7 @@ impl Segmenter {
             let (max_a, depth) = (self.config.max_hand_area_mm2, self.config.arm_depth_mm);
             let mut cuts = std::mem::take(&mut self.comp_cut);
             cuts.clear();
-            cuts.extend(self.comps.iter().map(|c| {
-                if c.area_mm2 > max_a {
-                    cut_near
-                } else {
-                    (c.z_min_mm + depth).clamp(cut_near, cut)
-                }
-            }));
+            cuts.extend(self.comps.iter().map(|c| if c.area_mm2 > max_a { cut_near } else { (c.z_min_mm + depth).clamp(cut_near, cut) }));
             if cuts.iter().any(|&c| c < cut) {
                 let mut pass1 = std::mem::take(&mut self.pass1);
                 pass1.clear();
@@ -396,12 +390,38 @@ impl Segmenter {
         // exits) but touches a component that does: a hand pushed close to the sensor, its
         // forearm pointing at it, meets its own forearm only across a steep depth step.
         let (min_a, max_a) = (self.config.min_hand_area_mm2, self.config.max_hand_area_mm2);
+        // A candidate near the body that touches a hand held well in front of it is a piece
+        // of that hand's arm (forearms that cross, seen behind one another), not a hand.
+        if cut_near < cut {
+            for ci in 0..self.comps.len() {
+                let c = self.comps[ci];
+                if !c.near_body || c.area_mm2 < min_a {
+                    continue;
+                }
+                let touches = self.comp_pixels[c.range.0 as usize..c.range.1 as usize].iter().any(|&p| {
+                    let (x, y) = ((p as usize % w) / LATTICE, (p as usize / w) / LATTICE);
+                    let q = (y + 1) * pw + x + 1;
+                    [q - pw - 1, q - pw, q - pw + 1, q - 1, q + 1, q + pw - 1, q + pw, q + pw + 1].iter().any(|&n| {
+                        let l = self.label[n];
+                        l != 0 && {
+                            let o = &self.comps[(l - 1) as usize];
+                            !o.near_body && o.area_mm2 >= min_a && o.area_mm2 <= max_a
+                        }
+                    })
+                });
+                if touches {
+                    self.comps[ci].area_mm2 = 0.0;
+                }
+            }
+        }
         self.join.clear();
         self.join.resize(self.comps.len(), u32::MAX);
         for ci in 0..self.comps.len() {
             let c = self.comps[ci];
             let floating = c.exit_range.0 == c.exit_range.1;
-            if (c.area_mm2 >= min_a && !floating) || c.area_mm2 < self.config.attach_min_area_mm2 {
+            // A piece near the body is a hand of its own or nothing: followed up to the far
+            // cut, it would bring a hand the forearm its own cut left out.
+            if (c.area_mm2 >= min_a && !floating) || c.area_mm2 < self.config.attach_min_area_mm2 || c.near_body {
                 continue;
             }
             let mut best: Option<(f32, usize)> = None;
@@ -722,6 +742,40 @@ mod tests {
         assert!(kept as f32 >= 0.98 * lattice_hand as f32, "kept {kept} of {lattice_hand} hand pixels");
         let exits = &out.exits[b.exit_range.0 as usize..b.exit_range.1 as usize];
         assert!(!exits.is_empty() && exits.iter().all(|&p| p % 320 > 100), "exits must lie on the forearm");
+    }
+
+    #[test]
+    fn a_piece_of_arm_near_the_body_beside_a_hand_in_front_is_no_hand() {
+        // Two forearms crossing: the far part of one, 610-640 mm, seen beside the other hand
+        // held at 350-450 mm in front of a body at 700 mm.
+        let (w, h) = (320usize, 240usize);
+        let scene = |with_hand: bool| {
+            let mut raw = vec![0u16; w * h];
+            for y in 20..240 {
+                for x in 220..320 {
+                    raw[y * w + x] = 700;
+                }
+            }
+            for y in 150..200 {
+                for x in 120..160 {
+                    raw[y * w + x] = (610.0 + 30.0 * (y - 150) as f32 / 50.0).round() as u16;
+                }
+            }
+            if with_hand {
+                for y in 100..200 {
+                    for x in 60..120 {
+                        raw[y * w + x] = (350.0 + (y - 100) as f32).round() as u16;
+                    }
+                }
+            }
+            DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 }
+        };
+        let k = Intrinsics::TOF_320X240;
+        let mut out = Segmentation::default();
+        Segmenter::new(SegmentConfig::default()).run(&scene(false), &k, &mut out);
+        assert!(out.blobs.len() == 1 && out.blobs[0].near_body, "alone, the piece is a hand near the body: {:?}", out.blobs);
+        Segmenter::new(SegmentConfig::default()).run(&scene(true), &k, &mut out);
+        assert!(out.blobs.len() == 1 && !out.blobs[0].near_body && out.blobs[0].z_min_mm < 400.0, "{:?}", out.blobs);
     }
 
     #[test]
