@@ -533,3 +533,29 @@ fn a_wide_forearm_does_not_raise_the_prominence_above_a_short_finger() {
     assert!((reject::prominence_mm(&cfg, &split(Some(20.0))) - 80.0).abs() < 1e-3);
     assert!((reject::prominence_mm(&cfg, &split(None)) - 0.9 * 26.4).abs() < 1e-3);
 }
+
+#[test]
+fn a_hand_held_beside_the_body_shows_its_fingers() {
+    // The hand of `segment::tests::hand_beside_the_body`: followed up to the far cut near the
+    // body, its palm lies 15 mm in front of that cut, its fingers 20-45 mm. One hand, its four fingertips, and the
+    // palm on the palm.
+    let (f, _) = crate::segment::tests::hand_beside_the_body();
+    let k = crate::depth::Intrinsics::TOF_320X240;
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 1);
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let mut n = 0;
+    det.run(&sgm, &seg.z, &k, &sgm.blobs[0], &mut obs, &mut n);
+    assert_eq!(n, 1, "one hand");
+    let o = &obs[0];
+    assert!((60.0..90.0).contains(&o.palm_px[0]) && (105.0..135.0).contains(&o.palm_px[1]), "palm at {:?}", o.palm_px);
+    let mut rows: Vec<f32> = o.tips.iter().filter(|t| t.px[0] < 42.0).map(|t| t.px[1]).collect();
+    rows.sort_by(f32::total_cmp);
+    assert_eq!(rows.len(), 4, "tips {:?}", o.tips.iter().map(|t| t.px).collect::<Vec<_>>());
+    for (r, y0) in rows.iter().zip([106.0, 114.0, 122.0, 130.0]) {
+        assert!((r - (y0 + 2.0)).abs() <= 3.0, "fingertip rows {rows:?}");
+    }
+}

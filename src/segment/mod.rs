@@ -633,7 +633,7 @@ impl Segmenter {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::synth::library::builtin;
     use crate::synth::sensor::{SensorKind, SensorModel};
@@ -688,9 +688,9 @@ mod tests {
 
     /// A seated user's hand held out sideways beside the torso (as in the RealSense captures
     /// of `shared/data/real`): the torso at 700 mm, the forearm leaving it at 690 mm and
-    /// rising to 640 mm at the wrist, the palm at 635 mm and four fingers reaching 605 mm.
+    /// rising to 650 mm at the wrist, the palm at 645 mm and four fingers reaching 615 mm.
     /// Returns the frame and whether each pixel is palm or finger.
-    fn hand_beside_the_body() -> (DepthFrame, Vec<bool>) {
+    pub(crate) fn hand_beside_the_body() -> (DepthFrame, Vec<bool>) {
         let (w, h) = (320usize, 240usize);
         let mut raw = vec![0u16; w * h];
         let mut hand = vec![false; w * h];
@@ -705,18 +705,18 @@ mod tests {
         }
         for y in 110..130 {
             for x in 90..200 {
-                put(x, y, 640.0 + 50.0 * (x - 90) as f32 / 110.0, false);
+                put(x, y, 650.0 + 40.0 * (x - 90) as f32 / 110.0, false);
             }
         }
         for y in 105..135 {
             for x in 60..90 {
-                put(x, y, 635.0, true);
+                put(x, y, 645.0, true);
             }
         }
         for y0 in [106, 114, 122, 130] {
             for y in y0..y0 + 5 {
                 for x in 34..60 {
-                    put(x, y, 605.0 + 25.0 * (x - 34) as f32 / 26.0, true);
+                    put(x, y, 615.0 + 25.0 * (x - 34) as f32 / 26.0, true);
                 }
             }
         }
