@@ -30,6 +30,15 @@ fn bench(c: &mut Criterion) {
                 seg.run(black_box(&fs[i]), &k, &mut sgm);
             })
         });
+        // The same with one cut for every hand (the segmentation before per-candidate cuts:
+        // one flood fill instead of two), for the ratio.
+        let mut one = Segmenter::new(SegmentConfig { body_margin_mm: 80.0, near_body_margin_mm: 80.0, ..Default::default() });
+        g.bench_function(format!("segment-one-cut/{label}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % fs.len();
+                one.run(black_box(&fs[i]), &k, &mut sgm);
+            })
+        });
         // Fingertips per blob, on pre-segmented frames.
         let mut segs = Vec::new();
         for f in &fs {

@@ -215,9 +215,11 @@ pub struct Segmenter {
     comps: Vec<Blob>,
     join: Vec<u32>,
     order: Vec<u32>,
-    /// Component labels of the first pass (at the far cut) and each one's own cut.
-    pass1: Vec<u16>,
+    /// Each first-pass component's own cut, and the second pass's components and lists.
     comp_cut: Vec<f32>,
+    comps2: Vec<Blob>,
+    pixels2: Vec<u32>,
+    exits2: Vec<u32>,
     smoothed_body: Option<f32>,
     body_unseen: u32,
 }
@@ -236,8 +238,10 @@ impl Segmenter {
             comps: Vec::new(),
             join: Vec::new(),
             order: Vec::new(),
-            pass1: Vec::new(),
             comp_cut: Vec::new(),
+            comps2: Vec::new(),
+            pixels2: Vec::new(),
+            exits2: Vec::new(),
             smoothed_body: None,
             body_unseen: 0,
         }
@@ -336,7 +340,10 @@ impl Segmenter {
         self.join.reserve(MAX_COMPONENTS);
         self.order.reserve(MAX_COMPONENTS);
         self.comp_cut.reserve(MAX_COMPONENTS);
-        self.pass1.reserve((lw + 2) * (lh + 2));
+        self.comps2.reserve(MAX_COMPONENTS);
+        for v in [&mut self.pixels2, &mut self.exits2] {
+            v.reserve(lw * lh);
+        }
         out.pixels.reserve(lw * lh);
         out.exits.reserve(lw * lh);
         out.blobs.reserve(16);
@@ -351,7 +358,7 @@ impl Segmenter {
             }
         }
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
-        self.flood(w, h, near, cell_area, |_| cut);
+        self.flood(w, h, near, cut, cell_area);
         // Each component's own cut: `arm_depth_mm` behind its nearest point, between the two
         // margins. A component too large for a hand at the far cut (a hand joined to the
         // body's relief) takes the near one.
@@ -361,14 +368,7 @@ impl Segmenter {
             cuts.clear();
             cuts.extend(self.comps.iter().map(|c| if c.area_mm2 > max_a { cut_near } else { (c.z_min_mm + depth).clamp(cut_near, cut) }));
             if cuts.iter().any(|&c| c < cut) {
-                let mut pass1 = std::mem::take(&mut self.pass1);
-                pass1.clear();
-                pass1.extend_from_slice(&self.label);
-                self.flood(w, h, near, cell_area, |seed| match pass1[seed] {
-                    0 => near, // beyond the far cut: no candidate
-                    l => cuts[(l - 1) as usize],
-                });
-                self.pass1 = pass1;
+                self.recut(w, h, near, cut, cell_area, &cuts);
             }
             // A bump of the body's relief that reaches the far cut (a face, a shoulder) meets
             // the cut nearly all around; a hand meets it only where its forearm leaves.
@@ -497,11 +497,9 @@ impl Segmenter {
         }
     }
 
-    /// Depth-continuous 8-connected components of the lattice points in `(near, cut)`, where
-    /// `cut_of(seed)` gives the cut of the component grown from padded lattice point `seed`
-    /// (every point of a component has the same one), into `label`, `comps`, `comp_pixels`
-    /// and `comp_exits`.
-    fn flood(&mut self, w: usize, h: usize, near: f32, cell_area: f32, cut_of: impl Fn(usize) -> f32) {
+    /// Depth-continuous 8-connected components of the lattice points in `(near, cut)`, into `label`, `comps`, `comp_pixels` and
+    /// `comp_exits` (a component's index is its label - 1).
+    fn flood(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32) {
         let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
         let pw = lw + 2;
         self.label.clear();
@@ -509,99 +507,64 @@ impl Segmenter {
         self.comp_pixels.clear();
         self.comp_exits.clear();
         self.comps.clear();
-        let cont = self.config.continuity_mm;
-        let mut next_label: u16 = 0;
-        // The 8 neighbours of a lattice point, as offsets in the padded lattice.
-        let pwi = pw as isize;
-        let nbrs: [(isize, u32, u32); 8] = [
-            (-pwi - 1, u32::MAX, u32::MAX),
-            (-pwi, 0, u32::MAX),
-            (-pwi + 1, 1, u32::MAX),
-            (-1, u32::MAX, 0),
-            (1, 1, 0),
-            (pwi - 1, u32::MAX, 1),
-            (pwi, 0, 1),
-            (pwi + 1, 1, 1),
-        ];
-        let (lz, label, stack) = (&self.lz[..], &mut self.label[..], &mut self.stack);
+        let f = Fill { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
         'seeds: for sy in 0..lh {
             for sx in 0..lw {
                 let seed = (sy + 1) * pw + sx + 1;
-                if label[seed] != 0 {
+                let zs = f.lz[seed];
+                if self.label[seed] != 0 || !(zs > near && zs < cut) {
                     continue;
                 }
-                let zs = lz[seed];
-                if !(zs > near) {
-                    continue;
-                }
-                let cut = cut_of(seed);
-                if !(zs < cut) {
-                    continue;
-                }
-                if next_label as usize >= MAX_COMPONENTS {
+                if self.comps.len() >= MAX_COMPONENTS {
                     break 'seeds; // a frame of pure noise: the first components are enough
                 }
-                next_label += 1;
-                let start = self.comp_pixels.len() as u32;
-                let exit_start = self.comp_exits.len() as u32;
-                let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
-                let mut boundary = 0u32;
-                let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
-                label[seed] = next_label;
-                stack.clear();
-                stack.push((seed as u32, sx as u32, sy as u32));
-                while let Some((c, lx, ly)) = stack.pop() {
-                    let c = c as usize;
-                    let (x, y) = (lx as usize * LATTICE, ly as usize * LATTICE);
-                    let p = y * w + x;
-                    let zp = lz[c];
-                    self.comp_pixels.push(p as u32);
-                    area += zp * zp * cell_area;
-                    zlo = zlo.min(zp);
-                    zhi = zhi.max(zp);
-                    u0 = u0.min(x as u32);
-                    u1 = u1.max((x + LATTICE).min(w) as u32);
-                    v0 = v0.min(y as u32);
-                    v1 = v1.max((y + LATTICE).min(h) as u32);
-                    let tol = cont + 0.03 * zp;
-                    let (mut exit, mut edge) = (false, false);
-                    for (o, dx, dy) in nbrs {
-                        let q = c.wrapping_add_signed(o);
-                        let zq = lz[q];
-                        if zq <= 0.0 || (zq - zp).abs() > tol {
-                            edge = true;
-                            continue;
-                        }
-                        if zq >= cut {
-                            exit = true;
-                        } else if zq <= near {
-                            edge = true;
-                        } else if label[q] == 0 {
-                            label[q] = next_label;
-                            stack.push((q as u32, lx.wrapping_add(dx), ly.wrapping_add(dy)));
-                        }
-                    }
-                    if exit {
-                        self.comp_exits.push(p as u32);
-                    }
-                    boundary += (exit || edge) as u32;
-                }
-                let end = self.comp_pixels.len() as u32;
-                // Every component is kept for now (its index is its label - 1); the small ones
-                // may still join a hand below.
-                self.comps.push(Blob {
-                    range: (start, end),
-                    exit_range: (exit_start, self.comp_exits.len() as u32),
-                    bbox: (u0, u1, v0, v1),
-                    area_mm2: area,
-                    z_min_mm: zlo,
-                    z_max_mm: zhi,
-                    cut_mm: cut,
-                    near_body: false,
-                    boundary,
-                });
+                let lab = self.comps.len() as u16 + 1;
+                let b = f.grow(&mut self.label, &mut self.stack, &mut self.comp_pixels, &mut self.comp_exits, seed, cut, lab);
+                self.comps.push(b);
             }
         }
+    }
+
+    /// The components of the first pass whose own cut (`cuts`) is nearer than the far cut
+    /// `cut` are flooded again, from their own points only, at that cut; the others are kept
+    /// as they are. Labels, components and their pixel lists are replaced.
+    fn recut(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32, cuts: &[f32]) {
+        let pw = w.div_ceil(LATTICE) + 2;
+        let pad = |p: u32| ((p as usize / w) / LATTICE + 1) * pw + (p as usize % w) / LATTICE + 1;
+        for (c, &cc) in self.comps.iter().zip(cuts) {
+            if cc < cut {
+                for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
+                    self.label[pad(p)] = 0;
+                }
+            }
+        }
+        self.comps2.clear();
+        self.pixels2.clear();
+        self.exits2.clear();
+        let f = Fill { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
+        for (c, &cc) in self.comps.iter().zip(cuts) {
+            let own = &self.comp_pixels[c.range.0 as usize..c.range.1 as usize];
+            if cc >= cut {
+                let lab = self.comps2.len() as u16 + 1;
+                let (s0, e0) = (self.pixels2.len() as u32, self.exits2.len() as u32);
+                self.pixels2.extend_from_slice(own);
+                self.exits2.extend_from_slice(&self.comp_exits[c.exit_range.0 as usize..c.exit_range.1 as usize]);
+                own.iter().for_each(|&p| self.label[pad(p)] = lab);
+                self.comps2.push(Blob { range: (s0, self.pixels2.len() as u32), exit_range: (e0, self.exits2.len() as u32), ..*c });
+                continue;
+            }
+            for &p in own {
+                let q = pad(p);
+                if self.label[q] == 0 && f.lz[q] < cc && self.comps2.len() < MAX_COMPONENTS {
+                    let lab = self.comps2.len() as u16 + 1;
+                    let b = f.grow(&mut self.label, &mut self.stack, &mut self.pixels2, &mut self.exits2, q, cc, lab);
+                    self.comps2.push(b);
+                }
+            }
+        }
+        std::mem::swap(&mut self.comps, &mut self.comps2);
+        std::mem::swap(&mut self.comp_pixels, &mut self.pixels2);
+        std::mem::swap(&mut self.comp_exits, &mut self.exits2);
     }
 
     /// The nearest slab of 100 mm holding at least `body_area_mm2`; returns the depth where
@@ -629,6 +592,104 @@ impl Segmenter {
             window += self.hist[b + SLAB_BINS] - self.hist[b];
         }
         None
+    }
+}
+
+/// One flood fill's fixed inputs: the padded lattice depths and the continuity rule.
+struct Fill<'a> {
+    lz: &'a [f32],
+    w: usize,
+    h: usize,
+    /// Padded lattice width.
+    pw: usize,
+    near: f32,
+    cont: f32,
+    cell_area: f32,
+}
+
+impl Fill<'_> {
+    /// Flood the component of padded lattice point `seed` over the points in `(near, cut)`,
+    /// labelling it `lab`; its pixels and exits are appended to `pixels` and `exits`.
+    #[allow(clippy::too_many_arguments)]
+    fn grow(
+        &self,
+        label: &mut [u16],
+        stack: &mut Vec<(u32, u32, u32)>,
+        pixels: &mut Vec<u32>,
+        exits: &mut Vec<u32>,
+        seed: usize,
+        cut: f32,
+        lab: u16,
+    ) -> Blob {
+        let (w, h, pw, near, lz) = (self.w, self.h, self.pw, self.near, self.lz);
+        // The 8 neighbours of a lattice point, as offsets in the padded lattice.
+        let pwi = pw as isize;
+        let nbrs: [(isize, u32, u32); 8] = [
+            (-pwi - 1, u32::MAX, u32::MAX),
+            (-pwi, 0, u32::MAX),
+            (-pwi + 1, 1, u32::MAX),
+            (-1, u32::MAX, 0),
+            (1, 1, 0),
+            (pwi - 1, u32::MAX, 1),
+            (pwi, 0, 1),
+            (pwi + 1, 1, 1),
+        ];
+        let start = pixels.len() as u32;
+        let exit_start = exits.len() as u32;
+        let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
+        let mut boundary = 0u32;
+        let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
+        label[seed] = lab;
+        stack.clear();
+        stack.push((seed as u32, (seed % pw - 1) as u32, (seed / pw - 1) as u32));
+        while let Some((c, lx, ly)) = stack.pop() {
+            let c = c as usize;
+            let (x, y) = (lx as usize * LATTICE, ly as usize * LATTICE);
+            let p = y * w + x;
+            let zp = lz[c];
+            pixels.push(p as u32);
+            area += zp * zp * self.cell_area;
+            zlo = zlo.min(zp);
+            zhi = zhi.max(zp);
+            u0 = u0.min(x as u32);
+            u1 = u1.max((x + LATTICE).min(w) as u32);
+            v0 = v0.min(y as u32);
+            v1 = v1.max((y + LATTICE).min(h) as u32);
+            let tol = self.cont + 0.03 * zp;
+            let (mut exit, mut edge) = (false, false);
+            for (o, dx, dy) in nbrs {
+                let q = c.wrapping_add_signed(o);
+                let zq = lz[q];
+                if zq <= 0.0 || (zq - zp).abs() > tol {
+                    edge = true;
+                    continue;
+                }
+                if zq >= cut {
+                    exit = true;
+                } else if zq <= near {
+                    edge = true;
+                } else if label[q] == 0 {
+                    label[q] = lab;
+                    stack.push((q as u32, lx.wrapping_add(dx), ly.wrapping_add(dy)));
+                }
+            }
+            if exit {
+                exits.push(p as u32);
+            }
+            boundary += (exit || edge) as u32;
+        }
+        // Every component is kept for now; the small ones may still join a hand.
+        Blob {
+            range: (start, pixels.len() as u32),
+            exit_range: (exit_start, exits.len() as u32),
+            bbox: (u0, u1, v0, v1),
+            area_mm2: area,
+            z_min_mm: zlo,
+            z_max_mm: zhi,
+            cut_mm: cut,
+            near_body: false,
+            boundary,
+        }
     }
 }
 
