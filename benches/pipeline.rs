@@ -70,6 +70,16 @@ fn bench(c: &mut Criterion) {
                 black_box(out.hands().len())
             })
         });
+        // The whole pipeline with one cut for every hand, for the ratio.
+        let one_cut = SegmentConfig { body_margin_mm: 80.0, near_body_margin_mm: 80.0, ..Default::default() };
+        let mut e = Engine::new(EngineConfig { segment: one_cut, ..EngineConfig::default() });
+        g.bench_function(format!("engine-frame-one-cut/{label}"), |b| {
+            b.iter(|| {
+                t += 1;
+                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
+                black_box(out.hands().len())
+            })
+        });
     }
     g.finish();
 }
