@@ -4,18 +4,25 @@
 //! The thesis (§3.2) placed a backplane at the depth of the user's face, found by a colour
 //! face detector. With depth only, we find the user's body instead: the nearest depth at
 //! which a large physical area (pixels weighted by (z/f)², so the area is in mm² whatever
-//! the distance) gathers within a 100 mm slab. Everything nearer than the body's front by
-//! `body_margin_mm` is a hand candidate; candidates are grouped into depth-continuous
-//! 8-connected components, and components too small (or too large) for a hand once their
-//! size is normalised by depth are rejected. A fixed interaction volume from configuration
-//! replaces the body search when set.
+//! the distance) gathers within a 100 mm slab. Candidates are depth-continuous 8-connected
+//! components in front of the body, each with its own cut: `arm_depth_mm` behind its
+//! nearest point, but never further than `body_margin_mm` in front of the body for a hand
+//! held well in front of it (the forearm behind is not needed) and never nearer than
+//! `near_body_margin_mm` for a hand held near it (a seated user's hand beside the torso,
+//! which one cut would run through). The components are flooded at the far cut first; those
+//! whose own cut is nearer are flooded again from their own points. A component followed to
+//! the far cut is dropped when the cut runs along most of its boundary (a bump of the body:
+//! a face, a shoulder), when it comes nowhere `near_body_reach_mm` in front of the body, or
+//! when it touches a hand in front (a piece of that hand's arm). Components too small (or
+//! too large) for a hand once their size is normalised by depth are rejected. A fixed
+//! interaction volume from configuration replaces the body search when set.
 //!
 //! Components are found on a lattice of every second pixel in each direction (the
 //! fingertip stage samples hands on a coarser grid anyway, and refines tips at full
 //! resolution), so blobs list the lattice pixels; areas count each as 2x2 pixels.
 //!
-//! Cost: one pass over the image (mm conversion), a quarter-size histogram and flood fill
-//! over the candidate lattice pixels. Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
+//! Cost: one pass over the image (mm conversion), a quarter-size histogram and two flood
+//! fills over the candidate lattice pixels (the second over the re-cut components only). Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
 //! pixel lists); allocates nothing after the first frames.
 
 use serde::{Deserialize, Serialize};
