@@ -406,8 +406,7 @@ impl Segmenter {
                     continue;
                 }
                 let touches = self.comp_pixels[c.range.0 as usize..c.range.1 as usize].iter().any(|&p| {
-                    let (x, y) = ((p as usize % w) / LATTICE, (p as usize / w) / LATTICE);
-                    let q = (y + 1) * pw + x + 1;
+                    let q = padded(p, w, pw);
                     [q - pw - 1, q - pw, q - pw + 1, q - 1, q + 1, q + pw - 1, q + pw, q + pw + 1].iter().any(|&n| {
                         let l = self.label[n];
                         l != 0 && {
@@ -504,8 +503,8 @@ impl Segmenter {
         }
     }
 
-    /// Depth-continuous 8-connected components of the lattice points in `(near, cut)`, into `label`, `comps`, `comp_pixels` and
-    /// `comp_exits` (a component's index is its label - 1).
+    /// Depth-continuous 8-connected components of the lattice points in `(near, cut)`, into
+    /// `label`, `comps`, `comp_pixels` and `comp_exits` (a component's index is its label - 1).
     fn flood(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32) {
         let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
         let pw = lw + 2;
@@ -537,7 +536,7 @@ impl Segmenter {
     /// as they are. Labels, components and their pixel lists are replaced.
     fn recut(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32, cuts: &[f32]) {
         let pw = w.div_ceil(LATTICE) + 2;
-        let pad = |p: u32| ((p as usize / w) / LATTICE + 1) * pw + (p as usize % w) / LATTICE + 1;
+        let pad = |p: u32| padded(p, w, pw);
         for (c, &cc) in self.comps.iter().zip(cuts) {
             if cc < cut {
                 for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
@@ -600,6 +599,13 @@ impl Segmenter {
         }
         None
     }
+}
+
+/// The padded lattice index of lattice pixel `p` of an image `w` wide (`pw`: the padded
+/// lattice's width).
+#[inline]
+fn padded(p: u32, w: usize, pw: usize) -> usize {
+    ((p as usize / w) / LATTICE + 1) * pw + (p as usize % w) / LATTICE + 1
 }
 
 /// One flood fill's fixed inputs: the padded lattice depths and the continuity rule.
