@@ -19,6 +19,9 @@ fn frames(name: &str, kind: SensorKind, n: usize) -> (Vec<DepthFrame>, Intrinsic
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("pipeline");
+    // One cut for every hand (the segmentation before per-candidate cuts, one flood fill
+    // instead of two), benched beside the default for the ratio.
+    let one_cut = SegmentConfig { body_margin_mm: 80.0, near_body_margin_mm: 80.0, ..Default::default() };
     for (label, name, kind) in [("1hand-320x240", "counting", SensorKind::Tof), ("4hands-640x480", "two-users", SensorKind::Kinect)] {
         let (fs, k) = frames(name, kind, 60);
         let mut seg = Segmenter::new(SegmentConfig::default());
@@ -30,9 +33,7 @@ fn bench(c: &mut Criterion) {
                 seg.run(black_box(&fs[i]), &k, &mut sgm);
             })
         });
-        // The same with one cut for every hand (the segmentation before per-candidate cuts:
-        // one flood fill instead of two), for the ratio.
-        let mut one = Segmenter::new(SegmentConfig { body_margin_mm: 80.0, near_body_margin_mm: 80.0, ..Default::default() });
+        let mut one = Segmenter::new(one_cut);
         g.bench_function(format!("segment-one-cut/{label}"), |b| {
             b.iter(|| {
                 i = (i + 1) % fs.len();
@@ -70,8 +71,6 @@ fn bench(c: &mut Criterion) {
                 black_box(out.hands().len())
             })
         });
-        // The whole pipeline with one cut for every hand, for the ratio.
-        let one_cut = SegmentConfig { body_margin_mm: 80.0, near_body_margin_mm: 80.0, ..Default::default() };
         let mut e = Engine::new(EngineConfig { segment: one_cut, ..EngineConfig::default() });
         g.bench_function(format!("engine-frame-one-cut/{label}"), |b| {
             b.iter(|| {
