@@ -354,9 +354,10 @@ pub struct Grid {
     pub v0: u32,
     pub gw: usize,
     pub gh: usize,
-    /// Node index per cell, or -1.
+    /// Node index per cell, or -1. Cells are padded by one empty cell on every side: cell
+    /// (x, y) of the `gw` x `gh` grid is at `(y + 1) * (gw + 2) + x + 1`.
     pub cell_node: Vec<i32>,
-    /// Per node: cell index, 3D point (mm), image point (px).
+    /// Per node: (padded) cell index, 3D point (mm), image point (px).
     pub node_cell: Vec<u32>,
     pub node_pos: Vec<[f32; 3]>,
     pub node_px: Vec<[f32; 2]>,
@@ -488,7 +489,8 @@ impl Detector {
 
     fn reserve(&mut self, nodes: usize) {
         let g = &mut self.grid;
-        g.cell_node.reserve(nodes);
+        // The padded cells, as the distance transform's.
+        g.cell_node.reserve(nodes + 4 * (nodes as f64).sqrt() as usize + 8);
         g.node_cell.reserve(nodes);
         g.node_pos.reserve(nodes);
         g.node_px.reserve(nodes);

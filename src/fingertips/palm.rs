@@ -62,8 +62,10 @@ pub(super) fn build(
     if cells == 0 || cells > 4_000_000 {
         return None;
     }
+    // Cells are padded by one empty cell on every side, so neighbours need no bounds tests.
+    let pw = g.gw + 2;
     g.cell_node.clear();
-    g.cell_node.resize(cells, -1);
+    g.cell_node.resize(pw * (g.gh + 2), -1);
     g.node_cell.clear();
     g.node_pos.clear();
     g.node_px.clear();
@@ -84,8 +86,9 @@ pub(super) fn build(
             }
             if let Some((p, uu, vv)) = found {
                 let zp = z[p];
-                g.cell_node[gy * g.gw + gx] = g.node_pos.len() as i32;
-                g.node_cell.push((gy * g.gw + gx) as u32);
+                let cell = (gy + 1) * pw + gx + 1;
+                g.cell_node[cell] = g.node_pos.len() as i32;
+                g.node_cell.push(cell as u32);
                 g.node_pos.push(k.camera_from_image(uu as f32, vv as f32, zp));
                 g.node_px.push([uu as f32, vv as f32]);
             }
@@ -95,146 +98,69 @@ pub(super) fn build(
     if nn < 4 {
         return None;
     }
-    // The graph: 8-neighbours and their 3D edge lengths, once per hand.
-    g.node_nbr.clear();
-    g.node_edge.clear();
-    g.min_edge = f32::INFINITY;
-    g.max_edge = 0.0;
-    let (gwi, ghi) = (g.gw as isize, g.gh as isize);
-    // Nodes are numbered row by row, so the cells are walked in that order (no division to
-    // find a node's cell coordinates).
-    let mut i = 0;
-    for cy in 0..ghi {
-        for cx in 0..gwi {
-            if g.cell_node[(cy * gwi + cx) as usize] < 0 {
-                continue;
-            }
-            let pu = g.node_pos[i];
-            let mut nb = [u32::MAX; 8];
-            let mut ed = [0.0f32; 8];
-            for (k, (dx, dy)) in [(-1isize, -1isize), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().enumerate() {
-                let (nx, ny) = (cx + dx, cy + dy);
-                if nx < 0 || ny < 0 || nx >= gwi || ny >= ghi {
-                    continue;
+    edges(&mut det.grid);
+    distance_transform(det, fx);
+    find_exits(det, w, height as usize, blob, pixels, exits);
+    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
+    // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
+    // distance.
+    let min_nodes = (det.config.min_arm_exit_mm / (stride as f32 * pitch).max(1e-3)).ceil().max(1.0) as usize;
+    arms(det, gap_cells, min_nodes);
+    // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
+    // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
+    // is then the furthest point from that exit, and would be taken for the hand. It is an
+    // exit of its own.
+    // Near the body (`Blob::near_body`) a hand lies as deep as its own arm's exit: the rule
+    // does not apply.
+    let (far_min, depth) = (det.config.second_arm_mm, det.config.second_arm_depth_mm);
+    if far_min > 0.0 && !det.sources.is_empty() && !blob.near_body {
+        let g = &det.grid;
+        let de = &g.node_exit_dist;
+        let far = de.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max);
+        let exit_z = det.sources.iter().map(|&n| g.node_pos[n as usize][2]).sum::<f32>() / det.sources.len() as f32;
+        if far >= far_min {
+            let (mut zs, mut n, mut wide) = (0.0f32, 0usize, 0.0f32);
+            for (i, &d) in de.iter().enumerate() {
+                if d.is_finite() && d >= far - det.config.arm_gap_mm {
+                    zs += g.node_pos[i][2];
+                    n += 1;
                 }
-                let v = g.cell_node[(ny * gwi + nx) as usize];
-                if v >= 0 {
-                    nb[k] = v as u32;
-                    // The first four directions point to nodes already done, whose edge in
-                    // the opposite direction (7 - k) is this one.
-                    if k < 4 {
-                        ed[k] = g.node_edge[v as usize][7 - k];
-                        continue;
-                    }
-                    let pv = g.node_pos[v as usize];
-                    let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
-                    ed[k] = e;
-                    if e > 0.0 {
-                        g.min_edge = g.min_edge.min(e);
-                    }
-                    g.max_edge = g.max_edge.max(e);
+                // Its width a little further back (the very end of a rounded forearm is
+                // thin too).
+                if d.is_finite() && d >= far - 2.0 * det.config.arm_gap_mm {
+                    wide = wide.max(g.node_radius[i]);
                 }
             }
-            g.node_nbr.push(nb);
-            g.node_edge.push(ed);
-            i += 1;
-        }
-    }
-    // Chamfer (3-4) distance transform on the grid, padded by one background cell on every
-    // side so the passes need no bounds tests; the outside of the blob is the boundary.
-    let (gw, gh) = (g.gw, g.gh);
-    let pw = gw + 2;
-    let dt = &mut det.dt;
-    dt.clear();
-    dt.resize(pw * (gh + 2), 0);
-    // Only background connected to the border is boundary: holes inside the hand (pixels
-    // a sensor dropped at a grazing angle) must not shrink the palm's inscribed circle.
-    const FAR: u32 = u32::MAX / 2;
-    for v in dt.iter_mut() {
-        *v = FAR;
-    }
-    // In each row, the cells before its first node and after its last are outside at once
-    // (most of the background); only the background between them (gaps between fingers, and
-    // holes) is flooded from its outside neighbours.
-    for y in 0..gh + 2 {
-        let row = &mut dt[y * pw..(y + 1) * pw];
-        let cells = if y == 0 || y == gh + 1 { None } else { Some(&g.cell_node[(y - 1) * gw..y * gw]) };
-        let first = cells.and_then(|c| c.iter().position(|&n| n >= 0));
-        let last = cells.and_then(|c| c.iter().rposition(|&n| n >= 0));
-        match (first, last) {
-            (Some(a), Some(b)) => {
-                row[..=a].fill(0);
-                row[b + 2..].fill(0);
-            }
-            _ => row.fill(0),
-        }
-    }
-    det.stack.clear();
-    for y in 1..=gh {
-        for x in 1..=gw {
-            let i = y * pw + x;
-            if dt[i] != 0
-                && g.cell_node[(y - 1) * gw + x - 1] < 0
-                && (dt[i - 1] == 0 || dt[i + 1] == 0 || dt[i - pw] == 0 || dt[i + pw] == 0)
-            {
-                dt[i] = 0;
-                det.stack.push(i as u32);
+            // A forearm ends wide; a hand's furthest point is a fingertip.
+            if n >= min_nodes && zs / n as f32 >= exit_z - depth && wide >= det.config.second_arm_width_mm {
+                let before = det.sources.len();
+                for i in 0..de.len() {
+                    if de[i].is_finite() && de[i] >= far - det.config.arm_gap_mm {
+                        det.sources.push(i as u32);
+                    }
+                }
+                if det.sources.len() > before {
+                    arms(det, gap_cells, min_nodes);
+                }
             }
         }
     }
-    while let Some(i) = det.stack.pop() {
-        let i = i as usize;
-        let (x, y) = (i % pw, i / pw);
-        for (nx, ny) in [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)] {
-            if nx == 0 || ny == 0 || nx >= pw - 1 || ny > gh {
-                continue;
-            }
-            let j = ny * pw + nx;
-            if dt[j] != 0 && g.cell_node[(ny - 1) * gw + nx - 1] < 0 {
-                dt[j] = 0;
-                det.stack.push(j as u32);
-            }
-        }
-    }
-    for y in 1..=gh {
-        for x in 1..=gw {
-            let i = y * pw + x;
-            if dt[i] > 0 {
-                let m = (dt[i - 1] + 3).min(dt[i - pw] + 3).min(dt[i - pw - 1] + 4).min(dt[i - pw + 1] + 4);
-                dt[i] = dt[i].min(m);
-            }
-        }
-    }
-    for y in (1..=gh).rev() {
-        for x in (1..=gw).rev() {
-            let i = y * pw + x;
-            if dt[i] > 0 {
-                let m = (dt[i + 1] + 3).min(dt[i + pw] + 3).min(dt[i + pw + 1] + 4).min(dt[i + pw - 1] + 4);
-                dt[i] = dt[i].min(m);
-            }
-        }
-    }
-    g.node_radius.clear();
-    for y in 0..gh {
-        for x in 0..gw {
-            if g.cell_node[y * gw + x] >= 0 {
-                let cells_dist = dt[(y + 1) * pw + x + 1] as f32 / 3.0;
-                let i = g.node_radius.len();
-                g.node_radius.push(cells_dist * stride as f32 * g.node_pos[i][2] / fx);
-            }
-        }
-    }
+    fork(det);
+    Some(())
+}
 
-    // Where the arm leaves the blob: behind the cut plane, else at the image border.
+/// Where the arm leaves the blob (`Detector::sources`): behind the cut plane, else at the
+/// image border, else (a whole arm in front of the body) at its deepest nodes.
+fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u32], exits: &[u32]) {
+    let g: &Grid = &det.grid;
     det.sources.clear();
-    let hgt = height as usize;
     let cell_of = |g: &Grid, p: u32| -> Option<u32> {
         let (x, y) = ((p as usize % w) as u32, (p as usize / w) as u32);
         if x < g.u0 || y < g.v0 {
             return None;
         }
         let (cx, cy) = (((x - g.u0) / g.stride) as usize, ((y - g.v0) / g.stride) as usize);
-        (cx < g.gw && cy < g.gh).then(|| g.cell_node[cy * g.gw + cx]).filter(|&n| n >= 0).map(|n| n as u32)
+        (cx < g.gw && cy < g.gh).then(|| g.cell_node[(cy + 1) * (g.gw + 2) + cx + 1]).filter(|&n| n >= 0).map(|n| n as u32)
     };
     for &p in exits {
         if let Some(n) = cell_of(g, p) {
@@ -289,52 +215,124 @@ pub(super) fn build(
             }
         }
     }
-    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
-    // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
-    // distance.
-    let min_nodes = (det.config.min_arm_exit_mm / (stride as f32 * pitch).max(1e-3)).ceil().max(1.0) as usize;
-    arms(det, gap_cells, min_nodes);
-    // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
-    // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
-    // is then the furthest point from that exit, and would be taken for the hand. It is an
-    // exit of its own.
-    // Near the body (`Blob::near_body`) a hand lies as deep as its own arm's exit: the rule
-    // does not apply.
-    let (far_min, depth) = (det.config.second_arm_mm, det.config.second_arm_depth_mm);
-    if far_min > 0.0 && !det.sources.is_empty() && !blob.near_body {
-        let g = &det.grid;
-        let de = &g.node_exit_dist;
-        let far = de.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max);
-        let exit_z = det.sources.iter().map(|&n| g.node_pos[n as usize][2]).sum::<f32>() / det.sources.len() as f32;
-        if far >= far_min {
-            let (mut zs, mut n, mut wide) = (0.0f32, 0usize, 0.0f32);
-            for (i, &d) in de.iter().enumerate() {
-                if d.is_finite() && d >= far - det.config.arm_gap_mm {
-                    zs += g.node_pos[i][2];
-                    n += 1;
-                }
-                // Its width a little further back (the very end of a rounded forearm is
-                // thin too).
-                if d.is_finite() && d >= far - 2.0 * det.config.arm_gap_mm {
-                    wide = wide.max(g.node_radius[i]);
-                }
+}
+
+/// The graph: 8-neighbours and their 3D edge lengths, once per hand. Each edge is measured
+/// once, from the node that comes first (nodes are numbered row by row), and stored on both.
+fn edges(g: &mut Grid) {
+    let nn = g.node_pos.len();
+    g.node_nbr.clear();
+    g.node_nbr.resize(nn, [u32::MAX; 8]);
+    g.node_edge.clear();
+    g.node_edge.resize(nn, [0.0; 8]);
+    // Directions 4..8 of the neighbour order (-1,-1), (0,-1), (1,-1), (-1,0), (1,0), (-1,1),
+    // (0,1), (1,1) point to later nodes; the opposite of direction k is 7 - k.
+    let pw = g.gw + 2;
+    let forward = [1, pw - 1, pw, pw + 1];
+    let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+    for i in 0..nn {
+        let c = g.node_cell[i] as usize;
+        let pu = g.node_pos[i];
+        for (j, &o) in forward.iter().enumerate() {
+            let Ok(v) = usize::try_from(g.cell_node[c + o]) else { continue };
+            let pv = g.node_pos[v];
+            let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
+            let k = 4 + j;
+            g.node_nbr[i][k] = v as u32;
+            g.node_edge[i][k] = e;
+            g.node_nbr[v][7 - k] = i as u32;
+            g.node_edge[v][7 - k] = e;
+            if e > 0.0 {
+                lo = lo.min(e);
             }
-            // A forearm ends wide; a hand's furthest point is a fingertip.
-            if n >= min_nodes && zs / n as f32 >= exit_z - depth && wide >= det.config.second_arm_width_mm {
-                let before = det.sources.len();
-                for i in 0..de.len() {
-                    if de[i].is_finite() && de[i] >= far - det.config.arm_gap_mm {
-                        det.sources.push(i as u32);
-                    }
-                }
-                if det.sources.len() > before {
-                    arms(det, gap_cells, min_nodes);
-                }
+            hi = hi.max(e);
+        }
+    }
+    g.min_edge = lo;
+    g.max_edge = hi;
+}
+
+/// Chamfer (3-4) distance transform on the grid: each node's distance to the blob's outside
+/// (`Grid::node_radius`, mm).
+fn distance_transform(det: &mut Detector, fx: f32) {
+    let g: &mut Grid = &mut det.grid;
+    let stride = g.stride;
+    // Chamfer (3-4) distance transform on the grid, padded by one background cell on every
+    // side so the passes need no bounds tests; the outside of the blob is the boundary.
+    let (gw, gh) = (g.gw, g.gh);
+    let pw = gw + 2;
+    let dt = &mut det.dt;
+    dt.clear();
+    dt.resize(pw * (gh + 2), 0);
+    // Only background connected to the border is boundary: holes inside the hand (pixels
+    // a sensor dropped at a grazing angle) must not shrink the palm's inscribed circle.
+    const FAR: u32 = u32::MAX / 2;
+    for v in dt.iter_mut() {
+        *v = FAR;
+    }
+    // In each row, the cells before its first node and after its last are outside at once
+    // (most of the background); only the background between them (gaps between fingers, and
+    // holes) is flooded from its outside neighbours.
+    for y in 0..gh + 2 {
+        let row = &mut dt[y * pw..(y + 1) * pw];
+        let cells = if y == 0 || y == gh + 1 { None } else { Some(&g.cell_node[y * pw + 1..y * pw + 1 + gw]) };
+        let first = cells.and_then(|c| c.iter().position(|&n| n >= 0));
+        let last = cells.and_then(|c| c.iter().rposition(|&n| n >= 0));
+        match (first, last) {
+            (Some(a), Some(b)) => {
+                row[..=a].fill(0);
+                row[b + 2..].fill(0);
+            }
+            _ => row.fill(0),
+        }
+    }
+    det.stack.clear();
+    for y in 1..=gh {
+        for x in 1..=gw {
+            let i = y * pw + x;
+            if dt[i] != 0 && g.cell_node[i] < 0 && (dt[i - 1] == 0 || dt[i + 1] == 0 || dt[i - pw] == 0 || dt[i + pw] == 0) {
+                dt[i] = 0;
+                det.stack.push(i as u32);
             }
         }
     }
-    fork(det);
-    Some(())
+    while let Some(i) = det.stack.pop() {
+        let i = i as usize;
+        let (x, y) = (i % pw, i / pw);
+        for (nx, ny) in [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)] {
+            if nx == 0 || ny == 0 || nx >= pw - 1 || ny > gh {
+                continue;
+            }
+            let j = ny * pw + nx;
+            if dt[j] != 0 && g.cell_node[j] < 0 {
+                dt[j] = 0;
+                det.stack.push(j as u32);
+            }
+        }
+    }
+    for y in 1..=gh {
+        for x in 1..=gw {
+            let i = y * pw + x;
+            if dt[i] > 0 {
+                let m = (dt[i - 1] + 3).min(dt[i - pw] + 3).min(dt[i - pw - 1] + 4).min(dt[i - pw + 1] + 4);
+                dt[i] = dt[i].min(m);
+            }
+        }
+    }
+    for y in (1..=gh).rev() {
+        for x in (1..=gw).rev() {
+            let i = y * pw + x;
+            if dt[i] > 0 {
+                let m = (dt[i + 1] + 3).min(dt[i + pw] + 3).min(dt[i + pw + 1] + 4).min(dt[i + pw - 1] + 4);
+                dt[i] = dt[i].min(m);
+            }
+        }
+    }
+    g.node_radius.clear();
+    for (&c, p) in g.node_cell.iter().zip(&g.node_pos) {
+        let cells_dist = dt[c as usize] as f32 / 3.0;
+        g.node_radius.push(cells_dist * stride as f32 * p[2] / fx);
+    }
 }
 
 /// Two hands on one arm's exit: forearms that cross or touch before they leave the blob
@@ -407,7 +405,7 @@ fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize) {
     det.source_label.clear();
     det.source_label.resize(det.sources.len(), u8::MAX);
     let mut arms = 0u8;
-    let gwl = g.gw as i64;
+    let gwl = (g.gw + 2) as i64;
     for i in 0..det.sources.len() {
         if det.source_label[i] != u8::MAX {
             continue;

@@ -514,19 +514,20 @@ impl Segmenter {
         self.comp_exits.clear();
         self.comps.clear();
         let f = Fill { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
+        let (label, stack, pixels, exits, comps) =
+            (&mut self.label[..], &mut self.stack, &mut self.comp_pixels, &mut self.comp_exits, &mut self.comps);
         'seeds: for sy in 0..lh {
-            for sx in 0..lw {
-                let seed = (sy + 1) * pw + sx + 1;
-                let zs = f.lz[seed];
-                if self.label[seed] != 0 || !(zs > near && zs < cut) {
+            let row = (sy + 1) * pw + 1;
+            for (sx, &zs) in f.lz[row..row + lw].iter().enumerate() {
+                let seed = row + sx;
+                if !(zs > near && zs < cut) || label[seed] != 0 {
                     continue;
                 }
-                if self.comps.len() >= MAX_COMPONENTS {
+                if comps.len() >= MAX_COMPONENTS {
                     break 'seeds; // a frame of pure noise: the first components are enough
                 }
-                let lab = self.comps.len() as u16 + 1;
-                let b = f.grow(&mut self.label, &mut self.stack, &mut self.comp_pixels, &mut self.comp_exits, seed, cut, lab);
-                self.comps.push(b);
+                let lab = comps.len() as u16 + 1;
+                comps.push(f.grow(label, stack, pixels, exits, seed, cut, lab));
             }
         }
     }
@@ -635,43 +636,36 @@ impl Fill<'_> {
         lab: u16,
     ) -> Blob {
         let (w, h, pw, near, lz) = (self.w, self.h, self.pw, self.near, self.lz);
-        // The 8 neighbours of a lattice point, as offsets in the padded lattice.
+        // The 8 neighbours of a lattice point, as offsets in the padded lattice, and their
+        // steps in lattice coordinates.
         let pwi = pw as isize;
-        let nbrs: [(isize, u32, u32); 8] = [
-            (-pwi - 1, u32::MAX, u32::MAX),
-            (-pwi, 0, u32::MAX),
-            (-pwi + 1, 1, u32::MAX),
-            (-1, u32::MAX, 0),
-            (1, 1, 0),
-            (pwi - 1, u32::MAX, 1),
-            (pwi, 0, 1),
-            (pwi + 1, 1, 1),
-        ];
+        let offs: [isize; 8] = [-pwi - 1, -pwi, -pwi + 1, -1, 1, pwi - 1, pwi, pwi + 1];
+        const DX: [u32; 8] = [u32::MAX, 0, 1, u32::MAX, 1, u32::MAX, 0, 1];
+        const DY: [u32; 8] = [u32::MAX, u32::MAX, u32::MAX, 0, 0, 1, 1, 1];
         let start = pixels.len() as u32;
         let exit_start = exits.len() as u32;
         let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
         let mut boundary = 0u32;
-        let (mut u0, mut u1, mut v0, mut v1) = (u32::MAX, 0u32, u32::MAX, 0u32);
+        let (mut lu0, mut lu1, mut lv0, mut lv1) = (u32::MAX, 0u32, u32::MAX, 0u32);
         label[seed] = lab;
         stack.clear();
         stack.push((seed as u32, (seed % pw - 1) as u32, (seed / pw - 1) as u32));
         while let Some((c, lx, ly)) = stack.pop() {
             let c = c as usize;
-            let (x, y) = (lx as usize * LATTICE, ly as usize * LATTICE);
-            let p = y * w + x;
+            let p = (ly as usize * LATTICE) * w + lx as usize * LATTICE;
             let zp = lz[c];
             pixels.push(p as u32);
             area += zp * zp * self.cell_area;
             zlo = zlo.min(zp);
             zhi = zhi.max(zp);
-            u0 = u0.min(x as u32);
-            u1 = u1.max((x + LATTICE).min(w) as u32);
-            v0 = v0.min(y as u32);
-            v1 = v1.max((y + LATTICE).min(h) as u32);
+            lu0 = lu0.min(lx);
+            lu1 = lu1.max(lx);
+            lv0 = lv0.min(ly);
+            lv1 = lv1.max(ly);
             let tol = self.cont + 0.03 * zp;
             let (mut exit, mut edge) = (false, false);
-            for (o, dx, dy) in nbrs {
-                let q = c.wrapping_add_signed(o);
+            for k in 0..8 {
+                let q = c.wrapping_add_signed(offs[k]);
                 let zq = lz[q];
                 if zq <= 0.0 || (zq - zp).abs() > tol {
                     edge = true;
@@ -683,7 +677,7 @@ impl Fill<'_> {
                     edge = true;
                 } else if label[q] == 0 {
                     label[q] = lab;
-                    stack.push((q as u32, lx.wrapping_add(dx), ly.wrapping_add(dy)));
+                    stack.push((q as u32, lx.wrapping_add(DX[k]), ly.wrapping_add(DY[k])));
                 }
             }
             if exit {
@@ -691,6 +685,9 @@ impl Fill<'_> {
             }
             boundary += (exit || edge) as u32;
         }
+        let (u0, v0) = (lu0.wrapping_mul(LATTICE as u32), lv0.wrapping_mul(LATTICE as u32));
+        let u1 = ((lu1 as usize * LATTICE + LATTICE).min(w)) as u32;
+        let v1 = ((lv1 as usize * LATTICE + LATTICE).min(h)) as u32;
         // Every component is kept for now; the small ones may still join a hand.
         Blob {
             range: (start, pixels.len() as u32),
