@@ -79,6 +79,15 @@ fn bench(c: &mut Criterion) {
                 black_box(out.hands().len())
             })
         });
+        // The coarser segmentation lattice (`segment.lattice_px` 3).
+        let mut e = Engine::new(EngineConfig { segment: SegmentConfig { lattice_px: 3, ..Default::default() }, ..EngineConfig::default() });
+        g.bench_function(format!("engine-frame-lattice-3/{label}"), |b| {
+            b.iter(|| {
+                t += 1;
+                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
+                black_box(out.hands().len())
+            })
+        });
     }
     g.finish();
 }

@@ -1,6 +1,7 @@
 //! Why are truth tips missed? For each scored truth tip without an output within 10 mm,
 //! report the verdict of the nearest detector candidate (within 15 mm), or "none".
-//! `cargo run --release --example diagnose -- SEQ...`
+//! `cargo run --release --example diagnose -- SEQ...` (`TL_CONFIG=FILE` reads an engine
+//! configuration).
 
 use std::collections::BTreeMap;
 
@@ -18,7 +19,11 @@ fn main() -> anyhow::Result<()> {
         let mut r = depth::open(&seq)?;
         let m = r.meta().clone();
         let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
-        let mut e = Engine::new(EngineConfig::default());
+        let cfg = match std::env::var("TL_CONFIG") {
+            Ok(p) => EngineConfig::from_toml(&std::fs::read_to_string(p)?).map_err(anyhow::Error::msg)?,
+            Err(_) => EngineConfig::default(),
+        };
+        let mut e = Engine::new(cfg);
         let mut out = TrackedFrame::default();
         for i in 0..r.len() {
             r.read_frame(i, &mut f)?;
@@ -43,9 +48,22 @@ fn main() -> anyhow::Result<()> {
                         Some((_, v)) if v == "Tip" => format!("f{fi} detected-but-not-output"),
                         Some((_, v)) => format!("f{fi} rejected:{v}"),
                         None if e.observations().is_empty() => format!("f{fi} no-hand"),
-                        None => format!("f{fi} no-candidate"),
+                        None => {
+                            // Is the tip in a blob at all (a blob pixel within 6 px of it)?
+                            let sg = e.segmentation();
+                            let w = sg.width as i64;
+                            let px = m.intrinsics.image_from_camera([tip[0] as f32, tip[1] as f32, tip[2] as f32]);
+                            let inside = px.is_some_and(|[u, v]| {
+                                sg.pixels
+                                    .iter()
+                                    .any(|&p| ((p as i64 % w) as f32 - u).abs() <= 6.0 && ((p as i64 / w) as f32 - v).abs() <= 6.0)
+                            });
+                            format!("f{fi} no-candidate{}", if inside { "" } else { "-not-in-blob" })
+                        }
                     };
-                    if std::env::var("SHOW").is_ok_and(|s| key.ends_with(&s)) && i % 17 == 0 {
+                    if std::env::var("SHOW").is_ok_and(|s| key.ends_with(&s))
+                        && i % std::env::var("EVERY").ok().and_then(|s| s.parse().ok()).unwrap_or(17) == 0
+                    {
                         println!("{seq} frame {i} finger {fi} tip {tip:?}");
                     }
                     *tally.entry(key).or_default() += 1;

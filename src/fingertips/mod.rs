@@ -386,6 +386,8 @@ pub struct Detector {
     /// Stamp image: `stamp[p] == current` marks pixels of the blob being processed.
     stamp: Vec<u32>,
     current: u32,
+    /// The segmentation lattice's spacing the buffers were reserved for.
+    lattice: usize,
     pub(crate) dt: Vec<u32>,
     pub(crate) geo: geodesic::Geodesic,
     extrema: Vec<geodesic::Extremum>,
@@ -407,6 +409,7 @@ impl Detector {
             grid: Grid::default(),
             stamp: Vec::new(),
             current: 0,
+            lattice: 0,
             dt: Vec::new(),
             geo: geodesic::Geodesic::new(),
             extrema: Vec::new(),
@@ -427,13 +430,16 @@ impl Detector {
         let t0 = std::time::Instant::now();
         self.last_ns = [0; 3];
         let npx = seg.width as usize * seg.height as usize;
-        if self.stamp.len() != npx {
+        // A segmentation made by hand (lattice 0) lies on the default lattice.
+        let lattice = if seg.lattice == 0 { crate::segment::LATTICE } else { seg.lattice.clamp(1, 4) as usize };
+        if self.stamp.len() != npx || self.lattice != lattice {
             self.stamp.clear();
             self.stamp.resize(npx, 0);
             self.current = 0;
+            self.lattice = lattice;
             // Every per-hand buffer is bounded by the lattice's size: reserve it once for this
             // image size, so a larger hand later never grows one.
-            let nodes = npx / (crate::segment::LATTICE * crate::segment::LATTICE) + 1;
+            let nodes = npx / (lattice * lattice) + 1;
             self.reserve(nodes);
         }
         self.current = self.current.wrapping_add(1);

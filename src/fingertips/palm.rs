@@ -48,7 +48,7 @@ pub(super) fn build(
     let fx = k.fx as f32;
     let pitch = zmid / fx;
     // A multiple of the segmentation lattice, so grid anchors fall on blob pixels.
-    let lattice = crate::segment::LATTICE as u32;
+    let lattice = det.lattice as u32;
     let stride = (((det.config.grid_pitch_mm / pitch.max(1e-3)) / lattice as f32).round() as u32).clamp(1, 4) * lattice;
     let (u0, u1, v0, v1) = blob.bbox;
     let g: &mut Grid = &mut det.grid;
@@ -170,7 +170,7 @@ fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u
     if det.sources.is_empty() {
         // Blob pixels lie on the segmentation lattice: its outermost rows and columns are
         // the border (the image's last row or column may fall between lattice points).
-        let l = crate::segment::LATTICE;
+        let l = det.lattice;
         for &p in pixels {
             let (x, y) = (p as usize % w, p as usize / w);
             if x < l || y < l || x + l >= w || y + l >= hgt {

@@ -8,20 +8,29 @@ use crate::synth::Synth;
 /// Detect on every `step`-th frame of a built-in script; returns (truth tips, found within
 /// 10 mm, detections).
 pub(crate) fn detect_script(name: &str, kind: SensorKind, seed: u64, step: usize) -> (usize, usize, usize) {
+    detect_script_with(SegmentConfig::default(), name, kind, seed, step)
+}
+
+/// `detect_script` with segmentation settings `seg_cfg`; every blob pixel is checked to lie
+/// on the lattice they set.
+fn detect_script_with(seg_cfg: SegmentConfig, name: &str, kind: SensorKind, seed: u64, step: usize) -> (usize, usize, usize) {
     let sensor = SensorModel::new(kind);
     let script = builtin(name, &sensor).expect("builtin");
     let (script, _) = script.randomised(seed, None);
     let mut s = Synth::new(script, sensor, seed).expect("synth");
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut seg = Segmenter::new(seg_cfg);
     let mut det = Detector::new(FingertipConfig::default());
     let mut sgm = crate::segment::Segmentation::default();
     let mut obs: Vec<HandObservation> = Vec::new();
     let (mut truth_n, mut hit, mut dets) = (0, 0, 0);
+    let (lat, w) = (seg_cfg.lattice_px as u32, sensor.width);
     for i in (0..s.frames()).step_by(step) {
         let truth: FrameTruth = s.render_frame(i, &mut d, &mut l, &mut p);
         let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
         seg.run(&f, &sensor.intrinsics, &mut sgm);
+        assert_eq!(sgm.lattice, lat);
+        assert!(sgm.pixels.iter().all(|&q| (q % w) % lat == 0 && (q / w) % lat == 0), "blob pixels off the lattice");
         let mut found: Vec<[f32; 3]> = Vec::new();
         let mut n = 0;
         for b in sgm.blobs.clone() {
@@ -88,6 +97,21 @@ fn finds_most_tips_on_a_clean_counting_sequence() {
     let precision = hit as f64 / dets.max(1) as f64;
     eprintln!("counting/clean: {n} truth tips, recall {recall:.3}, precision {precision:.3}");
     assert!(recall > 0.80 && precision > 0.74, "recall {recall}, precision {precision}");
+}
+
+/// A coarser segmentation lattice (`segment.lattice_px` 3: about half the work per frame)
+/// still finds the fingertips; a regression floor just under what it measured when this was
+/// written, next to the default lattice's on the same frames.
+#[test]
+fn a_coarser_lattice_still_finds_the_fingertips() {
+    let coarse = SegmentConfig { lattice_px: 3, ..Default::default() };
+    let (n, hit, dets) = detect_script_with(coarse, "counting", SensorKind::Tof, 11, 5);
+    let (n2, hit2, dets2) = detect_script("counting", SensorKind::Tof, 11, 5);
+    let (recall, precision) = (hit as f64 / n as f64, hit as f64 / dets.max(1) as f64);
+    let (recall2, precision2) = (hit2 as f64 / n2 as f64, hit2 as f64 / dets2.max(1) as f64);
+    eprintln!("counting/tof, lattice 3: recall {recall:.3}, precision {precision:.3}; lattice 2: {recall2:.3}, {precision2:.3}");
+    // Measured when this was written: lattice 3 0.967 / 0.982, lattice 2 0.970 / 0.976.
+    assert!(recall > 0.93 && precision > 0.95, "recall {recall}, precision {precision}");
 }
 
 /// The bucket queue gives the binary heap's shortest paths: same candidates, same geodesic

@@ -80,6 +80,11 @@ pub struct SegmentConfig {
     pub continuity_mm: f32,
     /// At most this many hands per frame, the largest first.
     pub max_hands: usize,
+    /// Spacing of the segmentation lattice (pixels, 1-4): candidates are found on every
+    /// `lattice_px`-th pixel in each direction, and the fingertip grid's spacing is a multiple
+    /// of it. 2 is the accurate default; 3 does about half the work per frame, for a little
+    /// less fingertip recall (see docs/configuration.md).
+    pub lattice_px: usize,
     /// A component smaller than a hand but at least this large (mm²) joins the hand it
     /// touches across a depth step of at most `attach_mm` (a finger behind its neighbour).
     pub attach_min_area_mm2: f32,
@@ -108,6 +113,7 @@ impl Default for SegmentConfig {
             max_hand_area_mm2: 90_000.0,
             continuity_mm: 20.0,
             max_hands: 4,
+            lattice_px: LATTICE,
             attach_min_area_mm2: 300.0,
             attach_mm: 80.0,
             floating_attach_mm: 300.0,
@@ -141,6 +147,9 @@ impl SegmentConfig {
         ];
         if pos.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
             return Err("segment distances and areas must be non-negative numbers".into());
+        }
+        if !(1..=4).contains(&self.lattice_px) {
+            return Err(format!("segment.lattice_px {} must be 1..=4", self.lattice_px));
         }
         if self.max_hands == 0 || self.max_hands > 16 {
             return Err(format!("segment.max_hands {} must be 1..=16", self.max_hands));
@@ -191,12 +200,15 @@ pub struct Segmentation {
     /// nearer still.
     pub cut_mm: f32,
     pub blobs: Vec<Blob>,
+    /// The lattice spacing the blobs' pixels lie on (`SegmentConfig::lattice_px`; 0, in a
+    /// segmentation made by hand, stands for the default `LATTICE`).
+    pub lattice: u32,
     /// Pixel indices of all kept blobs.
     pub pixels: Vec<u32>,
     pub exits: Vec<u32>,
 }
 
-/// Spacing of the segmentation lattice (pixels).
+/// Default spacing of the segmentation lattice (pixels).
 pub const LATTICE: usize = 2;
 /// At most this many connected components per frame are examined.
 pub const MAX_COMPONENTS: usize = 4096;
@@ -262,6 +274,17 @@ impl Segmenter {
 
     /// Segment `frame` into `out`.
     pub fn run(&mut self, frame: &DepthFrame, k: &Intrinsics, out: &mut Segmentation) {
+        // One copy of the segmenter per lattice spacing, so its index arithmetic stays constant.
+        match self.config.lattice_px {
+            1 => self.run_on::<1>(frame, k, out),
+            3 => self.run_on::<3>(frame, k, out),
+            4 => self.run_on::<4>(frame, k, out),
+            _ => self.run_on::<2>(frame, k, out),
+        }
+    }
+
+    fn run_on<const LATTICE: usize>(&mut self, frame: &DepthFrame, k: &Intrinsics, out: &mut Segmentation) {
+        out.lattice = LATTICE as u32;
         let (w, h) = (frame.width as usize, frame.height as usize);
         let n = w * h;
         out.width = frame.width;
@@ -289,11 +312,11 @@ impl Segmenter {
                 self.hist.iter_mut().for_each(|b| *b = 0.0);
                 let mut zmin = f32::INFINITY;
                 // Every 4th pixel each way: the body's slab is a large-area statistic.
-                const HIST_STEP: usize = 2 * LATTICE;
-                let weight = inv_ff * (HIST_STEP * HIST_STEP) as f32;
+                let hist_step = 2 * LATTICE;
+                let weight = inv_ff * (hist_step * hist_step) as f32;
                 let inv_bin = 1.0 / HIST_BIN_MM;
-                for y in (0..h).step_by(HIST_STEP) {
-                    for &z in self.z[y * w..(y + 1) * w].iter().step_by(HIST_STEP) {
+                for y in (0..h).step_by(hist_step) {
+                    for &z in self.z[y * w..(y + 1) * w].iter().step_by(hist_step) {
                         if z > 0.0 {
                             let b = ((z * inv_bin) as usize).min(HIST_BINS - 1);
                             self.hist[b] += z * z * weight;
@@ -365,7 +388,7 @@ impl Segmenter {
             }
         }
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
-        self.flood(w, h, near, cut, cell_area);
+        self.flood::<LATTICE>(w, h, near, cut, cell_area);
         // Each component's own cut: `arm_depth_mm` behind its nearest point, between the two
         // margins. A component too large for a hand at the far cut (a hand joined to the
         // body's relief) takes the near one.
@@ -375,7 +398,7 @@ impl Segmenter {
             cuts.clear();
             cuts.extend(self.comps.iter().map(|c| if c.area_mm2 > max_a { cut_near } else { (c.z_min_mm + depth).clamp(cut_near, cut) }));
             if cuts.iter().any(|&c| c < cut) {
-                self.recut(w, h, near, cut, cell_area, &cuts);
+                self.recut::<LATTICE>(w, h, near, cut, cell_area, &cuts);
             }
             // A bump of the body's relief that reaches the far cut (a face, a shoulder) meets
             // the cut nearly all around; a hand meets it only where its forearm leaves.
@@ -406,7 +429,7 @@ impl Segmenter {
                     continue;
                 }
                 let touches = self.comp_pixels[c.range.0 as usize..c.range.1 as usize].iter().any(|&p| {
-                    let q = padded(p, w, pw);
+                    let q = padded::<LATTICE>(p, w, pw);
                     [q - pw - 1, q - pw, q - pw + 1, q - 1, q + 1, q + pw - 1, q + pw, q + pw + 1].iter().any(|&n| {
                         let l = self.label[n];
                         l != 0 && {
@@ -505,7 +528,7 @@ impl Segmenter {
 
     /// Depth-continuous 8-connected components of the lattice points in `(near, cut)`, into
     /// `label`, `comps`, `comp_pixels` and `comp_exits` (a component's index is its label - 1).
-    fn flood(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32) {
+    fn flood<const LATTICE: usize>(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32) {
         let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
         let pw = lw + 2;
         self.label.clear();
@@ -513,7 +536,7 @@ impl Segmenter {
         self.comp_pixels.clear();
         self.comp_exits.clear();
         self.comps.clear();
-        let f = Fill { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
+        let f = Fill::<LATTICE> { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
         let (label, stack, pixels, exits, comps) =
             (&mut self.label[..], &mut self.stack, &mut self.comp_pixels, &mut self.comp_exits, &mut self.comps);
         'seeds: for sy in 0..lh {
@@ -535,9 +558,9 @@ impl Segmenter {
     /// The components of the first pass whose own cut (`cuts`) is nearer than the far cut
     /// `cut` are flooded again, from their own points only, at that cut; the others are kept
     /// as they are. Labels, components and their pixel lists are replaced.
-    fn recut(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32, cuts: &[f32]) {
+    fn recut<const LATTICE: usize>(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32, cuts: &[f32]) {
         let pw = w.div_ceil(LATTICE) + 2;
-        let pad = |p: u32| padded(p, w, pw);
+        let pad = |p: u32| padded::<LATTICE>(p, w, pw);
         for (c, &cc) in self.comps.iter().zip(cuts) {
             if cc < cut {
                 for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
@@ -548,7 +571,7 @@ impl Segmenter {
         self.comps2.clear();
         self.pixels2.clear();
         self.exits2.clear();
-        let f = Fill { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
+        let f = Fill::<LATTICE> { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
         for (c, &cc) in self.comps.iter().zip(cuts) {
             let own = &self.comp_pixels[c.range.0 as usize..c.range.1 as usize];
             if cc >= cut {
@@ -605,12 +628,13 @@ impl Segmenter {
 /// The padded lattice index of lattice pixel `p` of an image `w` wide (`pw`: the padded
 /// lattice's width).
 #[inline]
-fn padded(p: u32, w: usize, pw: usize) -> usize {
+fn padded<const LATTICE: usize>(p: u32, w: usize, pw: usize) -> usize {
     ((p as usize / w) / LATTICE + 1) * pw + (p as usize % w) / LATTICE + 1
 }
 
-/// One flood fill's fixed inputs: the padded lattice depths and the continuity rule.
-struct Fill<'a> {
+/// One flood fill's fixed inputs: the padded lattice depths and the continuity rule, on a
+/// lattice of spacing `LATTICE`.
+struct Fill<'a, const LATTICE: usize> {
     lz: &'a [f32],
     w: usize,
     h: usize,
@@ -621,7 +645,7 @@ struct Fill<'a> {
     cell_area: f32,
 }
 
-impl Fill<'_> {
+impl<const LATTICE: usize> Fill<'_, LATTICE> {
     /// Flood the component of padded lattice point `seed` over the points in `(near, cut)`,
     /// labelling it `lab`; its pixels and exits are appended to `pixels` and `exits`.
     #[allow(clippy::too_many_arguments)]
