@@ -124,16 +124,7 @@ impl Geodesic {
         if self.use_buckets {
             self.buckets.push(d, v);
         } else {
-            self.heap.push(Reverse((key(d), v)));
-        }
-    }
-
-    #[inline]
-    fn q_pop(&mut self) -> Option<(f32, u32)> {
-        if self.use_buckets {
-            self.buckets.pop()
-        } else {
-            self.heap.pop().map(|Reverse((k, v))| (f32::from_bits(k), v))
+            Queue::push(&mut self.heap, d, v);
         }
     }
 
@@ -281,31 +272,71 @@ impl Geodesic {
     /// Settle the queue. `SKIP_FOREARM`: leave out excluded nodes (the fingertip search);
     /// otherwise carry the source labels along (the arms' search).
     fn relax_with<const SKIP_FOREARM: bool>(&mut self, g: &Grid) {
-        while let Some((dk, u)) = self.q_pop() {
-            let u = u as usize;
-            let du = self.dist[u];
-            if du < dk {
-                continue; // stale entry
+        let (dist, pred, label) = (&mut self.dist[..], &mut self.pred[..], &mut self.label[..]);
+        if self.use_buckets {
+            settle::<SKIP_FOREARM, _>(g, &mut self.buckets, dist, pred, label);
+        } else {
+            settle::<SKIP_FOREARM, _>(g, &mut self.heap, dist, pred, label);
+        }
+    }
+}
+
+/// A priority queue of (distance, node) for `settle`.
+trait Queue {
+    fn push(&mut self, d: f32, v: u32);
+    fn pop(&mut self) -> Option<(f32, u32)>;
+}
+
+impl Queue for Buckets {
+    #[inline]
+    fn push(&mut self, d: f32, v: u32) {
+        Buckets::push(self, d, v)
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<(f32, u32)> {
+        Buckets::pop(self)
+    }
+}
+
+impl Queue for BinaryHeap<Reverse<(u32, u32)>> {
+    #[inline]
+    fn push(&mut self, d: f32, v: u32) {
+        BinaryHeap::push(self, Reverse((key(d), v)))
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<(f32, u32)> {
+        BinaryHeap::pop(self).map(|Reverse((k, v))| (f32::from_bits(k), v))
+    }
+}
+
+/// Dijkstra's main loop over `q`: pop the nearest entry, skip it if stale, relax its edges.
+/// `label` is only written when `!SKIP_FOREARM` (it may be shorter otherwise).
+#[inline]
+fn settle<const SKIP_FOREARM: bool, Q: Queue>(g: &Grid, q: &mut Q, dist: &mut [f32], pred: &mut [u32], label: &mut [u8]) {
+    while let Some((dk, u)) = q.pop() {
+        let u = u as usize;
+        let du = dist[u];
+        if du < dk {
+            continue; // stale entry
+        }
+        let (nb, ed) = (&g.node_nbr[u], &g.node_edge[u]);
+        for k in 0..8 {
+            let v = nb[k];
+            if v == u32::MAX {
+                continue;
             }
-            let (nb, ed) = (&g.node_nbr[u], &g.node_edge[u]);
-            for k in 0..8 {
-                let v = nb[k];
-                if v == u32::MAX {
-                    continue;
+            let v = v as usize;
+            if SKIP_FOREARM && g.node_excluded[v] {
+                continue;
+            }
+            let nd = du + ed[k];
+            if nd < dist[v] {
+                dist[v] = nd;
+                pred[v] = u as u32;
+                if !SKIP_FOREARM {
+                    label[v] = label[u];
                 }
-                let v = v as usize;
-                if SKIP_FOREARM && g.node_excluded[v] {
-                    continue;
-                }
-                let nd = du + ed[k];
-                if nd < self.dist[v] {
-                    self.dist[v] = nd;
-                    self.pred[v] = u as u32;
-                    if !SKIP_FOREARM {
-                        self.label[v] = self.label[u];
-                    }
-                    self.q_push(nd, v as u32);
-                }
+                q.push(nd, v as u32);
             }
         }
     }

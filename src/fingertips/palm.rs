@@ -62,6 +62,7 @@ pub(super) fn build(
     if cells == 0 || cells > 4_000_000 {
         return None;
     }
+    let (inv_fx, inv_fy) = (1.0 / k.fx, 1.0 / k.fy);
     // Cells are padded by one empty cell on every side, so neighbours need no bounds tests.
     let pw = g.gw + 2;
     g.cell_node.clear();
@@ -89,7 +90,10 @@ pub(super) fn build(
                 let cell = (gy + 1) * pw + gx + 1;
                 g.cell_node[cell] = g.node_pos.len() as i32;
                 g.node_cell.push(cell as u32);
-                g.node_pos.push(k.camera_from_image(uu as f32, vv as f32, zp));
+                // `Intrinsics::camera_from_image` with the divisions hoisted: a product by the
+                // reciprocal in f64, rounded to f32 like the division.
+                let zd = zp as f64;
+                g.node_pos.push([((uu as f64 - k.cx) * zd * inv_fx) as f32, ((vv as f64 - k.cy) * zd * inv_fy) as f32, zp]);
                 g.node_px.push([uu as f32, vv as f32]);
             }
         }
