@@ -266,14 +266,11 @@ fn distance_transform(det: &mut Detector, fx: f32) {
     let (gw, gh) = (g.gw, g.gh);
     let pw = gw + 2;
     let dt = &mut det.dt;
-    dt.clear();
-    dt.resize(pw * (gh + 2), 0);
     // Only background connected to the border is boundary: holes inside the hand (pixels
     // a sensor dropped at a grazing angle) must not shrink the palm's inscribed circle.
     const FAR: u32 = u32::MAX / 2;
-    for v in dt.iter_mut() {
-        *v = FAR;
-    }
+    dt.clear();
+    dt.resize(pw * (gh + 2), FAR);
     // In each row, the cells before its first node and after its last are outside at once
     // (most of the background); only the background between them (gaps between fingers, and
     // holes) is flooded from its outside neighbours.
