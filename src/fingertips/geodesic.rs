@@ -224,7 +224,7 @@ impl Geodesic {
         seen.push(node as u32);
         while let Some(u) = visit.pop() {
             for &v in &g.node_nbr[u as usize] {
-                if v == u32::MAX || seen.contains(&v) {
+                if seen.contains(&v) {
                     continue;
                 }
                 let p = g.node_pos[v as usize];
@@ -321,11 +321,8 @@ fn settle<const SKIP_FOREARM: bool, Q: Queue>(g: &Grid, q: &mut Q, dist: &mut [f
         }
         let (nb, ed) = (&g.node_nbr[u], &g.node_edge[u]);
         for k in 0..8 {
-            let v = nb[k];
-            if v == u32::MAX {
-                continue;
-            }
-            let v = v as usize;
+            // A missing neighbour is `u` itself, at length 0: never nearer than `du`.
+            let v = nb[k] as usize;
             if SKIP_FOREARM && g.node_excluded[v] {
                 continue;
             }

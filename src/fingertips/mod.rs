@@ -368,7 +368,9 @@ pub struct Grid {
     /// Left out of the fingertip search: the forearm beyond `wrist_band_mm` below the wrist,
     /// and other arms' nodes. (A thumb held out sideways starts inside that band.)
     pub node_excluded: Vec<bool>,
-    /// Per node: its 8 neighbours (`u32::MAX` for none) and the 3D lengths of those edges.
+    /// Per node: its 8 neighbours and the 3D lengths of those edges. Where there is no
+    /// neighbour, the node itself with length 0: a loop that Dijkstra never relaxes (it
+    /// brings no node nearer), so the searches need no test for it.
     pub node_nbr: Vec<[u32; 8]>,
     pub node_edge: Vec<[f32; 8]>,
     /// Shortest and longest edge (mm), for the bucket queue.

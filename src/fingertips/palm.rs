@@ -200,7 +200,7 @@ fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u
     let (band, cut_mm) = (det.config.deep_exit_mm, blob.cut_mm);
     if band > 0.0 && cut_mm > 0.0 && !blob.near_body {
         for (i, p) in g.node_pos.iter().enumerate() {
-            if p[2] >= cut_mm - band && g.node_nbr[i].contains(&u32::MAX) {
+            if p[2] >= cut_mm - band && g.node_nbr[i].contains(&(i as u32)) {
                 det.sources.push(i as u32);
             }
         }
@@ -226,7 +226,7 @@ fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u
 fn edges(g: &mut Grid) {
     let nn = g.node_pos.len();
     g.node_nbr.clear();
-    g.node_nbr.resize(nn, [u32::MAX; 8]);
+    g.node_nbr.extend((0..nn as u32).map(|i| [i; 8]));
     g.node_edge.clear();
     g.node_edge.resize(nn, [0.0; 8]);
     // Directions 4..8 of the neighbour order (-1,-1), (0,-1), (1,-1), (-1,0), (1,0), (-1,1),

@@ -394,7 +394,7 @@ fn star(lens: [usize; 4]) -> (Grid, [usize; 4]) {
     let nn = g.node_pos.len();
     for i in 0..nn {
         let (cx, cy) = ((g.node_cell[i] as usize % gw) as i64, (g.node_cell[i] as usize / gw) as i64);
-        let (mut nb, mut ed) = ([u32::MAX; 8], [0.0f32; 8]);
+        let (mut nb, mut ed) = ([i as u32; 8], [0.0f32; 8]);
         for (k, (dx, dy)) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().enumerate() {
             let (x, y) = (cx + dx, cy + dy);
             if (0..gw as i64).contains(&x) && (0..gw as i64).contains(&y) && g.cell_node[y as usize * gw + x as usize] >= 0 {
