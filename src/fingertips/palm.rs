@@ -91,7 +91,8 @@ pub(super) fn build(
                 g.cell_node[cell] = g.node_pos.len() as i32;
                 g.node_cell.push(cell as u32);
                 // `Intrinsics::camera_from_image` with the divisions hoisted: a product by the
-                // reciprocal in f64, rounded to f32 like the division.
+                // reciprocal in f64. It may differ from the quotient in the f64's last bit,
+                // which the rounding to f32 hides in all but about one value in 10^8.
                 let zd = zp as f64;
                 g.node_pos.push([((uu as f64 - k.cx) * zd * inv_fx) as f32, ((vv as f64 - k.cy) * zd * inv_fy) as f32, zp]);
                 g.node_px.push([uu as f32, vv as f32]);

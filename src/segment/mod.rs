@@ -17,12 +17,14 @@
 //! too large) for a hand once their size is normalised by depth are rejected. A fixed
 //! interaction volume from configuration replaces the body search when set.
 //!
-//! Components are found on a lattice of every second pixel in each direction (the
-//! fingertip stage samples hands on a coarser grid anyway, and refines tips at full
-//! resolution), so blobs list the lattice pixels; areas count each as 2x2 pixels.
+//! Components are found on a lattice of every second pixel in each direction
+//! (`lattice_px`; the fingertip stage samples hands on a grid at least as coarse, and refines
+//! tips at full resolution), so blobs list the lattice pixels; areas count each as 2x2
+//! pixels (`lattice_px` squared).
 //!
-//! Cost: one pass over the image (mm conversion), a quarter-size histogram and two flood
-//! fills over the candidate lattice pixels (the second over the re-cut components only). Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
+//! Cost: one pass over the image (mm conversion), a histogram over every second lattice point
+//! each way, and two flood fills over the candidate lattice pixels (the second over the
+//! re-cut components only). Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
 //! pixel lists); allocates nothing after the first frames.
 
 use serde::{Deserialize, Serialize};
@@ -311,7 +313,8 @@ impl Segmenter {
             SegmentMode::Auto => {
                 self.hist.iter_mut().for_each(|b| *b = 0.0);
                 let mut zmin = f32::INFINITY;
-                // Every 4th pixel each way: the body's slab is a large-area statistic.
+                // Every second lattice point each way (every 4th pixel on the default lattice):
+                // the body's slab is a large-area statistic.
                 let hist_step = 2 * LATTICE;
                 let weight = inv_ff * (hist_step * hist_step) as f32;
                 let inv_bin = 1.0 / HIST_BIN_MM;
@@ -709,7 +712,8 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
             }
             boundary += (exit || edge) as u32;
         }
-        let (u0, v0) = (lu0.wrapping_mul(LATTICE as u32), lv0.wrapping_mul(LATTICE as u32));
+        // The seed is a point, so the bounds are set.
+        let (u0, v0) = (lu0 * LATTICE as u32, lv0 * LATTICE as u32);
         let u1 = ((lu1 as usize * LATTICE + LATTICE).min(w)) as u32;
         let v1 = ((lv1 as usize * LATTICE + LATTICE).min(h)) as u32;
         // Every component is kept for now; the small ones may still join a hand.
