@@ -5,7 +5,7 @@
 //! duplicate, orange border; white crosses: truth tips (extended and visible).
 //! The segmenter is fresh for the frame (no body seen before); with `WARM=1` it first sees
 //! the frames before it, as `touchless track` does. `TL_CONFIG=FILE` reads an engine
-//! configuration.
+//! configuration; `EXITS=1` prints each blob's exit pixels.
 
 use touchless::depth::{self, DepthFrame};
 use touchless::fingertips::{Detector, HandObservation, Verdict};
@@ -97,6 +97,11 @@ fn main() -> anyhow::Result<()> {
                 obs.arm_radius_mm,
                 obs.arm_dir_px
             );
+            if std::env::var("EXITS").is_ok() {
+                let ex: Vec<_> =
+                    s.exits[b.exit_range.0 as usize..b.exit_range.1 as usize].iter().map(|&p| (p as usize % w, p as usize / w)).collect();
+                println!("  exits {ex:?}");
+            }
             for c in &obs.candidates {
                 let col = match c.verdict {
                     Verdict::Tip => [0, 255, 0],

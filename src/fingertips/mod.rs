@@ -71,6 +71,10 @@ pub struct FingertipConfig {
     /// The palm centre lies this far (min, max; mm, geodesically) behind the point of the
     /// hand furthest from where the arm leaves the blob.
     pub palm_back_mm: [f32; 2],
+    /// ...and within this 3D distance of that point (mm): the part of a forearm beyond an
+    /// exit in its middle (an arm resting on the body, its elbow off the image) is as far
+    /// from the exit as a palm, but not near the hand's far end. 0 turns the test off.
+    pub palm_reach_mm: f32,
     /// A fingertip ends a finger: along the last `neck_mm` of its path the hand's half-width
     /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
     pub neck_mm: f32,
@@ -182,6 +186,7 @@ impl Default for FingertipConfig {
             merge_mm: 14.0,
             extremity_mm: 12.0,
             palm_back_mm: [35.0, 150.0],
+            palm_reach_mm: 150.0,
             neck_mm: 25.0,
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
@@ -231,6 +236,7 @@ impl FingertipConfig {
             ("depth_rise_mm", self.depth_rise_mm),
             ("merge_mm", self.merge_mm),
             ("extremity_mm", self.extremity_mm),
+            ("palm_reach_mm", self.palm_reach_mm),
             ("fist_front_mm", self.fist_front_mm),
             ("fist_front_ratio", self.fist_front_ratio),
             ("fist_palm_back_mm", self.fist_palm_back_mm),

@@ -541,6 +541,12 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                     far_node = Some(i);
                 }
             }
+            let pf = far_node.map_or([0.0; 3], |f| g.node_pos[f]);
+            let reach2 = if cfg.palm_reach_mm > 0.0 { cfg.palm_reach_mm * cfg.palm_reach_mm } else { f32::INFINITY };
+            let near = |i: usize| {
+                let p = g.node_pos[i];
+                (p[0] - pf[0]).powi(2) + (p[1] - pf[1]).powi(2) + (p[2] - pf[2]).powi(2) <= reach2
+            };
             let far = far_node.map_or(0.0, |f| de[f].max(0.0));
             let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
             let (lo_wide, front) = (far - 2.0 * cfg.palm_back_mm[1], far - cfg.fist_front_mm);
@@ -557,7 +563,8 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                 if wider(any, i) {
                     any = Some(i);
                 }
-                if d >= lo && d <= hi && wider(in_window, i) {
+                let close = near(i);
+                if close && d >= lo && d <= hi && wider(in_window, i) {
                     in_window = Some(i);
                 }
                 if d > front {
@@ -567,7 +574,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                         in_front = Some(i);
                     }
                 }
-                if d >= lo_wide && d <= hi && wider(in_wide, i) {
+                if close && d >= lo_wide && d <= hi && wider(in_wide, i) {
                     in_wide = Some(i);
                 }
                 if d >= lo_fist && wider(in_fist, i) {
@@ -615,7 +622,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             // nearest the wrist: the palm proper.
             let rmin = cfg.palm_tie * g.node_radius[c0];
             let c = (0..nn)
-                .filter(|&i| mine(i) && de[i] >= lo && de[i] <= hi && g.node_radius[i] >= rmin)
+                .filter(|&i| mine(i) && de[i] >= lo && de[i] <= hi && g.node_radius[i] >= rmin && near(i))
                 .min_by(|&a, &b| de[a].total_cmp(&de[b]))
                 .unwrap_or(c0);
             // Forearm: nodes nearer the exit than the palm by more than `split_factor`

@@ -583,3 +583,34 @@ fn a_hand_held_beside_the_body_shows_its_fingers() {
         assert!((r - (y0 + 2.0)).abs() <= 3.0, "fingertip rows {rows:?}");
     }
 }
+
+/// Over every `step`-th frame of `script` with one hand observed: (frames, frames whose
+/// palm lies more than 50 mm (in x and y) from the truth's).
+fn palm_off(script: (&str, SensorKind, u64), scale: f32, step: usize, cfg: FingertipConfig) -> (usize, usize) {
+    let (mut n, mut off) = (0, 0);
+    observe_script(script, (true, Some(scale)), step, cfg, |_, truth, obs| {
+        let Some(p) = truth.hands.first().and_then(|h| h.palm_estimate()) else { return };
+        if truth.hands.len() != 1 || obs.len() != 1 {
+            return;
+        }
+        let q = obs[0].palm_mm;
+        n += 1;
+        off += (((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > 50.0) as usize;
+    });
+    (n, off)
+}
+
+#[test]
+fn the_palm_window_does_not_reach_the_forearm_beyond_the_wrist() {
+    // A hand (0.9) pushed to 230 mm of the sensor, its forearm running off the image: the
+    // forearm near the image border is as far from the arm's exit as a palm and wider, so
+    // without the reach test the palm is found there, more than 50 mm from the truth, in
+    // 11 of 136 frames (measured when this was written; 0 with it).
+    let script = ("push", SensorKind::Tof, 27);
+    let on = palm_off(script, 0.9, 2, FingertipConfig::default());
+    let off = palm_off(script, 0.9, 2, FingertipConfig { palm_reach_mm: 0.0, ..FingertipConfig::default() });
+    eprintln!("(frames, palm off by 50 mm): with the reach test {on:?}, without {off:?}");
+    assert!(on.0 >= 100, "frames with one hand {}", on.0);
+    assert!(off.1 >= 6, "the case this guards: without, the palm is off in {} of {} frames", off.1, off.0);
+    assert!(on.1 <= 2, "palm off in {} of {} frames", on.1, on.0);
+}
