@@ -8,6 +8,11 @@ use crate::segment::Blob;
 /// Exit nodes kept for the arm clustering.
 pub(crate) const MAX_EXITS: usize = 1024;
 
+/// A node's distance-transform radius is the distance to the last hand node towards the
+/// nearest edge plus this margin (pixels): the default grid's stride, so that on that grid
+/// the radius is the cell count times the stride, as the radius-relative limits were tuned.
+const RADIUS_MARGIN_PX: f32 = 2.0;
+
 /// The result of the split.
 #[derive(Debug, Clone, Copy)]
 pub struct Split {
@@ -330,10 +335,17 @@ fn distance_transform(det: &mut Detector, fx: f32) {
             }
         }
     }
+    // The transform counts cells to the nearest cell outside the hand; the hand's edge lies
+    // somewhere in between, so a coarser grid would measure every radius wider (by up to a
+    // cell), and every limit set in palm radii would move with the stride. The radius is
+    // the distance to the last hand node plus `RADIUS_MARGIN_PX`: the same on every stride,
+    // and the cell count itself on the default one (stride 2), with which those limits
+    // were tuned.
     g.node_radius.clear();
+    let s = stride as f32;
     for (&c, p) in g.node_cell.iter().zip(&g.node_pos) {
         let cells_dist = dt[c as usize] as f32 / 3.0;
-        g.node_radius.push(cells_dist * stride as f32 * p[2] / fx);
+        g.node_radius.push(((cells_dist - 1.0) * s + RADIUS_MARGIN_PX) * p[2] / fx);
     }
 }
 

@@ -58,6 +58,18 @@ fn detect_script_with(seg_cfg: SegmentConfig, name: &str, kind: SensorKind, seed
 /// scale `scale`, when `randomise`), segment it, detect on every blob with `cfg`, and give
 /// `f` the frame's index, its truth and the observations.
 fn observe_script(
+    script: (&str, SensorKind, u64),
+    randomise: (bool, Option<f32>),
+    step: usize,
+    cfg: FingertipConfig,
+    f: impl FnMut(usize, &FrameTruth, &[HandObservation]),
+) {
+    observe_script_on(SegmentConfig::default(), script, randomise, step, cfg, f)
+}
+
+/// `observe_script` with segmentation settings `seg_cfg`.
+fn observe_script_on(
+    seg_cfg: SegmentConfig,
     (name, kind, seed): (&str, SensorKind, u64),
     (randomise, scale): (bool, Option<f32>),
     step: usize,
@@ -71,7 +83,7 @@ fn observe_script(
     }
     let mut s = Synth::new(script, sensor, seed).expect("synth");
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut seg = Segmenter::new(seg_cfg);
     let mut sgm = crate::segment::Segmentation::default();
     let mut det = Detector::new(cfg);
     let mut obs: Vec<HandObservation> = Vec::new();
@@ -613,4 +625,34 @@ fn the_palm_window_does_not_reach_the_forearm_beyond_the_wrist() {
     assert!(on.0 >= 100, "frames with one hand {}", on.0);
     assert!(off.1 >= 6, "the case this guards: without, the palm is off in {} of {} frames", off.1, off.0);
     assert!(on.1 <= 2, "palm off in {} of {} frames", on.1, on.0);
+}
+
+#[test]
+fn the_palm_radius_does_not_grow_with_the_grid_stride() {
+    // The same frames on the default lattice (grid stride 2 px at these depths) and on a
+    // 3-px one: the palm radii agree, where counting cells to the nearest outside cell
+    // measured the coarser grid's a third of a cell wider (the grid's nodes sit on the
+    // lattice, the hand's edge between them).
+    let radii = |lattice_px: usize| {
+        let mut r = Vec::new();
+        let seg = SegmentConfig { lattice_px, ..Default::default() };
+        observe_script_on(seg, ("counting", SensorKind::Clean, 4), (true, Some(1.0)), 4, FingertipConfig::default(), |_, _, obs| {
+            r.push(obs.first().map(|o| (o.palm_radius_mm, o.palm_mm[2])));
+        });
+        r
+    };
+    let (fine, coarse) = (radii(2), radii(3));
+    let k = crate::depth::Intrinsics::TOF_320X240;
+    let (mut ratio, mut old_ratio, mut n) = (0.0f64, 0.0f64, 0);
+    for (a, b) in fine.iter().zip(&coarse) {
+        let (Some((ra, _)), Some((rb, zb))) = (a, b) else { continue };
+        ratio += (rb / ra) as f64;
+        // The coarse grid's radius as the cell count gave it: one pixel (stride 3 less 2) wider.
+        old_ratio += ((rb + zb / k.fx as f32) / ra) as f64;
+        n += 1;
+    }
+    assert!(n >= 20, "frames with a hand on both lattices: {n}");
+    let (ratio, old_ratio) = (ratio / n as f64, old_ratio / n as f64);
+    eprintln!("palm radius, lattice 3 over lattice 2: {ratio:.3} (counting cells: {old_ratio:.3}), {n} frames");
+    assert!((ratio - 1.0).abs() < 0.03, "lattice 3 over lattice 2: {ratio:.3}");
 }
