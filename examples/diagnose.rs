@@ -29,6 +29,29 @@ fn main() -> anyhow::Result<()> {
             r.read_frame(i, &mut f)?;
             e.process(&f, &m.intrinsics, r.time_ms(i), &mut out);
             let Some(t) = r.truth(i) else { continue };
+            // Outputs that match no scored tip (the precision's losses): the nearest truth
+            // joint of any hand, when within 20 mm (`FP=1`).
+            if std::env::var("FP").is_ok() {
+                for o in out.hands().iter().flat_map(|h| h.tips.iter()) {
+                    if t.hands.iter().flat_map(|h| h.scored_tips()).any(|(_, tip)| d(o.pos_mm, tip) <= 10.0) {
+                        continue;
+                    }
+                    let near = t
+                        .hands
+                        .iter()
+                        .flat_map(|h| h.joints.iter().flatten().enumerate())
+                        .filter_map(|(j, p)| p.map(|p| (j, d(o.pos_mm, p))))
+                        .min_by(|a, b| a.1.total_cmp(&b.1));
+                    let key = match near {
+                        Some((j, dd)) if dd <= 20.0 => format!("fp joint {j:02}"),
+                        _ => "fp far from every joint".to_string(),
+                    };
+                    if std::env::var("SHOW").is_ok_and(|s| key.ends_with(&s)) {
+                        println!("{seq} frame {i} {key} at {:?}", o.px);
+                    }
+                    *tally.entry(key).or_default() += 1;
+                }
+            }
             for h in &t.hands {
                 for (fi, tip) in h.scored_tips() {
                     let hit = out.hands().iter().flat_map(|h| h.tips.iter()).any(|o| d(o.pos_mm, tip) <= 10.0);

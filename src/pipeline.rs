@@ -57,7 +57,9 @@ impl Pipeline {
 pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInput, spare: &mut Vec<HandInput>) {
     spare.append(&mut input.hands);
     input.t_ms = t_ms;
-    for h in tracked.hands() {
+    // A hand whose palm is outside the image gives fingertips, not gestures: the gesture
+    // layer reads a hand by its palm.
+    for h in tracked.hands().iter().filter(|h| !h.partial) {
         let (mut tips, mut unseen_mm) = spare.pop().map(|s| (s.tips, s.unseen_mm)).unwrap_or_default();
         tips.clear();
         tips.extend(h.tips.iter().map(|t| TipInput { id: t.id, pos_mm: t.pos_mm, finger: None }));
@@ -111,5 +113,19 @@ mod tests {
         assert_eq!(input.hands[0].unseen_mm.len(), 2);
         assert_eq!(input.hands[1].tips.len(), 4);
         assert_eq!(input.hands[1].extended, 5, "a hand has five fingers at most");
+    }
+
+    #[test]
+    fn a_hand_whose_palm_is_outside_the_image_makes_no_gestures() {
+        let tip = TrackedTip { id: 7, pos_mm: [-200.0, -80.0, 350.0], px: [20.0, 60.0], blind: 0 };
+        let mut f = TrackedFrame::default();
+        f.set_for_test(vec![
+            TrackedHand { id: 1, tips: vec![tip], partial: true, ..Default::default() },
+            TrackedHand { id: 2, tips: vec![tip; 2], ..Default::default() },
+        ]);
+        let (mut input, mut spare) = (FrameInput::default(), Vec::new());
+        to_gesture_input(&f, 0.0, &mut input, &mut spare);
+        assert_eq!(input.hands.len(), 1);
+        assert_eq!(input.hands[0].id, 2);
     }
 }

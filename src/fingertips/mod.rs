@@ -75,6 +75,11 @@ pub struct FingertipConfig {
     /// exit in its middle (an arm resting on the body, its elbow off the image) is as far
     /// from the exit as a palm, but not near the hand's far end. 0 turns the test off.
     pub palm_reach_mm: f32,
+    /// On a partial blob (fingers reaching in from the image border, the palm outside it),
+    /// a fingertip lies at least `piece_tip_mm` (geodesically) from where its finger enters
+    /// the image, and its finger's half-width stays below `piece_neck_mm`.
+    pub piece_tip_mm: f32,
+    pub piece_neck_mm: f32,
     /// A fingertip ends a finger: along the last `neck_mm` of its path the hand's half-width
     /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
     pub neck_mm: f32,
@@ -187,6 +192,8 @@ impl Default for FingertipConfig {
             extremity_mm: 12.0,
             palm_back_mm: [35.0, 150.0],
             palm_reach_mm: 150.0,
+            piece_tip_mm: 45.0,
+            piece_neck_mm: 12.0,
             neck_mm: 25.0,
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
@@ -237,6 +244,8 @@ impl FingertipConfig {
             ("merge_mm", self.merge_mm),
             ("extremity_mm", self.extremity_mm),
             ("palm_reach_mm", self.palm_reach_mm),
+            ("piece_tip_mm", self.piece_tip_mm),
+            ("piece_neck_mm", self.piece_neck_mm),
             ("fist_front_mm", self.fist_front_mm),
             ("fist_front_ratio", self.fist_front_ratio),
             ("fist_palm_back_mm", self.fist_palm_back_mm),
@@ -329,6 +338,9 @@ pub struct HandObservation {
     /// The hand looks closed: its far end is as wide as a palm (curled fingers), and no
     /// fingertip was found elsewhere (see `FingertipConfig::fist_front_ratio`).
     pub closed: bool,
+    /// The palm lies outside the image (`Blob::partial`): `palm_mm` is where the fingers
+    /// enter the image, and only the tips are this hand's.
+    pub partial: bool,
     pub candidates: Vec<Candidate>,
 }
 
@@ -343,6 +355,7 @@ impl HandObservation {
         self.candidates.clear();
         self.border_tips = 0;
         self.closed = false;
+        self.partial = false;
         self.arm_dir_px = None;
         self.palm_radius_mm = 0.0;
         self.extent_mm = 0.0;
@@ -469,11 +482,12 @@ impl Detector {
             return;
         }
         self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;
-        let hands = self.arms.len().max(1);
+        let hands = if blob.partial { 1 } else { self.arms.len().max(1) };
         for h in 0..hands {
             let t1 = std::time::Instant::now();
             let arm = self.arms.get(h).copied();
-            let Some(split) = palm::hand(self, arm, blob) else { continue };
+            let split = if blob.partial { palm::piece(self) } else { palm::hand(self, arm, blob) };
+            let Some(split) = split else { continue };
             if out.len() <= *n {
                 out.push(HandObservation::with_capacity());
             }
@@ -482,6 +496,7 @@ impl Detector {
             o.palm_mm = self.grid.node_pos[split.centre];
             o.palm_px = self.grid.node_px[split.centre];
             o.palm_radius_mm = split.radius_mm;
+            o.partial = split.partial;
             o.arm_dir_px = split.arm_dir;
             o.arm_radius_mm = split.arm_radius_mm;
             (o.extent_mm, o.depth_mm) = palm::reach(&self.grid, arm, split.centre);

@@ -33,6 +33,9 @@ pub struct Split {
     /// open hand, a palm's width on a fist's curled fingers.
     pub far_node: Option<usize>,
     pub front_radius_mm: f32,
+    /// The hand's palm lies outside the image (`Blob::partial`): `centre` is where the
+    /// fingers enter it, `radius_mm` a finger's half-width.
+    pub partial: bool,
 }
 
 /// Build the grid for `blob`, its distance transform, and the arms: where they leave the
@@ -738,5 +741,34 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     } else {
         None
     };
-    Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm, far_node, front_radius_mm })
+    Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm, far_node, front_radius_mm, partial: false })
+}
+
+/// The split of a partial blob (`Blob::partial`, fingers reaching in from the image border,
+/// their palm outside it): nothing is forearm, and the fingertip search starts where the
+/// fingers enter the image, at the exit node nearest (in the image) to the exits' centroid.
+pub(super) fn piece(det: &mut Detector) -> Option<Split> {
+    let g: &mut Grid = &mut det.grid;
+    let nn = g.node_pos.len();
+    g.node_forearm.clear();
+    g.node_forearm.resize(nn, false);
+    g.node_excluded.clear();
+    g.node_excluded.resize(nn, false);
+    let n = det.sources.len() as f32;
+    if n == 0.0 {
+        return None;
+    }
+    let (mut cx, mut cy) = (0.0f32, 0.0f32);
+    for &s in &det.sources {
+        let p = g.node_px[s as usize];
+        cx += p[0] / n;
+        cy += p[1] / n;
+    }
+    let d2 = |s: u32| {
+        let p = g.node_px[s as usize];
+        (p[0] - cx).powi(2) + (p[1] - cy).powi(2)
+    };
+    let centre = det.sources.iter().copied().min_by(|&a, &b| d2(a).total_cmp(&d2(b)))? as usize;
+    let radius_mm = g.node_radius.iter().copied().fold(0.0f32, f32::max);
+    Some(Split { centre, radius_mm, arm_dir: None, wrist: None, arm_radius_mm: None, far_node: None, front_radius_mm: 0.0, partial: true })
 }

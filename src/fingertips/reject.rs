@@ -13,6 +13,9 @@ pub(super) fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
 /// The geodesic distance (to the nearest earlier source) below which an extremum is too
 /// weak to be a finger (mm).
 pub(super) fn prominence_mm(cfg: &super::FingertipConfig, split: &Split) -> f32 {
+    if split.partial {
+        return cfg.piece_tip_mm;
+    }
     let r = split.radius_mm.max(5.0);
     let cap = if cfg.prominence_palm_cap > 0.0 { cfg.prominence_palm_cap * r } else { f32::INFINITY };
     split.arm_radius_mm.map_or(cfg.prominence_factor * r, |a| (cfg.prominence_arm_factor * a).min(cap))
@@ -109,7 +112,21 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
         // fingertip that close to the sphere is a narrow one.
         let unit = split.arm_radius_mm.unwrap_or(r);
         let knuckle = dist3(pos, centre) < cfg.knuckle_strength * beta && neck > cfg.knuckle_neck * unit;
-        let verdict = if dist3(pos, centre) <= beta || neck > neck_max || knuckle {
+        let verdict = if split.partial {
+            // Fingers reaching in from the border: no palm, no forearm, no wrist to test
+            // against. A finger is narrow and reaches `piece_tip_mm` into the image.
+            if neck > cfg.piece_neck_mm {
+                Verdict::Fist
+            } else if ex.distance_mm < prominence || !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
+                Verdict::Weak
+            } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
+                Verdict::Duplicate
+            } else if out.tips.len() >= 5 {
+                Verdict::Surplus
+            } else {
+                Verdict::Tip
+            }
+        } else if dist3(pos, centre) <= beta || neck > neck_max || knuckle {
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
             Verdict::Forearm

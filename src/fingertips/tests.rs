@@ -560,6 +560,7 @@ fn a_wide_forearm_does_not_raise_the_prominence_above_a_short_finger() {
         arm_radius_mm: arm,
         far_node: None,
         front_radius_mm: 0.0,
+        partial: false,
     };
     let cfg = FingertipConfig::default();
     let uncapped = FingertipConfig { prominence_palm_cap: 0.0, ..cfg };
@@ -655,4 +656,35 @@ fn the_palm_radius_does_not_grow_with_the_grid_stride() {
     let (ratio, old_ratio) = (ratio / n as f64, old_ratio / n as f64);
     eprintln!("palm radius, lattice 3 over lattice 2: {ratio:.3} (counting cells: {old_ratio:.3}), {n} frames");
     assert!((ratio - 1.0).abs() < 0.03, "lattice 3 over lattice 2: {ratio:.3}");
+}
+
+#[test]
+fn fingers_reaching_in_from_the_border_give_their_tips() {
+    // Two fingers reaching 50 and 40 px (73 and 58 mm) into the image from its left border,
+    // their hand outside it: each partial blob gives one tip, at its finger's end, and is
+    // marked partial.
+    let f = crate::segment::tests::fingers_from_the_border(0);
+    let k = crate::depth::Intrinsics::TOF_320X240;
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 2);
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let mut n = 0;
+    for b in sgm.blobs.clone() {
+        det.run(&sgm, &seg.z, &k, &b, &mut obs, &mut n);
+    }
+    assert_eq!(n, 2, "two partial hands");
+    let mut ends: Vec<[f32; 2]> = obs[..n].iter().flat_map(|o| o.tips.iter().map(|t| t.px)).collect();
+    ends.sort_by(|a, b| a[1].total_cmp(&b[1]));
+    assert!(
+        obs[..n].iter().all(|o| o.partial && o.tips.len() == 1),
+        "{:?}",
+        obs[..n].iter().map(|o| (o.partial, o.tips.len())).collect::<Vec<_>>()
+    );
+    // At the square end of each finger (a corner of it is as far as its middle).
+    for (e, (x, y0)) in ends.iter().zip([(49.0, 60.0), (39.0, 100.0)]) {
+        assert!((e[0] - x).abs() <= 3.0 && e[1] >= y0 && e[1] <= y0 + 10.0, "tips at {ends:?}");
+    }
 }

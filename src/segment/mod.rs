@@ -95,6 +95,11 @@ pub struct SegmentConfig {
     /// forearm, seen behind it) across a depth step of at most this (mm): a hand pushed near
     /// the sensor meets its forearm across a steep step.
     pub floating_attach_mm: f32,
+    /// A component smaller than a hand but at least this large (mm²) that reaches neither
+    /// the cut nor another hand, but the image border, is part of a hand whose palm lies
+    /// outside the image (fingers reaching in from the edge): a partial blob
+    /// (`Blob::partial`), whose fingertips are found but not its palm. 0 turns this off.
+    pub border_piece_min_area_mm2: f32,
 }
 
 impl Default for SegmentConfig {
@@ -119,6 +124,7 @@ impl Default for SegmentConfig {
             attach_min_area_mm2: 300.0,
             attach_mm: 80.0,
             floating_attach_mm: 300.0,
+            border_piece_min_area_mm2: 800.0,
         }
     }
 }
@@ -146,6 +152,7 @@ impl SegmentConfig {
             self.min_hand_area_mm2,
             self.max_hand_area_mm2,
             self.continuity_mm,
+            self.border_piece_min_area_mm2,
         ];
         if pos.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
             return Err("segment distances and areas must be non-negative numbers".into());
@@ -180,6 +187,9 @@ pub struct Blob {
     pub near_body: bool,
     /// Lattice points on the blob's boundary (with a neighbour outside it).
     pub boundary: u32,
+    /// Part of a hand whose palm lies outside the image: fingers reaching in from the
+    /// border, too small for a hand and meeting neither the cut nor another hand.
+    pub partial: bool,
 }
 
 impl Blob {
@@ -503,9 +513,15 @@ impl Segmenter {
             }
         }
         self.order.clear();
+        let piece_min = self.config.border_piece_min_area_mm2;
         for ci in 0..self.comps.len() {
-            let a = self.comps[ci].area_mm2;
-            if self.join[ci] == u32::MAX && a >= min_a && a <= max_a {
+            let c = &mut self.comps[ci];
+            let a = c.area_mm2;
+            let (u0, u1, v0, v1) = c.bbox;
+            let at_border = u0 == 0 || v0 == 0 || u1 as usize >= w || v1 as usize >= h;
+            let floating = c.exit_range.0 == c.exit_range.1;
+            c.partial = piece_min > 0.0 && a >= piece_min && a < min_a && floating && !c.near_body && at_border;
+            if self.join[ci] == u32::MAX && ((a >= min_a && a <= max_a) || c.partial) {
                 self.order.push(ci as u32);
             }
         }
@@ -727,6 +743,7 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
             cut_mm: cut,
             near_body: false,
             boundary,
+            partial: false,
         }
     }
 }
@@ -820,6 +837,46 @@ pub(crate) mod tests {
             }
         }
         (DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 }, hand)
+    }
+
+    /// A body 700 mm away and two fingers 350 mm away, 11 px (16 mm) wide, reaching 50 and
+    /// 40 px into the image from `x0` (0: from the left border, their hand outside it).
+    pub(crate) fn fingers_from_the_border(x0: usize) -> DepthFrame {
+        let (w, h) = (320usize, 240usize);
+        let mut raw = vec![0u16; w * h];
+        for y in 20..240 {
+            for x in 100..300 {
+                raw[y * w + x] = 700;
+            }
+        }
+        for (y0, len) in [(60, 50), (100, 40)] {
+            for y in y0..y0 + 11 {
+                for x in x0..x0 + len {
+                    raw[y * w + x] = 350;
+                }
+            }
+        }
+        DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 }
+    }
+
+    #[test]
+    fn fingers_reaching_in_from_the_border_are_partial_blobs() {
+        let k = Intrinsics::TOF_320X240;
+        let mut out = Segmentation::default();
+        Segmenter::new(SegmentConfig::default()).run(&fingers_from_the_border(0), &k, &mut out);
+        assert_eq!(out.blobs.len(), 2, "blobs {:?}", out.blobs);
+        for b in &out.blobs {
+            assert!(b.partial, "{b:?}");
+            assert!(b.area_mm2 < SegmentConfig::default().min_hand_area_mm2, "{b:?}");
+            let px = &out.pixels[b.range.0 as usize..b.range.1 as usize];
+            assert!(px.iter().all(|&p| (p % 320) < 50 && (60..111).contains(&(p / 320))), "a finger's pixels only");
+        }
+        // The same fingers away from the border are debris, and so are they with the rule off.
+        Segmenter::new(SegmentConfig::default()).run(&fingers_from_the_border(20), &k, &mut out);
+        assert!(out.blobs.is_empty(), "blobs {:?}", out.blobs);
+        let off = SegmentConfig { border_piece_min_area_mm2: 0.0, ..Default::default() };
+        Segmenter::new(off).run(&fingers_from_the_border(0), &k, &mut out);
+        assert!(out.blobs.is_empty(), "blobs {:?}", out.blobs);
     }
 
     #[test]

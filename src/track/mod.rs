@@ -127,6 +127,9 @@ pub struct TrackedHand {
     pub border_mm: [[f32; 3]; 5],
     /// The last observation looked closed (`HandObservation::closed`).
     pub closed: bool,
+    /// The last observation saw only fingers reaching in from the image border, the palm
+    /// outside it (`HandObservation::partial`).
+    pub partial: bool,
     pub tips: Vec<TrackedTip>,
     /// The user the hand belongs to (see [`users`]).
     pub user: u32,
@@ -189,6 +192,7 @@ struct HandTrack {
     border_tips: u8,
     border_mm: [[f32; 3]; 5],
     closed: bool,
+    partial: bool,
     palm_px: [f32; 2],
     /// The palm as last observed, and how far it moved at this frame's observation.
     palm_obs: [f32; 3],
@@ -310,6 +314,7 @@ impl Tracker {
                 h.border_tips = o.border_tips;
                 h.border_mm = o.border_mm;
                 h.closed = o.closed;
+                h.partial = o.partial;
                 h.palm_px = o.palm_px;
             }
         }
@@ -329,6 +334,7 @@ impl Tracker {
                     border_tips: o.border_tips,
                     border_mm: o.border_mm,
                     closed: o.closed,
+                    partial: o.partial,
                     palm_px: o.palm_px,
                     palm_obs: o.palm_mm,
                     shift: [0.0; 3],
@@ -383,6 +389,7 @@ impl Tracker {
             oh.border_tips = h.border_tips;
             oh.border_mm = h.border_mm;
             oh.closed = h.closed;
+            oh.partial = h.partial;
             for t in &mut h.tips {
                 if t.misses > report_blind || t.hits < confirm {
                     continue;
