@@ -483,11 +483,18 @@ impl Detector {
         }
         self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;
         let hands = if blob.partial { 1 } else { self.arms.len().max(1) };
+        let n0 = *n;
         for h in 0..hands {
             let t1 = std::time::Instant::now();
             let arm = self.arms.get(h).copied();
             let split = if blob.partial { palm::piece(self) } else { palm::hand(self, arm, blob) };
             let Some(split) = split else { continue };
+            // Two arms of one blob never share a palm: hands that touch (thumbs meeting) can
+            // lead both arms' searches to one of them, which is then one hand, not two.
+            let p = self.grid.node_pos[split.centre];
+            if out[n0..*n].iter().any(|o| reject::dist3(o.palm_mm, p) < o.palm_radius_mm.max(split.radius_mm)) {
+                continue;
+            }
             if out.len() <= *n {
                 out.push(HandObservation::with_capacity());
             }

@@ -688,3 +688,39 @@ fn fingers_reaching_in_from_the_border_give_their_tips() {
         assert!((e[0] - x).abs() <= 3.0 && e[1] >= y0 && e[1] <= y0 + 10.0, "tips at {ends:?}");
     }
 }
+
+#[test]
+fn two_arms_never_share_a_palm() {
+    // Two hands held together, thumbs touching, 1 m from a Kinect: in the first frames one
+    // blob with two arms, and the first arm's far end lies in the other hand. Measured when
+    // this was written: in frame 1 both arms' palms fell on the right hand, 3 mm apart, and
+    // the tracker held that hand twice.
+    let mut sensor = SensorModel::new(SensorKind::Kinect);
+    let (script, v) = builtin("window", &sensor).expect("builtin").randomised(9226, Some(0.9));
+    sensor.noise_scale = v.noise_scale;
+    let mut s = Synth::new(script, sensor, 9226).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let mut two_arms = 0;
+    for i in 0..8 {
+        s.render_frame(i, &mut d, &mut l, &mut p);
+        let frame = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&frame, &sensor.intrinsics, &mut sgm);
+        let mut n = 0;
+        for b in sgm.blobs.clone() {
+            let n0 = n;
+            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+            two_arms += (det.arms.len() >= 2) as usize;
+            for a in n0..n {
+                for b in a + 1..n {
+                    let dist = reject::dist3(obs[a].palm_mm, obs[b].palm_mm);
+                    assert!(dist > obs[a].palm_radius_mm.max(obs[b].palm_radius_mm), "frame {i}: palms {dist:.0} mm apart");
+                }
+            }
+        }
+    }
+    assert!(two_arms >= 1, "the case this guards: a blob with two arms");
+}

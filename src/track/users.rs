@@ -106,14 +106,16 @@ impl Users {
                     continue;
                 }
                 let u = hands[j].user;
-                consider(&mut best, u, (0..n).filter(|&k| assigned[k] && hands[k].user == u).count(), hands[j].palm_mm);
+                let theirs = (0..n).filter(|&k| assigned[k] && hands[k].user == u).map(|k| hands[k].palm_mm);
+                consider(&mut best, u, places(theirs), hands[j].palm_mm);
             }
             // (Only when no user in view can take it.)
             if best.is_none() {
                 for k in &self.known[..self.len] {
                     let present = (0..n).any(|j| assigned[j] && hands[j].user == k.user);
                     if !present && k.unseen < MEMORY_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand) {
-                        consider(&mut best, k.user, self.known[..self.len].iter().filter(|o| o.user == k.user).count(), k.palm);
+                        let theirs = self.known[..self.len].iter().filter(|o| o.user == k.user).map(|o| o.palm);
+                        consider(&mut best, k.user, places(theirs), k.palm);
                     }
                 }
             }
@@ -159,6 +161,20 @@ impl Users {
     }
 }
 
+/// How many hands a user shows, counting two within `REACQUIRE_MM` of each other as one:
+/// a user's two hands are never in one place, so those are one hand the tracker held twice
+/// (hands that touch, seen for a frame as two), and a hand appearing elsewhere is the
+/// user's other one.
+fn places(mut palms: impl Iterator<Item = [f32; 3]>) -> usize {
+    let Some(a) = palms.next() else { return 0 };
+    let mut n = 1;
+    for b in palms {
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        n += (d > REACQUIRE_MM) as usize;
+    }
+    n
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,6 +187,32 @@ mod tests {
             *h = TrackedHand { id, palm_mm: p, ..Default::default() };
         }
         f
+    }
+
+    #[test]
+    fn one_hand_held_twice_leaves_room_for_the_users_other_hand() {
+        // Measured on a rendered two-handed window: for a frame the tracker held the right
+        // hand twice (tracks 0 and 1, 3 mm apart), then lost both; the left hand appearing
+        // 200 mm away became a second user, and the window, which needs one user's two
+        // hands, never began.
+        let mut u = Users::default();
+        let mut f = frame(&[(0, [103.0, -26.0, 976.0]), (1, [106.0, -27.0, 973.0])]);
+        u.assign(&mut f);
+        let user = f.hands()[0].user;
+        assert_eq!(f.hands()[1].user, user);
+        let mut f = frame(&[]);
+        u.assign(&mut f);
+        let mut f = frame(&[(2, [-93.0, 20.0, 976.0])]);
+        u.assign(&mut f);
+        assert_eq!(f.hands()[0].user, user, "the other hand of the user whose one hand was seen twice");
+        // Two hands apart are two hands: a third hand is someone else's.
+        let mut u = Users::default();
+        let mut f = frame(&[(0, [100.0, 0.0, 900.0]), (1, [-150.0, 0.0, 900.0])]);
+        u.assign(&mut f);
+        let user = f.hands()[0].user;
+        let mut f = frame(&[(2, [300.0, 0.0, 900.0])]);
+        u.assign(&mut f);
+        assert_ne!(f.hands()[0].user, user);
     }
 
     #[test]
