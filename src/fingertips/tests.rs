@@ -122,7 +122,8 @@ fn a_coarser_lattice_still_finds_the_fingertips() {
     let (recall, precision) = (hit as f64 / n as f64, hit as f64 / dets.max(1) as f64);
     let (recall2, precision2) = (hit2 as f64 / n2 as f64, hit2 as f64 / dets2.max(1) as f64);
     eprintln!("counting/tof, lattice 3: recall {recall:.3}, precision {precision:.3}; lattice 2: {recall2:.3}, {precision2:.3}");
-    // Measured when this was written: lattice 3 0.967 / 0.982, lattice 2 0.970 / 0.976.
+    // Measured: lattice 3 0.967 / 0.961 (0.967 / 0.982 before the radius was made the same
+    // on every grid stride), lattice 2 0.970 / 0.976.
     assert!(recall > 0.93 && precision > 0.95, "recall {recall}, precision {precision}");
 }
 
