@@ -34,7 +34,7 @@ pub struct Split {
     pub far_node: Option<usize>,
     pub front_radius_mm: f32,
     /// The hand's palm lies outside the image (`Blob::partial`): `centre` is where the
-    /// fingers enter it, `radius_mm` a finger's half-width.
+    /// fingers enter it, `radius_mm` the widest half-width of the piece.
     pub partial: bool,
 }
 
