@@ -530,10 +530,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     let cfg = det.config;
     let g: &mut Grid = &mut det.grid;
     let nn = g.node_pos.len();
-    g.node_forearm.clear();
-    g.node_forearm.resize(nn, false);
-    g.node_excluded.clear();
-    g.node_excluded.resize(nn, false);
+    no_forearm(g);
     det.arm_widths.clear();
     let (mut far_node, mut front_radius_mm) = (None, 0.0f32);
     let centre = match arm {
@@ -749,11 +746,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
 /// fingers enter the image, at the exit node nearest (in the image) to the exits' centroid.
 pub(super) fn piece(det: &mut Detector) -> Option<Split> {
     let g: &mut Grid = &mut det.grid;
-    let nn = g.node_pos.len();
-    g.node_forearm.clear();
-    g.node_forearm.resize(nn, false);
-    g.node_excluded.clear();
-    g.node_excluded.resize(nn, false);
+    no_forearm(g);
     let n = det.sources.len() as f32;
     if n == 0.0 {
         return None;
@@ -771,4 +764,13 @@ pub(super) fn piece(det: &mut Detector) -> Option<Split> {
     let centre = det.sources.iter().copied().min_by(|&a, &b| d2(a).total_cmp(&d2(b)))? as usize;
     let radius_mm = g.node_radius.iter().copied().fold(0.0f32, f32::max);
     Some(Split { centre, radius_mm, arm_dir: None, wrist: None, arm_radius_mm: None, far_node: None, front_radius_mm: 0.0, partial: true })
+}
+
+/// Mark no node forearm, and none excluded from the fingertip search.
+fn no_forearm(g: &mut Grid) {
+    let nn = g.node_pos.len();
+    g.node_forearm.clear();
+    g.node_forearm.resize(nn, false);
+    g.node_excluded.clear();
+    g.node_excluded.resize(nn, false);
 }

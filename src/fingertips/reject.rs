@@ -112,21 +112,11 @@ pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32,
         // fingertip that close to the sphere is a narrow one.
         let unit = split.arm_radius_mm.unwrap_or(r);
         let knuckle = dist3(pos, centre) < cfg.knuckle_strength * beta && neck > cfg.knuckle_neck * unit;
-        let verdict = if split.partial {
-            // Fingers reaching in from the border: no palm, no forearm, no wrist to test
-            // against. A finger is narrow and reaches `piece_tip_mm` into the image.
-            if neck > cfg.piece_neck_mm {
-                Verdict::Fist
-            } else if ex.distance_mm < prominence || !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
-                Verdict::Weak
-            } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
-                Verdict::Duplicate
-            } else if out.tips.len() >= 5 {
-                Verdict::Surplus
-            } else {
-                Verdict::Tip
-            }
-        } else if dist3(pos, centre) <= beta || neck > neck_max || knuckle {
+        // Fingers reaching in from the border (a partial split) have no palm to measure a
+        // fist by: a finger is narrow. They have no forearm or wrist either, so the tests
+        // below pass them (no arm direction, no forearm node, no wrist ellipse).
+        let fist = if split.partial { neck > cfg.piece_neck_mm } else { dist3(pos, centre) <= beta || neck > neck_max || knuckle };
+        let verdict = if fist {
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
             Verdict::Forearm
