@@ -131,6 +131,9 @@ pub struct FingertipConfig {
     /// Palm candidates at least this fraction of the widest distance-transform value tie;
     /// the one nearest the wrist wins (1 turns the tie-break off).
     pub palm_tie: f32,
+    /// The reported palm centre is the weighted mean of the nearly widest nodes within this
+    /// many palm radii of the distance transform's maximum (0: the maximum's node itself).
+    pub palm_point_radii: f32,
     /// How much wider (in palm radii) the searched band below the wrist is when the corridor
     /// test is on.
     pub thumb_band_radii: f32,
@@ -205,6 +208,7 @@ impl Default for FingertipConfig {
             wrist_band_mm: 40.0,
             corridor_factor: 1.6,
             palm_tie: 1.0,
+            palm_point_radii: 0.5,
             palm_narrow: 0.5,
             fist_front_mm: 50.0,
             fist_front_ratio: 0.7,
@@ -244,6 +248,7 @@ impl FingertipConfig {
             ("merge_mm", self.merge_mm),
             ("extremity_mm", self.extremity_mm),
             ("palm_reach_mm", self.palm_reach_mm),
+            ("palm_point_radii", self.palm_point_radii),
             ("piece_tip_mm", self.piece_tip_mm),
             ("piece_neck_mm", self.piece_neck_mm),
             ("fist_front_mm", self.fist_front_mm),
@@ -515,6 +520,7 @@ impl Detector {
             self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema, on_arm);
             let t3 = std::time::Instant::now();
             reject::classify(self, &split, z, seg.width, seg.height, k, &mut out[*n]);
+            (out[*n].palm_mm, out[*n].palm_px) = palm::palm_point(&self.grid, arm, &split, self.config.palm_point_radii);
             let t4 = std::time::Instant::now();
             *n += 1;
             self.last_ns[0] += (t2 - t1).as_nanos() as u64;

@@ -766,6 +766,44 @@ pub(super) fn piece(det: &mut Detector) -> Option<Split> {
     Some(Split { centre, radius_mm, arm_dir: None, wrist: None, arm_radius_mm: None, far_node: None, front_radius_mm: 0.0, partial: true })
 }
 
+/// The palm centre reported for the hand: the mean of the nodes around the split's centre
+/// node (within `reach_radii` of its radius, 3D) that are nearly as wide (within one grid
+/// step), each weighted by how far it stands above that floor. The maximum of the distance
+/// transform is a plateau on a grid: its argmax hops between nodes from frame to frame, the
+/// plateau's weighted middle does not.
+pub(super) fn palm_point(g: &Grid, arm: Option<u8>, split: &Split, reach_radii: f32) -> ([f32; 3], [f32; 2]) {
+    let c = split.centre;
+    let (pc, uc) = (g.node_pos[c], g.node_px[c]);
+    if split.partial || reach_radii <= 0.0 {
+        return (pc, uc);
+    }
+    let r = g.node_radius[c];
+    let rmin = r - g.stride as f32 * pc[2] * g.inv_fx;
+    let reach2 = (reach_radii * r).powi(2);
+    let (mut sp, mut su, mut n) = ([0.0f32; 3], [0.0f32; 2], 0.0f32);
+    for i in 0..g.node_pos.len() {
+        if g.node_forearm[i] || g.node_radius[i] < rmin || arm.is_some_and(|a| g.node_label.get(i) != Some(&a)) {
+            continue;
+        }
+        let p = g.node_pos[i];
+        if (p[0] - pc[0]).powi(2) + (p[1] - pc[1]).powi(2) + (p[2] - pc[2]).powi(2) > reach2 {
+            continue;
+        }
+        // Weighted by how far above the plateau's floor the node stands.
+        let wt = g.node_radius[i] - rmin + 1e-3;
+        for k in 0..3 {
+            sp[k] += wt * p[k];
+        }
+        su[0] += wt * g.node_px[i][0];
+        su[1] += wt * g.node_px[i][1];
+        n += wt;
+    }
+    if n == 0.0 {
+        return (pc, uc);
+    }
+    ([sp[0] / n, sp[1] / n, sp[2] / n], [su[0] / n, su[1] / n])
+}
+
 /// Mark no node forearm, and none excluded from the fingertip search.
 fn no_forearm(g: &mut Grid) {
     let nn = g.node_pos.len();

@@ -725,3 +725,40 @@ fn two_arms_never_share_a_palm() {
     }
     assert!(two_arms >= 1, "the case this guards: a blob with two arms");
 }
+
+/// Over consecutive frames of `script` with one hand observed: (pairs, median distance (mm,
+/// in x and y) between the observed palm's motion and the truth's).
+fn palm_jitter(script: (&str, SensorKind, u64), cfg: FingertipConfig) -> (usize, f64) {
+    let mut d = Vec::new();
+    let mut last: Option<(usize, [f64; 3], [f32; 3])> = None;
+    observe_script(script, (true, None), 1, cfg, |i, truth, obs| {
+        let p = truth.hands.first().and_then(|h| h.palm_estimate()).filter(|_| truth.hands.len() == 1 && obs.len() == 1);
+        let Some(p) = p else {
+            last = None;
+            return;
+        };
+        let q = obs[0].palm_mm;
+        if let Some((_, p0, q0)) = last.filter(|l| l.0 + 1 == i) {
+            let (dx, dy) = ((q[0] - q0[0]) as f64 - (p[0] - p0[0]), (q[1] - q0[1]) as f64 - (p[1] - p0[1]));
+            d.push(dx.hypot(dy));
+        }
+        last = Some((i, p, q));
+    });
+    d.sort_by(f64::total_cmp);
+    (d.len(), d.get(d.len() / 2).copied().unwrap_or(f64::NAN))
+}
+
+#[test]
+fn the_reported_palm_moves_with_the_hand_not_between_grid_nodes() {
+    // The distance transform's maximum is a plateau of nodes; its argmax hops between them
+    // from frame to frame. The plateau's weighted mean moves with the hand. Median
+    // frame-to-frame error of the palm's motion when this was written (plateau mean / the
+    // maximum's node): swipe 1.14 / 2.84 mm, Kinect grasp 1.67 / 3.48 mm.
+    for script in [("swipe", SensorKind::Tof, 5), ("grasp", SensorKind::Kinect, 7)] {
+        let on = palm_jitter(script, FingertipConfig::default());
+        let off = palm_jitter(script, FingertipConfig { palm_point_radii: 0.0, ..FingertipConfig::default() });
+        eprintln!("{script:?} palm jitter (pairs, median mm): plateau mean {on:?}, the maximum's node {off:?}");
+        assert!(on.0 >= 150 && on.0 == off.0, "frame pairs with one hand: {} and {}", on.0, off.0);
+        assert!(on.1 < 0.8 * off.1, "{script:?}: median palm jitter {:.2} mm, the maximum's node alone {:.2} mm", on.1, off.1);
+    }
+}
