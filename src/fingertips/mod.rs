@@ -131,6 +131,11 @@ pub struct FingertipConfig {
     /// Palm candidates at least this fraction of the widest distance-transform value tie;
     /// the one nearest the wrist wins (1 turns the tie-break off).
     pub palm_tie: f32,
+    /// Of two maxima of the palm window's radius profile, the first behind the hand's far end
+    /// is the palm when it reaches this fraction of the widest and the profile between them
+    /// falls below `palm_dip` of it; 0 takes the widest.
+    pub palm_first: f32,
+    pub palm_dip: f32,
     /// The reported palm centre is the weighted mean of the nearly widest nodes within this
     /// many palm radii of the distance transform's maximum (0: the maximum's node itself).
     pub palm_point_radii: f32,
@@ -208,6 +213,8 @@ impl Default for FingertipConfig {
             wrist_band_mm: 40.0,
             corridor_factor: 1.6,
             palm_tie: 1.0,
+            palm_first: 0.0,
+            palm_dip: 0.9,
             palm_point_radii: 0.5,
             palm_narrow: 0.5,
             fist_front_mm: 50.0,
@@ -249,6 +256,8 @@ impl FingertipConfig {
             ("extremity_mm", self.extremity_mm),
             ("palm_reach_mm", self.palm_reach_mm),
             ("palm_point_radii", self.palm_point_radii),
+            ("palm_first", self.palm_first),
+            ("palm_dip", self.palm_dip),
             ("piece_tip_mm", self.piece_tip_mm),
             ("piece_neck_mm", self.piece_neck_mm),
             ("fist_front_mm", self.fist_front_mm),

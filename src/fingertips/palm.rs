@@ -13,6 +13,10 @@ pub(crate) const MAX_EXITS: usize = 1024;
 /// the radius is the cell count times the stride, as the radius-relative limits were tuned.
 const RADIUS_MARGIN_PX: f32 = 2.0;
 
+/// Bins of the palm window's radius profile (`FingertipConfig::palm_first`).
+const PROFILE_BINS: usize = 16;
+const PROFILE_BIN_MM: f32 = 10.0;
+
 /// The result of the split.
 #[derive(Debug, Clone, Copy)]
 pub struct Split {
@@ -566,6 +570,10 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             let wider = |best: Option<usize>, i: usize| best.is_none_or(|b| r[i].total_cmp(&r[b]).is_ge());
             let lo_fist = far - cfg.fist_palm_back_mm;
             let mut front_area = 0.0f32;
+            // The window's radius profile: the widest node per `PROFILE_BIN_MM` of distance
+            // behind the far end (`palm_first`).
+            let mut profile = [None::<usize>; PROFILE_BINS];
+            let bin = |d: f32| (((far - d - cfg.palm_back_mm[0]) / PROFILE_BIN_MM).max(0.0) as usize).min(PROFILE_BINS - 1);
             let (mut in_window, mut any, mut in_front, mut in_wide, mut in_fist) = (None, None, None, None, None);
             for i in 0..nn {
                 if !mine(i) {
@@ -576,8 +584,14 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                     any = Some(i);
                 }
                 let close = near(i);
-                if close && d >= lo && d <= hi && wider(in_window, i) {
-                    in_window = Some(i);
+                if close && d >= lo && d <= hi {
+                    if wider(in_window, i) {
+                        in_window = Some(i);
+                    }
+                    let b = bin(d);
+                    if cfg.palm_first > 0.0 && wider(profile[b], i) {
+                        profile[b] = Some(i);
+                    }
                 }
                 if d > front {
                     let side = g.stride as f32 * g.node_pos[i][2] * g.inv_fx;
@@ -593,6 +607,29 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                     in_fist = Some(i);
                 }
             }
+            // Two maxima of the profile with a narrower stretch between them: the palm, and
+            // further back the wrist seen obliquely or the thumb's base beside it, which can
+            // measure as wide on a coarse grid. The first (from the far end) is the palm when
+            // it is nearly as wide (`palm_first`) and the profile dips between them
+            // (`palm_dip`).
+            let in_window = match in_window {
+                Some(w) if cfg.palm_first > 0.0 => {
+                    let rr = |b: usize| profile[b].map_or(0.0, |i| r[i]);
+                    let wb = bin(de[w]);
+                    let first = (0..wb).find(|&b| rr(b) >= cfg.palm_first * r[w]);
+                    let peak = first.map(|mut b| {
+                        while b + 1 < wb && rr(b + 1) >= rr(b) {
+                            b += 1;
+                        }
+                        b
+                    });
+                    match peak {
+                        Some(b) if (b + 1..wb).any(|v| rr(v) < cfg.palm_dip * rr(b)) => profile[b],
+                        _ => Some(w),
+                    }
+                }
+                w => w,
+            };
             let c0 = in_window.or(any)?;
             front_radius_mm = in_front.map_or(0.0, |f| r[f]);
             // A long digit held out sideways (a thumb, an index) can be the far end itself;
@@ -632,7 +669,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             // wide as the palm and further from the wrist; the choice between them would flip
             // from frame to frame. Of the nodes within `palm_tie` of the widest, take the one
             // nearest the wrist: the palm proper.
-            let rmin = cfg.palm_tie * g.node_radius[c0];
+            let rmin = if cfg.palm_first > 0.0 { f32::INFINITY } else { cfg.palm_tie * g.node_radius[c0] };
             let c = (0..nn)
                 .filter(|&i| mine(i) && de[i] >= lo && de[i] <= hi && g.node_radius[i] >= rmin && near(i))
                 .min_by(|&a, &b| de[a].total_cmp(&de[b]))

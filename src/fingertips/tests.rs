@@ -762,3 +762,33 @@ fn the_reported_palm_moves_with_the_hand_not_between_grid_nodes() {
         assert!(on.1 < 0.8 * off.1, "{script:?}: median palm jitter {:.2} mm, the maximum's node alone {:.2} mm", on.1, off.1);
     }
 }
+
+#[test]
+fn on_the_coarse_lattice_the_palm_is_the_first_of_two_maxima() {
+    // A hand pushed towards the sensor, on the 3-px lattice: the palm window's radius profile
+    // has two nearly equal maxima, the palm and, further back, the wrist seen obliquely. The
+    // wider one is often the wrist; the first behind the hand's far end is the palm.
+    let count = |palm_first: f32| {
+        let seg = SegmentConfig { lattice_px: 3, ..Default::default() };
+        let cfg = FingertipConfig { palm_first, ..FingertipConfig::default() };
+        let (mut n, mut off) = (0, 0);
+        observe_script_on(seg, ("push", SensorKind::Tof, 9901), (true, Some(0.9)), 1, cfg, |_, truth, obs| {
+            let Some(p) = truth.hands.first().and_then(|h| h.palm_estimate()) else { return };
+            if truth.hands.len() != 1 || obs.len() != 1 {
+                return;
+            }
+            let q = obs[0].palm_mm;
+            n += 1;
+            off += (((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > 17.0) as usize;
+        });
+        (n, off)
+    };
+    // Measured when this was written: off by more than 17 mm in 16 of 304 frames with the
+    // first maximum, in 40 with the widest (a folded thumb then lies outside the fist sphere
+    // and is taken for a tip).
+    let (first, widest) = (count(0.9), count(0.0));
+    eprintln!("(frames, palm off by 17 mm): first maximum {first:?}, widest {widest:?}");
+    assert!(first.0 >= 250 && first.0 == widest.0, "frames with one hand: {} and {}", first.0, widest.0);
+    assert!(widest.1 >= 25, "the case this guards: the widest maximum is off in {} frames", widest.1);
+    assert!((first.1 as f64) <= 0.6 * widest.1 as f64, "palm off in {} frames, {} with the widest", first.1, widest.1);
+}
