@@ -588,9 +588,11 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                     if wider(in_window, i) {
                         in_window = Some(i);
                     }
-                    let b = bin(d);
-                    if cfg.palm_first > 0.0 && wider(profile[b], i) {
-                        profile[b] = Some(i);
+                    if cfg.palm_first > 0.0 {
+                        let b = bin(d);
+                        if wider(profile[b], i) {
+                            profile[b] = Some(i);
+                        }
                     }
                 }
                 if d > front {
@@ -668,7 +670,8 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             // Curled fingers can make a second maximum of the distance transform, nearly as
             // wide as the palm and further from the wrist; the choice between them would flip
             // from frame to frame. Of the nodes within `palm_tie` of the widest, take the one
-            // nearest the wrist: the palm proper.
+            // nearest the wrist: the palm proper. (`palm_first` chooses among the maxima
+            // itself, and turns this off.)
             let rmin = if cfg.palm_first > 0.0 { f32::INFINITY } else { cfg.palm_tie * g.node_radius[c0] };
             let c = (0..nn)
                 .filter(|&i| mine(i) && de[i] >= lo && de[i] <= hi && g.node_radius[i] >= rmin && near(i))
