@@ -601,15 +601,27 @@ fn a_hand_held_beside_the_body_shows_its_fingers() {
 /// Over every `step`-th frame of `script` with one hand observed: (frames, frames whose
 /// palm lies more than 50 mm (in x and y) from the truth's).
 fn palm_off(script: (&str, SensorKind, u64), scale: f32, step: usize, cfg: FingertipConfig) -> (usize, usize) {
+    palm_off_on(SegmentConfig::default(), script, scale, step, cfg, 50.0)
+}
+
+/// `palm_off` with segmentation settings `seg_cfg` and a palm off by more than `limit_mm`.
+fn palm_off_on(
+    seg_cfg: SegmentConfig,
+    script: (&str, SensorKind, u64),
+    scale: f32,
+    step: usize,
+    cfg: FingertipConfig,
+    limit_mm: f64,
+) -> (usize, usize) {
     let (mut n, mut off) = (0, 0);
-    observe_script(script, (true, Some(scale)), step, cfg, |_, truth, obs| {
+    observe_script_on(seg_cfg, script, (true, Some(scale)), step, cfg, |_, truth, obs| {
         let Some(p) = truth.hands.first().and_then(|h| h.palm_estimate()) else { return };
         if truth.hands.len() != 1 || obs.len() != 1 {
             return;
         }
         let q = obs[0].palm_mm;
         n += 1;
-        off += (((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > 50.0) as usize;
+        off += (((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > limit_mm) as usize;
     });
     (n, off)
 }
@@ -771,17 +783,7 @@ fn on_the_coarse_lattice_the_palm_is_the_first_of_two_maxima() {
     let count = |palm_first: f32| {
         let seg = SegmentConfig { lattice_px: 3, ..Default::default() };
         let cfg = FingertipConfig { palm_first, ..FingertipConfig::default() };
-        let (mut n, mut off) = (0, 0);
-        observe_script_on(seg, ("push", SensorKind::Tof, 9901), (true, Some(0.9)), 1, cfg, |_, truth, obs| {
-            let Some(p) = truth.hands.first().and_then(|h| h.palm_estimate()) else { return };
-            if truth.hands.len() != 1 || obs.len() != 1 {
-                return;
-            }
-            let q = obs[0].palm_mm;
-            n += 1;
-            off += (((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > 17.0) as usize;
-        });
-        (n, off)
+        palm_off_on(seg, ("push", SensorKind::Tof, 9901), 0.9, 1, cfg, 17.0)
     };
     // Measured when this was written: off by more than 17 mm in 16 of 304 frames with the
     // first maximum, in 40 with the widest (a folded thumb then lies outside the fist sphere
