@@ -151,8 +151,9 @@ pub struct FingertipConfig {
     pub floating_arm_depth_mm: f32,
     /// Exit points closer than this belong to one arm (mm).
     pub arm_gap_mm: f32,
-    /// An arm's exit must be at least this long (mm, in grid nodes at the blob's depth);
-    /// shorter ones join the largest arm.
+    /// An arm's exit must be at least this long (mm): as many grid nodes at the blob's
+    /// depth, spanning this length. Shorter clusters of exits are dropped (they join the
+    /// largest when no cluster is long enough).
     pub min_arm_exit_mm: f32,
     /// With no exit across the cut, the arm leaves through the image border: only where the
     /// border nodes lie within this depth (mm) of the deepest of them. 0 keeps every border

@@ -121,8 +121,9 @@ pub(super) fn build(
     let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
     // distance.
-    let min_nodes = (det.config.min_arm_exit_mm / (stride as f32 * pitch).max(1e-3)).ceil().max(1.0) as usize;
-    arms(det, gap_cells, min_nodes);
+    let node_mm = (stride as f32 * pitch).max(1e-3);
+    let min_nodes = (det.config.min_arm_exit_mm / node_mm).ceil().max(1.0) as usize;
+    arms(det, gap_cells, min_nodes, node_mm);
     // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
     // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
     // is then the furthest point from that exit, and would be taken for the hand. It is an
@@ -157,7 +158,7 @@ pub(super) fn build(
                     }
                 }
                 if det.sources.len() > before {
-                    arms(det, gap_cells, min_nodes);
+                    arms(det, gap_cells, min_nodes, node_mm);
                 }
             }
         }
@@ -407,7 +408,7 @@ fn fork(det: &mut Detector) {
 
 /// Cluster the exit nodes in `det.sources` into arms (`det.arms`, `det.source_label`) and
 /// label every node with its geodesically nearest arm and the distance to its exit.
-fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize) {
+pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm: f32) {
     let g: &mut Grid = &mut det.grid;
     det.sources.sort_unstable();
     det.sources.dedup();
@@ -477,20 +478,42 @@ fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize) {
     for l in det.source_label.iter_mut() {
         *l = alias[*l as usize];
     }
-    // Small clusters (a few noisy exit pixels) join the largest arm.
+    // Small clusters (a few noisy exit pixels, or a bent finger's knuckle dipping behind
+    // the cut) join the largest arm. An arm's exit is a cross-section of the forearm: it has
+    // `min_nodes` nodes, and they span `min_arm_exit_mm` (each node covering `node_mm`). On a
+    // coarse lattice a compact patch of exits has the nodes but not the length.
     let mut sizes = [0usize; 8];
-    for &l in &det.source_label {
-        sizes[l as usize] += 1;
-    }
-    let largest = (0..8).max_by_key(|&l| sizes[l]).unwrap_or(0) as u8;
-    for l in det.source_label.iter_mut() {
-        if sizes[*l as usize] < min_nodes {
-            *l = largest;
+    let mut lo = [[f32::INFINITY; 2]; 8];
+    let mut hi = [[f32::NEG_INFINITY; 2]; 8];
+    for (i, &l) in det.source_label.iter().enumerate() {
+        let (l, p) = (l as usize, g.node_pos[det.sources[i] as usize]);
+        sizes[l] += 1;
+        for k in 0..2 {
+            lo[l][k] = lo[l][k].min(p[k]);
+            hi[l][k] = hi[l][k].max(p[k]);
         }
+    }
+    let is_arm: [bool; 8] = std::array::from_fn(|l| {
+        let span = (hi[l][0] - lo[l][0]).hypot(hi[l][1] - lo[l][1]) + node_mm;
+        sizes[l] >= min_nodes && span >= det.config.min_arm_exit_mm
+    });
+    let largest = (0..8).max_by_key(|&l| (is_arm[l], sizes[l])).unwrap_or(0) as u8;
+    if is_arm[largest as usize] {
+        // Far from every arm (closer ones merged above), a short cluster is no arm's end:
+        // it is dropped.
+        let mut k = 0;
+        let labels = &det.source_label;
+        det.sources.retain(|_| {
+            k += 1;
+            is_arm[labels[k - 1] as usize]
+        });
+        det.source_label.retain(|&l| is_arm[l as usize]);
+    } else {
+        det.source_label.fill(largest);
     }
     det.arms.clear();
     for l in 0..8u8 {
-        if sizes[l as usize] >= min_nodes {
+        if is_arm[l as usize] {
             det.arms.push(l);
         }
     }

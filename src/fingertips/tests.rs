@@ -424,6 +424,71 @@ fn star(lens: [usize; 4]) -> (Grid, [usize; 4]) {
     (g, ends)
 }
 
+/// A full `gw` x `gh` grid of nodes `pitch` mm apart at 500 mm, padded as `palm::build`
+/// pads it, with its 8-neighbour edges.
+fn filled(gw: usize, gh: usize, pitch: f32) -> Grid {
+    let pw = gw + 2;
+    let mut g = Grid { gw, gh, stride: 1, ..Default::default() };
+    g.cell_node = vec![-1; pw * (gh + 2)];
+    for y in 0..gh {
+        for x in 0..gw {
+            g.cell_node[(y + 1) * pw + x + 1] = g.node_pos.len() as i32;
+            g.node_cell.push(((y + 1) * pw + x + 1) as u32);
+            g.node_pos.push([x as f32 * pitch, y as f32 * pitch, 500.0]);
+            g.node_px.push([x as f32, y as f32]);
+        }
+    }
+    for i in 0..g.node_pos.len() {
+        let c = g.node_cell[i] as i64;
+        let (mut nb, mut ed) = ([i as u32; 8], [0.0f32; 8]);
+        for (k, (dx, dy)) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().enumerate() {
+            let v = g.cell_node[(c + dy * pw as i64 + dx) as usize];
+            if v >= 0 {
+                nb[k] = v as u32;
+                ed[k] = pitch * ((dx * dx + dy * dy) as f32).sqrt();
+            }
+        }
+        g.node_nbr.push(nb);
+        g.node_edge.push(ed);
+    }
+    g.node_excluded = vec![false; g.node_pos.len()];
+    g.min_edge = pitch;
+    g.max_edge = pitch * 2f32.sqrt();
+    g
+}
+
+/// An arm's exit is a forearm's cross-section, a line at least `min_arm_exit_mm` long. On
+/// the 3-px lattice a compact patch of exits (a bent finger's knuckle dipping behind the
+/// cut, on a real SR305 capture) has as many nodes as such a line, and was taken for a
+/// second arm, labelling the fingers forearm: it is no arm, and no exit either. A second
+/// exit line is still a second arm (two touching hands).
+#[test]
+fn a_compact_patch_of_exits_is_not_an_arm() {
+    let (gw, gh, pitch) = (20usize, 40usize, 3.0f32);
+    let node = |x: usize, y: usize| (y * gw + x) as u32;
+    let forearm: Vec<u32> = (0..gw).map(|x| node(x, gh - 1)).collect();
+    let patch: Vec<u32> = (9..12).flat_map(|y| (8..11).map(move |x| node(x, y))).collect();
+    // 18 mm of 3-mm nodes: 6, which the patch's 9 exceed.
+    let min_nodes = (18.0f32 / pitch).ceil() as usize;
+    assert!(patch.len() >= min_nodes);
+    let run = |sources: &[u32]| {
+        let mut det = Detector::new(FingertipConfig::default());
+        det.grid = filled(gw, gh, pitch);
+        det.sources = sources.to_vec();
+        palm::arms(&mut det, (30.0 / pitch).ceil() as i64, min_nodes, pitch);
+        det
+    };
+    let det = run(&[forearm.clone(), patch.clone()].concat());
+    assert_eq!(det.arms.len(), 1, "arms {:?}", det.arms);
+    assert!(patch.iter().all(|p| !det.sources.contains(p)), "the patch stays an exit");
+    // Its nodes are as far from the exit as the forearm's far end is.
+    assert!(patch.iter().all(|&p| det.grid.node_exit_dist[p as usize] >= 25.0 * pitch));
+    // A second line of exits, across the top: two arms.
+    let top: Vec<u32> = (0..gw).map(|x| node(x, 0)).collect();
+    let det = run(&[forearm, top, patch].concat());
+    assert_eq!(det.arms.len(), 2, "arms {:?}", det.arms);
+}
+
 /// Extrema the search is told to skip (forearm pieces) do not use up its budget: asked for
 /// two, it still returns the two longest arms that are not skipped.
 #[test]
