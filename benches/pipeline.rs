@@ -79,9 +79,15 @@ fn bench(c: &mut Criterion) {
                 black_box(out.hands().len())
             })
         });
-        // The coarser segmentation lattice (`segment.lattice_px` 3).
-        let mut e = Engine::new(EngineConfig { segment: SegmentConfig { lattice_px: 3, ..Default::default() }, ..EngineConfig::default() });
-        g.bench_function(format!("engine-frame-lattice-3/{label}"), |b| {
+        // The finer segmentation lattice (`segment.lattice_px` 2, the default before session
+        // 16), with the palm rule that went with it.
+        let fine = EngineConfig {
+            segment: SegmentConfig { lattice_px: 2, ..Default::default() },
+            fingertips: touchless::fingertips::FingertipConfig { palm_first: 0.0, ..Default::default() },
+            ..EngineConfig::default()
+        };
+        let mut e = Engine::new(fine);
+        g.bench_function(format!("engine-frame-lattice-2/{label}"), |b| {
             b.iter(|| {
                 t += 1;
                 e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);

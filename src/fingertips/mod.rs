@@ -214,7 +214,7 @@ impl Default for FingertipConfig {
             wrist_band_mm: 40.0,
             corridor_factor: 1.6,
             palm_tie: 1.0,
-            palm_first: 0.0,
+            palm_first: 0.9,
             palm_dip: 0.9,
             palm_point_radii: 0.5,
             palm_narrow: 0.5,

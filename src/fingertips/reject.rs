@@ -254,22 +254,55 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
     let (cu, cv) = (tu.round() as i32, tv.round() as i32);
     let mut best = (tip, [tu, tv]);
     let mut best_s = 0.0f32;
-    for v in (cv - reach).max(0)..=(cv + reach).min(h - 1) {
-        for u in (cu - reach).max(0)..=(cu + reach).min(w - 1) {
-            let p = v as usize * width as usize + u as usize;
-            // Full-resolution pixels near the tip (blobs list only lattice pixels).
-            let zp = z[p];
-            if zp <= 0.0 || (zp - tip[2]).abs() > 12.0 {
+    // Full-resolution pixels near the tip (blobs list only lattice pixels), connected to it
+    // through pixels that are near it too: a neighbouring finger across a gap narrower than
+    // the window is not this finger's end.
+    const MAX_W: usize = 2 * (4 * 4 + 2) + 1;
+    let reach = reach.min(MAX_W as i32 / 2);
+    let ww = 2 * reach + 1;
+    let mut seen = [false; MAX_W * MAX_W];
+    let mut stack = [0u16; MAX_W * MAX_W];
+    let near = |u: i32, v: i32| -> Option<[f32; 3]> {
+        if u < 0 || v < 0 || u >= w || v >= h {
+            return None;
+        }
+        let zp = z[v as usize * width as usize + u as usize];
+        if zp <= 0.0 || (zp - tip[2]).abs() > 12.0 {
+            return None;
+        }
+        let q = k.camera_from_image(u as f32, v as f32, zp);
+        (dist3(q, tip) <= 12.0).then_some(q)
+    };
+    let mut top = 0;
+    if near(cu, cv).is_some() {
+        let c = (reach * ww + reach) as usize;
+        seen[c] = true;
+        stack[0] = c as u16;
+        top = 1;
+    }
+    while top > 0 {
+        top -= 1;
+        let c = stack[top] as i32;
+        let (u, v) = (cu - reach + c % ww, cv - reach + c / ww);
+        let Some(q) = near(u, v) else { continue };
+        let s = (q[0] - tip[0]) * dir[0] + (q[1] - tip[1]) * dir[1] + (q[2] - tip[2]) * dir[2];
+        if s > best_s {
+            best_s = s;
+            best = (q, [u as f32, v as f32]);
+        }
+        // Steps of up to two pixels: a one-pixel hole (a dropout, a noisy reading) does not
+        // cut the finger off; a gap between two fingers is wider.
+        for o in 0..25 {
+            let (du, dv) = (o % 5 - 2, o / 5 - 2);
+            let (x, y) = (c % ww + du, c / ww + dv);
+            if x < 0 || y < 0 || x >= ww || y >= ww {
                 continue;
             }
-            let q = k.camera_from_image(u as f32, v as f32, zp);
-            if dist3(q, tip) > 12.0 {
-                continue;
-            }
-            let s = (q[0] - tip[0]) * dir[0] + (q[1] - tip[1]) * dir[1] + (q[2] - tip[2]) * dir[2];
-            if s > best_s {
-                best_s = s;
-                best = (q, [u as f32, v as f32]);
+            let n = (y * ww + x) as usize;
+            if !seen[n] && near(cu - reach + x, cv - reach + y).is_some() {
+                seen[n] = true;
+                stack[top] = n as u16;
+                top += 1;
             }
         }
     }

@@ -111,14 +111,16 @@ fn finds_most_tips_on_a_clean_counting_sequence() {
     assert!(recall > 0.80 && precision > 0.74, "recall {recall}, precision {precision}");
 }
 
-/// A coarser segmentation lattice (`segment.lattice_px` 3: about half the work per frame)
-/// still finds the fingertips; a regression floor just under what it measured when this was
-/// written, next to the default lattice's on the same frames.
+/// The default 3-px segmentation lattice (`segment.lattice_px`: about half the work per
+/// frame of the 2-px one) still finds the fingertips; a regression floor just under what it
+/// measured when this was written, next to the 2-px lattice's on the same frames.
 #[test]
 fn a_coarser_lattice_still_finds_the_fingertips() {
-    let coarse = SegmentConfig { lattice_px: 3, ..Default::default() };
+    let coarse = SegmentConfig::default();
+    assert_eq!(coarse.lattice_px, 3);
     let (n, hit, dets) = detect_script_with(coarse, "counting", SensorKind::Tof, 11, 5);
-    let (n2, hit2, dets2) = detect_script("counting", SensorKind::Tof, 11, 5);
+    let fine = SegmentConfig { lattice_px: 2, ..Default::default() };
+    let (n2, hit2, dets2) = detect_script_with(fine, "counting", SensorKind::Tof, 11, 5);
     let (recall, precision) = (hit as f64 / n as f64, hit as f64 / dets.max(1) as f64);
     let (recall2, precision2) = (hit2 as f64 / n2 as f64, hit2 as f64 / dets2.max(1) as f64);
     eprintln!("counting/tof, lattice 3: recall {recall:.3}, precision {precision:.3}; lattice 2: {recall2:.3}, {precision2:.3}");
@@ -512,8 +514,12 @@ fn a_fist_pointed_at_the_sensor_looks_closed() {
     // and down. The fist is shorter than the palm window and no wider than the forearm, so in
     // many frames the palm is found on the forearm and the fist's front taken for a
     // fingertip. Its wide far end says it is closed; the open hand's fingers do not.
+    // The case is seen on the 2-px lattice; on the default 3-px one only 6 of the 89 fist
+    // frames show a tip at all (4 of those 6 look closed).
     let (mut fists, mut tipped, mut closed, mut open, mut open_closed) = (0, 0, 0, 0, 0);
-    observe_script(("grasp", SensorKind::Tof, 1705), (true, Some(0.85)), 1, FingertipConfig::default(), |_, truth, obs| {
+    let seg = SegmentConfig { lattice_px: 2, ..Default::default() };
+    let script = ("grasp", SensorKind::Tof, 1705);
+    observe_script_on(seg, script, (true, Some(0.85)), 1, FingertipConfig { palm_first: 0.0, ..Default::default() }, |_, truth, obs| {
         let Some(ext) = truth.hands.first().and_then(|h| h.extended) else { return };
         if obs.len() != 1 {
             return;
@@ -805,10 +811,10 @@ fn two_arms_never_share_a_palm() {
 
 /// Over consecutive frames of `script` with one hand observed: (pairs, median distance (mm,
 /// in x and y) between the observed palm's motion and the truth's).
-fn palm_jitter(script: (&str, SensorKind, u64), cfg: FingertipConfig) -> (usize, f64) {
+fn palm_jitter(script: (&str, SensorKind, u64), seg: SegmentConfig, cfg: FingertipConfig) -> (usize, f64) {
     let mut d = Vec::new();
     let mut last: Option<(usize, [f64; 3], [f32; 3])> = None;
-    observe_script(script, (true, None), 1, cfg, |i, truth, obs| {
+    observe_script_on(seg, script, (true, None), 1, cfg, |i, truth, obs| {
         let p = truth.hands.first().and_then(|h| h.palm_estimate()).filter(|_| truth.hands.len() == 1 && obs.len() == 1);
         let Some(p) = p else {
             last = None;
@@ -830,10 +836,15 @@ fn the_reported_palm_moves_with_the_hand_not_between_grid_nodes() {
     // The distance transform's maximum is a plateau of nodes; its argmax hops between them
     // from frame to frame. The plateau's weighted mean moves with the hand. Median
     // frame-to-frame error of the palm's motion when this was written (plateau mean / the
-    // maximum's node): swipe 1.14 / 2.84 mm, Kinect grasp 1.67 / 3.48 mm.
-    for script in [("swipe", SensorKind::Tof, 5), ("grasp", SensorKind::Kinect, 7)] {
-        let on = palm_jitter(script, FingertipConfig::default());
-        let off = palm_jitter(script, FingertipConfig { palm_point_radii: 0.0, ..FingertipConfig::default() });
+    // maximum's node), on the 2-px lattice: swipe 1.14 / 2.84 mm, Kinect grasp 1.67 / 3.48
+    // mm. On the default 3-px lattice the swipe's is 1.64 / 3.79 mm; the grasp's, a hand held
+    // still while it closes, 1.94 / 0.50 mm: the coarser grid's maximum stays on one node,
+    // while the plateau's mean follows the closing fingers.
+    let (l2, l3) = (SegmentConfig { lattice_px: 2, ..Default::default() }, SegmentConfig::default());
+    for (script, seg) in [(("swipe", SensorKind::Tof, 5), l3), (("swipe", SensorKind::Tof, 5), l2), (("grasp", SensorKind::Kinect, 7), l2)]
+    {
+        let on = palm_jitter(script, seg, FingertipConfig::default());
+        let off = palm_jitter(script, seg, FingertipConfig { palm_point_radii: 0.0, ..FingertipConfig::default() });
         eprintln!("{script:?} palm jitter (pairs, median mm): plateau mean {on:?}, the maximum's node {off:?}");
         assert!(on.0 >= 150 && on.0 == off.0, "frame pairs with one hand: {} and {}", on.0, off.0);
         assert!(on.1 < 0.8 * off.1, "{script:?}: median palm jitter {:.2} mm, the maximum's node alone {:.2} mm", on.1, off.1);

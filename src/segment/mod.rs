@@ -17,9 +17,9 @@
 //! too large) for a hand once their size is normalised by depth are rejected. A fixed
 //! interaction volume from configuration replaces the body search when set.
 //!
-//! Components are found on a lattice of every second pixel in each direction
+//! Components are found on a lattice of every third pixel in each direction
 //! (`lattice_px`; the fingertip stage samples hands on a grid at least as coarse, and refines
-//! tips at full resolution), so blobs list the lattice pixels; areas count each as 2x2
+//! tips at full resolution), so blobs list the lattice pixels; areas count each as 3x3
 //! pixels (`lattice_px` squared).
 //!
 //! Cost: one pass over the image (mm conversion), a histogram over every second lattice point
@@ -124,7 +124,7 @@ impl Default for SegmentConfig {
             attach_min_area_mm2: 300.0,
             attach_mm: 80.0,
             floating_attach_mm: 300.0,
-            border_piece_min_area_mm2: 800.0,
+            border_piece_min_area_mm2: 700.0,
         }
     }
 }
@@ -221,7 +221,7 @@ pub struct Segmentation {
 }
 
 /// Default spacing of the segmentation lattice (pixels).
-pub const LATTICE: usize = 2;
+pub const LATTICE: usize = 3;
 /// At most this many connected components per frame are examined.
 pub const MAX_COMPONENTS: usize = 4096;
 const HIST_BIN_MM: f32 = 20.0;
@@ -893,7 +893,7 @@ pub(crate) mod tests {
         assert_eq!(out.blobs.len(), 1, "{:?}", out.blobs);
         let b = out.blobs[0];
         assert!(b.near_body && (b.cut_mm - 660.0).abs() < 25.0, "{b:?}");
-        let lattice_hand = (0..f.raw.len()).filter(|&p| hand[p] && (p % 320) % 2 == 0 && (p / 320) % 2 == 0).count();
+        let lattice_hand = (0..f.raw.len()).filter(|&p| hand[p] && (p % 320) % LATTICE == 0 && (p / 320) % LATTICE == 0).count();
         let kept = out.pixels.iter().filter(|&&p| hand[p as usize]).count();
         assert!(kept as f32 >= 0.98 * lattice_hand as f32, "kept {kept} of {lattice_hand} hand pixels");
         let exits = &out.exits[b.exit_range.0 as usize..b.exit_range.1 as usize];
@@ -965,7 +965,7 @@ pub(crate) mod tests {
         seg.run(&f, &k, &mut out);
         assert_eq!(out.blobs.len(), 1);
         assert!(out.pixels.iter().all(|&p| seg.z[p as usize] < 600.0));
-        assert!(out.pixels.iter().all(|&p| (p % 320) % 2 == 0 && (p / 320) % 2 == 0), "lattice pixels only");
+        assert!(out.pixels.iter().all(|&p| (p % 320) as usize % LATTICE == 0 && (p / 320) as usize % LATTICE == 0), "lattice pixels only");
         let mut seg = Segmenter::new(SegmentConfig::default());
         for raw in [vec![0u16; 320 * 240], vec![u16::MAX; 320 * 240], vec![7u16; 3]] {
             seg.run(&DepthFrame { width: 320, height: 240, raw, scale_mm: 1.0 }, &k, &mut out);
