@@ -260,46 +260,52 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
     const MAX_W: usize = 2 * (4 * 4 + 2) + 1;
     let reach = reach.min(MAX_W as i32 / 2);
     let ww = 2 * reach + 1;
+    // Each window pixel's camera point when it is near the tip (else NaN), then a flood fill
+    // from the tip's pixel over them.
+    let mut pos = [[f32::NAN; 3]; MAX_W * MAX_W];
+    for y in 0..ww {
+        for x in 0..ww {
+            let (u, v) = (cu - reach + x, cv - reach + y);
+            if u < 0 || v < 0 || u >= w || v >= h {
+                continue;
+            }
+            let zp = z[v as usize * width as usize + u as usize];
+            if zp <= 0.0 || (zp - tip[2]).abs() > 12.0 {
+                continue;
+            }
+            let q = k.camera_from_image(u as f32, v as f32, zp);
+            if dist3(q, tip) <= 12.0 {
+                pos[(y * ww + x) as usize] = q;
+            }
+        }
+    }
     let mut seen = [false; MAX_W * MAX_W];
     let mut stack = [0u16; MAX_W * MAX_W];
-    let near = |u: i32, v: i32| -> Option<[f32; 3]> {
-        if u < 0 || v < 0 || u >= w || v >= h {
-            return None;
-        }
-        let zp = z[v as usize * width as usize + u as usize];
-        if zp <= 0.0 || (zp - tip[2]).abs() > 12.0 {
-            return None;
-        }
-        let q = k.camera_from_image(u as f32, v as f32, zp);
-        (dist3(q, tip) <= 12.0).then_some(q)
-    };
+    let c0 = (reach * ww + reach) as usize;
     let mut top = 0;
-    if near(cu, cv).is_some() {
-        let c = (reach * ww + reach) as usize;
-        seen[c] = true;
-        stack[0] = c as u16;
+    if !pos[c0][0].is_nan() {
+        seen[c0] = true;
+        stack[0] = c0 as u16;
         top = 1;
     }
     while top > 0 {
         top -= 1;
         let c = stack[top] as i32;
-        let (u, v) = (cu - reach + c % ww, cv - reach + c / ww);
-        let Some(q) = near(u, v) else { continue };
+        let q = pos[c as usize];
         let s = (q[0] - tip[0]) * dir[0] + (q[1] - tip[1]) * dir[1] + (q[2] - tip[2]) * dir[2];
         if s > best_s {
             best_s = s;
-            best = (q, [u as f32, v as f32]);
+            best = (q, [(cu - reach + c % ww) as f32, (cv - reach + c / ww) as f32]);
         }
         // Steps of up to two pixels: a one-pixel hole (a dropout, a noisy reading) does not
         // cut the finger off; a gap between two fingers is wider.
         for o in 0..25 {
-            let (du, dv) = (o % 5 - 2, o / 5 - 2);
-            let (x, y) = (c % ww + du, c / ww + dv);
+            let (x, y) = (c % ww + o % 5 - 2, c / ww + o / 5 - 2);
             if x < 0 || y < 0 || x >= ww || y >= ww {
                 continue;
             }
             let n = (y * ww + x) as usize;
-            if !seen[n] && near(cu - reach + x, cv - reach + y).is_some() {
+            if !seen[n] && !pos[n][0].is_nan() {
                 seen[n] = true;
                 stack[top] = n as u16;
                 top += 1;
