@@ -260,9 +260,17 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
     const MAX_W: usize = 2 * (4 * 4 + 2) + 1;
     let reach = reach.min(MAX_W as i32 / 2);
     let ww = 2 * reach + 1;
-    // Each window pixel's camera point when it is near the tip (else NaN), then a flood fill
-    // from the tip's pixel over them.
-    let mut pos = [[f32::NAN; 3]; MAX_W * MAX_W];
+    // Each window pixel's camera point when it is near the tip, and the furthest of them
+    // along the finger. It is taken when the straight line to it runs over near pixels
+    // (missing one at a time at most); else the furthest that a flood fill from the tip's
+    // pixel over them reaches, with steps of up to two pixels: a one-pixel hole (a dropout, a
+    // noisy reading) does not cut the finger off, a gap between two fingers is wider. Either
+    // way the pixel is connected to the tip.
+    let mut pos = [[0.0f32; 3]; MAX_W * MAX_W];
+    let mut ok = [false; MAX_W * MAX_W];
+    let along = |q: [f32; 3]| (q[0] - tip[0]) * dir[0] + (q[1] - tip[1]) * dir[1] + (q[2] - tip[2]) * dir[2];
+    let mut far: Option<usize> = None;
+    let mut far_s = 0.0f32;
     for y in 0..ww {
         for x in 0..ww {
             let (u, v) = (cu - reach + x, cv - reach + y);
@@ -275,42 +283,65 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
             }
             let q = k.camera_from_image(u as f32, v as f32, zp);
             if dist3(q, tip) <= 12.0 {
-                pos[(y * ww + x) as usize] = q;
+                let c = (y * ww + x) as usize;
+                pos[c] = q;
+                ok[c] = true;
+                let s = along(q);
+                if s > far_s {
+                    far_s = s;
+                    far = Some(c);
+                }
             }
         }
     }
-    let mut seen = [false; MAX_W * MAX_W];
-    let mut stack = [0u16; MAX_W * MAX_W];
     let c0 = (reach * ww + reach) as usize;
-    let mut top = 0;
-    if !pos[c0][0].is_nan() {
-        seen[c0] = true;
-        stack[0] = c0 as u16;
-        top = 1;
-    }
-    while top > 0 {
-        top -= 1;
-        let c = stack[top] as i32;
-        let q = pos[c as usize];
-        let s = (q[0] - tip[0]) * dir[0] + (q[1] - tip[1]) * dir[1] + (q[2] - tip[2]) * dir[2];
-        if s > best_s {
-            best_s = s;
-            best = (q, [(cu - reach + c % ww) as f32, (cv - reach + c / ww) as f32]);
-        }
-        // Steps of up to two pixels: a one-pixel hole (a dropout, a noisy reading) does not
-        // cut the finger off; a gap between two fingers is wider.
-        for o in 0..25 {
-            let (x, y) = (c % ww + o % 5 - 2, c / ww + o / 5 - 2);
-            if x < 0 || y < 0 || x >= ww || y >= ww {
-                continue;
-            }
-            let n = (y * ww + x) as usize;
-            if !seen[n] && !pos[n][0].is_nan() {
-                seen[n] = true;
-                stack[top] = n as u16;
-                top += 1;
+    let at = |c: usize| [(cu - reach + c as i32 % ww) as f32, (cv - reach + c as i32 / ww) as f32];
+    let line_clear = |c: usize| {
+        let (dx, dy) = (c as i32 % ww - reach, c as i32 / ww - reach);
+        let steps = dx.abs().max(dy.abs());
+        let mut missed = 0;
+        for t in 1..=steps {
+            let x = reach + (dx * t + dx.signum() * steps / 2) / steps;
+            let y = reach + (dy * t + dy.signum() * steps / 2) / steps;
+            missed = if ok[(y * ww + x) as usize] { 0 } else { missed + 1 };
+            if missed >= 2 {
+                return false;
             }
         }
+        true
+    };
+    match far {
+        _ if !ok[c0] => {}
+        Some(c) if line_clear(c) => best = (pos[c], at(c)),
+        Some(_) => {
+            let mut seen = [false; MAX_W * MAX_W];
+            let mut stack = [0u16; MAX_W * MAX_W];
+            seen[c0] = true;
+            stack[0] = c0 as u16;
+            let mut top = 1;
+            while top > 0 {
+                top -= 1;
+                let c = stack[top] as i32;
+                let s = along(pos[c as usize]);
+                if s > best_s {
+                    best_s = s;
+                    best = (pos[c as usize], at(c as usize));
+                }
+                for o in 0..25 {
+                    let (x, y) = (c % ww + o % 5 - 2, c / ww + o / 5 - 2);
+                    if x < 0 || y < 0 || x >= ww || y >= ww {
+                        continue;
+                    }
+                    let n = (y * ww + x) as usize;
+                    if !seen[n] && ok[n] {
+                        seen[n] = true;
+                        stack[top] = n as u16;
+                        top += 1;
+                    }
+                }
+            }
+        }
+        None => {}
     }
     // The tip pixel's own reading is the noisiest of the finger (a silhouette pixel; on a
     // structured-light sensor a thin finger's end is smeared by the correlation window): it
