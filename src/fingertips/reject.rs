@@ -257,7 +257,9 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
     // Full-resolution pixels near the tip (blobs list only lattice pixels), connected to it
     // through pixels that are near it too: a neighbouring finger across a gap narrower than
     // the window is not this finger's end.
-    const MAX_W: usize = 2 * (4 * 4 + 2) + 1;
+    // The window reaches 8 px at most (a grid stride of 6: a hand within about 160 mm of a
+    // 320x240 sensor on the 3-px lattice), so its scratch stays small.
+    const MAX_W: usize = 2 * 8 + 1;
     let reach = reach.min(MAX_W as i32 / 2);
     let ww = 2 * reach + 1;
     // Each window pixel's camera point when it is near the tip, and the furthest of them

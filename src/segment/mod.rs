@@ -236,6 +236,8 @@ pub struct Segmenter {
     /// Depth at the lattice points (mm), padded by one point of 0 (no reading) on every
     /// side, so the flood fill needs no bounds tests.
     lz: Vec<f32>,
+    /// The padded lattice width and the lattice height `lz` was laid out for.
+    lz_dims: (usize, usize),
     /// Component label per lattice point (0 none), padded like `lz`.
     label: Vec<u16>,
     /// Flood-fill stack: padded lattice index and lattice coordinates.
@@ -261,6 +263,7 @@ impl Segmenter {
             config,
             z: Vec::new(),
             lz: Vec::new(),
+            lz_dims: (0, 0),
             label: Vec::new(),
             stack: Vec::new(),
             hist: vec![0.0; HIST_BINS],
@@ -323,7 +326,7 @@ impl Segmenter {
             SegmentMode::Auto => {
                 self.hist.iter_mut().for_each(|b| *b = 0.0);
                 let mut zmin = f32::INFINITY;
-                // Every second lattice point each way (every 4th pixel on the default lattice):
+                // Every second lattice point each way (every 6th pixel on the default lattice):
                 // the body's slab is a large-area statistic.
                 let hist_step = 2 * LATTICE;
                 let weight = inv_ff * (hist_step * hist_step) as f32;
@@ -391,8 +394,13 @@ impl Segmenter {
         out.exits.reserve(lw * lh);
         out.blobs.reserve(16);
         let pw = lw + 2;
-        self.lz.clear();
-        self.lz.resize(pw * (lh + 2), 0.0);
+        // Every interior point is written below; the padding is never written, so it stays 0
+        // from the first frame of this size.
+        if self.lz_dims != (pw, lh) {
+            self.lz.clear();
+            self.lz.resize(pw * (lh + 2), 0.0);
+            self.lz_dims = (pw, lh);
+        }
         for ly in 0..lh {
             let src = &self.z[ly * LATTICE * w..ly * LATTICE * w + w];
             let dst = &mut self.lz[(ly + 1) * pw + 1..(ly + 1) * pw + 1 + lw];
