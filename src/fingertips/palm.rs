@@ -478,10 +478,10 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
     for l in det.source_label.iter_mut() {
         *l = alias[*l as usize];
     }
-    // Small clusters (a few noisy exit pixels, or a bent finger's knuckle dipping behind
-    // the cut) join the largest arm. An arm's exit is a cross-section of the forearm: it has
-    // `min_nodes` nodes, and they span `min_arm_exit_mm` (each node covering `node_mm`). On a
-    // coarse lattice a compact patch of exits has the nodes but not the length.
+    // An arm's exit is a cross-section of the forearm: it has `min_nodes` nodes, and they
+    // span `min_arm_exit_mm` (each node covering `node_mm`). Smaller clusters (a few noisy
+    // exit pixels, or a bent finger's knuckle dipping behind the cut: on a coarse lattice a
+    // compact patch of exits has the nodes but not the length) are no arm.
     let mut sizes = [0usize; 8];
     let mut lo = [[f32::INFINITY; 2]; 8];
     let mut hi = [[f32::NEG_INFINITY; 2]; 8];
@@ -499,8 +499,8 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
     });
     let largest = (0..8).max_by_key(|&l| (is_arm[l], sizes[l])).unwrap_or(0) as u8;
     if is_arm[largest as usize] {
-        // Far from every arm (closer ones merged above), a short cluster is no arm's end:
-        // it is dropped.
+        // Far from every arm (nearer ones were merged into it above), they are no exit
+        // either: they are dropped. With no arm at all, every cluster joins the largest.
         let mut k = 0;
         let labels = &det.source_label;
         det.sources.retain(|_| {

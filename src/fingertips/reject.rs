@@ -254,20 +254,18 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
     let (cu, cv) = (tu.round() as i32, tv.round() as i32);
     let mut best = (tip, [tu, tv]);
     let mut best_s = 0.0f32;
-    // Full-resolution pixels near the tip (blobs list only lattice pixels), connected to it
-    // through pixels that are near it too: a neighbouring finger across a gap narrower than
-    // the window is not this finger's end.
     // The window reaches 8 px at most (a grid stride of 6: a hand within about 160 mm of a
     // 320x240 sensor on the 3-px lattice), so its scratch stays small.
     const MAX_W: usize = 2 * 8 + 1;
     let reach = reach.min(MAX_W as i32 / 2);
     let ww = 2 * reach + 1;
-    // Each window pixel's camera point when it is near the tip, and the furthest of them
-    // along the finger. It is taken when the straight line to it runs over near pixels
-    // (missing one at a time at most); else the furthest that a flood fill from the tip's
-    // pixel over them reaches, with steps of up to two pixels: a one-pixel hole (a dropout, a
-    // noisy reading) does not cut the finger off, a gap between two fingers is wider. Either
-    // way the pixel is connected to the tip.
+    // Full-resolution pixels near the tip (blobs list only lattice pixels), and the furthest
+    // of them along the finger, which must be connected to the tip: a neighbouring finger
+    // across a gap narrower than the window is not this finger's end. The furthest is taken
+    // when the straight line to it runs over near pixels (missing one at a time at most);
+    // else the furthest that a flood fill from the tip's pixel over them reaches, with steps
+    // of up to two pixels: a one-pixel hole (a dropout, a noisy reading) does not cut the
+    // finger off, a gap between two fingers is wider.
     let mut pos = [[0.0f32; 3]; MAX_W * MAX_W];
     let mut ok = [false; MAX_W * MAX_W];
     let along = |q: [f32; 3]| (q[0] - tip[0]) * dir[0] + (q[1] - tip[1]) * dir[1] + (q[2] - tip[2]) * dir[2];
