@@ -482,7 +482,7 @@ fn a_compact_patch_of_exits_is_not_an_arm() {
     };
     let det = run(&[forearm.clone(), patch.clone()].concat());
     assert_eq!(det.arms.len(), 1, "arms {:?}", det.arms);
-    assert!(patch.iter().all(|p| !det.sources.contains(p)), "the patch stays an exit");
+    assert!(patch.iter().all(|p| !det.sources.contains(p)), "a node of the patch is still an exit");
     // Its nodes are as far from the exit as the forearm's far end is.
     assert!(patch.iter().all(|&p| det.grid.node_exit_dist[p as usize] >= 25.0 * pitch));
     // A second line of exits, across the top: two arms.
