@@ -125,7 +125,8 @@ fn a_coarser_lattice_still_finds_the_fingertips() {
     let (recall2, precision2) = (hit2 as f64 / n2 as f64, hit2 as f64 / dets2.max(1) as f64);
     eprintln!("counting/tof, lattice 3: recall {recall:.3}, precision {precision:.3}; lattice 2: {recall2:.3}, {precision2:.3}");
     // Measured: lattice 3 0.967 / 0.961 (0.967 / 0.982 before the radius was made the same
-    // on every grid stride), lattice 2 0.970 / 0.976.
+    // on every grid stride), lattice 2 0.970 / 0.976; in session 16, with `palm_first` 0.9
+    // and the connected tip refinement, lattice 3 0.964 / 0.967.
     assert!(recall > 0.93 && precision > 0.95, "recall {recall}, precision {precision}");
 }
 
@@ -515,7 +516,7 @@ fn a_fist_pointed_at_the_sensor_looks_closed() {
     // many frames the palm is found on the forearm and the fist's front taken for a
     // fingertip. Its wide far end says it is closed; the open hand's fingers do not.
     // The case is seen on the 2-px lattice; on the default 3-px one only 6 of the 89 fist
-    // frames show a tip at all (4 of those 6 look closed).
+    // frames showed a tip at all when that became the default (4 of those 6 looked closed).
     let (mut fists, mut tipped, mut closed, mut open, mut open_closed) = (0, 0, 0, 0, 0);
     let seg = SegmentConfig { lattice_px: 2, ..Default::default() };
     let script = ("grasp", SensorKind::Tof, 1705);
