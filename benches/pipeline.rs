@@ -45,7 +45,7 @@ fn bench(c: &mut Criterion) {
         for f in &fs {
             let mut s = Segmentation::default();
             seg.run(f, &k, &mut s);
-            segs.push((s, seg.z.clone()));
+            segs.push((s, f));
         }
         let mut det = Detector::new(FingertipConfig::default());
         let mut obs: Vec<HandObservation> = Vec::new();
@@ -56,7 +56,7 @@ fn bench(c: &mut Criterion) {
                 let (s, z) = &segs[j];
                 let mut n = 0;
                 for blob in &s.blobs {
-                    det.run(s, z, &k, blob, &mut obs, &mut n);
+                    det.run(s, z.depth_mm(), &k, blob, &mut obs, &mut n);
                 }
                 black_box(n)
             })

@@ -38,7 +38,7 @@ fn main() -> anyhow::Result<()> {
     let mut rgb = vec![0u8; w * h * 3];
     let (lo, hi) = f.depth_range_mm().unwrap_or((0.0, 1.0));
     for p in 0..w * h {
-        let z = seg.z[p];
+        let z = f.depth_mm().at(p);
         let g = if z > 0.0 { (255.0 * (1.0 - (z - lo) / (hi - lo).max(1.0))) as u8 } else { 0 };
         rgb[3 * p..3 * p + 3].copy_from_slice(&[g / 2, g / 2, if z > 0.0 { g / 2 } else { 60 }]);
     }
@@ -64,7 +64,7 @@ fn main() -> anyhow::Result<()> {
     println!("body {:?} cut {} blobs {}", s.body_mm, s.cut_mm, s.blobs.len());
     for b in s.blobs.clone() {
         let mut n = 0;
-        det.run(&s, &seg.z, &k, &b, &mut obs, &mut n);
+        det.run(&s, f.depth_mm(), &k, &b, &mut obs, &mut n);
         for obs in &obs[..n] {
             if let Ok(path) = std::env::var("NODES") {
                 let mut text = String::new();

@@ -107,7 +107,7 @@ impl Engine {
         self.n_obs = 0;
         for b in 0..nb {
             let blob = self.segmentation.blobs[b];
-            self.detector.run(&self.segmentation, &self.segmenter.z, k, &blob, &mut self.observations, &mut self.n_obs);
+            self.detector.run(&self.segmentation, frame.depth_mm(), k, &blob, &mut self.observations, &mut self.n_obs);
             times.split_ns += self.detector.last_ns[0];
             times.geodesic_ns += self.detector.last_ns[1];
             times.reject_ns += self.detector.last_ns[2];

@@ -119,6 +119,60 @@ impl DepthFrame {
     pub fn valid_pixels(&self) -> usize {
         self.raw.iter().filter(|&&r| r != 0).count()
     }
+
+    /// The frame's depth in millimetres, by pixel index. A scale that is not a positive
+    /// number is taken as 1 mm per unit, so no reading becomes NaN or negative.
+    #[inline]
+    pub fn depth_mm(&self) -> DepthMm<'_> {
+        let scale = if self.scale_mm.is_finite() && self.scale_mm > 0.0 { self.scale_mm } else { 1.0 };
+        DepthMm { raw: &self.raw, scale }
+    }
+}
+
+/// A frame's depth in millimetres, converted where it is read: the per-frame path reads a
+/// few thousand of a frame's pixels (the segmentation lattice, windows around the tips), so
+/// it never converts the whole image.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthMm<'a> {
+    raw: &'a [u16],
+    scale: f32,
+}
+
+impl<'a> DepthMm<'a> {
+    /// `raw` in units of `scale` mm (which must be a positive number; see
+    /// [`DepthFrame::depth_mm`] for a frame's).
+    pub fn new(raw: &'a [u16], scale: f32) -> Self {
+        DepthMm { raw, scale }
+    }
+
+    /// Number of pixels.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.raw.len()
+    }
+
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.raw.is_empty()
+    }
+
+    /// Millimetres per raw unit.
+    #[inline]
+    pub fn scale(&self) -> f32 {
+        self.scale
+    }
+
+    /// The raw values, row-major.
+    #[inline]
+    pub fn raw(&self) -> &'a [u16] {
+        self.raw
+    }
+
+    /// Depth of pixel `i` in mm (0 = no reading). Panics if `i` is out of range, like an index.
+    #[inline]
+    pub fn at(&self, i: usize) -> f32 {
+        self.raw[i] as f32 * self.scale
+    }
 }
 
 /// Anything that yields depth frames with metadata: a recorded sequence of any supported

@@ -36,7 +36,7 @@ pub const MAX_EXTREMA: usize = 16 + geodesic::MAX_SKIPPED;
 
 use serde::{Deserialize, Serialize};
 
-use crate::depth::Intrinsics;
+use crate::depth::{DepthMm, Intrinsics};
 use crate::segment::{Blob, Segmentation};
 
 /// Fingertip settings (the `[fingertips]` table of the configuration file).
@@ -462,7 +462,7 @@ impl Detector {
 
     /// Detect the palm and fingertips of every hand in `blob` (one per arm: hands that
     /// touch share a blob), writing them to `out[*n..]` and advancing `*n`.
-    pub fn run(&mut self, seg: &Segmentation, z: &[f32], k: &Intrinsics, blob: &Blob, out: &mut Vec<HandObservation>, n: &mut usize) {
+    pub fn run(&mut self, seg: &Segmentation, z: DepthMm<'_>, k: &Intrinsics, blob: &Blob, out: &mut Vec<HandObservation>, n: &mut usize) {
         let t0 = std::time::Instant::now();
         self.last_ns = [0; 3];
         let npx = seg.width as usize * seg.height as usize;

@@ -2,7 +2,7 @@
 
 use super::reject::dist3;
 use super::{Detector, Grid};
-use crate::depth::Intrinsics;
+use crate::depth::{DepthMm, Intrinsics};
 use crate::segment::Blob;
 
 /// Exit nodes kept for the arm clustering.
@@ -49,7 +49,7 @@ pub(super) fn build(
     det: &mut Detector,
     width: u32,
     height: u32,
-    z: &[f32],
+    z: DepthMm<'_>,
     k: &Intrinsics,
     blob: &Blob,
     pixels: &[u32],
@@ -98,7 +98,7 @@ pub(super) fn build(
                 }
             }
             if let Some((p, uu, vv)) = found {
-                let zp = z[p];
+                let zp = z.at(p);
                 let cell = (gy + 1) * pw + gx + 1;
                 g.cell_node[cell] = g.node_pos.len() as i32;
                 g.node_cell.push(cell as u32);

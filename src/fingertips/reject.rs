@@ -2,7 +2,7 @@
 
 use super::palm::Split;
 use super::{Candidate, Detector, HandObservation, Tip, Verdict};
-use crate::depth::Intrinsics;
+use crate::depth::{DepthMm, Intrinsics};
 
 #[inline]
 pub(super) fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
@@ -84,7 +84,15 @@ pub(super) fn forearm_test<'a>(g: &'a super::Grid, split: &'a Split, k: &Intrins
     move |node| points_at_arm(split, cpx, r_px, g.node_px[node]) || on_forearm(g, node)
 }
 
-pub(super) fn classify(det: &mut Detector, split: &Split, z: &[f32], width: u32, height: u32, k: &Intrinsics, out: &mut HandObservation) {
+pub(super) fn classify(
+    det: &mut Detector,
+    split: &Split,
+    z: DepthMm<'_>,
+    width: u32,
+    height: u32,
+    k: &Intrinsics,
+    out: &mut HandObservation,
+) {
     let cfg = det.config;
     let g = &det.grid;
     let centre = g.node_pos[split.centre];
@@ -221,14 +229,14 @@ fn back_point(path: &[u32], pos: &[[f32; 3]], tip: [f32; 3], mm: f32) -> Option<
 /// Whether the surface at `tip` continues to the image border: within `BORDER_PX` of an
 /// edge, every pixel from the tip outwards to that edge holds a reading within 15 mm of the
 /// tip's depth (or the tip lies on the outermost pixel itself, with a dropped pixel beyond).
-fn runs_off(tip: Tip, z: &[f32], width: u32, height: u32) -> bool {
+fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32) -> bool {
     const BORDER_PX: i32 = 5;
     let (w, h) = (width as i32, height as i32);
     let (u, v) = (tip.px[0].round() as i32, tip.px[1].round() as i32);
     let zt = tip.pos_mm[2];
     let at = |x: i32, y: i32| -> bool {
         (0..w).contains(&x) && (0..h).contains(&y) && {
-            let zp = z[y as usize * width as usize + x as usize];
+            let zp = z.at(y as usize * width as usize + x as usize);
             zp > 0.0 && (zp - zt).abs() < 15.0
         }
     };
@@ -241,7 +249,7 @@ fn runs_off(tip: Tip, z: &[f32], width: u32, height: u32) -> bool {
 }
 
 /// Move a grid tip to the full-resolution blob pixel furthest along the finger.
-fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, height: u32, k: &Intrinsics) -> Tip {
+fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32, height: u32, k: &Intrinsics) -> Tip {
     let mut dir = [tip[0] - back[0], tip[1] - back[1], tip[2] - back[2]];
     let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
     let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0], strength: 0.0 } };
@@ -277,7 +285,7 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
             if u < 0 || v < 0 || u >= w || v >= h {
                 continue;
             }
-            let zp = z[v as usize * width as usize + u as usize];
+            let zp = z.at(v as usize * width as usize + u as usize);
             if zp <= 0.0 || (zp - tip[2]).abs() > 12.0 {
                 continue;
             }
@@ -355,7 +363,7 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: &[f32], width: u32, hei
     let mut n = 0;
     for v in (bv - DEPTH_RADIUS_PX).max(0)..=(bv + DEPTH_RADIUS_PX).min(h - 1) {
         for u in (bu - DEPTH_RADIUS_PX).max(0)..=(bu + DEPTH_RADIUS_PX).min(w - 1) {
-            let zp = z[v as usize * width as usize + u as usize];
+            let zp = z.at(v as usize * width as usize + u as usize);
             if zp > 0.0 && (zp - best.0[2]).abs() <= 15.0 && n < zs.len() {
                 zs[n] = zp;
                 n += 1;

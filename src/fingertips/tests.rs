@@ -34,7 +34,7 @@ fn detect_script_with(seg_cfg: SegmentConfig, name: &str, kind: SensorKind, seed
         let mut found: Vec<[f32; 3]> = Vec::new();
         let mut n = 0;
         for b in sgm.blobs.clone() {
-            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+            det.run(&sgm, f.depth_mm(), &sensor.intrinsics, &b, &mut obs, &mut n);
         }
         for o in &obs[..n] {
             assert!(o.tips.len() <= 5, "a hand has five fingers: {} tips", o.tips.len());
@@ -93,7 +93,7 @@ fn observe_script_on(
         seg.run(&frame, &sensor.intrinsics, &mut sgm);
         let mut n = 0;
         for b in sgm.blobs.clone() {
-            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+            det.run(&sgm, frame.depth_mm(), &sensor.intrinsics, &b, &mut obs, &mut n);
         }
         f(i, &truth, &obs[..n]);
     }
@@ -147,8 +147,8 @@ fn bucket_queue_matches_the_binary_heap() {
             seg.run(f, &k, &mut sgm);
             let (mut nh, mut nb) = (0, 0);
             for b in &sgm.blobs {
-                heap.run(&sgm, &seg.z, &k, b, &mut oh, &mut nh);
-                bucket.run(&sgm, &seg.z, &k, b, &mut ob, &mut nb);
+                heap.run(&sgm, f.depth_mm(), &k, b, &mut oh, &mut nh);
+                bucket.run(&sgm, f.depth_mm(), &k, b, &mut ob, &mut nb);
             }
             assert_eq!(nh, nb);
             for (a, b) in oh[..nh].iter().zip(&ob[..nb]) {
@@ -193,7 +193,7 @@ fn exits_everywhere_are_capped() {
     let mut obs: Vec<HandObservation> = Vec::new();
     let mut n = 0;
     for b in sgm.blobs.clone() {
-        det.run(&sgm, &seg.z, &k, &b, &mut obs, &mut n);
+        det.run(&sgm, f.depth_mm(), &k, &b, &mut obs, &mut n);
         assert!(det.sources.len() <= super::palm::MAX_EXITS, "{} exits kept", det.sources.len());
         assert!(det.arms.len() <= 8);
     }
@@ -260,7 +260,7 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
             continue;
         }
         let mut n = 0;
-        det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+        det.run(&sgm, f.depth_mm(), &sensor.intrinsics, &b, &mut obs, &mut n);
         near += 1;
         one += (n == 1) as usize;
         // The fingers running off the top are counted, though their tips are not seen.
@@ -310,7 +310,7 @@ fn both_palms_in_one_blob(
             }
             merged += (k == 0) as usize;
             let mut n = 0;
-            det.run(&sgm, &seg.z, &sensor.intrinsics, &sgm.blobs[0].clone(), &mut obs, &mut n);
+            det.run(&sgm, f.depth_mm(), &sensor.intrinsics, &sgm.blobs[0].clone(), &mut obs, &mut n);
             let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
             let wrist =
                 |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
@@ -658,7 +658,7 @@ fn a_hand_held_beside_the_body_shows_its_fingers() {
     let mut det = Detector::new(FingertipConfig::default());
     let mut obs: Vec<HandObservation> = Vec::new();
     let mut n = 0;
-    det.run(&sgm, &seg.z, &k, &sgm.blobs[0], &mut obs, &mut n);
+    det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0], &mut obs, &mut n);
     assert_eq!(n, 1, "one hand");
     let o = &obs[0];
     assert!((60.0..90.0).contains(&o.palm_px[0]) && (105.0..135.0).contains(&o.palm_px[1]), "palm at {:?}", o.palm_px);
@@ -758,7 +758,7 @@ fn fingers_reaching_in_from_the_border_give_their_tips() {
     let mut obs: Vec<HandObservation> = Vec::new();
     let mut n = 0;
     for b in sgm.blobs.clone() {
-        det.run(&sgm, &seg.z, &k, &b, &mut obs, &mut n);
+        det.run(&sgm, f.depth_mm(), &k, &b, &mut obs, &mut n);
     }
     assert_eq!(n, 2, "two partial hands");
     let mut ends: Vec<[f32; 2]> = obs[..n].iter().flat_map(|o| o.tips.iter().map(|t| t.px)).collect();
@@ -797,7 +797,7 @@ fn two_arms_never_share_a_palm() {
         let mut n = 0;
         for b in sgm.blobs.clone() {
             let n0 = n;
-            det.run(&sgm, &seg.z, &sensor.intrinsics, &b, &mut obs, &mut n);
+            det.run(&sgm, frame.depth_mm(), &sensor.intrinsics, &b, &mut obs, &mut n);
             two_arms += (det.arms.len() >= 2) as usize;
             for a in n0..n {
                 for b in a + 1..n {

@@ -231,8 +231,6 @@ const SLAB_BINS: usize = 5; // 100 mm
 /// Segmentation stage with its scratch memory.
 pub struct Segmenter {
     pub config: SegmentConfig,
-    /// Depth in mm per pixel (0 = none), for the last frame.
-    pub z: Vec<f32>,
     /// Depth at the lattice points (mm), padded by one point of 0 (no reading) on every
     /// side, so the flood fill needs no bounds tests.
     lz: Vec<f32>,
@@ -261,7 +259,6 @@ impl Segmenter {
     pub fn new(config: SegmentConfig) -> Self {
         Segmenter {
             config,
-            z: Vec::new(),
             lz: Vec::new(),
             lz_dims: (0, 0),
             label: Vec::new(),
@@ -308,14 +305,10 @@ impl Segmenter {
         out.pixels.clear();
         out.exits.clear();
         out.body_mm = None;
-        let scale = if frame.scale_mm.is_finite() && frame.scale_mm > 0.0 { frame.scale_mm } else { 1.0 };
-        self.z.resize(n, 0.0);
-        let m = frame.raw.len().min(n);
-        for (o, &r) in self.z[..m].iter_mut().zip(&frame.raw[..m]) {
-            *o = r as f32 * scale;
-        }
-        self.z[m..].iter_mut().for_each(|v| *v = 0.0);
-        if n == 0 || !k.is_valid() {
+        let depth = frame.depth_mm();
+        let (raw, scale) = (depth.raw(), depth.scale());
+        // A frame whose buffer does not match its size has no pixels the detector could read.
+        if n == 0 || raw.len() != n || !k.is_valid() {
             out.cut_mm = 0.0;
             return;
         }
@@ -332,8 +325,9 @@ impl Segmenter {
                 let weight = inv_ff * (hist_step * hist_step) as f32;
                 let inv_bin = 1.0 / HIST_BIN_MM;
                 for y in (0..h).step_by(hist_step) {
-                    for &z in self.z[y * w..(y + 1) * w].iter().step_by(hist_step) {
-                        if z > 0.0 {
+                    for &r in raw[y * w..(y + 1) * w].iter().step_by(hist_step) {
+                        if r != 0 {
+                            let z = r as f32 * scale;
                             let b = ((z * inv_bin) as usize).min(HIST_BINS - 1);
                             self.hist[b] += z * z * weight;
                             zmin = zmin.min(z);
@@ -402,10 +396,11 @@ impl Segmenter {
             self.lz_dims = (pw, lh);
         }
         for ly in 0..lh {
-            let src = &self.z[ly * LATTICE * w..ly * LATTICE * w + w];
+            let src = &raw[ly * LATTICE * w..ly * LATTICE * w + w];
             let dst = &mut self.lz[(ly + 1) * pw + 1..(ly + 1) * pw + 1 + lw];
-            for (d, &z) in dst.iter_mut().zip(src.iter().step_by(LATTICE)) {
-                *d = z;
+            // Indexed, not `step_by`: the compiler keeps the stride constant this way.
+            for (lx, d) in dst.iter_mut().enumerate() {
+                *d = src[lx * LATTICE] as f32 * scale;
             }
         }
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
@@ -477,7 +472,7 @@ impl Segmenter {
             let mut best: Option<(f32, usize)> = None;
             for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
                 let (x, y) = ((p as usize % w) / LATTICE, (p as usize / w) / LATTICE);
-                let zp = self.z[p as usize];
+                let zp = self.lz[(y + 1) * pw + x + 1];
                 for (dx, dy) in [(-1i32, -1i32), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
                     let (nx, ny) = (x as i32 + dx, y as i32 + dy);
                     if nx < 0 || ny < 0 || nx as usize >= lw || ny as usize >= lh {
@@ -972,7 +967,7 @@ pub(crate) mod tests {
         let mut out = Segmentation::default();
         seg.run(&f, &k, &mut out);
         assert_eq!(out.blobs.len(), 1);
-        assert!(out.pixels.iter().all(|&p| seg.z[p as usize] < 600.0));
+        assert!(out.pixels.iter().all(|&p| f.mm(p % 320, p / 320) < 600.0));
         assert!(out.pixels.iter().all(|&p| (p % 320) as usize % LATTICE == 0 && (p / 320) as usize % LATTICE == 0), "lattice pixels only");
         let mut seg = Segmenter::new(SegmentConfig::default());
         for raw in [vec![0u16; 320 * 240], vec![u16::MAX; 320 * 240], vec![7u16; 3]] {
