@@ -1,7 +1,8 @@
 //! Assignment of least total cost between rows (tracks) and columns (detections).
 //!
-//! For five or fewer pairs the thesis's exhaustive search over permutations is used (at
-//! most 5! = 120 of them, cheaper than the Hungarian method at that size); beyond that the
+//! For five or fewer pairs the thesis's exhaustive search over permutations is used (a
+//! depth-first search over them, cutting the branches that cannot beat the best found,
+//! cheaper than the Hungarian method at that size); beyond that the
 //! Hungarian (Kuhn–Munkres) method in its O(n³) shortest-augmenting-path form. Pairs whose
 //! cost is `f32::INFINITY` (gated out) are never made. No allocation after warm-up.
 
@@ -14,13 +15,43 @@ pub struct Assigner {
     way: Vec<usize>,
     minv: Vec<f64>,
     used: Vec<bool>,
-    perm: Vec<usize>,
-    best: Vec<usize>,
     square: Vec<f64>,
 }
 
 /// Cost used for gated-out pairs inside the solvers.
 const BIG: f64 = 1e12;
+
+/// Depth-first search over the injective maps of the smaller side (at most 5) into the
+/// larger (at most 7), every permutation in turn, cutting the branches that cannot beat the
+/// best total found so far (costs are not negative).
+struct Search<'a> {
+    c: &'a [[f64; 7]; 5],
+    small: usize,
+    large: usize,
+    cur: [usize; 5],
+    best: f64,
+    best_at: [usize; 5],
+}
+
+impl Search<'_> {
+    fn run(&mut self, s: usize, used: u32, acc: f64) {
+        if s == self.small {
+            if acc < self.best {
+                self.best = acc;
+                self.best_at = self.cur;
+            }
+            return;
+        }
+        for l in 0..self.large {
+            let a = acc + self.c[s][l];
+            if used & (1 << l) != 0 || a >= self.best {
+                continue;
+            }
+            self.cur[s] = l;
+            self.run(s + 1, used | (1 << l), a);
+        }
+    }
+}
 
 impl Assigner {
     /// `cost[r * cols + c]`; writes `out[r] = Some(c)` for each assigned row.
@@ -48,48 +79,24 @@ impl Assigner {
         // Assign every element of the smaller side to a distinct element of the larger one.
         let transpose = rows > cols;
         let (small, large) = if transpose { (cols, rows) } else { (rows, cols) };
-        let c = |s: usize, l: usize| -> f64 {
-            let x = if transpose { cost[l * cols + s] } else { cost[s * cols + l] };
-            if x.is_finite() {
-                x as f64
-            } else {
-                BIG
-            }
-        };
-        self.perm.clear();
-        self.perm.extend(0..large);
-        self.best.clear();
-        self.best.extend(0..small);
-        let mut best = f64::INFINITY;
-        // Heap's algorithm over all permutations of `large`, scoring the first `small`.
-        let n = large;
-        let mut stack = [0usize; 8];
-        let eval = |perm: &[usize], best: &mut f64, bestp: &mut Vec<usize>| {
-            let s: f64 = (0..small).map(|i| c(i, perm[i])).sum();
-            if s < *best {
-                *best = s;
-                bestp.clear();
-                bestp.extend_from_slice(&perm[..small]);
-            }
-        };
-        eval(&self.perm, &mut best, &mut self.best);
-        let mut i = 1;
-        while i < n {
-            if stack[i] < i {
-                if i % 2 == 0 {
-                    self.perm.swap(0, i);
-                } else {
-                    self.perm.swap(stack[i], i);
-                }
-                eval(&self.perm, &mut best, &mut self.best);
-                stack[i] += 1;
-                i = 1;
-            } else {
-                stack[i] = 0;
-                i += 1;
+        let mut c = [[0.0f64; 7]; 5];
+        let mut lo = f64::INFINITY;
+        for (s, row) in c.iter_mut().enumerate().take(small) {
+            for (l, x) in row.iter_mut().enumerate().take(large) {
+                let v = if transpose { cost[l * cols + s] } else { cost[s * cols + l] };
+                *x = if v.is_finite() { v as f64 } else { BIG };
+                lo = lo.min(*x);
             }
         }
-        for (s, &l) in self.best.iter().enumerate() {
+        // Every complete assignment has `small` pairs, so shifting all costs by one constant
+        // keeps the best one; with none negative, a partial sum only grows, and a branch whose
+        // partial sum already reaches the best total is cut.
+        for row in c.iter_mut().take(small) {
+            row.iter_mut().take(large).for_each(|x| *x -= lo);
+        }
+        let mut search = Search { c: &c, small, large, cur: [0; 5], best: f64::INFINITY, best_at: [0; 5] };
+        search.run(0, 0, 0.0);
+        for (s, &l) in search.best_at[..small].iter().enumerate() {
             if transpose {
                 out[l] = Some(s);
             } else {
