@@ -314,6 +314,26 @@ impl Segmenter {
         }
         let inv_ff = (1.0 / (k.fx * k.fy)) as f32;
 
+        // Lattice: (lw x lh) points every `LATTICE` pixels, copied once into a padded image
+        // in mm; the histogram and the flood fills read only that copy, so the frame itself is
+        // read once (and only its lattice rows).
+        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
+        let pw = lw + 2;
+        // Every interior point is written below; the padding is never written, so it stays 0
+        // from the first frame of this size.
+        if self.lz_dims != (pw, lh) {
+            self.lz.clear();
+            self.lz.resize(pw * (lh + 2), 0.0);
+            self.lz_dims = (pw, lh);
+        }
+        for ly in 0..lh {
+            let src = &raw[ly * LATTICE * w..ly * LATTICE * w + w];
+            let dst = &mut self.lz[(ly + 1) * pw + 1..(ly + 1) * pw + 1 + lw];
+            // Indexed, not `step_by`: the compiler keeps the stride constant this way.
+            for (lx, d) in dst.iter_mut().enumerate() {
+                *d = src[lx * LATTICE] as f32 * scale;
+            }
+        }
         let (near, cut) = match self.config.mode {
             SegmentMode::Volume => (self.config.volume_near_mm, self.config.volume_far_mm),
             SegmentMode::Auto => {
@@ -324,10 +344,10 @@ impl Segmenter {
                 let hist_step = 2 * LATTICE;
                 let weight = inv_ff * (hist_step * hist_step) as f32;
                 let inv_bin = 1.0 / HIST_BIN_MM;
-                for y in (0..h).step_by(hist_step) {
-                    for &r in raw[y * w..(y + 1) * w].iter().step_by(hist_step) {
-                        if r != 0 {
-                            let z = r as f32 * scale;
+                for ly in (0..lh).step_by(2) {
+                    let row = (ly + 1) * pw + 1;
+                    for &z in self.lz[row..row + lw].iter().step_by(2) {
+                        if z > 0.0 {
                             let b = ((z * inv_bin) as usize).min(HIST_BINS - 1);
                             self.hist[b] += z * z * weight;
                             zmin = zmin.min(z);
@@ -368,10 +388,8 @@ impl Segmenter {
             _ => cut,
         };
         out.cut_mm = cut;
-        // Lattice: (lw x lh) points at even pixel coordinates. Every buffer below is bounded
-        // by the lattice's size (components by `MAX_COMPONENTS`): reserve that once, so no
-        // frame ever grows them.
-        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
+        // Every buffer below is bounded by the lattice's size (components by
+        // `MAX_COMPONENTS`): reserve that once, so no frame ever grows them.
         for v in [&mut self.comp_pixels, &mut self.comp_exits] {
             v.reserve(lw * lh);
         }
@@ -387,22 +405,6 @@ impl Segmenter {
         out.pixels.reserve(lw * lh);
         out.exits.reserve(lw * lh);
         out.blobs.reserve(16);
-        let pw = lw + 2;
-        // Every interior point is written below; the padding is never written, so it stays 0
-        // from the first frame of this size.
-        if self.lz_dims != (pw, lh) {
-            self.lz.clear();
-            self.lz.resize(pw * (lh + 2), 0.0);
-            self.lz_dims = (pw, lh);
-        }
-        for ly in 0..lh {
-            let src = &raw[ly * LATTICE * w..ly * LATTICE * w + w];
-            let dst = &mut self.lz[(ly + 1) * pw + 1..(ly + 1) * pw + 1 + lw];
-            // Indexed, not `step_by`: the compiler keeps the stride constant this way.
-            for (lx, d) in dst.iter_mut().enumerate() {
-                *d = src[lx * LATTICE] as f32 * scale;
-            }
-        }
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
         self.flood::<LATTICE>(w, h, near, cut, cell_area);
         // Each component's own cut: `arm_depth_mm` behind its nearest point, between the two
