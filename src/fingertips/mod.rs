@@ -419,10 +419,9 @@ pub struct Grid {
 pub struct Detector {
     pub config: FingertipConfig,
     pub(crate) grid: Grid,
-    /// Stamp image: `stamp[p] == current` marks pixels of the blob being processed.
-    stamp: Vec<u32>,
-    current: u32,
-    /// The segmentation lattice's spacing the buffers were reserved for.
+    /// The image size (pixels) and the segmentation lattice's spacing the buffers were
+    /// reserved for.
+    reserved_px: usize,
     lattice: usize,
     pub(crate) dt: Vec<u32>,
     pub(crate) geo: geodesic::Geodesic,
@@ -443,8 +442,7 @@ impl Detector {
         Detector {
             config,
             grid: Grid::default(),
-            stamp: Vec::new(),
-            current: 0,
+            reserved_px: 0,
             lattice: 0,
             dt: Vec::new(),
             geo: geodesic::Geodesic::new(),
@@ -468,27 +466,15 @@ impl Detector {
         let npx = seg.width as usize * seg.height as usize;
         // A segmentation made by hand (lattice 0) lies on the default lattice.
         let lattice = if seg.lattice == 0 { crate::segment::LATTICE } else { seg.lattice.clamp(1, 4) as usize };
-        if self.stamp.len() != npx || self.lattice != lattice {
-            self.stamp.clear();
-            self.stamp.resize(npx, 0);
-            self.current = 0;
+        if self.reserved_px != npx || self.lattice != lattice {
+            self.reserved_px = npx;
             self.lattice = lattice;
             // Every per-hand buffer is bounded by the lattice's size: reserve it once for this
             // image size, so a larger hand later never grows one.
             let nodes = npx / (lattice * lattice) + 1;
             self.reserve(nodes);
         }
-        self.current = self.current.wrapping_add(1);
-        if self.current == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.current = 1;
-        }
         let pixels = seg.pixels.get(blob.range.0 as usize..blob.range.1 as usize).unwrap_or(&[]);
-        for &p in pixels {
-            if let Some(s) = self.stamp.get_mut(p as usize) {
-                *s = self.current;
-            }
-        }
         if pixels.is_empty() || z.len() != npx {
             return;
         }

@@ -82,33 +82,49 @@ pub(super) fn build(
     g.node_cell.clear();
     g.node_pos.clear();
     g.node_px.clear();
+    // A cell's node is its anchor pixel, or else the first blob pixel along its diagonal:
+    // the `rank`-th lattice point along it. Each blob pixel on a diagonal marks its cell with
+    // the lowest rank seen (as `-2 - rank`; -1 is empty), then the cells' nodes are numbered
+    // row by row. (No image-sized mask of the blob: the hand's pixels are all it reads.)
+    let npx = w * height as usize;
+    if w == 0 {
+        return None;
+    }
+    for &p in pixels {
+        let (uu, vv) = (p % width, p / width);
+        if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
+            continue;
+        }
+        let (du, dv) = (uu - u0, vv - v0);
+        let (gx, gy) = ((du / stride) as usize, (dv / stride) as usize);
+        let off = du % stride;
+        if off != dv % stride || off % lattice != 0 || gx >= g.gw || gy >= g.gh {
+            continue;
+        }
+        let mark = -2 - (off / lattice) as i32;
+        let c = &mut g.cell_node[(gy + 1) * pw + gx + 1];
+        if *c == -1 || mark > *c {
+            *c = mark;
+        }
+    }
     for gy in 0..g.gh {
         for gx in 0..g.gw {
-            let (u, v) = (u0 + gx as u32 * stride, v0 + gy as u32 * stride);
-            // The cell's anchor pixel, or else the first blob pixel along its diagonal.
-            let mut found = None;
-            for d in (0..stride).step_by(lattice as usize) {
-                let (uu, vv) = (u + d, v + d);
-                if uu < u1 && vv < v1 {
-                    let p = vv as usize * w + uu as usize;
-                    if det.stamp.get(p).is_some_and(|&s| s == det.current) {
-                        found = Some((p, uu, vv));
-                        break;
-                    }
-                }
+            let cell = (gy + 1) * pw + gx + 1;
+            let mark = g.cell_node[cell];
+            if mark == -1 {
+                continue;
             }
-            if let Some((p, uu, vv)) = found {
-                let zp = z.at(p);
-                let cell = (gy + 1) * pw + gx + 1;
-                g.cell_node[cell] = g.node_pos.len() as i32;
-                g.node_cell.push(cell as u32);
-                // `Intrinsics::camera_from_image` with the divisions hoisted: a product by the
-                // reciprocal in f64. It may differ from the quotient in the f64's last bit,
-                // which the rounding to f32 hides in all but about one value in 10^8.
-                let zd = zp as f64;
-                g.node_pos.push([((uu as f64 - k.cx) * zd * inv_fx) as f32, ((vv as f64 - k.cy) * zd * inv_fy) as f32, zp]);
-                g.node_px.push([uu as f32, vv as f32]);
-            }
+            let d = (-2 - mark) as u32 * lattice;
+            let (uu, vv) = (u0 + gx as u32 * stride + d, v0 + gy as u32 * stride + d);
+            let zp = z.at(vv as usize * w + uu as usize);
+            g.cell_node[cell] = g.node_pos.len() as i32;
+            g.node_cell.push(cell as u32);
+            // `Intrinsics::camera_from_image` with the divisions hoisted: a product by the
+            // reciprocal in f64. It may differ from the quotient in the f64's last bit,
+            // which the rounding to f32 hides in all but about one value in 10^8.
+            let zd = zp as f64;
+            g.node_pos.push([((uu as f64 - k.cx) * zd * inv_fx) as f32, ((vv as f64 - k.cy) * zd * inv_fy) as f32, zp]);
+            g.node_px.push([uu as f32, vv as f32]);
         }
     }
     let nn = g.node_pos.len();
