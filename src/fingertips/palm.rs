@@ -255,32 +255,41 @@ fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u
 /// once, from the node that comes first (nodes are numbered row by row), and stored on both.
 fn edges(g: &mut Grid) {
     let nn = g.node_pos.len();
-    g.node_nbr.clear();
-    g.node_nbr.extend((0..nn as u32).map(|i| [i; 8]));
-    g.node_edge.clear();
-    g.node_edge.resize(nn, [0.0; 8]);
     // Directions 4..8 of the neighbour order (-1,-1), (0,-1), (1,-1), (-1,0), (1,0), (-1,1),
-    // (0,1), (1,1) point to later nodes; the opposite of direction k is 7 - k.
+    // (0,1), (1,1) point to later nodes; the opposite of direction k is 7 - k. Each node's
+    // row is written once: its forward edges measured, its backward ones copied from the
+    // earlier node's forward edge (already in `node_edge`).
     let pw = g.gw + 2;
     let forward = [1, pw - 1, pw, pw + 1];
     let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+    let (cells, cell_node, pos) = (&g.node_cell[..], &g.cell_node[..], &g.node_pos[..]);
+    let (nbr, edge) = (&mut g.node_nbr, &mut g.node_edge);
+    nbr.clear();
+    edge.clear();
     for i in 0..nn {
-        let c = g.node_cell[i] as usize;
-        let pu = g.node_pos[i];
+        let c = cells[i] as usize;
+        let pu = pos[i];
+        let (mut nb, mut ed) = ([i as u32; 8], [0.0f32; 8]);
         for (j, &o) in forward.iter().enumerate() {
-            let Ok(v) = usize::try_from(g.cell_node[c + o]) else { continue };
-            let pv = g.node_pos[v];
-            let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
-            let k = 4 + j;
-            g.node_nbr[i][k] = v as u32;
-            g.node_edge[i][k] = e;
-            g.node_nbr[v][7 - k] = i as u32;
-            g.node_edge[v][7 - k] = e;
-            if e > 0.0 {
-                lo = lo.min(e);
+            if let Ok(u) = usize::try_from(cell_node[c - o]) {
+                nb[3 - j] = u as u32;
+                ed[3 - j] = edge[u][4 + j];
             }
-            hi = hi.max(e);
+            if let Ok(v) = usize::try_from(cell_node[c + o]) {
+                let pv = pos[v];
+                let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
+                nb[4 + j] = v as u32;
+                ed[4 + j] = e;
+                if e > 0.0 && e < lo {
+                    lo = e;
+                }
+                if e > hi {
+                    hi = e;
+                }
+            }
         }
+        nbr.push(nb);
+        edge.push(ed);
     }
     g.min_edge = lo;
     g.max_edge = hi;
@@ -341,21 +350,24 @@ fn distance_transform(det: &mut Detector, fx: f32) {
             }
         }
     }
+    // The two passes, row by row against the row before (after): slices of one row each.
     for y in 1..=gh {
+        let (before, rest) = dt.split_at_mut(y * pw);
+        let (prev, row) = (&before[(y - 1) * pw..], &mut rest[..pw]);
         for x in 1..=gw {
-            let i = y * pw + x;
-            if dt[i] > 0 {
-                let m = (dt[i - 1] + 3).min(dt[i - pw] + 3).min(dt[i - pw - 1] + 4).min(dt[i - pw + 1] + 4);
-                dt[i] = dt[i].min(m);
+            if row[x] > 0 {
+                let m = (row[x - 1] + 3).min(prev[x] + 3).min(prev[x - 1] + 4).min(prev[x + 1] + 4);
+                row[x] = row[x].min(m);
             }
         }
     }
     for y in (1..=gh).rev() {
+        let (upto, after) = dt.split_at_mut((y + 1) * pw);
+        let (row, next) = (&mut upto[y * pw..], &after[..pw]);
         for x in (1..=gw).rev() {
-            let i = y * pw + x;
-            if dt[i] > 0 {
-                let m = (dt[i + 1] + 3).min(dt[i + pw] + 3).min(dt[i + pw + 1] + 4).min(dt[i + pw - 1] + 4);
-                dt[i] = dt[i].min(m);
+            if row[x] > 0 {
+                let m = (row[x + 1] + 3).min(next[x] + 3).min(next[x + 1] + 4).min(next[x - 1] + 4);
+                row[x] = row[x].min(m);
             }
         }
     }
