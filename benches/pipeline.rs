@@ -1,5 +1,6 @@
 //! Per-stage and whole-pipeline benchmarks of fingertip tracking on rendered frames:
-//! one hand at 320x240 (time-of-flight model) and four hands at 640x480 (Kinect model).
+//! one hand at 320x240 (time-of-flight model; a hand at arm's length, and one pushed
+//! nearer the sensor) and four hands at 640x480 (Kinect model).
 //! Targets (issue 3): ≤ 0.25 ms per hand per frame at 320x240, four hands at 640x480
 //! within 2 ms, single thread.
 
@@ -22,7 +23,14 @@ fn bench(c: &mut Criterion) {
     // One cut for every hand (the segmentation before per-candidate cuts, one flood fill
     // instead of two), benched beside the default for the ratio.
     let one_cut = SegmentConfig { body_margin_mm: 80.0, near_body_margin_mm: 80.0, ..Default::default() };
-    for (label, name, kind) in [("1hand-320x240", "counting", SensorKind::Tof), ("4hands-640x480", "two-users", SensorKind::Kinect)] {
+    // The push script's hand comes nearer the sensor (about 260 mm at its nearest, twice the
+    // counting hand's pixels): the per-hand cost grows with the hand's size in the image.
+    let scenes = [
+        ("1hand-320x240", "counting", SensorKind::Tof),
+        ("1hand-near-320x240", "push", SensorKind::Tof),
+        ("4hands-640x480", "two-users", SensorKind::Kinect),
+    ];
+    for (label, name, kind) in scenes {
         let (fs, k) = frames(name, kind, 60);
         let mut seg = Segmenter::new(SegmentConfig::default());
         let mut sgm = Segmentation::default();
