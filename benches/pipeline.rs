@@ -23,8 +23,9 @@ fn bench(c: &mut Criterion) {
     // One cut for every hand (the segmentation before per-candidate cuts, one flood fill
     // instead of two), benched beside the default for the ratio.
     let one_cut = SegmentConfig { body_margin_mm: 80.0, near_body_margin_mm: 80.0, ..Default::default() };
-    // The push script's hand comes nearer the sensor (about 260 mm at its nearest, twice the
-    // counting hand's pixels): the per-hand cost grows with the hand's size in the image.
+    // The push script's hand comes nearer the sensor (228 mm at the closest in these frames,
+    // 1.6 times the counting hand's lattice points on average): the per-hand cost grows with
+    // the hand's size in the image.
     let scenes = [
         ("1hand-320x240", "counting", SensorKind::Tof),
         ("1hand-near-320x240", "push", SensorKind::Tof),
