@@ -84,8 +84,8 @@ pub struct SegmentConfig {
     pub max_hands: usize,
     /// Spacing of the segmentation lattice (pixels, 1-4): candidates are found on every
     /// `lattice_px`-th pixel in each direction, and the fingertip grid's spacing is a multiple
-    /// of it. 2 is the default; 3 does about half the work per frame, for more false
-    /// fingertips and less reliable gestures (see docs/configuration.md).
+    /// of it. 3 is the default; 2 does about twice the work per frame and resolves narrow
+    /// gaps between fingers better (see docs/configuration.md).
     pub lattice_px: usize,
     /// A component smaller than a hand but at least this large (mm²) joins the hand it
     /// touches across a depth step of at most `attach_mm` (a finger behind its neighbour).
