@@ -139,12 +139,6 @@ pub struct DepthMm<'a> {
 }
 
 impl<'a> DepthMm<'a> {
-    /// `raw` in units of `scale` mm (which must be a positive number; see
-    /// [`DepthFrame::depth_mm`] for a frame's).
-    pub fn new(raw: &'a [u16], scale: f32) -> Self {
-        DepthMm { raw, scale }
-    }
-
     /// Number of pixels.
     #[inline]
     pub fn len(&self) -> usize {

@@ -86,10 +86,10 @@ pub(super) fn build(
     // the `rank`-th lattice point along it. Each blob pixel on a diagonal marks its cell with
     // the lowest rank seen (as `-2 - rank`; -1 is empty), then the cells' nodes are numbered
     // row by row. (No image-sized mask of the blob: the hand's pixels are all it reads.)
-    let npx = w * height as usize;
     if w == 0 {
         return None;
     }
+    let npx = w * height as usize;
     for &p in pixels {
         let (uu, vv) = (p % width, p / width);
         if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
