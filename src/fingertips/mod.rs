@@ -2,8 +2,11 @@
 //! fingers, per frame, with no learning.
 //!
 //! Per hand:
-//! 1. **Grid.** The blob is sampled on a grid of about `grid_pitch_mm` (a stride of 1-8
-//!    pixels chosen from its depth), so the cost per hand stays flat whatever its distance.
+//! 1. **Grid.** The blob is sampled on a grid of about `grid_pitch_mm`, in strides of the
+//!    segmentation lattice (1-4 lattice points, chosen from the blob's depth). The default
+//!    3 mm is finer than the 3-px lattice for any hand beyond about 16 cm at 320x240 (32 cm
+//!    at 640x480), so there the grid has a node per lattice point of the hand, and a hand
+//!    costs more the nearer it is to the sensor (its area in pixels grows).
 //! 2. **Hand and forearm.** The thesis's cut at a quarter of the arm's depth range (eq. 3.2)
 //!    gives a first hand set; its distance-transform maximum is a first palm centre. Then the
 //!    split is made robust to a hand leaning backwards: the arm's direction is taken from
@@ -22,8 +25,11 @@
 //! 5. **Refinement.** Each surviving tip moves to the full-resolution pixel that lies
 //!    furthest along its finger's direction.
 //!
-//! Cost: O(blob pixels) for the grid, O(n log n) Dijkstra over n grid nodes (~1000 for an
-//! adult hand at 3 mm), then O(n) per extremum. Scratch: `Detector`; allocates nothing
+//! Cost: O(blob pixels) for the grid, then a bucket-queue Dijkstra (O(n)) over its n nodes
+//! from the palm centre, each further extremum re-relaxing only the nodes it brings nearer:
+//! n is the hand's and visible forearm's lattice points, about 530 for the
+//! benchmark's counting hand at arm's length and 860-1000 for hands at 26-37 cm (the
+//! push, grasp, rotate and edge scripts). Scratch: `Detector`; allocates nothing
 //! after warm-up.
 
 pub mod geodesic;

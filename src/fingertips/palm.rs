@@ -9,8 +9,10 @@ use crate::segment::Blob;
 pub(crate) const MAX_EXITS: usize = 1024;
 
 /// A node's distance-transform radius is the distance to the last hand node towards the
-/// nearest edge plus this margin (pixels): the default grid's stride, so that on that grid
-/// the radius is the cell count times the stride, as the radius-relative limits were tuned.
+/// nearest edge plus this margin (pixels). It was the default grid's stride (2 px) when the
+/// radius-relative limits were tuned, so that on that grid the radius was the cell count
+/// times the stride; the default stride is now 3 px (the segmentation lattice), and the
+/// limits were re-tuned on it with the margin kept.
 const RADIUS_MARGIN_PX: f32 = 2.0;
 
 /// Bins of the palm window's radius profile (`FingertipConfig::palm_first`).
@@ -374,9 +376,10 @@ fn distance_transform(det: &mut Detector, fx: f32) {
     // The transform counts cells to the nearest cell outside the hand; the hand's edge lies
     // somewhere in between, so a coarser grid would measure every radius wider (by up to a
     // cell), and every limit set in palm radii would move with the stride. The radius is
-    // the distance to the last hand node plus `RADIUS_MARGIN_PX`: the same on every stride,
-    // and the cell count itself on the default one (stride 2), with which those limits
-    // were tuned.
+    // the distance to the last hand node plus `RADIUS_MARGIN_PX`, the same on every stride.
+    // (On a stride coarser than the lattice a cell's node may be any blob pixel on its
+    // diagonal, so cells at the edge count as inside more often and radii still come out
+    // wider: a 6-px grid on the 3-px lattice measured forearm half-widths up to 8 mm wider.)
     g.node_radius.clear();
     let s = stride as f32;
     for (&c, p) in g.node_cell.iter().zip(&g.node_pos) {
