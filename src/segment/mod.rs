@@ -9,8 +9,10 @@
 //! nearest point, but never further than `body_margin_mm` in front of the body for a hand
 //! held well in front of it (the forearm behind is not needed) and never nearer than
 //! `near_body_margin_mm` for a hand held near it (a seated user's hand beside the torso,
-//! which one cut would run through). The components are flooded at the far cut first; those
-//! whose own cut is nearer are flooded again from their own points. A component followed to
+//! which one cut would run through). The components are flooded at the near cut first: one
+//! whose nearest point lies `arm_depth_mm` in front of it keeps that cut. The rest of the
+//! scene is flooded at the far cut, and those of its components whose own cut is nearer
+//! are flooded again from their own points (`Segmenter::flood_cuts`). A component followed to
 //! the far cut is dropped when the cut runs along most of its boundary (a bump of the body:
 //! a face, a shoulder), when it comes nowhere `near_body_reach_mm` in front of the body, or
 //! when it touches a hand in front (a piece of that hand's arm). Components too small (or
@@ -22,9 +24,9 @@
 //! tips at full resolution), so blobs list the lattice pixels; areas count each as 3x3
 //! pixels (`lattice_px` squared).
 //!
-//! Cost: one pass over the image (mm conversion), a histogram over every second lattice point
-//! each way, and two flood fills over the candidate lattice pixels (the second over the
-//! re-cut components only). Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
+//! Cost: one copy of the lattice rows (in mm), a histogram over every second lattice point
+//! each way, and one flood fill over the candidate lattice points in front of the near cut;
+//! points behind it, and components near the body, are flooded once or twice more. Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
 //! pixel lists); allocates nothing after the first frames.
 
 use serde::{Deserialize, Serialize};
@@ -246,11 +248,17 @@ pub struct Segmenter {
     comps: Vec<Blob>,
     join: Vec<u32>,
     order: Vec<u32>,
-    /// Each first-pass component's own cut, and the second pass's components and lists.
-    comp_cut: Vec<f32>,
+    /// The far cut's pass (`flood_cuts`): its components and lists, and whether each
+    /// touches a final near-cut component; whether each near-cut component is final.
     comps2: Vec<Blob>,
     pixels2: Vec<u32>,
     exits2: Vec<u32>,
+    touched: Vec<bool>,
+    front: Vec<bool>,
+    /// The components being assembled, and their lists.
+    comps3: Vec<Blob>,
+    pixels3: Vec<u32>,
+    exits3: Vec<u32>,
     smoothed_body: Option<f32>,
     body_unseen: u32,
 }
@@ -269,10 +277,14 @@ impl Segmenter {
             comps: Vec::new(),
             join: Vec::new(),
             order: Vec::new(),
-            comp_cut: Vec::new(),
             comps2: Vec::new(),
             pixels2: Vec::new(),
             exits2: Vec::new(),
+            touched: Vec::new(),
+            front: Vec::new(),
+            comps3: Vec::new(),
+            pixels3: Vec::new(),
+            exits3: Vec::new(),
             smoothed_body: None,
             body_unseen: 0,
         }
@@ -397,27 +409,23 @@ impl Segmenter {
         self.comps.reserve(MAX_COMPONENTS);
         self.join.reserve(MAX_COMPONENTS);
         self.order.reserve(MAX_COMPONENTS);
-        self.comp_cut.reserve(MAX_COMPONENTS);
-        self.comps2.reserve(MAX_COMPONENTS);
-        for v in [&mut self.pixels2, &mut self.exits2] {
+        for v in [&mut self.comps2, &mut self.comps3] {
+            v.reserve(MAX_COMPONENTS);
+        }
+        self.touched.reserve(MAX_COMPONENTS);
+        self.front.reserve(MAX_COMPONENTS);
+        for v in [&mut self.pixels2, &mut self.exits2, &mut self.pixels3, &mut self.exits3] {
             v.reserve(lw * lh);
         }
         out.pixels.reserve(lw * lh);
         out.exits.reserve(lw * lh);
         out.blobs.reserve(16);
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
-        self.flood::<LATTICE>(w, h, near, cut, cell_area);
         // Each component's own cut: `arm_depth_mm` behind its nearest point, between the two
         // margins. A component too large for a hand at the far cut (a hand joined to the
         // body's relief) takes the near one.
         if cut_near < cut {
-            let (max_a, depth) = (self.config.max_hand_area_mm2, self.config.arm_depth_mm);
-            let mut cuts = std::mem::take(&mut self.comp_cut);
-            cuts.clear();
-            cuts.extend(self.comps.iter().map(|c| if c.area_mm2 > max_a { cut_near } else { (c.z_min_mm + depth).clamp(cut_near, cut) }));
-            if cuts.iter().any(|&c| c < cut) {
-                self.recut::<LATTICE>(w, h, near, cut, cell_area, &cuts);
-            }
+            self.flood_cuts::<LATTICE>(w, h, near, cut_near, cut, cell_area);
             // A bump of the body's relief that reaches the far cut (a face, a shoulder) meets
             // the cut nearly all around; a hand meets it only where its forearm leaves.
             let bump = self.config.max_exit_fraction;
@@ -429,7 +437,8 @@ impl Segmenter {
                     c.area_mm2 = 0.0; // too small for a hand or a piece of one
                 }
             }
-            self.comp_cut = cuts;
+        } else {
+            self.flood::<LATTICE>(w, h, near, cut, cell_area);
         }
         // A finger seen behind its neighbour (a yawed hand) meets the hand only across a
         // depth step larger than the continuity tolerance, and forms a component of its own.
@@ -574,19 +583,37 @@ impl Segmenter {
                     break 'seeds; // a frame of pure noise: the first components are enough
                 }
                 let lab = comps.len() as u16 + 1;
-                comps.push(f.grow(label, stack, pixels, exits, seed, cut, lab));
+                comps.push(f.grow::<false>(label, stack, pixels, exits, seed, cut, lab, 0).0);
             }
         }
     }
 
-    /// The components of the first pass whose own cut (`cuts`) is nearer than the far cut
-    /// `cut` are flooded again, from their own points only, at that cut; the others are kept
-    /// as they are. Labels, components and their pixel lists are replaced.
-    fn recut<const LATTICE: usize>(&mut self, w: usize, h: usize, near: f32, cut: f32, cell_area: f32, cuts: &[f32]) {
-        let pw = w.div_ceil(LATTICE) + 2;
+    /// The components at their own cuts (`arm_depth_mm` behind their nearest point, between
+    /// `cut_near` and `cut`; `cut_near` for one too large for a hand), into `label`, `comps`,
+    /// `comp_pixels` and `comp_exits`: what flooding at the far cut `cut` and then flooding
+    /// each component again from its own points at its own cut gives, with one flood fewer
+    /// for a hand held well in front of the body.
+    ///
+    /// 1. The components at `cut_near`. One whose nearest point lies `arm_depth_mm` or more in
+    ///    front of it is final: the far cut's component that holds it has `cut_near` for its
+    ///    own cut (its nearest point is no further), and the components of that one at
+    ///    `cut_near` are the near cut's.
+    /// 2. The far cut, over every point outside those final components. A component that
+    ///    touches one is part of its far component: it is dropped, but the near cut's
+    ///    components inside it are final too. Any other is a far component of its own, kept
+    ///    as it is when its own cut is the far one, else flooded again from its own points.
+    fn flood_cuts<const LATTICE: usize>(&mut self, w: usize, h: usize, near: f32, cut_near: f32, cut: f32, cell_area: f32) {
+        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
+        let pw = lw + 2;
         let pad = |p: u32| padded::<LATTICE>(p, w, pw);
-        for (c, &cc) in self.comps.iter().zip(cuts) {
-            if cc < cut {
+        let (max_a, depth) = (self.config.max_hand_area_mm2, self.config.arm_depth_mm);
+        self.flood::<LATTICE>(w, h, near, cut_near, cell_area);
+        let na = self.comps.len();
+        self.front.clear();
+        for c in &self.comps {
+            let front = c.z_min_mm + depth <= cut_near;
+            self.front.push(front);
+            if !front {
                 for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
                     self.label[pad(p)] = 0;
                 }
@@ -595,30 +622,84 @@ impl Segmenter {
         self.comps2.clear();
         self.pixels2.clear();
         self.exits2.clear();
+        self.touched.clear();
         let f = Fill::<LATTICE> { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
-        for (c, &cc) in self.comps.iter().zip(cuts) {
-            let own = &self.comp_pixels[c.range.0 as usize..c.range.1 as usize];
-            if cc >= cut {
-                let lab = self.comps2.len() as u16 + 1;
-                let (s0, e0) = (self.pixels2.len() as u32, self.exits2.len() as u32);
-                self.pixels2.extend_from_slice(own);
-                self.exits2.extend_from_slice(&self.comp_exits[c.exit_range.0 as usize..c.exit_range.1 as usize]);
-                own.iter().for_each(|&p| self.label[pad(p)] = lab);
-                self.comps2.push(Blob { range: (s0, self.pixels2.len() as u32), exit_range: (e0, self.exits2.len() as u32), ..*c });
-                continue;
-            }
-            for &p in own {
-                let q = pad(p);
-                if self.label[q] == 0 && f.lz[q] < cc && self.comps2.len() < MAX_COMPONENTS {
-                    let lab = self.comps2.len() as u16 + 1;
-                    let b = f.grow(&mut self.label, &mut self.stack, &mut self.pixels2, &mut self.exits2, q, cc, lab);
-                    self.comps2.push(b);
+        {
+            let (label, stack, pixels, exits, comps, touched) =
+                (&mut self.label[..], &mut self.stack, &mut self.pixels2, &mut self.exits2, &mut self.comps2, &mut self.touched);
+            'seeds: for sy in 0..lh {
+                let row = (sy + 1) * pw + 1;
+                for (sx, &zs) in f.lz[row..row + lw].iter().enumerate() {
+                    let seed = row + sx;
+                    if !(zs > near && zs < cut) || label[seed] != 0 {
+                        continue;
+                    }
+                    if comps.len() >= MAX_COMPONENTS {
+                        break 'seeds;
+                    }
+                    let lab = (na + comps.len() + 1) as u16;
+                    let (b, t) = f.grow::<true>(label, stack, pixels, exits, seed, cut, lab, na as u16);
+                    comps.push(b);
+                    touched.push(t);
                 }
             }
         }
-        std::mem::swap(&mut self.comps, &mut self.comps2);
-        std::mem::swap(&mut self.comp_pixels, &mut self.pixels2);
-        std::mem::swap(&mut self.comp_exits, &mut self.exits2);
+        let nb = self.comps2.len();
+        self.comps3.clear();
+        self.pixels3.clear();
+        self.exits3.clear();
+        for (i, c) in self.comps.iter().enumerate() {
+            let own = &self.comp_pixels[c.range.0 as usize..c.range.1 as usize];
+            let keep = self.front[i] || {
+                // The far component that holds it (none if the far pass ran out of room).
+                let l = own.first().map_or(0, |&p| self.label[pad(p)] as usize);
+                l > na && l - na - 1 < nb && self.touched[l - na - 1]
+            };
+            if keep && self.comps3.len() < MAX_COMPONENTS {
+                let (s0, e0) = (self.pixels3.len() as u32, self.exits3.len() as u32);
+                self.pixels3.extend_from_slice(own);
+                self.exits3.extend_from_slice(&self.comp_exits[c.exit_range.0 as usize..c.exit_range.1 as usize]);
+                self.comps3.push(Blob { range: (s0, self.pixels3.len() as u32), exit_range: (e0, self.exits3.len() as u32), ..*c });
+            }
+        }
+        for (j, c) in self.comps2.iter().enumerate() {
+            if self.touched[j] {
+                continue;
+            }
+            let own = &self.pixels2[c.range.0 as usize..c.range.1 as usize];
+            let cc = if c.area_mm2 > max_a { cut_near } else { (c.z_min_mm + depth).clamp(cut_near, cut) };
+            if cc >= cut {
+                if self.comps3.len() >= MAX_COMPONENTS {
+                    continue;
+                }
+                let (s0, e0) = (self.pixels3.len() as u32, self.exits3.len() as u32);
+                self.pixels3.extend_from_slice(own);
+                self.exits3.extend_from_slice(&self.exits2[c.exit_range.0 as usize..c.exit_range.1 as usize]);
+                self.comps3.push(Blob { range: (s0, self.pixels3.len() as u32), exit_range: (e0, self.exits3.len() as u32), ..*c });
+                continue;
+            }
+            for &p in own {
+                self.label[pad(p)] = 0;
+            }
+            for &p in own {
+                let q = pad(p);
+                if self.label[q] == 0 && f.lz[q] < cc && self.comps3.len() < MAX_COMPONENTS {
+                    let lab = (na + nb + 1 + self.comps3.len()) as u16;
+                    let (b, _) = f.grow::<false>(&mut self.label, &mut self.stack, &mut self.pixels3, &mut self.exits3, q, cc, lab, 0);
+                    self.comps3.push(b);
+                }
+            }
+        }
+        std::mem::swap(&mut self.comps, &mut self.comps3);
+        std::mem::swap(&mut self.comp_pixels, &mut self.pixels3);
+        std::mem::swap(&mut self.comp_exits, &mut self.exits3);
+        // Labels name the final components (index + 1).
+        self.label.fill(0);
+        for (ci, c) in self.comps.iter().enumerate() {
+            for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
+                self.label[pad(p)] = ci as u16 + 1;
+            }
+        }
     }
 
     /// The nearest slab of 100 mm holding at least `body_area_mm2`; returns the depth where
@@ -671,9 +752,11 @@ struct Fill<'a, const LATTICE: usize> {
 
 impl<const LATTICE: usize> Fill<'_, LATTICE> {
     /// Flood the component of padded lattice point `seed` over the points in `(near, cut)`,
-    /// labelling it `lab`; its pixels and exits are appended to `pixels` and `exits`.
+    /// labelling it `lab`; its pixels and exits are appended to `pixels` and `exits`. Points
+    /// labelled `1..=wall` are another component's: not entered, but with `WALL` the returned
+    /// flag says whether the component touches one (across the continuity rule).
     #[allow(clippy::too_many_arguments)]
-    fn grow(
+    fn grow<const WALL: bool>(
         &self,
         label: &mut [u16],
         stack: &mut Vec<(u32, u32, u32)>,
@@ -682,7 +765,8 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
         seed: usize,
         cut: f32,
         lab: u16,
-    ) -> Blob {
+        wall: u16,
+    ) -> (Blob, bool) {
         let (w, h, pw, near, lz) = (self.w, self.h, self.pw, self.near, self.lz);
         // The 8 neighbours of a lattice point, as offsets in the padded lattice, and their
         // steps in lattice coordinates.
@@ -694,6 +778,7 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
         let exit_start = exits.len() as u32;
         let (mut area, mut zlo, mut zhi) = (0.0f32, f32::INFINITY, 0.0f32);
         let mut boundary = 0u32;
+        let mut touched = false;
         let (mut lu0, mut lu1, mut lv0, mut lv1) = (u32::MAX, 0u32, u32::MAX, 0u32);
         label[seed] = lab;
         stack.clear();
@@ -726,6 +811,8 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
                 } else if label[q] == 0 {
                     label[q] = lab;
                     stack.push((q as u32, lx.wrapping_add(DX[k]), ly.wrapping_add(DY[k])));
+                } else if WALL && label[q] <= wall {
+                    touched = true;
                 }
             }
             if exit {
@@ -738,7 +825,7 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
         let u1 = ((lu1 as usize * LATTICE + LATTICE).min(w)) as u32;
         let v1 = ((lv1 as usize * LATTICE + LATTICE).min(h)) as u32;
         // Every component is kept for now; the small ones may still join a hand.
-        Blob {
+        let b = Blob {
             range: (start, pixels.len() as u32),
             exit_range: (exit_start, exits.len() as u32),
             bbox: (u0, u1, v0, v1),
@@ -749,7 +836,8 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
             near_body: false,
             boundary,
             partial: false,
-        }
+        };
+        (b, touched)
     }
 }
 
