@@ -155,7 +155,7 @@ pub(super) fn classify(
             let mut tip = refine(g.stride, pos, back, z, width, height, k);
             // A finger that runs off the image ends at the border, not at its tip: the tip
             // is not seen, and the border pixel is no fingertip.
-            if runs_off(tip, z, width, height) {
+            if runs_off(tip, z, width, height, k) {
                 if let Some(c) = out.candidates.last_mut() {
                     c.verdict = Verdict::Border;
                 }
@@ -228,8 +228,12 @@ fn back_point(path: &[u32], pos: &[[f32; 3]], tip: [f32; 3], mm: f32) -> Option<
 
 /// Whether the surface at `tip` continues to the image border: within `BORDER_PX` of an
 /// edge, every pixel from the tip outwards to that edge holds a reading within 15 mm of the
-/// tip's depth (or the tip lies on the outermost pixel itself, with a dropped pixel beyond).
-fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32) -> bool {
+/// tip's depth, but for the last two (a sensor's outermost pixels are often dropped). Where
+/// those last pixels are empty and the tip lies at least 2 px inside, the finger may as well
+/// end there: it runs off only if it is as wide at the tip (at least 0.6 times) as 6 mm
+/// behind it, as a finger cut by the dropped pixels is; a fingertip's rounded end is much
+/// narrower.
+pub(super) fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32, k: &Intrinsics) -> bool {
     const BORDER_PX: i32 = 5;
     let (w, h) = (width as i32, height as i32);
     let (u, v) = (tip.px[0].round() as i32, tip.px[1].round() as i32);
@@ -242,9 +246,31 @@ fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32) -> bool {
     };
     // (steps to the edge, direction) for each edge near the tip.
     let edges = [(u, (-1, 0)), (w - 1 - u, (1, 0)), (v, (0, -1)), (h - 1 - v, (0, 1))];
+    // The hand's width across the direction (dx, dy) at `back` pixels behind the tip.
+    let across = |back: i32, dx: i32, dy: i32| -> i32 {
+        let (cu, cv) = (u - back * dx, v - back * dy);
+        let (px, py) = (dy, dx);
+        let mut n = 0;
+        for sign in [-1, 1] {
+            for s in 1..=40 {
+                if !at(cu + sign * s * px, cv + sign * s * py) {
+                    break;
+                }
+                n += 1;
+            }
+        }
+        n + at(cu, cv) as i32
+    };
+    let cap_px = ((6.0 * k.fx as f32 / zt.max(1.0)).round() as i32).clamp(2, 12);
     edges.iter().any(|&(steps, (dx, dy))| {
         // The sensor's outermost pixels are often dropped: the last two steps may be empty.
-        (0..=BORDER_PX).contains(&steps) && (1..=steps).all(|s| s >= steps - 1 || at(u + s * dx, v + s * dy))
+        let reaches = (0..=BORDER_PX).contains(&steps) && (1..=steps).all(|s| s >= steps - 1 || at(u + s * dx, v + s * dy));
+        if !reaches {
+            return false;
+        }
+        // Unless the finger is seen to end there (its rounded end).
+        let touches = (1..=steps).all(|s| at(u + s * dx, v + s * dy));
+        touches || steps < 2 || (across(0, dx, dy) as f32) >= 0.6 * across(cap_px, dx, dy) as f32
     })
 }
 
@@ -382,4 +408,54 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32
         }
     }
     Tip { pos_mm: best.0, px: best.1, strength: 0.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::depth::DepthFrame;
+
+    /// A 40x40 frame at 400 mm holding one finger, 9 px wide, rising from the bottom edge to
+    /// row `top`; `cap` rounds its end (3, 5 and 7 px wide over its last three rows). Rows
+    /// 0 and 1 hold no reading unless `edge_rows` (the sensor's outermost pixels).
+    fn finger(top: usize, cap: bool, edge_rows: bool) -> DepthFrame {
+        let (w, h) = (40usize, 40usize);
+        let mut raw = vec![0u16; w * h];
+        for y in top..h {
+            let half = match y - top {
+                0 if cap => 1,
+                1 if cap => 2,
+                2 if cap => 3,
+                _ => 4,
+            };
+            for x in 20 - half..=20 + half {
+                raw[y * w + x] = 400;
+            }
+        }
+        if !edge_rows {
+            raw[..2 * w].fill(0);
+        }
+        DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 }
+    }
+
+    fn off(f: &DepthFrame, top: usize) -> bool {
+        let k = Intrinsics { fx: 300.0, fy: 300.0, cx: 20.0, cy: 20.0 };
+        let tip = Tip { pos_mm: [0.0, (top as f32 - 20.0) * 400.0 / 300.0, 400.0], px: [20.0, top as f32], strength: 0.0 };
+        runs_off(tip, f.depth_mm(), f.width, f.height, &k)
+    }
+
+    #[test]
+    fn a_finger_cut_by_the_edge_runs_off_and_a_fingertip_before_it_does_not() {
+        // Cut by the image's edge, seen up to it.
+        assert!(off(&finger(0, false, true), 0));
+        // Cut there, its outermost two rows dropped: as wide at row 2 as behind it.
+        assert!(off(&finger(0, false, false), 2));
+        // Its rounded end 2 px and 3 px inside, the rows beyond it empty: the tip is seen.
+        assert!(!off(&finger(2, true, false), 2));
+        assert!(!off(&finger(3, true, true), 3));
+        // A tip on the outermost pixel but one stays ambiguous: not taken.
+        assert!(off(&finger(1, true, false), 1));
+        // Far from every edge nothing runs off.
+        assert!(!off(&finger(10, true, true), 10));
+    }
 }
