@@ -40,6 +40,9 @@ pub mod reject;
 /// does not count.
 pub const MAX_EXTREMA: usize = 16 + geodesic::MAX_SKIPPED;
 
+/// How near the image's edge a palm cut by it lies (mm at its depth): about a palm's width.
+const EDGE_REACH_MM: f32 = 50.0;
+
 use serde::{Deserialize, Serialize};
 
 use crate::depth::{DepthMm, Intrinsics};
@@ -86,6 +89,13 @@ pub struct FingertipConfig {
     /// the image, and its finger's half-width stays below `piece_neck_mm`.
     pub piece_tip_mm: f32,
     pub piece_neck_mm: f32,
+    /// A palm narrower than `edge_palm_min_mm` (inscribed radius) whose centre lies within
+    /// `EDGE_REACH_MM` of the image's edge, on an arm narrower than `edge_arm_min_mm`
+    /// (half-width) or with none seen, is a palm the edge cuts: its piece of hand is judged
+    /// as a partial blob's (above), not by a fist sphere and finger widths scaled from a palm
+    /// and forearm the edge made look small. 0 turns this off.
+    pub edge_palm_min_mm: f32,
+    pub edge_arm_min_mm: f32,
     /// A fingertip ends a finger: along the last `neck_mm` of its path the hand's half-width
     /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
     pub neck_mm: f32,
@@ -209,6 +219,8 @@ impl Default for FingertipConfig {
             palm_reach_mm: 150.0,
             piece_tip_mm: 45.0,
             piece_neck_mm: 12.0,
+            edge_palm_min_mm: 16.0,
+            edge_arm_min_mm: 12.0,
             neck_mm: 25.0,
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
@@ -267,6 +279,8 @@ impl FingertipConfig {
             ("palm_dip", self.palm_dip),
             ("piece_tip_mm", self.piece_tip_mm),
             ("piece_neck_mm", self.piece_neck_mm),
+            ("edge_palm_min_mm", self.edge_palm_min_mm),
+            ("edge_arm_min_mm", self.edge_arm_min_mm),
             ("fist_front_mm", self.fist_front_mm),
             ("fist_front_ratio", self.fist_front_ratio),
             ("fist_palm_back_mm", self.fist_palm_back_mm),
@@ -495,7 +509,10 @@ impl Detector {
             let t1 = std::time::Instant::now();
             let arm = self.arms.get(h).copied();
             let split = if blob.partial { palm::piece(self) } else { palm::hand(self, arm, blob) };
-            let Some(split) = split else { continue };
+            let Some(mut split) = split else { continue };
+            if !split.partial && self.cut_by_the_edge(&split, k, seg.width, seg.height) {
+                split.partial = true;
+            }
             // Two arms of one blob never share a palm: hands that touch (thumbs meeting) can
             // lead both arms' searches to one of them, which is then one hand, not two.
             let p = self.grid.node_pos[split.centre];
@@ -529,6 +546,20 @@ impl Detector {
             self.last_ns[1] += (t3 - t2).as_nanos() as u64;
             self.last_ns[2] += (t4 - t3).as_nanos() as u64;
         }
+    }
+
+    /// Whether the palm `split` found is a palm cut by the image's edge
+    /// (`FingertipConfig::edge_palm_min_mm`): too narrow for a palm, near the edge, on an arm
+    /// too narrow for a forearm (or none).
+    fn cut_by_the_edge(&self, split: &palm::Split, k: &Intrinsics, width: u32, height: u32) -> bool {
+        let cfg = &self.config;
+        if split.radius_mm >= cfg.edge_palm_min_mm || split.arm_radius_mm.is_some_and(|a| a >= cfg.edge_arm_min_mm) {
+            return false;
+        }
+        let c = self.grid.node_px[split.centre];
+        let reach_px = EDGE_REACH_MM * k.fx as f32 / self.grid.node_pos[split.centre][2].max(1.0);
+        let edge = c[0].min(c[1]).min(width as f32 - 1.0 - c[0]).min(height as f32 - 1.0 - c[1]);
+        edge < reach_px
     }
 
     fn reserve(&mut self, nodes: usize) {

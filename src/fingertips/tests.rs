@@ -871,3 +871,31 @@ fn on_the_coarse_lattice_the_palm_is_the_first_of_two_maxima() {
     assert!(widest.1 >= 25, "the case this guards: the widest maximum is off in {} frames", widest.1);
     assert!((first.1 as f64) <= 0.6 * widest.1 as f64, "palm off in {} frames, {} with the widest", first.1, widest.1);
 }
+
+/// Recall and precision of the tips (within 10 mm of a scored truth tip) on every third
+/// frame of the edge script with `cfg`.
+fn edge_tips(seed: u64, scale: f32, cfg: FingertipConfig) -> (f64, f64) {
+    let (mut truth_n, mut hit, mut dets, mut good) = (0usize, 0usize, 0usize, 0usize);
+    observe_script(("edge", SensorKind::Tof, seed), (true, Some(scale)), 3, cfg, |_, truth, obs| {
+        let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+        let scored: Vec<[f64; 3]> = truth.hands.iter().flat_map(|h| h.scored_tips().map(|(_, p)| p)).collect();
+        let d =
+            |q: [f32; 3], p: [f64; 3]| ((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2) + (q[2] as f64 - p[2]).powi(2)).sqrt();
+        truth_n += scored.len();
+        hit += scored.iter().filter(|&&p| tips.iter().any(|&q| d(q, p) < 10.0)).count();
+        dets += tips.len();
+        good += tips.iter().filter(|&&q| scored.iter().any(|&p| d(q, p) < 10.0)).count();
+    });
+    (hit as f64 / truth_n.max(1) as f64, good as f64 / dets.max(1) as f64)
+}
+
+#[test]
+fn a_palm_cut_by_the_image_edge_still_gives_the_fingers_tips() {
+    // A large hand (scale 1.2) moved to the image's edges: in some frames the palm is
+    // outside it and only fingers and forearm are seen.
+    let on = edge_tips(15904, 1.2, FingertipConfig::default());
+    let off = edge_tips(15904, 1.2, FingertipConfig { edge_palm_min_mm: 0.0, ..Default::default() });
+    eprintln!("edge script: recall/precision with the rule {on:?}, without {off:?}");
+    assert!(on.0 >= off.0 + 0.02, "recall {:.3} with the rule, {:.3} without", on.0, off.0);
+    assert!(on.1 >= off.1 - 0.01, "precision {:.3} with the rule, {:.3} without", on.1, off.1);
+}
