@@ -26,8 +26,9 @@
 //!
 //! Cost: one copy of the lattice rows (in mm), a histogram over every second lattice point
 //! each way, and one flood fill over the candidate lattice points in front of the near cut;
-//! points behind it, and components near the body, are flooded once or twice more. Scratch: `Segmenter` (depth in mm, label image, flood-fill stack,
-//! pixel lists); allocates nothing after the first frames.
+//! points behind it, and components near the body, are flooded once or twice more.
+//! Scratch: `Segmenter` (depth in mm, label image, flood-fill stack, pixel lists);
+//! allocates nothing after the first frames.
 
 use serde::{Deserialize, Serialize};
 
