@@ -4,9 +4,10 @@
 //! Per hand:
 //! 1. **Grid.** The blob is sampled on a grid of about `grid_pitch_mm`, in strides of the
 //!    segmentation lattice (1-4 lattice points, chosen from the blob's depth). The default
-//!    3 mm is finer than the 3-px lattice for any hand beyond about 16 cm at 320x240 (32 cm
-//!    at 640x480), so there the grid has a node per lattice point of the hand, and a hand
-//!    costs more the nearer it is to the sensor (its area in pixels grows).
+//!    3 mm is finer than the 3-px lattice for any hand beyond about 16 cm for the 320x240
+//!    time-of-flight model (fx 241 px; 39 cm for the 640x480 Kinect, fx 588 px), so there
+//!    the grid has a node per lattice point of the hand, and a hand costs more the nearer
+//!    it is to the sensor (its area in pixels grows).
 //! 2. **Hand and forearm.** The thesis's cut at a quarter of the arm's depth range (eq. 3.2)
 //!    gives a first hand set; its distance-transform maximum is a first palm centre. Then the
 //!    split is made robust to a hand leaning backwards: the arm's direction is taken from
