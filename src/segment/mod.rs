@@ -571,22 +571,8 @@ impl Segmenter {
         self.comp_exits.clear();
         self.comps.clear();
         let f = Fill::<LATTICE> { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
-        let (label, stack, pixels, exits, comps) =
-            (&mut self.label[..], &mut self.stack, &mut self.comp_pixels, &mut self.comp_exits, &mut self.comps);
-        'seeds: for sy in 0..lh {
-            let row = (sy + 1) * pw + 1;
-            for (sx, &zs) in f.lz[row..row + lw].iter().enumerate() {
-                let seed = row + sx;
-                if !(zs > near && zs < cut) || label[seed] != 0 {
-                    continue;
-                }
-                if comps.len() >= MAX_COMPONENTS {
-                    break 'seeds; // a frame of pure noise: the first components are enough
-                }
-                let lab = comps.len() as u16 + 1;
-                comps.push(f.grow::<false>(label, stack, pixels, exits, seed, cut, lab, 0).0);
-            }
-        }
+        let out = (&mut self.comp_pixels, &mut self.comp_exits, &mut self.comps, &mut self.touched);
+        f.flood_all::<false>(&mut self.label, &mut self.stack, out, cut, 0, 0);
     }
 
     /// The components at their own cuts (`arm_depth_mm` behind their nearest point, between
@@ -604,8 +590,7 @@ impl Segmenter {
     ///    components inside it are final too. Any other is a far component of its own, kept
     ///    as it is when its own cut is the far one, else flooded again from its own points.
     fn flood_cuts<const LATTICE: usize>(&mut self, w: usize, h: usize, near: f32, cut_near: f32, cut: f32, cell_area: f32) {
-        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
-        let pw = lw + 2;
+        let pw = w.div_ceil(LATTICE) + 2;
         let pad = |p: u32| padded::<LATTICE>(p, w, pw);
         let (max_a, depth) = (self.config.max_hand_area_mm2, self.config.arm_depth_mm);
         self.flood::<LATTICE>(w, h, near, cut_near, cell_area);
@@ -625,26 +610,8 @@ impl Segmenter {
         self.exits2.clear();
         self.touched.clear();
         let f = Fill::<LATTICE> { lz: &self.lz, w, h, pw, near, cont: self.config.continuity_mm, cell_area };
-        {
-            let (label, stack, pixels, exits, comps, touched) =
-                (&mut self.label[..], &mut self.stack, &mut self.pixels2, &mut self.exits2, &mut self.comps2, &mut self.touched);
-            'seeds: for sy in 0..lh {
-                let row = (sy + 1) * pw + 1;
-                for (sx, &zs) in f.lz[row..row + lw].iter().enumerate() {
-                    let seed = row + sx;
-                    if !(zs > near && zs < cut) || label[seed] != 0 {
-                        continue;
-                    }
-                    if comps.len() >= MAX_COMPONENTS {
-                        break 'seeds;
-                    }
-                    let lab = (na + comps.len() + 1) as u16;
-                    let (b, t) = f.grow::<true>(label, stack, pixels, exits, seed, cut, lab, na as u16);
-                    comps.push(b);
-                    touched.push(t);
-                }
-            }
-        }
+        let out = (&mut self.pixels2, &mut self.exits2, &mut self.comps2, &mut self.touched);
+        f.flood_all::<true>(&mut self.label, &mut self.stack, out, cut, na, na as u16);
         let nb = self.comps2.len();
         self.comps3.clear();
         self.pixels3.clear();
@@ -752,6 +719,43 @@ struct Fill<'a, const LATTICE: usize> {
 }
 
 impl<const LATTICE: usize> Fill<'_, LATTICE> {
+    /// Flood, in raster order, every point in `(near, cut)` that no component holds yet:
+    /// components labelled from `lab0 + 1` on, at most `MAX_COMPONENTS` of them (a frame of
+    /// pure noise: the first components are enough), their pixels, exits and records
+    /// appended to `out`'s lists; with `WALL`, whether each touches a point labelled
+    /// `1..=wall` is appended to `out`'s last.
+    #[allow(clippy::type_complexity)]
+    fn flood_all<const WALL: bool>(
+        &self,
+        label: &mut [u16],
+        stack: &mut Vec<(u32, u32, u32)>,
+        (pixels, exits, comps, touched): (&mut Vec<u32>, &mut Vec<u32>, &mut Vec<Blob>, &mut Vec<bool>),
+        cut: f32,
+        lab0: usize,
+        wall: u16,
+    ) {
+        let (lw, lh) = (self.w.div_ceil(LATTICE), self.h.div_ceil(LATTICE));
+        let (lz, pw, near) = (self.lz, self.pw, self.near);
+        'seeds: for sy in 0..lh {
+            let row = (sy + 1) * pw + 1;
+            for (sx, &zs) in lz[row..row + lw].iter().enumerate() {
+                let seed = row + sx;
+                if !(zs > near && zs < cut) || label[seed] != 0 {
+                    continue;
+                }
+                if comps.len() >= MAX_COMPONENTS {
+                    break 'seeds;
+                }
+                let lab = (lab0 + comps.len() + 1) as u16;
+                let (b, t) = self.grow::<WALL>(label, stack, pixels, exits, seed, cut, lab, wall);
+                comps.push(b);
+                if WALL {
+                    touched.push(t);
+                }
+            }
+        }
+    }
+
     /// Flood the component of padded lattice point `seed` over the points in `(near, cut)`,
     /// labelling it `lab`; its pixels and exits are appended to `pixels` and `exits`. Points
     /// labelled `1..=wall` are another component's: not entered, but with `WALL` the returned
