@@ -62,6 +62,9 @@ pub struct FingertipConfig {
     pub candidates: usize,
     /// Wrist path-penalty threshold θ (eq. 3.10; 0.3 as in the thesis).
     pub wrist_threshold: f32,
+    /// Only an extremum on the arm's side of the palm centre can be a wrist point (a thumb
+    /// held up beside the hand, whose path crosses the wrist ellipse, is not one).
+    pub wrist_arm_side: bool,
     /// Fist sphere radius β (eq. 3.11) as a multiple of the palm's inscribed radius, used
     /// when the forearm is not seen.
     pub fist_factor: f32,
@@ -209,6 +212,7 @@ impl Default for FingertipConfig {
             grid_pitch_mm: 3.0,
             candidates: 7,
             wrist_threshold: 0.3,
+            wrist_arm_side: true,
             fist_factor: 2.3,
             fist_arm_factor: 3.4,
             split_factor: 1.3,

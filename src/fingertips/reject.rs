@@ -116,6 +116,10 @@ pub(super) fn classify(
             .map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
         let toward_arm = points_at_arm(split, cpx, r_px, px);
+        // A wrist extremum lies at the wrist, on the arm's side of the palm centre. A thumb
+        // held up beside the hand starts at the palm's base, so its path crosses the wrist
+        // ellipse going deeper too, but it ends on the far side.
+        let arm_side = !cfg.wrist_arm_side || split.arm_dir.is_none_or(|d| (px[0] - cpx[0]) * d[0] + (px[1] - cpx[1]) * d[1] > 0.0);
         // A knuckle of a curled finger passes the fist sphere only just, and is wide: a
         // fingertip that close to the sphere is a narrow one.
         let unit = split.arm_radius_mm.unwrap_or(r);
@@ -128,7 +132,7 @@ pub(super) fn classify(
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
             Verdict::Forearm
-        } else if penalty >= cfg.wrist_threshold {
+        } else if penalty >= cfg.wrist_threshold && arm_side {
             Verdict::Wrist
         } else if ex.distance_mm < prominence || !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
             Verdict::Weak

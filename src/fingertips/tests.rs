@@ -875,8 +875,14 @@ fn on_the_coarse_lattice_the_palm_is_the_first_of_two_maxima() {
 /// Recall and precision of the tips (within 10 mm of a scored truth tip) on every third
 /// frame of the edge script with `cfg`.
 fn edge_tips(seed: u64, scale: f32, cfg: FingertipConfig) -> (f64, f64) {
+    script_tips("edge", seed, scale, cfg)
+}
+
+/// Recall and precision of the tips (within 10 mm of a scored truth tip) on every third
+/// frame of time-of-flight `script` with `cfg`.
+fn script_tips(script: &str, seed: u64, scale: f32, cfg: FingertipConfig) -> (f64, f64) {
     let (mut truth_n, mut hit, mut dets, mut good) = (0usize, 0usize, 0usize, 0usize);
-    observe_script(("edge", SensorKind::Tof, seed), (true, Some(scale)), 3, cfg, |_, truth, obs| {
+    observe_script((script, SensorKind::Tof, seed), (true, Some(scale)), 3, cfg, |_, truth, obs| {
         let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
         let scored: Vec<[f64; 3]> = truth.hands.iter().flat_map(|h| h.scored_tips().map(|(_, p)| p)).collect();
         let d =
@@ -898,4 +904,16 @@ fn a_palm_cut_by_the_image_edge_still_gives_the_fingers_tips() {
     eprintln!("edge script: recall/precision with the rule {on:?}, without {off:?}");
     assert!(on.0 >= off.0 + 0.02, "recall {:.3} with the rule, {:.3} without", on.0, off.0);
     assert!(on.1 >= off.1 - 0.01, "precision {:.3} with the rule, {:.3} without", on.1, off.1);
+}
+
+#[test]
+fn a_thumb_held_up_beside_the_hand_is_no_wrist_point() {
+    // Two hands held up, thumbs pointing up beside them: a thumb's path leaves the palm at
+    // its base, next to the wrist, and goes deeper there, so its wrist penalty (eq. 3.9) can
+    // pass the threshold; but the thumb ends on the far side of the palm centre from the arm.
+    let on = script_tips("two-hands", 12900, 0.8, FingertipConfig::default());
+    let off = script_tips("two-hands", 12900, 0.8, FingertipConfig { wrist_arm_side: false, ..Default::default() });
+    eprintln!("two-hands script: recall/precision with the arm-side rule {on:?}, without {off:?}");
+    assert!(on.0 >= off.0 + 0.005, "recall {:.3} with the rule, {:.3} without", on.0, off.0);
+    assert!(on.1 >= off.1 - 0.005, "precision {:.3} with the rule, {:.3} without", on.1, off.1);
 }
