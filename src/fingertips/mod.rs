@@ -454,6 +454,8 @@ pub struct Detector {
     scratch_visit: Vec<u32>,
     scratch_seen: Vec<u32>,
     pub(crate) sources: Vec<u32>,
+    /// Each source's cell column and row (`palm::arms`).
+    pub(crate) source_xy: Vec<[i32; 2]>,
     pub(crate) arm_widths: Vec<f32>,
     pub(crate) stack: Vec<u32>,
     pub(crate) source_label: Vec<u8>,
@@ -475,6 +477,7 @@ impl Detector {
             scratch_visit: Vec::new(),
             scratch_seen: Vec::new(),
             sources: Vec::new(),
+            source_xy: Vec::new(),
             arm_widths: Vec::new(),
             stack: Vec::new(),
             source_label: Vec::new(),
@@ -586,6 +589,7 @@ impl Detector {
         // Exit pixels and boundary nodes near the cut, before duplicates are removed.
         self.sources.reserve(2 * nodes);
         self.source_label.reserve(nodes);
+        self.source_xy.reserve(2 * nodes);
         // Arm labels: at most 8 (exit clusters and forks).
         self.arms.reserve(8);
         self.arm_widths.reserve(nodes);

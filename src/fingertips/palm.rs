@@ -92,21 +92,34 @@ pub(super) fn build(
         return None;
     }
     let npx = w * height as usize;
-    for &p in pixels {
-        let (uu, vv) = (p % width, p / width);
-        if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
-            continue;
+    let bbox = (u0, u1, v0, v1);
+    // A grid on the lattice itself (every hand beyond about 16 cm at 320x240): each blob
+    // pixel is its cell's anchor, and the lattice's spacing is a constant of the loop.
+    if stride == lattice && (1..=4).contains(&lattice) {
+        let cells = &mut g.cell_node[..];
+        match lattice {
+            1 => mark_lattice::<1>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
+            2 => mark_lattice::<2>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
+            3 => mark_lattice::<3>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
+            _ => mark_lattice::<4>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
         }
-        let (du, dv) = (uu - u0, vv - v0);
-        let (gx, gy) = ((du / stride) as usize, (dv / stride) as usize);
-        let off = du % stride;
-        if off != dv % stride || off % lattice != 0 || gx >= g.gw || gy >= g.gh {
-            continue;
-        }
-        let mark = -2 - (off / lattice) as i32;
-        let c = &mut g.cell_node[(gy + 1) * pw + gx + 1];
-        if *c == -1 || mark > *c {
-            *c = mark;
+    } else {
+        for &p in pixels {
+            let (uu, vv) = (p % width, p / width);
+            if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
+                continue;
+            }
+            let (du, dv) = (uu - u0, vv - v0);
+            let (gx, gy) = ((du / stride) as usize, (dv / stride) as usize);
+            let off = du % stride;
+            if off != dv % stride || off % lattice != 0 || gx >= g.gw || gy >= g.gh {
+                continue;
+            }
+            let mark = -2 - (off / lattice) as i32;
+            let c = &mut g.cell_node[(gy + 1) * pw + gx + 1];
+            if *c == -1 || mark > *c {
+                *c = mark;
+            }
         }
     }
     for gy in 0..g.gh {
@@ -183,6 +196,34 @@ pub(super) fn build(
     }
     fork(det);
     Some(())
+}
+
+/// `build`'s cell marking on a grid whose stride is the lattice's spacing `L`: a blob pixel
+/// on the lattice marks its own cell (`-2`, rank 0).
+fn mark_lattice<const L: u32>(
+    cells: &mut [i32],
+    pixels: &[u32],
+    width: u32,
+    npx: usize,
+    (u0, u1, v0, v1): (u32, u32, u32, u32),
+    (gw, gh): (usize, usize),
+) {
+    let pw = gw + 2;
+    for &p in pixels {
+        let (uu, vv) = (p % width, p / width);
+        if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
+            continue;
+        }
+        let (du, dv) = (uu - u0, vv - v0);
+        if du % L != 0 || dv % L != 0 {
+            continue;
+        }
+        let (gx, gy) = ((du / L) as usize, (dv / L) as usize);
+        if gx >= gw || gy >= gh {
+            continue;
+        }
+        cells[(gy + 1) * pw + gx + 1] = -2;
+    }
 }
 
 /// Where the arm leaves the blob (`Detector::sources`): behind the cut plane, else at the
@@ -458,7 +499,14 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
     det.source_label.clear();
     det.source_label.resize(det.sources.len(), u8::MAX);
     let mut arms = 0u8;
-    let gwl = (g.gw + 2) as i64;
+    let gwl = g.gw + 2;
+    // Each exit's cell column and row, once (the clustering compares every pair).
+    det.source_xy.clear();
+    det.source_xy.extend(det.sources.iter().map(|&n| {
+        let c = g.node_cell[n as usize] as usize;
+        [(c % gwl) as i32, (c / gwl) as i32]
+    }));
+    let gap = gap_cells.min(i32::MAX as i64) as i32;
     for i in 0..det.sources.len() {
         if det.source_label[i] != u8::MAX {
             continue;
@@ -470,12 +518,11 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
         det.stack.clear();
         det.stack.push(i as u32);
         while let Some(a) = det.stack.pop() {
-            let ca = g.node_cell[det.sources[a as usize] as usize] as i64;
+            let [ax, ay] = det.source_xy[a as usize];
             for bi in 0..det.sources.len() {
                 if det.source_label[bi] == u8::MAX {
-                    let cb = g.node_cell[det.sources[bi] as usize] as i64;
-                    let (dx, dy) = ((ca % gwl - cb % gwl).abs(), (ca / gwl - cb / gwl).abs());
-                    if dx.max(dy) <= gap_cells {
+                    let [bx, by] = det.source_xy[bi];
+                    if (ax - bx).abs().max((ay - by).abs()) <= gap {
                         det.source_label[bi] = label;
                         det.stack.push(bi as u32);
                     }
