@@ -482,15 +482,12 @@ impl Segmenter {
                 continue;
             }
             let mut best: Option<(f32, usize)> = None;
+            // The lattice is padded by one unlabelled point on every side: every neighbour
+            // is in it.
             for &p in &self.comp_pixels[c.range.0 as usize..c.range.1 as usize] {
-                let (x, y) = ((p as usize % w) / LATTICE, (p as usize / w) / LATTICE);
-                let zp = self.lz[(y + 1) * pw + x + 1];
-                for (dx, dy) in [(-1i32, -1i32), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                    let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                    if nx < 0 || ny < 0 || nx as usize >= lw || ny as usize >= lh {
-                        continue;
-                    }
-                    let q = (ny as usize + 1) * pw + nx as usize + 1;
+                let cp = padded::<LATTICE>(p, w, pw);
+                let zp = self.lz[cp];
+                for q in [cp - pw - 1, cp - pw, cp - pw + 1, cp - 1, cp + 1, cp + pw - 1, cp + pw, cp + pw + 1] {
                     let l = self.label[q];
                     if l == 0 || (l - 1) as usize == ci {
                         continue;
