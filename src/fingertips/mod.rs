@@ -100,6 +100,11 @@ pub struct FingertipConfig {
     /// and forearm the edge made look small. 0 turns this off.
     pub edge_palm_min_mm: f32,
     pub edge_arm_min_mm: f32,
+    /// A palm narrower than this (inscribed radius, mm) is no hand's, unless the blob is a
+    /// partial one (the palm outside the image): the rim left of a hand pushed inside the
+    /// sensor's minimum range, or a sliver of arm. It is tested before `edge_palm_min_mm`.
+    /// 0 turns this off.
+    pub min_palm_mm: f32,
     /// A fingertip ends a finger: along the last `neck_mm` of its path the hand's half-width
     /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
     pub neck_mm: f32,
@@ -226,6 +231,7 @@ impl Default for FingertipConfig {
             piece_neck_mm: 12.0,
             edge_palm_min_mm: 16.0,
             edge_arm_min_mm: 12.0,
+            min_palm_mm: 10.0,
             neck_mm: 25.0,
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
@@ -286,6 +292,7 @@ impl FingertipConfig {
             ("piece_neck_mm", self.piece_neck_mm),
             ("edge_palm_min_mm", self.edge_palm_min_mm),
             ("edge_arm_min_mm", self.edge_arm_min_mm),
+            ("min_palm_mm", self.min_palm_mm),
             ("fist_front_mm", self.fist_front_mm),
             ("fist_front_ratio", self.fist_front_ratio),
             ("fist_palm_back_mm", self.fist_palm_back_mm),
@@ -518,6 +525,11 @@ impl Detector {
             let arm = self.arms.get(h).copied();
             let split = if blob.partial { palm::piece(self) } else { palm::hand(self, arm, blob) };
             let Some(mut split) = split else { continue };
+            // A hand pushed inside the sensor's minimum range reads as a hole: what is left
+            // of it is a rim of its edges and forearm, with no palm in it.
+            if !split.partial && split.radius_mm < self.config.min_palm_mm {
+                continue;
+            }
             if !split.partial && self.cut_by_the_edge(&split, k, seg.width, seg.height) {
                 split.partial = true;
             }

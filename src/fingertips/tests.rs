@@ -917,3 +917,15 @@ fn a_thumb_held_up_beside_the_hand_is_no_wrist_point() {
     assert!(on.0 >= off.0 + 0.005, "recall {:.3} with the rule, {:.3} without", on.0, off.0);
     assert!(on.1 >= off.1 - 0.005, "precision {:.3} with the rule, {:.3} without", on.1, off.1);
 }
+
+#[test]
+fn a_hand_pushed_inside_the_sensors_minimum_range_gives_no_tips() {
+    // The push script brings the hand nearer than the time-of-flight model's 150 mm: its
+    // middle reads as no depth, and the rim of valid pixels left around the hole and along
+    // the forearm measures a "palm" 7-10 mm wide, whose extrema were reported as tips.
+    let on = script_tips("push", 17901, 0.9, FingertipConfig::default());
+    let off = script_tips("push", 17901, 0.9, FingertipConfig { min_palm_mm: 0.0, ..Default::default() });
+    eprintln!("push script: recall/precision with the palm floor {on:?}, without {off:?}");
+    assert!(on.1 >= off.1 + 0.02, "precision {:.3} with the floor, {:.3} without", on.1, off.1);
+    assert!(on.0 >= off.0 - 0.002, "recall {:.3} with the floor, {:.3} without", on.0, off.0);
+}
