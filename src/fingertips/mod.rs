@@ -100,10 +100,10 @@ pub struct FingertipConfig {
     /// and forearm the edge made look small. 0 turns this off.
     pub edge_palm_min_mm: f32,
     pub edge_arm_min_mm: f32,
-    /// A palm narrower than this (inscribed radius, mm) is no hand's, unless the blob is a
-    /// partial one (the palm outside the image): the rim left of a hand pushed inside the
-    /// sensor's minimum range, or a sliver of arm. It is tested before `edge_palm_min_mm`.
-    /// 0 turns this off.
+    /// A palm narrower than this (inscribed radius, mm) is no hand's: the rim left of a hand
+    /// pushed inside the sensor's minimum range, or a sliver of arm. Partial blobs and palms
+    /// the image's edge cuts (`edge_palm_min_mm`) are judged as pieces instead. 0 turns this
+    /// off.
     pub min_palm_mm: f32,
     /// A fingertip ends a finger: along the last `neck_mm` of its path the hand's half-width
     /// stays below `neck_factor` palm radii (a knuckle sits on the wide fist).
@@ -525,13 +525,14 @@ impl Detector {
             let arm = self.arms.get(h).copied();
             let split = if blob.partial { palm::piece(self) } else { palm::hand(self, arm, blob) };
             let Some(mut split) = split else { continue };
-            // A hand pushed inside the sensor's minimum range reads as a hole: what is left
-            // of it is a rim of its edges and forearm, with no palm in it.
-            if !split.partial && split.radius_mm < self.config.min_palm_mm {
-                continue;
-            }
             if !split.partial && self.cut_by_the_edge(&split, k, seg.width, seg.height) {
                 split.partial = true;
+            }
+            // A hand pushed inside the sensor's minimum range reads as a hole: what is left
+            // of it is a rim of its edges and forearm, with no palm in it. (A palm the image's
+            // edge cuts can be as narrow: it is judged as a partial blob, above.)
+            if !split.partial && split.radius_mm < self.config.min_palm_mm {
+                continue;
             }
             // Two arms of one blob never share a palm: hands that touch (thumbs meeting) can
             // lead both arms' searches to one of them, which is then one hand, not two.
