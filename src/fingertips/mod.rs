@@ -19,7 +19,8 @@
 //!    zero-distance source while keeping the distance map (Baak et al.), `candidates` of
 //!    them, each with its shortest path ([`geodesic`]).
 //! 4. **Rejection.** The wrist ellipse from the covariance of hand and forearm points, with
-//!    the path penalty of eqs. 3.8-3.10 (threshold `wrist_threshold`, 0.3); the fist sphere
+//!    the path penalty of eqs. 3.8-3.10 (threshold `wrist_threshold`, 0.3), for extrema on
+//!    the arm's side of the palm centre (`wrist_arm_side`); the fist sphere
 //!    of eq. 3.11 with its radius `fist_factor` × the palm radius measured at run time (so a
 //!    child's hand gets a child's sphere); extrema that point back along the forearm; and
 //!    extrema too close geodesically to an earlier one ([`reject`]).
