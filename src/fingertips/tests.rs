@@ -873,12 +873,6 @@ fn on_the_coarse_lattice_the_palm_is_the_first_of_two_maxima() {
 }
 
 /// Recall and precision of the tips (within 10 mm of a scored truth tip) on every third
-/// frame of the edge script with `cfg`.
-fn edge_tips(seed: u64, scale: f32, cfg: FingertipConfig) -> (f64, f64) {
-    script_tips("edge", seed, scale, cfg)
-}
-
-/// Recall and precision of the tips (within 10 mm of a scored truth tip) on every third
 /// frame of time-of-flight `script` with `cfg`.
 fn script_tips(script: &str, seed: u64, scale: f32, cfg: FingertipConfig) -> (f64, f64) {
     let (mut truth_n, mut hit, mut dets, mut good) = (0usize, 0usize, 0usize, 0usize);
@@ -899,8 +893,8 @@ fn script_tips(script: &str, seed: u64, scale: f32, cfg: FingertipConfig) -> (f6
 fn a_palm_cut_by_the_image_edge_still_gives_the_fingers_tips() {
     // A large hand (scale 1.2) moved to the image's edges: in some frames the palm is
     // outside it and only fingers and forearm are seen.
-    let on = edge_tips(15904, 1.2, FingertipConfig::default());
-    let off = edge_tips(15904, 1.2, FingertipConfig { edge_palm_min_mm: 0.0, ..Default::default() });
+    let on = script_tips("edge", 15904, 1.2, FingertipConfig::default());
+    let off = script_tips("edge", 15904, 1.2, FingertipConfig { edge_palm_min_mm: 0.0, ..Default::default() });
     eprintln!("edge script: recall/precision with the rule {on:?}, without {off:?}");
     assert!(on.0 >= off.0 + 0.02, "recall {:.3} with the rule, {:.3} without", on.0, off.0);
     assert!(on.1 >= off.1 - 0.01, "precision {:.3} with the rule, {:.3} without", on.1, off.1);
