@@ -92,34 +92,21 @@ pub(super) fn build(
         return None;
     }
     let npx = w * height as usize;
-    let bbox = (u0, u1, v0, v1);
-    // A grid on the lattice itself (every hand beyond about 16 cm at 320x240): each blob
-    // pixel is its cell's anchor, and the lattice's spacing is a constant of the loop.
-    if stride == lattice && (1..=4).contains(&lattice) {
-        let cells = &mut g.cell_node[..];
-        match lattice {
-            1 => mark_lattice::<1>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
-            2 => mark_lattice::<2>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
-            3 => mark_lattice::<3>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
-            _ => mark_lattice::<4>(cells, pixels, width, npx, bbox, (g.gw, g.gh)),
+    for &p in pixels {
+        let (uu, vv) = (p % width, p / width);
+        if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
+            continue;
         }
-    } else {
-        for &p in pixels {
-            let (uu, vv) = (p % width, p / width);
-            if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
-                continue;
-            }
-            let (du, dv) = (uu - u0, vv - v0);
-            let (gx, gy) = ((du / stride) as usize, (dv / stride) as usize);
-            let off = du % stride;
-            if off != dv % stride || off % lattice != 0 || gx >= g.gw || gy >= g.gh {
-                continue;
-            }
-            let mark = -2 - (off / lattice) as i32;
-            let c = &mut g.cell_node[(gy + 1) * pw + gx + 1];
-            if *c == -1 || mark > *c {
-                *c = mark;
-            }
+        let (du, dv) = (uu - u0, vv - v0);
+        let (gx, gy) = ((du / stride) as usize, (dv / stride) as usize);
+        let off = du % stride;
+        if off != dv % stride || off % lattice != 0 || gx >= g.gw || gy >= g.gh {
+            continue;
+        }
+        let mark = -2 - (off / lattice) as i32;
+        let c = &mut g.cell_node[(gy + 1) * pw + gx + 1];
+        if *c == -1 || mark > *c {
+            *c = mark;
         }
     }
     for gy in 0..g.gh {
@@ -196,34 +183,6 @@ pub(super) fn build(
     }
     fork(det);
     Some(())
-}
-
-/// `build`'s cell marking on a grid whose stride is the lattice's spacing `L`: a blob pixel
-/// on the lattice marks its own cell (`-2`, rank 0).
-fn mark_lattice<const L: u32>(
-    cells: &mut [i32],
-    pixels: &[u32],
-    width: u32,
-    npx: usize,
-    (u0, u1, v0, v1): (u32, u32, u32, u32),
-    (gw, gh): (usize, usize),
-) {
-    let pw = gw + 2;
-    for &p in pixels {
-        let (uu, vv) = (p % width, p / width);
-        if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
-            continue;
-        }
-        let (du, dv) = (uu - u0, vv - v0);
-        if du % L != 0 || dv % L != 0 {
-            continue;
-        }
-        let (gx, gy) = ((du / L) as usize, (dv / L) as usize);
-        if gx >= gw || gy >= gh {
-            continue;
-        }
-        cells[(gy + 1) * pw + gx + 1] = -2;
-    }
 }
 
 /// Where the arm leaves the blob (`Detector::sources`): behind the cut plane, else at the

@@ -61,11 +61,17 @@ pub fn wrist_penalty(
 /// 0.9 palm radii (`r_px`) towards it, within 45° of its direction.
 #[inline]
 fn points_at_arm(split: &Split, cpx: [f32; 2], r_px: f32, px: [f32; 2]) -> bool {
-    split.arm_dir.is_some_and(|d| {
+    along_arm(split, cpx, px).is_some_and(|along| {
         let (dx, dy) = (px[0] - cpx[0], px[1] - cpx[1]);
-        let along = dx * d[0] + dy * d[1];
         along > 0.9 * r_px && along > 0.7 * (dx * dx + dy * dy).sqrt()
     })
+}
+
+/// How far image point `px` lies from the palm centre `cpx` along the arm's direction (px),
+/// when that is known.
+#[inline]
+fn along_arm(split: &Split, cpx: [f32; 2], px: [f32; 2]) -> Option<f32> {
+    split.arm_dir.map(|d| (px[0] - cpx[0]) * d[0] + (px[1] - cpx[1]) * d[1])
 }
 
 /// Whether `node` lies on the forearm band the search may cross (a digit's tip lies beyond
@@ -119,7 +125,7 @@ pub(super) fn classify(
         // A wrist extremum lies at the wrist, on the arm's side of the palm centre. A thumb
         // held up beside the hand starts at the palm's base, so its path crosses the wrist
         // ellipse going deeper too, but it ends on the far side.
-        let arm_side = !cfg.wrist_arm_side || split.arm_dir.is_none_or(|d| (px[0] - cpx[0]) * d[0] + (px[1] - cpx[1]) * d[1] > 0.0);
+        let arm_side = !cfg.wrist_arm_side || along_arm(split, cpx, px).is_none_or(|a| a > 0.0);
         // A knuckle of a curled finger passes the fist sphere only just, and is wide: a
         // fingertip that close to the sphere is a narrow one.
         let unit = split.arm_radius_mm.unwrap_or(r);

@@ -872,6 +872,15 @@ fn on_the_coarse_lattice_the_palm_is_the_first_of_two_maxima() {
     assert!((first.1 as f64) <= 0.6 * widest.1 as f64, "palm off in {} frames, {} with the widest", first.1, widest.1);
 }
 
+/// `script_tips` with the default configuration and with `without` (a rule turned off),
+/// both printed.
+fn with_and_without(script: &str, seed: u64, scale: f32, without: FingertipConfig) -> ((f64, f64), (f64, f64)) {
+    let on = script_tips(script, seed, scale, FingertipConfig::default());
+    let off = script_tips(script, seed, scale, without);
+    eprintln!("{script} script (seed {seed}): recall/precision with the rule {on:?}, without {off:?}");
+    (on, off)
+}
+
 /// Recall and precision of the tips (within 10 mm of a scored truth tip) on every third
 /// frame of time-of-flight `script` with `cfg`.
 fn script_tips(script: &str, seed: u64, scale: f32, cfg: FingertipConfig) -> (f64, f64) {
@@ -893,9 +902,7 @@ fn script_tips(script: &str, seed: u64, scale: f32, cfg: FingertipConfig) -> (f6
 fn a_palm_cut_by_the_image_edge_still_gives_the_fingers_tips() {
     // A large hand (scale 1.2) moved to the image's edges: in some frames the palm is
     // outside it and only fingers and forearm are seen.
-    let on = script_tips("edge", 15904, 1.2, FingertipConfig::default());
-    let off = script_tips("edge", 15904, 1.2, FingertipConfig { edge_palm_min_mm: 0.0, ..Default::default() });
-    eprintln!("edge script: recall/precision with the rule {on:?}, without {off:?}");
+    let (on, off) = with_and_without("edge", 15904, 1.2, FingertipConfig { edge_palm_min_mm: 0.0, ..Default::default() });
     assert!(on.0 >= off.0 + 0.02, "recall {:.3} with the rule, {:.3} without", on.0, off.0);
     assert!(on.1 >= off.1 - 0.01, "precision {:.3} with the rule, {:.3} without", on.1, off.1);
 }
@@ -905,9 +912,7 @@ fn a_thumb_held_up_beside_the_hand_is_no_wrist_point() {
     // Two hands held up, thumbs pointing up beside them: a thumb's path leaves the palm at
     // its base, next to the wrist, and goes deeper there, so its wrist penalty (eq. 3.9) can
     // pass the threshold; but the thumb ends on the far side of the palm centre from the arm.
-    let on = script_tips("two-hands", 12900, 0.8, FingertipConfig::default());
-    let off = script_tips("two-hands", 12900, 0.8, FingertipConfig { wrist_arm_side: false, ..Default::default() });
-    eprintln!("two-hands script: recall/precision with the arm-side rule {on:?}, without {off:?}");
+    let (on, off) = with_and_without("two-hands", 12900, 0.8, FingertipConfig { wrist_arm_side: false, ..Default::default() });
     assert!(on.0 >= off.0 + 0.005, "recall {:.3} with the rule, {:.3} without", on.0, off.0);
     assert!(on.1 >= off.1 - 0.005, "precision {:.3} with the rule, {:.3} without", on.1, off.1);
 }
@@ -917,9 +922,7 @@ fn a_hand_pushed_inside_the_sensors_minimum_range_gives_no_tips() {
     // The push script brings the hand nearer than the time-of-flight model's 150 mm: its
     // middle reads as no depth, and the rim of valid pixels left around the hole and along
     // the forearm measures a "palm" 7-10 mm wide, whose extrema were reported as tips.
-    let on = script_tips("push", 17901, 0.9, FingertipConfig::default());
-    let off = script_tips("push", 17901, 0.9, FingertipConfig { min_palm_mm: 0.0, ..Default::default() });
-    eprintln!("push script: recall/precision with the palm floor {on:?}, without {off:?}");
+    let (on, off) = with_and_without("push", 17901, 0.9, FingertipConfig { min_palm_mm: 0.0, ..Default::default() });
     assert!(on.1 >= off.1 + 0.02, "precision {:.3} with the floor, {:.3} without", on.1, off.1);
     assert!(on.0 >= off.0 - 0.002, "recall {:.3} with the floor, {:.3} without", on.0, off.0);
 }
