@@ -56,6 +56,9 @@ use crate::segment::{Blob, Segmentation};
 pub struct FingertipConfig {
     /// Spacing of the working grid (mm).
     pub grid_pitch_mm: f32,
+    /// A grid with a node per lattice point whose spacing at the hand is below this (mm)
+    /// keeps every other point (`Grid::quincunx`). 0 turns this off.
+    pub quincunx_mm: f32,
     /// Geodesic extrema searched per hand at most (the thesis uses 7); the search ends early
     /// at the first extremum too weak to be a finger, so the diagnostic candidate list can be
     /// shorter. Forearm extrema do not count (up to `geodesic::MAX_SKIPPED`), so the list
@@ -216,6 +219,7 @@ impl Default for FingertipConfig {
     fn default() -> Self {
         FingertipConfig {
             grid_pitch_mm: 3.0,
+            quincunx_mm: 5.0,
             candidates: 7,
             wrist_threshold: 0.3,
             wrist_arm_side: true,
@@ -278,6 +282,7 @@ impl FingertipConfig {
         }
         let v = [
             ("grid_pitch_mm", self.grid_pitch_mm),
+            ("quincunx_mm", self.quincunx_mm),
             ("wrist_threshold", self.wrist_threshold),
             ("fist_factor", self.fist_factor),
             ("split_factor", self.split_factor),
@@ -415,6 +420,10 @@ impl HandObservation {
 #[derive(Debug, Default)]
 pub struct Grid {
     pub stride: u32,
+    /// Nodes only at every other lattice point, those whose absolute column and row sum to
+    /// an even number (a quincunx, `palm::build`): half the nodes of the full grid, spaced
+    /// √2 lattice points apart. A point in the hand without a node is -2 in `cell_node`.
+    pub quincunx: bool,
     /// 1 / the focal length (px), so a node's footprint is `stride * z * inv_fx` mm wide.
     pub inv_fx: f32,
     pub u0: u32,
@@ -446,6 +455,34 @@ pub struct Grid {
     /// Per node: geodesic distance from the nearest arm exit (mm), and that arm's label.
     pub node_exit_dist: Vec<f32>,
     pub node_label: Vec<u8>,
+}
+
+impl Grid {
+    /// Whether the lattice points between padded cells `a` < `b` of neighbouring quincunx
+    /// nodes are in the hand: the one between them in a row; two rows apart, one in the row
+    /// between next to both. (Diagonal neighbours touch.)
+    #[inline]
+    fn linked(&self, a: usize, b: usize) -> bool {
+        let pw = self.gw + 2;
+        let inside = |c: usize| self.cell_node[c] != -1;
+        let (ax, ay, bx, by) = (a % pw, a / pw, b % pw, b / pw);
+        let dx = bx as isize - ax as isize;
+        match by - ay {
+            0 => (a + 1..b).all(inside),
+            1 => match dx {
+                -1..=1 => true,
+                2 => inside(a + 1) || inside(b - 1),
+                -2 => inside(a - 1) || inside(b + 1),
+                _ => false,
+            },
+            2 if dx.abs() <= 1 => {
+                // Columns next to both, on the row between (relative to `a`'s).
+                let m = (a + pw) as isize;
+                (m + dx.max(0) - 1..=m + dx.min(0) + 1).any(|c| inside(c as usize))
+            }
+            _ => false,
+        }
+    }
 }
 
 /// The fingertip stage with its scratch memory.

@@ -57,16 +57,57 @@ pub(super) fn build(
     pixels: &[u32],
     exits: &[u32],
 ) -> Option<()> {
+    let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
+    let fx = k.fx as f32;
+    // A multiple of the segmentation lattice, so grid anchors fall on blob pixels.
+    let lattice = det.lattice as u32;
+    let stride = (((det.config.grid_pitch_mm / (zmid / fx).max(1e-3)) / lattice as f32).round() as u32).clamp(1, 4) * lattice;
+    // A hand whose lattice points lie closer than `quincunx_mm` keeps every other one, so it
+    // costs about what a hand further away does. Its spacing is judged at the hand, the
+    // blob's near end (the forearm runs back to the body). The quincunx has no node on a
+    // strip of the blob one lattice point wide running diagonally between its nodes: when
+    // such a strip was all that joined part of the blob to the arms' exits, the full grid is
+    // built instead.
+    let q = det.config.quincunx_mm;
+    if stride == lattice && q > 0.0 && stride as f32 * (blob.z_min_mm + 50.0) / fx < q {
+        let built = grid(det, width, height, z, k, blob, pixels, exits, stride, true);
+        let g = &det.grid;
+        let cut_off = g.node_exit_dist.iter().filter(|d| !d.is_finite()).count();
+        if built.is_some() && (det.sources.is_empty() || cut_off * CUT_OFF_MAX <= g.node_pos.len()) {
+            return built;
+        }
+    }
+    grid(det, width, height, z, k, blob, pixels, exits, stride, false)
+}
+
+/// A quincunx is given up for the full grid when more than one node in this many is cut off
+/// from the arms' exits.
+const CUT_OFF_MAX: usize = 50;
+
+/// `build` on a grid of `stride` (a multiple of the lattice), with a node at every lattice
+/// point or (`quincunx`) every other.
+#[allow(clippy::too_many_arguments)]
+fn grid(
+    det: &mut Detector,
+    width: u32,
+    height: u32,
+    z: DepthMm<'_>,
+    k: &Intrinsics,
+    blob: &Blob,
+    pixels: &[u32],
+    exits: &[u32],
+    stride: u32,
+    quincunx: bool,
+) -> Option<()> {
     let w = width as usize;
     let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
     let fx = k.fx as f32;
     let pitch = zmid / fx;
-    // A multiple of the segmentation lattice, so grid anchors fall on blob pixels.
     let lattice = det.lattice as u32;
-    let stride = (((det.config.grid_pitch_mm / pitch.max(1e-3)) / lattice as f32).round() as u32).clamp(1, 4) * lattice;
     let (u0, u1, v0, v1) = blob.bbox;
     let g: &mut Grid = &mut det.grid;
     g.stride = stride;
+    g.quincunx = quincunx;
     g.inv_fx = 1.0 / fx;
     g.u0 = u0;
     g.v0 = v0;
@@ -109,11 +150,14 @@ pub(super) fn build(
             *c = mark;
         }
     }
+    // On a quincunx, a point whose (absolute) column and row sum to an odd number keeps its
+    // mark (-2: in the hand, no node).
+    let parity = ((u0 / stride + v0 / stride) & 1) as usize;
     for gy in 0..g.gh {
         for gx in 0..g.gw {
             let cell = (gy + 1) * pw + gx + 1;
             let mark = g.cell_node[cell];
-            if mark == -1 {
+            if mark == -1 || (quincunx && (gx + gy + parity) & 1 == 1) {
                 continue;
             }
             let d = (-2 - mark) as u32 * lattice;
@@ -135,11 +179,11 @@ pub(super) fn build(
     }
     edges(&mut det.grid);
     distance_transform(det, fx);
-    find_exits(det, w, height as usize, blob, pixels, exits);
+    find_exits(det, z, w, height as usize, blob, pixels, exits);
     let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
     // distance.
-    let node_mm = (stride as f32 * pitch).max(1e-3);
+    let node_mm = (stride as f32 * pitch * if quincunx { std::f32::consts::SQRT_2 } else { 1.0 }).max(1e-3);
     let min_nodes = (det.config.min_arm_exit_mm / node_mm).ceil().max(1.0) as usize;
     arms(det, gap_cells, min_nodes, node_mm);
     // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
@@ -187,7 +231,7 @@ pub(super) fn build(
 
 /// Where the arm leaves the blob (`Detector::sources`): behind the cut plane, else at the
 /// image border, else (a whole arm in front of the body) at its deepest nodes.
-fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u32], exits: &[u32]) {
+fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &Blob, pixels: &[u32], exits: &[u32]) {
     let g: &Grid = &det.grid;
     det.sources.clear();
     let cell_of = |g: &Grid, p: u32| -> Option<u32> {
@@ -196,7 +240,25 @@ fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u
             return None;
         }
         let (cx, cy) = (((x - g.u0) / g.stride) as usize, ((y - g.v0) / g.stride) as usize);
-        (cx < g.gw && cy < g.gh).then(|| g.cell_node[(cy + 1) * (g.gw + 2) + cx + 1]).filter(|&n| n >= 0).map(|n| n as u32)
+        if cx >= g.gw || cy >= g.gh {
+            return None;
+        }
+        let pw = g.gw + 2;
+        let c = (cy + 1) * pw + cx + 1;
+        let n = g.cell_node[c];
+        if n >= 0 {
+            return Some(n as u32);
+        }
+        // A quincunx's point without a node: the node beside it nearest in depth, if on the
+        // same surface (a hand held in front of its arm can lie beside the arm's exit in the
+        // image).
+        if n != -2 {
+            return None;
+        }
+        let zp = z.at(p as usize);
+        let dz = |m: i32| (m >= 0).then(|| (m as u32, (g.node_pos[m as usize][2] - zp).abs()));
+        let best = [c - 1, c + 1, c - pw, c + pw].iter().filter_map(|&q| dz(g.cell_node[q])).min_by(|a, b| a.1.total_cmp(&b.1));
+        best.filter(|&(_, d)| d <= 10.0 + 0.05 * zp).map(|(m, _)| m)
     };
     for &p in exits {
         if let Some(n) = cell_of(g, p) {
@@ -230,6 +292,7 @@ fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u
     // A blob followed up to the far cut near the body (`Blob::near_body`) may reach that cut
     // with the hand itself: its boundary there is no arm's end.
     let (band, cut_mm) = (det.config.deep_exit_mm, blob.cut_mm);
+
     if band > 0.0 && cut_mm > 0.0 && !blob.near_body {
         for (i, p) in g.node_pos.iter().enumerate() {
             if p[2] >= cut_mm - band && g.node_nbr[i].contains(&(i as u32)) {
@@ -256,6 +319,9 @@ fn find_exits(det: &mut Detector, w: usize, hgt: usize, blob: &Blob, pixels: &[u
 /// The graph: 8-neighbours and their 3D edge lengths, once per hand. Each edge is measured
 /// once, from the node that comes first (nodes are numbered row by row), and stored on both.
 fn edges(g: &mut Grid) {
+    if g.quincunx {
+        return quincunx_edges(g);
+    }
     let nn = g.node_pos.len();
     // Directions 4..8 of the neighbour order (-1,-1), (0,-1), (1,-1), (-1,0), (1,0), (-1,1),
     // (0,1), (1,1) point to later nodes; the opposite of direction k is 7 - k. Each node's
@@ -278,8 +344,7 @@ fn edges(g: &mut Grid) {
                 ed[3 - j] = edge[u][4 + j];
             }
             if let Ok(v) = usize::try_from(cell_node[c + o]) {
-                let pv = pos[v];
-                let e = ((pu[0] - pv[0]).powi(2) + (pu[1] - pv[1]).powi(2) + (pu[2] - pv[2]).powi(2)).sqrt();
+                let e = dist3(pu, pos[v]);
                 nb[4 + j] = v as u32;
                 ed[4 + j] = e;
                 if e > 0.0 && e < lo {
@@ -292,6 +357,52 @@ fn edges(g: &mut Grid) {
         }
         nbr.push(nb);
         edge.push(ed);
+    }
+    g.min_edge = lo;
+    g.max_edge = hi;
+}
+
+/// `edges` on a quincunx (`Grid::quincunx`): a node's neighbours are the four diagonal
+/// lattice points and the four two points away along its row and column. Those are linked
+/// only through lattice points in the hand between them (`Grid::linked`): a gap one point
+/// wide between two fingers cuts them apart, as on the full grid.
+fn quincunx_edges(g: &mut Grid) {
+    let nn = g.node_pos.len();
+    let pw = g.gw + 2;
+    // Forward: the next node in the row, the two diagonals below, the node two rows below;
+    // the opposite of forward direction j is direction 3 - j.
+    let forward = [2, pw - 1, pw + 1, 2 * pw];
+    let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+    g.node_nbr.clear();
+    g.node_edge.clear();
+    for i in 0..nn {
+        let c = g.node_cell[i] as usize;
+        let pu = g.node_pos[i];
+        let (mut nb, mut ed) = ([i as u32; 8], [0.0f32; 8]);
+        for (j, &o) in forward.iter().enumerate() {
+            // The earlier node measured this edge (or found it cut) as its forward one.
+            if let Some(Ok(u)) = c.checked_sub(o).map(|b| usize::try_from(g.cell_node[b])) {
+                if g.node_nbr[u][4 + j] == i as u32 {
+                    nb[3 - j] = u as u32;
+                    ed[3 - j] = g.node_edge[u][4 + j];
+                }
+            }
+            let Some(Ok(v)) = g.cell_node.get(c + o).map(|&n| usize::try_from(n)) else { continue };
+            if !g.linked(c, c + o) {
+                continue;
+            }
+            let e = dist3(pu, g.node_pos[v]);
+            nb[4 + j] = v as u32;
+            ed[4 + j] = e;
+            if e > 0.0 && e < lo {
+                lo = e;
+            }
+            if e > hi {
+                hi = e;
+            }
+        }
+        g.node_nbr.push(nb);
+        g.node_edge.push(ed);
     }
     g.min_edge = lo;
     g.max_edge = hi;
@@ -318,8 +429,8 @@ fn distance_transform(det: &mut Detector, fx: f32) {
     for y in 0..gh + 2 {
         let row = &mut dt[y * pw..(y + 1) * pw];
         let cells = if y == 0 || y == gh + 1 { None } else { Some(&g.cell_node[y * pw + 1..y * pw + 1 + gw]) };
-        let first = cells.and_then(|c| c.iter().position(|&n| n >= 0));
-        let last = cells.and_then(|c| c.iter().rposition(|&n| n >= 0));
+        let first = cells.and_then(|c| c.iter().position(|&n| n != -1));
+        let last = cells.and_then(|c| c.iter().rposition(|&n| n != -1));
         match (first, last) {
             (Some(a), Some(b)) => {
                 row[..=a].fill(0);
@@ -332,7 +443,7 @@ fn distance_transform(det: &mut Detector, fx: f32) {
     for y in 1..=gh {
         for x in 1..=gw {
             let i = y * pw + x;
-            if dt[i] != 0 && g.cell_node[i] < 0 && (dt[i - 1] == 0 || dt[i + 1] == 0 || dt[i - pw] == 0 || dt[i + pw] == 0) {
+            if dt[i] != 0 && g.cell_node[i] == -1 && (dt[i - 1] == 0 || dt[i + 1] == 0 || dt[i - pw] == 0 || dt[i + pw] == 0) {
                 dt[i] = 0;
                 det.stack.push(i as u32);
             }
@@ -346,7 +457,7 @@ fn distance_transform(det: &mut Detector, fx: f32) {
                 continue;
             }
             let j = ny * pw + nx;
-            if dt[j] != 0 && g.cell_node[j] < 0 {
+            if dt[j] != 0 && g.cell_node[j] == -1 {
                 dt[j] = 0;
                 det.stack.push(j as u32);
             }
@@ -657,7 +768,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                 }
                 if d > front {
                     let side = g.stride as f32 * g.node_pos[i][2] * g.inv_fx;
-                    front_area += side * side;
+                    front_area += side * side * if g.quincunx { 2.0 } else { 1.0 };
                     if wider(in_front, i) {
                         in_front = Some(i);
                     }

@@ -110,7 +110,7 @@ pub(super) fn classify(
     let beta = split.arm_radius_mm.map_or(cfg.fist_factor * r, |a| cfg.fist_arm_factor * a);
     let neck_max = split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a);
     let prominence = prominence_mm(&cfg, split);
-    let pitch_mm = g.stride as f32 * centre[2].max(1.0) / k.fx as f32;
+    let pitch_mm = g.stride as f32 * centre[2].max(1.0) / k.fx as f32 * if g.quincunx { std::f32::consts::SQRT_2 } else { 1.0 };
     let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
     let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
     for ex in det.extrema.iter() {
@@ -162,7 +162,7 @@ pub(super) fn classify(
         });
         if verdict == Verdict::Tip {
             let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
-            let mut tip = refine(g.stride, pos, back, z, width, height, k);
+            let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
             // A finger that runs off the image ends at the border, not at its tip: the tip
             // is not seen, and the border pixel is no fingertip.
             if runs_off(tip, z, width, height, k) {
