@@ -457,34 +457,6 @@ pub struct Grid {
     pub node_label: Vec<u8>,
 }
 
-impl Grid {
-    /// Whether the lattice points between padded cells `a` < `b` of neighbouring quincunx
-    /// nodes are in the hand: the one between them in a row; two rows apart, one in the row
-    /// between next to both. (Diagonal neighbours touch.)
-    #[inline]
-    fn linked(&self, a: usize, b: usize) -> bool {
-        let pw = self.gw + 2;
-        let inside = |c: usize| self.cell_node[c] != -1;
-        let (ax, ay, bx, by) = (a % pw, a / pw, b % pw, b / pw);
-        let dx = bx as isize - ax as isize;
-        match by - ay {
-            0 => (a + 1..b).all(inside),
-            1 => match dx {
-                -1..=1 => true,
-                2 => inside(a + 1) || inside(b - 1),
-                -2 => inside(a - 1) || inside(b + 1),
-                _ => false,
-            },
-            2 if dx.abs() <= 1 => {
-                // Columns next to both, on the row between (relative to `a`'s).
-                let m = (a + pw) as isize;
-                (m + dx.max(0) - 1..=m + dx.min(0) + 1).any(|c| inside(c as usize))
-            }
-            _ => false,
-        }
-    }
-}
-
 /// The fingertip stage with its scratch memory.
 pub struct Detector {
     pub config: FingertipConfig,

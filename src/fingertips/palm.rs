@@ -64,25 +64,11 @@ pub(super) fn build(
     let stride = (((det.config.grid_pitch_mm / (zmid / fx).max(1e-3)) / lattice as f32).round() as u32).clamp(1, 4) * lattice;
     // A hand whose lattice points lie closer than `quincunx_mm` keeps every other one, so it
     // costs about what a hand further away does. Its spacing is judged at the hand, the
-    // blob's near end (the forearm runs back to the body). The quincunx has no node on a
-    // strip of the blob one lattice point wide running diagonally between its nodes: when
-    // such a strip was all that joined part of the blob to the arms' exits, the full grid is
-    // built instead.
+    // blob's near end (the forearm runs back to the body).
     let q = det.config.quincunx_mm;
-    if stride == lattice && q > 0.0 && stride as f32 * (blob.z_min_mm + 50.0) / fx < q {
-        let built = grid(det, width, height, z, k, blob, pixels, exits, stride, true);
-        let g = &det.grid;
-        let cut_off = g.node_exit_dist.iter().filter(|d| !d.is_finite()).count();
-        if built.is_some() && (det.sources.is_empty() || cut_off * CUT_OFF_MAX <= g.node_pos.len()) {
-            return built;
-        }
-    }
-    grid(det, width, height, z, k, blob, pixels, exits, stride, false)
+    let quincunx = stride == lattice && q > 0.0 && stride as f32 * (blob.z_min_mm + 50.0) / fx < q;
+    grid(det, width, height, z, k, blob, pixels, exits, stride, quincunx)
 }
-
-/// A quincunx is given up for the full grid when more than one node in this many is cut off
-/// from the arms' exits.
-const CUT_OFF_MAX: usize = 50;
 
 /// `build` on a grid of `stride` (a multiple of the lattice), with a node at every lattice
 /// point or (`quincunx`) every other.
@@ -157,8 +143,23 @@ fn grid(
         for gx in 0..g.gw {
             let cell = (gy + 1) * pw + gx + 1;
             let mark = g.cell_node[cell];
-            if mark == -1 || (quincunx && (gx + gy + parity) & 1 == 1) {
+            if mark == -1 {
                 continue;
+            }
+            if quincunx && (gx + gy + parity) & 1 == 1 {
+                // Two odd points touching diagonally with neither point beside both in the
+                // hand (a strip one point wide, running diagonally between the even points)
+                // are a link no even node follows: both are nodes too.
+                let inside = |c: usize| g.cell_node[c] != -1;
+                let lone = |d: usize, side: usize, vert: usize| inside(d) && !inside(side) && !inside(vert);
+                let (up, down) = (cell - pw, cell + pw);
+                if !(lone(down + 1, cell + 1, down)
+                    || lone(down - 1, cell - 1, down)
+                    || lone(up + 1, cell + 1, up)
+                    || lone(up - 1, cell - 1, up))
+                {
+                    continue;
+                }
             }
             let d = (-2 - mark) as u32 * lattice;
             let (uu, vv) = (u0 + gx as u32 * stride + d, v0 + gy as u32 * stride + d);
@@ -362,35 +363,39 @@ fn edges(g: &mut Grid) {
     g.max_edge = hi;
 }
 
-/// `edges` on a quincunx (`Grid::quincunx`): a node's neighbours are the four diagonal
-/// lattice points and the four two points away along its row and column. Those are linked
-/// only through lattice points in the hand between them (`Grid::linked`): a gap one point
-/// wide between two fingers cuts them apart, as on the full grid.
+/// `edges` on a quincunx (`Grid::quincunx`). In each of the 8 directions a node's neighbour
+/// is the next lattice point if it is a node (a diagonal one, or an odd point made a node),
+/// else, along a row or column, the point after it, if that is a node and the point between
+/// is in the hand: a gap one point wide between two fingers cuts them apart, as on the full
+/// grid.
 fn quincunx_edges(g: &mut Grid) {
     let nn = g.node_pos.len();
     let pw = g.gw + 2;
-    // Forward: the next node in the row, the two diagonals below, the node two rows below;
-    // the opposite of forward direction j is direction 3 - j.
-    let forward = [2, pw - 1, pw + 1, 2 * pw];
+    // The forward directions, as in `edges`; the opposite of forward direction j is 3 - j.
+    let forward = [1, pw - 1, pw, pw + 1];
     let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
     g.node_nbr.clear();
     g.node_edge.clear();
+    let cells = &g.cell_node;
+    let node = |c: Option<usize>| c.and_then(|c| cells.get(c)).and_then(|&n| usize::try_from(n).ok());
+    let inside = |c: Option<usize>| c.and_then(|c| cells.get(c)).is_some_and(|&n| n != -1);
     for i in 0..nn {
         let c = g.node_cell[i] as usize;
         let pu = g.node_pos[i];
         let (mut nb, mut ed) = ([i as u32; 8], [0.0f32; 8]);
         for (j, &o) in forward.iter().enumerate() {
-            // The earlier node measured this edge (or found it cut) as its forward one.
-            if let Some(Ok(u)) = c.checked_sub(o).map(|b| usize::try_from(g.cell_node[b])) {
+            let axial = j == 0 || j == 2;
+            let step = |k: usize, ahead: bool| if ahead { c.checked_add(k * o) } else { c.checked_sub(k * o) };
+            let reach =
+                |ahead: bool| node(step(1, ahead)).or_else(|| (axial && inside(step(1, ahead))).then(|| node(step(2, ahead))).flatten());
+            // The earlier node found this edge (or none) as its forward one.
+            if let Some(u) = reach(false) {
                 if g.node_nbr[u][4 + j] == i as u32 {
                     nb[3 - j] = u as u32;
                     ed[3 - j] = g.node_edge[u][4 + j];
                 }
             }
-            let Some(Ok(v)) = g.cell_node.get(c + o).map(|&n| usize::try_from(n)) else { continue };
-            if !g.linked(c, c + o) {
-                continue;
-            }
+            let Some(v) = reach(true) else { continue };
             let e = dist3(pu, g.node_pos[v]);
             nb[4 + j] = v as u32;
             ed[4 + j] = e;
