@@ -121,6 +121,9 @@ pub struct FingertipConfig {
     /// A forearm half-width above this many palm radii is not trusted as the hand's size
     /// (0 trusts every one).
     pub arm_palm_max: f32,
+    /// A forearm half-width under this multiple of the palm's radius is not a forearm's
+    /// either (a strip along the blob's edge): the palm is the measure then. 0 turns this off.
+    pub arm_palm_min: f32,
     /// The neck and prominence limits in forearm half-widths, when the forearm is seen.
     pub neck_arm_factor: f32,
     pub prominence_arm_factor: f32,
@@ -241,6 +244,7 @@ impl Default for FingertipConfig {
             neck_factor: 0.6,
             neck_arm_factor: 0.7,
             arm_palm_max: 1.5,
+            arm_palm_min: 0.25,
             knuckle_strength: 1.2,
             knuckle_neck: 0.4,
             prominence_arm_factor: 4.0,
@@ -282,6 +286,7 @@ impl FingertipConfig {
         }
         let v = [
             ("grid_pitch_mm", self.grid_pitch_mm),
+            ("arm_palm_min", self.arm_palm_min),
             ("quincunx_mm", self.quincunx_mm),
             ("wrist_threshold", self.wrist_threshold),
             ("fist_factor", self.fist_factor),

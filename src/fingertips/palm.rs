@@ -950,7 +950,9 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     let arm_radius_mm = if arm.is_some() && det.arm_widths.len() >= 5 {
         let v = &mut det.arm_widths;
         let k = (v.len() * 4 / 5).min(v.len() - 1);
-        Some(*v.select_nth_unstable_by(k, f32::total_cmp).1).filter(|&a| cfg.arm_palm_max <= 0.0 || a <= cfg.arm_palm_max * radius_mm)
+        Some(*v.select_nth_unstable_by(k, f32::total_cmp).1)
+            .filter(|&a| cfg.arm_palm_max <= 0.0 || a <= cfg.arm_palm_max * radius_mm)
+            .filter(|&a| a >= cfg.arm_palm_min * radius_mm)
     } else {
         None
     };

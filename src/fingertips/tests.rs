@@ -936,6 +936,11 @@ fn a_hand_pushed_inside_the_sensors_minimum_range_gives_no_tips() {
 /// for (on the 3-px lattice, each as its 3x3 pixels), segmented in a fixed volume, and the
 /// detector after running on its blob.
 fn lattice_blob(inside: impl Fn(u32, u32) -> bool) -> Detector {
+    lattice_blob_with(inside, FingertipConfig::default()).0
+}
+
+/// `lattice_blob` with `cfg`, and the hands it observed.
+fn lattice_blob_with(inside: impl Fn(u32, u32) -> bool, cfg: FingertipConfig) -> (Detector, Vec<HandObservation>) {
     let (w, h) = (320u32, 240u32);
     let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
     let mut f = DepthFrame::new(w, h, 1.0);
@@ -947,16 +952,17 @@ fn lattice_blob(inside: impl Fn(u32, u32) -> bool) -> Detector {
             }
         }
     }
-    let cfg =
+    let seg_cfg =
         SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 620.0, ..Default::default() };
-    let mut seg = Segmenter::new(cfg);
+    let mut seg = Segmenter::new(seg_cfg);
     let mut sgm = crate::segment::Segmentation::default();
     seg.run(&f, &k, &mut sgm);
     assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
-    let mut det = Detector::new(FingertipConfig::default());
+    let mut det = Detector::new(cfg);
     let (mut obs, mut n) = (Vec::new(), 0);
     det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
-    det
+    obs.truncate(n);
+    (det, obs)
 }
 
 #[test]
@@ -1013,4 +1019,18 @@ fn a_near_hand_on_the_quincunx_finds_its_tips_as_on_the_full_grid() {
     let (on, off) = with_and_without("grasp", 12902, 1.0, FingertipConfig { quincunx_mm: 0.0, ..Default::default() });
     assert!(on.0 >= off.0 - 0.01, "recall {:.3} on the quincunx, {:.3} on the full grid", on.0, off.0);
     assert!(on.1 >= off.1 - 0.01, "precision {:.3} on the quincunx, {:.3} on the full grid", on.1, off.1);
+}
+
+#[test]
+fn a_strip_too_thin_for_a_forearm_does_not_measure_the_hand() {
+    // A palm-sized block whose "arm" is a strip two lattice points wide running off the
+    // image's bottom: its half-width, a few millimetres, is no forearm's, and the fist
+    // sphere and the neck limits would shrink with it.
+    let shape = |x: u32, y: u32| ((20..=50).contains(&x) && (10..=40).contains(&y)) || ((34..=35).contains(&x) && y > 40);
+    let (_, on) = lattice_blob_with(shape, FingertipConfig::default());
+    let (_, off) = lattice_blob_with(shape, FingertipConfig { arm_palm_min: 0.0, ..Default::default() });
+    assert_eq!((on.len(), off.len()), (1, 1), "one hand each");
+    let strip = off[0].arm_radius_mm.expect("the strip is measured without the rule");
+    assert!(strip < 0.25 * off[0].palm_radius_mm, "strip half-width {strip:.1} mm, palm {:.1} mm", off[0].palm_radius_mm);
+    assert_eq!(on[0].arm_radius_mm, None, "with the rule the palm measures the hand");
 }
