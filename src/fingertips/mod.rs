@@ -7,7 +7,11 @@
 //!    3 mm is finer than the 3-px lattice for any hand beyond about 16 cm for the 320x240
 //!    time-of-flight model (fx 241 px; 39 cm for the 640x480 Kinect, fx 588 px), so there
 //!    the grid has a node per lattice point of the hand, and a hand costs more the nearer
-//!    it is to the sensor (its area in pixels grows).
+//!    it is to the sensor (its area in pixels grows). A hand whose lattice points lie less
+//!    than `quincunx_mm` (5 mm) apart, its nearest point within about 35 cm of the
+//!    time-of-flight model (93 cm of the Kinect), keeps every other point, a quincunx
+//!    ([`Grid::quincunx`]): half the nodes, at most 7.1 mm apart, as a hand 57 cm from the
+//!    time-of-flight model is on the full grid.
 //! 2. **Hand and forearm.** The thesis's cut at a quarter of the arm's depth range (eq. 3.2)
 //!    gives a first hand set; its distance-transform maximum is a first palm centre. Then the
 //!    split is made robust to a hand leaning backwards: the arm's direction is taken from
@@ -31,8 +35,8 @@
 //! from the palm centre, each further extremum re-relaxing only the nodes it brings nearer:
 //! n is the hand's and visible forearm's lattice points, about 530 for the
 //! benchmark's counting hand at arm's length and 860-1000 for hands at 26-37 cm (the
-//! push, grasp, rotate and edge scripts). Scratch: `Detector`; allocates nothing
-//! after warm-up.
+//! push, grasp, rotate and edge scripts), half that on the quincunx. Scratch: `Detector`;
+//! allocates nothing after warm-up.
 
 pub mod geodesic;
 pub mod palm;
