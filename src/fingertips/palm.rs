@@ -296,7 +296,7 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
 
     if band > 0.0 && cut_mm > 0.0 && !blob.near_body {
         for (i, p) in g.node_pos.iter().enumerate() {
-            if p[2] >= cut_mm - band && g.node_nbr[i].contains(&(i as u32)) {
+            if p[2] >= cut_mm - band && on_boundary(g, i) {
                 det.sources.push(i as u32);
             }
         }
@@ -315,6 +315,17 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
             }
         }
     }
+}
+
+/// Whether node `i` lies on the hand's boundary: a lattice point next to it is not in the
+/// hand. (On the full grid, a node with a missing neighbour; a quincunx node's neighbours
+/// along rows and columns are two points away, and one can be missing inside the hand.)
+fn on_boundary(g: &Grid, i: usize) -> bool {
+    if !g.quincunx {
+        return g.node_nbr[i].contains(&(i as u32));
+    }
+    let (c, pw) = (g.node_cell[i] as usize, g.gw + 2);
+    [c - pw - 1, c - pw, c - pw + 1, c - 1, c + 1, c + pw - 1, c + pw, c + pw + 1].iter().any(|&q| g.cell_node[q] == -1)
 }
 
 /// The graph: 8-neighbours and their 3D edge lengths, once per hand. Each edge is measured
