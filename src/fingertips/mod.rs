@@ -466,6 +466,13 @@ pub struct Grid {
     pub node_label: Vec<u8>,
 }
 
+impl Grid {
+    /// The spacing of neighbouring nodes (pixels): the stride, √2 of it on a quincunx.
+    pub fn node_step_px(&self) -> f32 {
+        self.stride as f32 * if self.quincunx { std::f32::consts::SQRT_2 } else { 1.0 }
+    }
+}
+
 /// The fingertip stage with its scratch memory.
 pub struct Detector {
     pub config: FingertipConfig,

@@ -57,39 +57,18 @@ pub(super) fn build(
     pixels: &[u32],
     exits: &[u32],
 ) -> Option<()> {
+    let w = width as usize;
     let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
     let fx = k.fx as f32;
+    let pitch = zmid / fx;
     // A multiple of the segmentation lattice, so grid anchors fall on blob pixels.
     let lattice = det.lattice as u32;
-    let stride = (((det.config.grid_pitch_mm / (zmid / fx).max(1e-3)) / lattice as f32).round() as u32).clamp(1, 4) * lattice;
+    let stride = (((det.config.grid_pitch_mm / pitch.max(1e-3)) / lattice as f32).round() as u32).clamp(1, 4) * lattice;
     // A hand whose lattice points lie closer than `quincunx_mm` keeps every other one, so it
     // costs about what a hand further away does. Its spacing is judged at the hand, the
     // blob's near end (the forearm runs back to the body).
     let q = det.config.quincunx_mm;
     let quincunx = stride == lattice && q > 0.0 && stride as f32 * (blob.z_min_mm + 50.0) / fx < q;
-    grid(det, width, height, z, k, blob, pixels, exits, stride, quincunx)
-}
-
-/// `build` on a grid of `stride` (a multiple of the lattice), with a node at every lattice
-/// point or (`quincunx`) every other.
-#[allow(clippy::too_many_arguments)]
-fn grid(
-    det: &mut Detector,
-    width: u32,
-    height: u32,
-    z: DepthMm<'_>,
-    k: &Intrinsics,
-    blob: &Blob,
-    pixels: &[u32],
-    exits: &[u32],
-    stride: u32,
-    quincunx: bool,
-) -> Option<()> {
-    let w = width as usize;
-    let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
-    let fx = k.fx as f32;
-    let pitch = zmid / fx;
-    let lattice = det.lattice as u32;
     let (u0, u1, v0, v1) = blob.bbox;
     let g: &mut Grid = &mut det.grid;
     g.stride = stride;
@@ -184,7 +163,7 @@ fn grid(
     let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
     // distance.
-    let node_mm = (stride as f32 * pitch * if quincunx { std::f32::consts::SQRT_2 } else { 1.0 }).max(1e-3);
+    let node_mm = (det.grid.node_step_px() * pitch).max(1e-3);
     let min_nodes = (det.config.min_arm_exit_mm / node_mm).ceil().max(1.0) as usize;
     arms(det, gap_cells, min_nodes, node_mm);
     // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
@@ -332,8 +311,18 @@ fn on_boundary(g: &Grid, i: usize) -> bool {
 /// once, from the node that comes first (nodes are numbered row by row), and stored on both.
 fn edges(g: &mut Grid) {
     if g.quincunx {
-        return quincunx_edges(g);
+        link::<true>(g)
+    } else {
+        link::<false>(g)
     }
+}
+
+/// `edges` on the full grid, or (`QUINCUNX`, `Grid::quincunx`) on a quincunx: there, in each
+/// of the 8 directions a node's neighbour is the next lattice point if it is a node (a
+/// diagonal one, or an odd point made a node), else, along a row or column, the point after
+/// it, if that is a node and the point between is in the hand: a gap one point wide between
+/// two fingers cuts them apart, as on the full grid.
+fn link<const QUINCUNX: bool>(g: &mut Grid) {
     let nn = g.node_pos.len();
     // Directions 4..8 of the neighbour order (-1,-1), (0,-1), (1,-1), (-1,0), (1,0), (-1,1),
     // (0,1), (1,1) point to later nodes; the opposite of direction k is 7 - k. Each node's
@@ -346,16 +335,33 @@ fn edges(g: &mut Grid) {
     let (nbr, edge) = (&mut g.node_nbr, &mut g.node_edge);
     nbr.clear();
     edge.clear();
+    let node = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).and_then(|&n| usize::try_from(n).ok());
+    let inside = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).is_some_and(|&n| n != -1);
     for i in 0..nn {
         let c = cells[i] as usize;
         let pu = pos[i];
         let (mut nb, mut ed) = ([i as u32; 8], [0.0f32; 8]);
         for (j, &o) in forward.iter().enumerate() {
-            if let Ok(u) = usize::try_from(cell_node[c - o]) {
-                nb[3 - j] = u as u32;
-                ed[3 - j] = edge[u][4 + j];
+            let (back, ahead) = if QUINCUNX {
+                let axial = j == 0 || j == 2;
+                let step = |k: usize, ahead: bool| if ahead { c.checked_add(k * o) } else { c.checked_sub(k * o) };
+                let reach = |ahead: bool| {
+                    node(step(1, ahead)).or_else(|| (axial && inside(step(1, ahead))).then(|| node(step(2, ahead))).flatten())
+                };
+                (reach(false), reach(true))
+            } else {
+                // The padding keeps every neighbour of a node inside the cells.
+                (usize::try_from(cell_node[c - o]).ok(), usize::try_from(cell_node[c + o]).ok())
+            };
+            // The earlier node found this edge as its forward one (on a quincunx it may have
+            // found none).
+            if let Some(u) = back {
+                if !QUINCUNX || nbr[u][4 + j] == i as u32 {
+                    nb[3 - j] = u as u32;
+                    ed[3 - j] = edge[u][4 + j];
+                }
             }
-            if let Ok(v) = usize::try_from(cell_node[c + o]) {
+            if let Some(v) = ahead {
                 let e = dist3(pu, pos[v]);
                 nb[4 + j] = v as u32;
                 ed[4 + j] = e;
@@ -369,56 +375,6 @@ fn edges(g: &mut Grid) {
         }
         nbr.push(nb);
         edge.push(ed);
-    }
-    g.min_edge = lo;
-    g.max_edge = hi;
-}
-
-/// `edges` on a quincunx (`Grid::quincunx`). In each of the 8 directions a node's neighbour
-/// is the next lattice point if it is a node (a diagonal one, or an odd point made a node),
-/// else, along a row or column, the point after it, if that is a node and the point between
-/// is in the hand: a gap one point wide between two fingers cuts them apart, as on the full
-/// grid.
-fn quincunx_edges(g: &mut Grid) {
-    let nn = g.node_pos.len();
-    let pw = g.gw + 2;
-    // The forward directions, as in `edges`; the opposite of forward direction j is 3 - j.
-    let forward = [1, pw - 1, pw, pw + 1];
-    let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
-    g.node_nbr.clear();
-    g.node_edge.clear();
-    let cells = &g.cell_node;
-    let node = |c: Option<usize>| c.and_then(|c| cells.get(c)).and_then(|&n| usize::try_from(n).ok());
-    let inside = |c: Option<usize>| c.and_then(|c| cells.get(c)).is_some_and(|&n| n != -1);
-    for i in 0..nn {
-        let c = g.node_cell[i] as usize;
-        let pu = g.node_pos[i];
-        let (mut nb, mut ed) = ([i as u32; 8], [0.0f32; 8]);
-        for (j, &o) in forward.iter().enumerate() {
-            let axial = j == 0 || j == 2;
-            let step = |k: usize, ahead: bool| if ahead { c.checked_add(k * o) } else { c.checked_sub(k * o) };
-            let reach =
-                |ahead: bool| node(step(1, ahead)).or_else(|| (axial && inside(step(1, ahead))).then(|| node(step(2, ahead))).flatten());
-            // The earlier node found this edge (or none) as its forward one.
-            if let Some(u) = reach(false) {
-                if g.node_nbr[u][4 + j] == i as u32 {
-                    nb[3 - j] = u as u32;
-                    ed[3 - j] = g.node_edge[u][4 + j];
-                }
-            }
-            let Some(v) = reach(true) else { continue };
-            let e = dist3(pu, g.node_pos[v]);
-            nb[4 + j] = v as u32;
-            ed[4 + j] = e;
-            if e > 0.0 && e < lo {
-                lo = e;
-            }
-            if e > hi {
-                hi = e;
-            }
-        }
-        g.node_nbr.push(nb);
-        g.node_edge.push(ed);
     }
     g.min_edge = lo;
     g.max_edge = hi;

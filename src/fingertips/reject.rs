@@ -110,7 +110,7 @@ pub(super) fn classify(
     let beta = split.arm_radius_mm.map_or(cfg.fist_factor * r, |a| cfg.fist_arm_factor * a);
     let neck_max = split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a);
     let prominence = prominence_mm(&cfg, split);
-    let pitch_mm = g.stride as f32 * centre[2].max(1.0) / k.fx as f32 * if g.quincunx { std::f32::consts::SQRT_2 } else { 1.0 };
+    let pitch_mm = g.node_step_px() * centre[2].max(1.0) / k.fx as f32;
     let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
     let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
     for ex in det.extrema.iter() {
