@@ -431,7 +431,8 @@ pub struct Grid {
     pub stride: u32,
     /// Nodes only at every other lattice point, those whose absolute column and row sum to
     /// an even number (a quincunx, `palm::build`): half the nodes of the full grid, spaced
-    /// √2 lattice points apart. A point in the hand without a node is -2 in `cell_node`.
+    /// √2 lattice points apart. (Odd points on a strip one point wide running between the
+    /// even ones are nodes too.) A point in the hand without a node is -2 in `cell_node`.
     pub quincunx: bool,
     /// 1 / the focal length (px), so a node's footprint is `stride * z * inv_fx` mm wide.
     pub inv_fx: f32,

@@ -272,7 +272,6 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
     // A blob followed up to the far cut near the body (`Blob::near_body`) may reach that cut
     // with the hand itself: its boundary there is no arm's end.
     let (band, cut_mm) = (det.config.deep_exit_mm, blob.cut_mm);
-
     if band > 0.0 && cut_mm > 0.0 && !blob.near_body {
         for (i, p) in g.node_pos.iter().enumerate() {
             if p[2] >= cut_mm - band && on_boundary(g, i) {
