@@ -162,6 +162,9 @@ pub(super) fn classify(
         });
         if verdict == Verdict::Tip {
             let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
+            // On a quincunx the finger's end can lie a lattice point beyond its last node: the
+            // window reaches one stride further (with the stride's own reach, set 12900-15900's
+            // time-of-flight recall was 97.6% against 97.7%).
             let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
             // A finger that runs off the image ends at the border, not at its tip: the tip
             // is not seen, and the border pixel is no fingertip.
