@@ -5,7 +5,8 @@
 //! duplicate, orange border; white crosses: truth tips (extended and visible).
 //! The segmenter is fresh for the frame (no body seen before); with `WARM=1` it first sees
 //! the frames before it, as `touchless track` does. `TL_CONFIG=FILE` reads an engine
-//! configuration; `EXITS=1` prints each blob's exit pixels.
+//! configuration; `EXITS=1` prints each blob's exit pixels; `GEO=FILE` writes each node's
+//! pixel and its geodesic distances from the palm centre and from the search's sources.
 
 use touchless::depth::{self, DepthFrame};
 use touchless::fingertips::{Detector, HandObservation, Verdict};
@@ -66,6 +67,13 @@ fn main() -> anyhow::Result<()> {
         let mut n = 0;
         det.run(&s, f.depth_mm(), &k, &b, &mut obs, &mut n);
         for obs in &obs[..n] {
+            if let Ok(path) = std::env::var("GEO") {
+                let mut text = String::new();
+                for (px, a, b) in det.debug_geo() {
+                    text += &format!("{} {} {:.1} {:.1}\n", px[0], px[1], a, b);
+                }
+                std::fs::write(path, text)?;
+            }
             if let Ok(path) = std::env::var("NODES") {
                 let mut text = String::new();
                 for (px, de, r) in det.debug_node_fields() {

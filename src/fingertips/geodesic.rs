@@ -215,8 +215,25 @@ impl Geodesic {
     /// geodesically further. A branch's end passes; a point along a branch, or on a finger
     /// beside a longer one, does not look into the other finger.
     pub fn is_extremity(&self, g: &Grid, node: usize, radius_mm: f32, visit: &mut Vec<u32>, seen: &mut Vec<u32>) -> bool {
+        self.is_end::<false>(g, node, radius_mm, visit, seen)
+    }
+
+    /// `is_extremity` with the radius measured across the image (at the node's depth), not
+    /// in 3D: a node at the silhouette whose depth strays from its neighbours' (a reading
+    /// mixing finger and background) has no neighbour within a 3D radius, and would pass.
+    pub fn is_planar_extremity(&self, g: &Grid, node: usize, radius_mm: f32, visit: &mut Vec<u32>, seen: &mut Vec<u32>) -> bool {
+        self.is_end::<true>(g, node, radius_mm, visit, seen)
+    }
+
+    fn is_end<const PLANAR: bool>(&self, g: &Grid, node: usize, radius_mm: f32, visit: &mut Vec<u32>, seen: &mut Vec<u32>) -> bool {
         let Some(&d) = self.from_centre.get(node) else { return false };
-        let origin = g.node_pos[node];
+        let origin = if PLANAR {
+            let (px, z) = (g.node_px[node], g.node_pos[node][2]);
+            [px[0] * z * g.inv_fx, px[1] * z * g.inv_fx, 0.0]
+        } else {
+            g.node_pos[node]
+        };
+        let scale = if PLANAR { g.node_pos[node][2] * g.inv_fx } else { 1.0 };
         let r2 = radius_mm * radius_mm;
         visit.clear();
         visit.push(node as u32);
@@ -227,7 +244,12 @@ impl Geodesic {
                 if seen.contains(&v) {
                     continue;
                 }
-                let p = g.node_pos[v as usize];
+                let p = if PLANAR {
+                    let q = g.node_px[v as usize];
+                    [q[0] * scale, q[1] * scale, 0.0]
+                } else {
+                    g.node_pos[v as usize]
+                };
                 let e2 = (p[0] - origin[0]).powi(2) + (p[1] - origin[1]).powi(2) + (p[2] - origin[2]).powi(2);
                 if e2 > r2 {
                     continue;
@@ -263,6 +285,13 @@ impl Geodesic {
             }
         }
         self.relax_with::<false>(g);
+    }
+
+    /// Settle what `run` left queued: the last extremum it found becomes a source, but the
+    /// search ends before that source spreads. Afterwards `dist` is the distance to the
+    /// nearest of all the sources, and `pred` leads there.
+    pub fn settle(&mut self, g: &Grid) {
+        self.relax(g);
     }
 
     fn relax(&mut self, g: &Grid) {

@@ -87,6 +87,15 @@ pub struct FingertipConfig {
     pub depth_rise_mm: f32,
     /// Tips closer than this are one tip (mm).
     pub merge_mm: f32,
+    /// Fingers held together (`reject::fused_tips`): a local end of the hand beyond the fist
+    /// sphere whose way to the nearest earlier tip is at least `fused_ratio` times the
+    /// straight distance, and at least `fused_min_mm`, is a tip too. 0 turns this off.
+    pub fused_ratio: f32,
+    pub fused_min_mm: f32,
+    /// A hand pixel none of whose 8 neighbours reads within this depth of it is a stray
+    /// reading (one in the gap between two fingers would join them), not part of the hand
+    /// (mm). 0 turns this off.
+    pub speck_mm: f32,
     /// An extremum must be the furthest point from the palm centre within this radius (mm).
     pub extremity_mm: f32,
     /// The palm centre lies this far (min, max; mm, geodesically) behind the point of the
@@ -236,6 +245,9 @@ impl Default for FingertipConfig {
             prominence_factor: 0.9,
             depth_rise_mm: 1.5,
             merge_mm: 14.0,
+            fused_ratio: 2.5,
+            fused_min_mm: 40.0,
+            speck_mm: 20.0,
             extremity_mm: 12.0,
             palm_back_mm: [35.0, 150.0],
             palm_reach_mm: 150.0,
@@ -298,6 +310,9 @@ impl FingertipConfig {
             ("prominence_factor", self.prominence_factor),
             ("depth_rise_mm", self.depth_rise_mm),
             ("merge_mm", self.merge_mm),
+            ("fused_ratio", self.fused_ratio),
+            ("fused_min_mm", self.fused_min_mm),
+            ("speck_mm", self.speck_mm),
             ("extremity_mm", self.extremity_mm),
             ("palm_reach_mm", self.palm_reach_mm),
             ("palm_point_radii", self.palm_point_radii),
@@ -651,6 +666,15 @@ impl Detector {
             .iter()
             .enumerate()
             .map(|(i, p)| ([p[0], p[1], g.node_pos[i][2]], g.node_exit_dist.get(i).copied().unwrap_or(f32::NAN), g.node_radius[i]))
+    }
+    /// Per node of the last hand (for `examples/inspect`): image point, geodesic distance from
+    /// the palm centre (mm) and from the nearest source of the fingertip search (mm).
+    pub fn debug_geo(&self) -> impl Iterator<Item = ([f32; 2], f32, f32)> + '_ {
+        let g = &self.grid;
+        g.node_px
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (*p, self.geo.from_centre.get(i).copied().unwrap_or(f32::NAN), self.geo.dist.get(i).copied().unwrap_or(f32::NAN)))
     }
 }
 

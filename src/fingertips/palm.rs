@@ -98,6 +98,7 @@ pub(super) fn build(
         return None;
     }
     let npx = w * height as usize;
+    let speck_mm = det.config.speck_mm;
     for &p in pixels {
         let (uu, vv) = (p % width, p / width);
         if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
@@ -107,6 +108,9 @@ pub(super) fn build(
         let (gx, gy) = ((du / stride) as usize, (dv / stride) as usize);
         let off = du % stride;
         if off != dv % stride || off % lattice != 0 || gx >= g.gw || gy >= g.gh {
+            continue;
+        }
+        if speck(z, w, npx, p as usize, speck_mm) {
             continue;
         }
         let mark = -2 - (off / lattice) as i32;
@@ -304,6 +308,17 @@ fn on_boundary(g: &Grid, i: usize) -> bool {
     }
     let (c, pw) = (g.node_cell[i] as usize, g.gw + 2);
     [c - pw - 1, c - pw, c - pw + 1, c - 1, c + 1, c + pw - 1, c + pw, c + pw + 1].iter().any(|&q| g.cell_node[q] == -1)
+}
+
+/// Whether pixel `p` is a speck: a reading none of whose 8 neighbours lies within `tol_mm`
+/// of it (a stray return in the gap between two fingers, which would join them).
+fn speck(z: DepthMm<'_>, w: usize, npx: usize, p: usize, tol_mm: f32) -> bool {
+    if tol_mm <= 0.0 || p < w + 1 || p + w + 1 >= npx {
+        return false;
+    }
+    let zp = z.at(p);
+    let near = |q: usize| (z.at(q) - zp).abs() <= tol_mm;
+    !(near(p - 1) || near(p + 1) || near(p - w) || near(p + w) || near(p - w - 1) || near(p - w + 1) || near(p + w - 1) || near(p + w + 1))
 }
 
 /// The graph: 8-neighbours and their 3D edge lengths, once per hand. Each edge is measured

@@ -183,12 +183,121 @@ pub(super) fn classify(
             out.tips.push(tip);
         }
     }
+    if cfg.fused_ratio > 0.0 && !split.partial && out.tips.len() < 5 {
+        fused_tips(det, split, z, width, height, k, beta, out);
+    }
+    let g = &det.grid;
     // Closed: a wide far end, and no fingertip but at that far end (a fist's front).
     if let Some(f) = split.far_node.filter(|_| cfg.fist_front_ratio > 0.0) {
         let far = g.node_pos[f];
         let at_front = |p: [f32; 3]| dist3(p, far) < cfg.fist_front_mm;
         let tips_at_front = out.candidates.iter().filter(|c| c.verdict == Verdict::Tip).all(|c| at_front(c.pos_mm));
         out.closed = split.front_radius_mm >= cfg.fist_front_ratio * r && out.tips.len() <= 1 && out.border_tips == 0 && tips_at_front;
+    }
+}
+
+/// Tips of fingers held together (`FingertipConfig::fused_ratio`). Two fingers that touch
+/// along their length part only near their tips, so the second finger's tip lies close to
+/// the first one's, geodesically: the search's extremum on that finger is a point on its side,
+/// well short of the tip, and too weak. Its tip is still an end of the hand: a local maximum
+/// of the distance from the palm centre. It is taken for a tip when, besides passing the
+/// tests every tip passes (beyond the fist sphere, narrow, not on the forearm), the way to the
+/// nearest source runs round a fork: `fused_ratio` times the straight distance, and at least
+/// `fused_min_mm`. A point on a finger's side, whose way to its own tip is nearly straight,
+/// is not one.
+#[allow(clippy::too_many_arguments)]
+fn fused_tips(
+    det: &mut Detector,
+    split: &Split,
+    z: DepthMm<'_>,
+    width: u32,
+    height: u32,
+    k: &Intrinsics,
+    beta: f32,
+    out: &mut HandObservation,
+) {
+    let cfg = det.config;
+    // The last extremum the search found spreads as a source too.
+    det.geo.settle(&det.grid);
+    let (g, geo) = (&det.grid, &det.geo);
+    let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
+    let centre = g.node_pos[split.centre];
+    let cpx = g.node_px[split.centre];
+    let r = split.radius_mm.max(5.0);
+    let r_px = r * k.fx as f32 / centre[2].max(1.0);
+    let unit = split.arm_radius_mm.unwrap_or(r);
+    let neck_max = split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a);
+    for i in 0..g.node_pos.len() {
+        if out.tips.len() >= 5 {
+            break;
+        }
+        let (dc, de) = (geo.from_centre[i], geo.dist[i]);
+        // (The geodesic distance bounds the straight one: most nodes stop here.)
+        if !(dc > beta && de >= cfg.fused_min_mm && de.is_finite()) {
+            continue;
+        }
+        // A strict local maximum of the distance from the palm centre (the first of equals).
+        if g.node_nbr[i].iter().any(|&v| {
+            let v = v as usize;
+            v != i && (geo.from_centre[v] > dc || (geo.from_centre[v] == dc && v < i))
+        }) {
+            continue;
+        }
+        let (pos, px) = (g.node_pos[i], g.node_px[i]);
+        if dist3(pos, centre) <= beta || on_forearm(g, i) || points_at_arm(split, cpx, r_px, px) {
+            continue;
+        }
+        if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
+            continue;
+        }
+        // Measured across the image: a node at the silhouette that reads deeper than its
+        // neighbours has none within a 3D radius.
+        if !geo.is_planar_extremity(g, i, cfg.extremity_mm, visit, seen) {
+            continue;
+        }
+        // The way from the nearest source, for the fork and the finger's width and direction.
+        visit.clear();
+        let mut x = i;
+        while visit.len() < g.node_pos.len() {
+            visit.push(x as u32);
+            let p = geo.pred[x] as usize;
+            if p == x {
+                break;
+            }
+            x = p;
+        }
+        visit.reverse();
+        let path = &visit[..];
+        let source = path[0] as usize;
+        if source == split.centre || de < cfg.fused_ratio * dist3(pos, g.node_pos[source]) {
+            continue;
+        }
+        let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
+        let knuckle = dist3(pos, centre) < cfg.knuckle_strength * beta && neck > cfg.knuckle_neck * unit;
+        if neck > neck_max || knuckle {
+            continue;
+        }
+        out.candidates.push(Candidate {
+            pos_mm: pos,
+            px,
+            geodesic_mm: de,
+            wrist_penalty: 0.0,
+            from_centre_mm: dc,
+            euclid_mm: dist3(pos, centre),
+            neck_mm: neck,
+            verdict: Verdict::Tip,
+        });
+        let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
+        let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
+        if runs_off(tip, z, width, height, k) {
+            if let Some(c) = out.candidates.last_mut() {
+                c.verdict = Verdict::Border;
+            }
+            continue;
+        }
+        tip.strength = dist3(pos, centre) / beta.max(1.0);
+        tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
+        out.tips.push(tip);
     }
 }
 

@@ -1034,3 +1034,89 @@ fn a_strip_too_thin_for_a_forearm_does_not_measure_the_hand() {
     assert!(strip < 0.25 * off[0].palm_radius_mm, "strip half-width {strip:.1} mm, palm {:.1} mm", off[0].palm_radius_mm);
     assert_eq!(on[0].arm_radius_mm, None, "with the rule the palm measures the hand");
 }
+
+/// `lattice_blob_with`, plus single pixels at `specks` (at the blob's depth).
+fn lattice_blob_specks(inside: impl Fn(u32, u32) -> bool, specks: &[(u32, u32)], cfg: FingertipConfig) -> (Detector, Vec<HandObservation>) {
+    let (w, h) = (320u32, 240u32);
+    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
+    let mut f = DepthFrame::new(w, h, 1.0);
+    for v in 0..h {
+        for u in 0..w {
+            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
+            if inside(lx, ly) || specks.contains(&(u, v)) {
+                f.raw[(v * w + u) as usize] = 300;
+            }
+        }
+    }
+    let seg_cfg =
+        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 620.0, ..Default::default() };
+    let mut seg = Segmenter::new(seg_cfg);
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
+    let mut det = Detector::new(cfg);
+    let (mut obs, mut n) = (Vec::new(), 0);
+    det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
+    obs.truncate(n);
+    (det, obs)
+}
+
+#[test]
+fn a_stray_reading_in_the_gap_between_two_fingers_does_not_join_them() {
+    // Two fingers side by side, one lattice column (28) between them, joined below row 60
+    // by a palm that runs off the image's bottom; one pixel in the gap, at a lattice point,
+    // reads as the fingers do (a Kinect's stray return).
+    let shape = |x: u32, y: u32| ((20..=36).contains(&x) && x != 28 && y >= 20) || ((20..=36).contains(&x) && y > 60);
+    // Whether the left finger reaches the right one above the palm.
+    let crosses = |det: &Detector| {
+        let g = &det.grid;
+        let (gap_px, base_px) = (28.0 * 3.0, 60.0 * 3.0);
+        let above = |i: usize| g.node_px[i][1] < base_px;
+        let mut seen = vec![false; g.node_px.len()];
+        let mut stack: Vec<usize> = (0..g.node_px.len()).filter(|&i| above(i) && g.node_px[i][0] < gap_px).collect();
+        while let Some(i) = stack.pop() {
+            if std::mem::replace(&mut seen[i], true) {
+                continue;
+            }
+            if g.node_px[i][0] > gap_px {
+                return true;
+            }
+            stack.extend(g.node_nbr[i].iter().map(|&v| v as usize).filter(|&v| above(v) && !seen[v]));
+        }
+        false
+    };
+    let (with, _) = lattice_blob_specks(shape, &[(84, 120)], FingertipConfig::default());
+    let (without, _) = lattice_blob_specks(shape, &[(84, 120)], FingertipConfig { speck_mm: 0.0, ..Default::default() });
+    assert!(crosses(&without), "without the rule the stray pixel joins the fingers");
+    assert!(!crosses(&with), "with the rule no edge crosses the gap");
+}
+
+#[test]
+fn fingers_held_together_give_both_tips() {
+    // A palm on a forearm that runs off the image's bottom, and two fingers 4 lattice points
+    // wide that touch from the palm up to row 16 and part above it (column 24 empty), ending
+    // at rows 5 and 8. The index's tip is about 70 mm round the fork from the middle
+    // finger's, under the search's prominence (4 forearm half-widths, 96 mm): the search
+    // alone finds one of them.
+    let shape = |x: u32, y: u32| {
+        let palm = (14..=38).contains(&x) && (30..=51).contains(&y);
+        let arm = (20..=32).contains(&x) && y > 51;
+        let middle = (25..=28).contains(&x) && y >= 5;
+        let index = (20..=23).contains(&x) && y >= 8;
+        let joined = x == 24 && y >= 16;
+        palm || arm || ((middle || index || joined) && y < 30)
+    };
+    let (_, on) = lattice_blob_specks(shape, &[], FingertipConfig::default());
+    let (_, off) = lattice_blob_specks(shape, &[], FingertipConfig { fused_ratio: 0.0, ..Default::default() });
+    assert_eq!((on.len(), off.len()), (1, 1), "one hand each");
+    let near = |o: &HandObservation, x: f32, y: f32| o.tips.iter().any(|t| (t.px[0] - x).abs() < 8.0 && (t.px[1] - y).abs() < 8.0);
+    let (index, middle) = ((21.5 * 3.0, 8.0 * 3.0), (26.5 * 3.0, 5.0 * 3.0));
+    eprintln!(
+        "tips with the rule {:?}, without {:?}",
+        on[0].tips.iter().map(|t| t.px).collect::<Vec<_>>(),
+        off[0].tips.iter().map(|t| t.px).collect::<Vec<_>>()
+    );
+    assert!(near(&off[0], middle.0, middle.1) && !near(&off[0], index.0, index.1), "without the rule only the middle finger's tip");
+    assert!(near(&on[0], middle.0, middle.1) && near(&on[0], index.0, index.1), "with the rule both tips");
+    assert_eq!(on[0].tips.len(), 2, "and nothing else");
+}
