@@ -92,6 +92,10 @@ pub struct FingertipConfig {
     /// straight distance, and at least `fused_min_mm`, is a tip too. 0 turns this off.
     pub fused_ratio: f32,
     pub fused_min_mm: f32,
+    /// Grid nodes side by side in the image whose depths differ by more than this, plus 3% of
+    /// the depth per lattice step between them, lie on different surfaces (a hand held in
+    /// front of its own arm): no edge joins them (mm). 0 turns this off.
+    pub surface_jump_mm: f32,
     /// A hand pixel none of whose 8 neighbours reads within this depth of it is a stray
     /// reading (one in the gap between two fingers would join them), not part of the hand
     /// (mm). 0 turns this off.
@@ -248,6 +252,7 @@ impl Default for FingertipConfig {
             fused_ratio: 2.5,
             fused_min_mm: 40.0,
             speck_mm: 20.0,
+            surface_jump_mm: 100.0,
             extremity_mm: 12.0,
             palm_back_mm: [35.0, 150.0],
             palm_reach_mm: 150.0,
@@ -313,6 +318,7 @@ impl FingertipConfig {
             ("fused_ratio", self.fused_ratio),
             ("fused_min_mm", self.fused_min_mm),
             ("speck_mm", self.speck_mm),
+            ("surface_jump_mm", self.surface_jump_mm),
             ("extremity_mm", self.extremity_mm),
             ("palm_reach_mm", self.palm_reach_mm),
             ("palm_point_radii", self.palm_point_radii),

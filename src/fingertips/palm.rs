@@ -161,7 +161,7 @@ pub(super) fn build(
     if nn < 4 {
         return None;
     }
-    edges(&mut det.grid);
+    edges(&mut det.grid, det.config.surface_jump_mm, lattice as f32);
     distance_transform(det, fx);
     find_exits(det, z, w, height as usize, blob, pixels, exits);
     let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
@@ -323,11 +323,12 @@ fn speck(z: DepthMm<'_>, w: usize, npx: usize, p: usize, tol_mm: f32) -> bool {
 
 /// The graph: 8-neighbours and their 3D edge lengths, once per hand. Each edge is measured
 /// once, from the node that comes first (nodes are numbered row by row), and stored on both.
-fn edges(g: &mut Grid) {
+/// Neighbours on different surfaces (`FingertipConfig::surface_jump_mm`) are not linked.
+fn edges(g: &mut Grid, jump: f32, lattice: f32) {
     if g.quincunx {
-        link::<true>(g)
+        link::<true>(g, jump, lattice)
     } else {
-        link::<false>(g)
+        link::<false>(g, jump, lattice)
     }
 }
 
@@ -336,7 +337,7 @@ fn edges(g: &mut Grid) {
 /// diagonal one, or an odd point made a node), else, along a row or column, the point after
 /// it, if that is a node and the point between is in the hand: a gap one point wide between
 /// two fingers cuts them apart, as on the full grid.
-fn link<const QUINCUNX: bool>(g: &mut Grid) {
+fn link<const QUINCUNX: bool>(g: &mut Grid, jump: f32, lattice: f32) {
     let nn = g.node_pos.len();
     // Directions 4..8 of the neighbour order (-1,-1), (0,-1), (1,-1), (-1,0), (1,0), (-1,1),
     // (0,1), (1,1) point to later nodes; the opposite of direction k is 7 - k. Each node's
@@ -349,6 +350,18 @@ fn link<const QUINCUNX: bool>(g: &mut Grid) {
     let (nbr, edge) = (&mut g.node_nbr, &mut g.node_edge);
     nbr.clear();
     edge.clear();
+    let px = &g.node_px[..];
+    // Nodes on one surface: their depths differ by at most `jump`, plus 3% of the depth per
+    // lattice step between them. (A point of the hand beside a deeper part of the arm in the
+    // image, both in the blob, is not a step along the surface.)
+    let same = |a: usize, b: usize| {
+        if jump <= 0.0 {
+            return true;
+        }
+        let (za, zb) = (pos[a][2], pos[b][2]);
+        let steps = ((px[a][0] - px[b][0]).abs().max((px[a][1] - px[b][1]).abs()) / lattice).max(1.0);
+        (za - zb).abs() <= jump + steps * 0.03 * za.max(zb)
+    };
     let node = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).and_then(|&n| usize::try_from(n).ok());
     let inside = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).is_some_and(|&n| n != -1);
     for i in 0..nn {
@@ -369,13 +382,13 @@ fn link<const QUINCUNX: bool>(g: &mut Grid) {
             };
             // The earlier node found this edge as its forward one (on a quincunx it may have
             // found none).
-            if let Some(u) = back {
+            if let Some(u) = back.filter(|&u| same(u, i)) {
                 if !QUINCUNX || nbr[u][4 + j] == i as u32 {
                     nb[3 - j] = u as u32;
                     ed[3 - j] = edge[u][4 + j];
                 }
             }
-            if let Some(v) = ahead {
+            if let Some(v) = ahead.filter(|&v| same(i, v)) {
                 let e = dist3(pu, pos[v]);
                 nb[4 + j] = v as u32;
                 ed[4 + j] = e;

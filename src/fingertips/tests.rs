@@ -593,9 +593,8 @@ fn tips_are_reported_at_the_fingertip_not_its_front_surface() {
 fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
     // A small hand (0.8) closing to a fist 1.05 m from a Kinect, its forearm reaching back to
     // an elbow wider than the fist. The palm window then reaches the forearm, and without
-    // the fist's own window the palm is found there, 80-100 mm down the arm, in 40 of 91
-    // fist frames (in most of them when the segmentation kept 20 mm more forearm). Open
-    // hands keep their palm.
+    // the fist's own window the palm is found there, 80-100 mm down the arm (in most of the
+    // frames when the segmentation kept 20 mm more forearm). Open hands keep their palm.
     let palm_err = |cfg: FingertipConfig| {
         let (mut fist, mut fist_off, mut open, mut open_off) = (0, 0, 0, 0);
         observe_script(("grasp", SensorKind::Kinect, 3825), (true, Some(0.8)), 1, cfg, |_, truth, obs| {
@@ -614,9 +613,12 @@ fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
         });
         (fist, fist_off, open, open_off)
     };
+    // Links between surfaces (`surface_jump_mm`) take part in the case too: without the
+    // fist's window the palm is off in 20 of 91 fist frames, and in 52 without the surface
+    // rule as well (measured when the rule was added). The case is measured with neither.
     let on = palm_err(FingertipConfig::default());
-    let off = palm_err(FingertipConfig { fist_palm_back_mm: 0.0, ..FingertipConfig::default() });
-    eprintln!("(fist frames, palm off by 50 mm, open frames, off): with the fist window {on:?}, without {off:?}");
+    let off = palm_err(FingertipConfig { fist_palm_back_mm: 0.0, surface_jump_mm: 0.0, ..FingertipConfig::default() });
+    eprintln!("(fist frames, palm off by 50 mm, open frames, off): with the fist window {on:?}, without it and the surface rule {off:?}");
     assert!(on.0 >= 20, "fist frames {}", on.0);
     assert!(off.1 * 3 >= off.0, "the case this guards: without, the palm is off in {} of {} fist frames", off.1, off.0);
     assert!(on.1 * 5 <= on.0, "palm off in {} of {} fist frames", on.1, on.0);
@@ -709,8 +711,15 @@ fn the_palm_window_does_not_reach_the_forearm_beyond_the_wrist() {
     // 11 of 136 frames (measured when this was written; 0 with it).
     let script = ("push", SensorKind::Tof, 27);
     let on = palm_off(script, 0.9, 2, FingertipConfig::default());
-    let off = palm_off(script, 0.9, 2, FingertipConfig { palm_reach_mm: 0.0, ..FingertipConfig::default() });
-    eprintln!("(frames, palm off by 50 mm): with the reach test {on:?}, without {off:?}");
+    // The forearm there lies beside the hand's edge in the image, deeper: with the edges
+    // between surfaces left out (`surface_jump_mm`) the palm is off in none of them even
+    // without the reach test. The case is measured with neither.
+    let off = palm_off(script, 0.9, 2, FingertipConfig { palm_reach_mm: 0.0, surface_jump_mm: 0.0, ..FingertipConfig::default() });
+    let surface_only = palm_off(script, 0.9, 2, FingertipConfig { palm_reach_mm: 0.0, ..FingertipConfig::default() });
+    eprintln!(
+        "(frames, palm off by 50 mm): with the reach test {on:?}, without it {surface_only:?}, without it and the surface rule {off:?}"
+    );
+    assert!(surface_only.1 <= 2, "the surface rule alone: palm off in {} of {} frames", surface_only.1, surface_only.0);
     assert!(on.0 >= 100, "frames with one hand {}", on.0);
     assert!(off.1 >= 6, "the case this guards: without, the palm is off in {} of {} frames", off.1, off.0);
     assert!(on.1 <= 2, "palm off in {} of {} frames", on.1, on.0);
@@ -1119,4 +1128,50 @@ fn fingers_held_together_give_both_tips() {
     assert!(near(&off[0], middle.0, middle.1) && !near(&off[0], index.0, index.1), "without the rule only the middle finger's tip");
     assert!(near(&on[0], middle.0, middle.1) && near(&on[0], index.0, index.1), "with the rule both tips");
     assert_eq!(on[0].tips.len(), 2, "and nothing else");
+}
+
+#[test]
+fn a_deeper_part_of_the_arm_beside_the_hand_in_the_image_is_not_linked_to_it() {
+    // A hand and forearm at 300 mm (lattice columns 20-36, off the image's bottom), and
+    // beside them a strip (column 19) that joins them at row 40 and recedes 8 mm per lattice
+    // row below it, to 612 mm at the bottom: one blob (each step along the strip is
+    // continuous), two surfaces side by side.
+    let (w, h) = (320u32, 240u32);
+    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
+    let mut f = DepthFrame::new(w, h, 1.0);
+    for v in 0..h {
+        for u in 0..w {
+            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
+            if (20..=36).contains(&lx) && ly >= 20 {
+                f.raw[(v * w + u) as usize] = 300;
+            } else if lx == 19 && ly >= 40 {
+                f.raw[(v * w + u) as usize] = 300 + 8 * (ly as u16 - 40);
+            }
+        }
+    }
+    let seg_cfg =
+        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 700.0, ..Default::default() };
+    let mut seg = Segmenter::new(seg_cfg);
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
+    let widest = |cfg: FingertipConfig| {
+        let mut det = Detector::new(cfg);
+        let (mut obs, mut n) = (Vec::new(), 0);
+        det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
+        let g = &det.grid;
+        let mut step = 0.0f32;
+        for (i, nb) in g.node_nbr.iter().enumerate() {
+            for &v in nb {
+                step = step.max((g.node_pos[i][2] - g.node_pos[v as usize][2]).abs());
+            }
+        }
+        step
+    };
+    let on = widest(FingertipConfig::default());
+    let off = widest(FingertipConfig { surface_jump_mm: 0.0, ..Default::default() });
+    assert!(off > 200.0, "without the rule an edge spans {off:.0} mm of depth");
+    // At most 100 mm plus 3% of the depth for each of the two lattice steps of the
+    // quincunx's long links.
+    assert!(on <= 100.0 + 2.0 * 0.03 * 612.0, "with the rule an edge spans {on:.0} mm of depth");
 }
