@@ -92,6 +92,10 @@ pub struct FingertipConfig {
     /// straight distance, and at least `fused_min_mm`, is a tip too. 0 turns this off.
     pub fused_ratio: f32,
     pub fused_min_mm: f32,
+    /// An exit cluster on the rim of a hole in the hand (a bent knuckle dipping behind the cut,
+    /// seen through the gap between two fingers) is no arm while another cluster leaves the
+    /// hand's outline. false: every cluster long enough is an arm.
+    pub outline_arms: bool,
     /// Grid nodes side by side in the image whose depths differ by more than this, plus 3% of
     /// the depth per lattice step between them, lie on different surfaces (a hand held in
     /// front of its own arm): no edge joins them (mm). 0 turns this off.
@@ -253,6 +257,7 @@ impl Default for FingertipConfig {
             fused_min_mm: 40.0,
             speck_mm: 20.0,
             surface_jump_mm: 100.0,
+            outline_arms: true,
             extremity_mm: 12.0,
             palm_back_mm: [35.0, 150.0],
             palm_reach_mm: 150.0,

@@ -644,6 +644,26 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
         let span = (hi[l][0] - lo[l][0]).hypot(hi[l][1] - lo[l][1]) + node_mm;
         sizes[l] >= min_nodes && span >= det.config.min_arm_exit_mm
     });
+    // An exit on the rim of a hole in the hand (a knuckle dipping behind the cut, seen
+    // through the gap between two fingers) is no arm's while another arm leaves the hand on
+    // its outside: a forearm crosses the cut at the blob's outline.
+    let mut is_arm = is_arm;
+    if det.config.outline_arms {
+        let pw = g.gw + 2;
+        let dt = &det.dt;
+        let mut outer = [false; 8];
+        for (i, &l) in det.source_label.iter().enumerate() {
+            let c = g.node_cell[det.sources[i] as usize] as usize;
+            if [c - 1, c + 1, c - pw, c + pw].iter().any(|&q| g.cell_node[q] == -1 && dt.get(q).is_none_or(|&d| d == 0)) {
+                outer[l as usize] = true;
+            }
+        }
+        if (0..8).any(|l| is_arm[l] && outer[l]) {
+            for l in 0..8 {
+                is_arm[l] &= outer[l];
+            }
+        }
+    }
     let largest = (0..8).max_by_key(|&l| (is_arm[l], sizes[l])).unwrap_or(0) as u8;
     if is_arm[largest as usize] {
         // Far from every arm (nearer ones were merged into it above), they are no exit

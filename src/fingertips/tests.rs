@@ -1175,3 +1175,47 @@ fn a_deeper_part_of_the_arm_beside_the_hand_in_the_image_is_not_linked_to_it() {
     // quincunx's long links.
     assert!(on <= 100.0 + 2.0 * 0.03 * 612.0, "with the rule an edge spans {on:.0} mm of depth");
 }
+
+#[test]
+fn exits_round_a_hole_in_the_hand_are_no_arm() {
+    // A hand and forearm at 300 mm whose forearm runs back, 25 mm per lattice row, beyond
+    // the volume's far end (450 mm) below row 56, and a dip in the palm, 25 mm deeper per
+    // lattice point towards its centre (a knuckle bending away behind the cut), whose middle
+    // lies beyond the far end: both leave exits long enough for an arm's.
+    let (w, h) = (320u32, 240u32);
+    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
+    let mut f = DepthFrame::new(w, h, 1.0);
+    for v in 0..h {
+        for u in 0..w {
+            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
+            let r = (lx as i32 - 27).abs().max((ly as i32 - 32).abs());
+            let z = if (14..=40).contains(&lx) && (15..=50).contains(&ly) {
+                300 + 25 * (8 - r).max(0) as u16
+            } else if (20..=34).contains(&lx) && ly > 50 {
+                300 + 25 * (ly as u16 - 50)
+            } else {
+                0
+            };
+            f.raw[(v * w + u) as usize] = z;
+        }
+    }
+    let seg_cfg =
+        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 450.0, ..Default::default() };
+    let mut seg = Segmenter::new(seg_cfg);
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
+    let arms = |cfg: FingertipConfig| {
+        let mut det = Detector::new(cfg);
+        let (mut obs, mut n) = (Vec::new(), 0);
+        det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
+        obs.truncate(n);
+        (det.arms.len(), obs.iter().map(|o| o.arm_dir_px).collect::<Vec<_>>())
+    };
+    let (on, on_dirs) = arms(FingertipConfig::default());
+    let (off, _) = arms(FingertipConfig { outline_arms: false, ..Default::default() });
+    assert_eq!(off, 2, "without the rule the hole's rim is an arm too");
+    assert_eq!(on, 1, "with the rule only the forearm is");
+    let down = on_dirs.first().copied().flatten().is_some_and(|d| d[1] > 0.8);
+    assert!(down, "the hand's arm runs down the image: {on_dirs:?}");
+}
