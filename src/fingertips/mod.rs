@@ -11,7 +11,10 @@
 //!    than `quincunx_mm` (5 mm) apart, its nearest point within about 35 cm of the
 //!    time-of-flight model (93 cm of the Kinect), keeps every other point, a quincunx
 //!    ([`Grid::quincunx`]): half the nodes, at most 7.1 mm apart, as a hand 57 cm from the
-//!    time-of-flight model is on the full grid.
+//!    time-of-flight model is on the full grid. A pixel none of whose neighbours reads near
+//!    its depth (a stray return in the gap between two fingers) is left out (`speck_mm`),
+//!    and neighbours on different surfaces (a hand beside a deeper stretch of its arm) are
+//!    not linked (`surface_jump_mm`).
 //! 2. **Hand and forearm.** The thesis's cut at a quarter of the arm's depth range (eq. 3.2)
 //!    gives a first hand set; its distance-transform maximum is a first palm centre. Then the
 //!    split is made robust to a hand leaning backwards: the arm's direction is taken from
@@ -27,7 +30,10 @@
 //!    the arm's side of the palm centre (`wrist_arm_side`); the fist sphere
 //!    of eq. 3.11 with its radius `fist_factor` × the palm radius measured at run time (so a
 //!    child's hand gets a child's sphere); extrema that point back along the forearm; and
-//!    extrema too close geodesically to an earlier one ([`reject`]).
+//!    extrema too close geodesically to an earlier one ([`reject`]). Then fingers held
+//!    together: the second finger's tip is too near the first's for that last test, but it
+//!    is still a local end of the distance from the palm centre, and the way from it to the
+//!    nearest earlier tip runs round a fork (`fused_ratio`).
 //! 5. **Refinement.** Each surviving tip moves to the full-resolution pixel that lies
 //!    furthest along its finger's direction.
 //!
