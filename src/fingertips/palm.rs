@@ -355,12 +355,14 @@ fn link<const QUINCUNX: bool>(g: &mut Grid, jump: f32, lattice: f32) {
     // lattice step between them. (A point of the hand beside a deeper part of the arm in the
     // image, both in the blob, is not a step along the surface.)
     let same = |a: usize, b: usize| {
-        if jump <= 0.0 {
+        let (za, zb) = (pos[a][2], pos[b][2]);
+        let dz = (za - zb).abs();
+        // (Most edges: no step over `jump` at all.)
+        if jump <= 0.0 || dz <= jump {
             return true;
         }
-        let (za, zb) = (pos[a][2], pos[b][2]);
         let steps = ((px[a][0] - px[b][0]).abs().max((px[a][1] - px[b][1]).abs()) / lattice).max(1.0);
-        (za - zb).abs() <= jump + steps * 0.03 * za.max(zb)
+        dz <= jump + steps * 0.03 * za.max(zb)
     };
     let node = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).and_then(|&n| usize::try_from(n).ok());
     let inside = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).is_some_and(|&n| n != -1);
@@ -382,8 +384,9 @@ fn link<const QUINCUNX: bool>(g: &mut Grid, jump: f32, lattice: f32) {
             };
             // The earlier node found this edge as its forward one (on a quincunx it may have
             // found none).
-            if let Some(u) = back.filter(|&u| same(u, i)) {
-                if !QUINCUNX || nbr[u][4 + j] == i as u32 {
+            if let Some(u) = back {
+                // (The earlier node linked to this one, unless the surfaces differ.)
+                if nbr[u][4 + j] == i as u32 {
                     nb[3 - j] = u as u32;
                     ed[3 - j] = edge[u][4 + j];
                 }
