@@ -161,26 +161,7 @@ pub(super) fn classify(
             verdict,
         });
         if verdict == Verdict::Tip {
-            let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
-            // On a quincunx the finger's end can lie a lattice point beyond its last node: the
-            // window reaches one stride further (with the stride's own reach, set 12900-15900's
-            // time-of-flight recall was 97.6% against 97.7%).
-            let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
-            // A finger that runs off the image ends at the border, not at its tip: the tip
-            // is not seen, and the border pixel is no fingertip.
-            if runs_off(tip, z, width, height, k) {
-                if let Some(c) = out.candidates.last_mut() {
-                    c.verdict = Verdict::Border;
-                }
-                if let Some(b) = out.border_mm.get_mut(out.border_tips as usize) {
-                    *b = tip.pos_mm;
-                    out.border_tips += 1;
-                }
-                continue;
-            }
-            tip.strength = dist3(pos, centre) / beta.max(1.0);
-            tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
-            out.tips.push(tip);
+            finish_tip(g, &cfg, path, pos, centre, beta, z, width, height, k, out);
         }
     }
     if cfg.fused_ratio > 0.0 && !split.partial && out.tips.len() < 5 {
@@ -287,18 +268,47 @@ fn fused_tips(
             neck_mm: neck,
             verdict: Verdict::Tip,
         });
-        let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
-        let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
-        if runs_off(tip, z, width, height, k) {
-            if let Some(c) = out.candidates.last_mut() {
-                c.verdict = Verdict::Border;
-            }
-            continue;
-        }
-        tip.strength = dist3(pos, centre) / beta.max(1.0);
-        tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
-        out.tips.push(tip);
+        finish_tip(g, &cfg, path, pos, centre, beta, z, width, height, k, out);
     }
+}
+
+/// The tip of a finger whose extremum (at `pos`, reached along `path`) passed: refined at
+/// full resolution and added to `out`, or, for a finger that runs off the image, counted as
+/// one the border cuts (its candidate, the last one, is marked so).
+#[allow(clippy::too_many_arguments)]
+fn finish_tip(
+    g: &super::Grid,
+    cfg: &super::FingertipConfig,
+    path: &[u32],
+    pos: [f32; 3],
+    centre: [f32; 3],
+    beta: f32,
+    z: DepthMm<'_>,
+    width: u32,
+    height: u32,
+    k: &Intrinsics,
+    out: &mut HandObservation,
+) {
+    let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
+    // On a quincunx the finger's end can lie a lattice point beyond its last node: the
+    // window reaches one stride further (with the stride's own reach, set 12900-15900's
+    // time-of-flight recall was 97.6% against 97.7%).
+    let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
+    // A finger that runs off the image ends at the border, not at its tip: the tip is not
+    // seen, and the border pixel is no fingertip.
+    if runs_off(tip, z, width, height, k) {
+        if let Some(c) = out.candidates.last_mut() {
+            c.verdict = Verdict::Border;
+        }
+        if let Some(b) = out.border_mm.get_mut(out.border_tips as usize) {
+            *b = tip.pos_mm;
+            out.border_tips += 1;
+        }
+        return;
+    }
+    tip.strength = dist3(pos, centre) / beta.max(1.0);
+    tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
+    out.tips.push(tip);
 }
 
 /// `p` moved `mm` further along its viewing ray (its pixel stays the same). The sensor sees
