@@ -163,12 +163,12 @@ pub(super) fn build(
     }
     edges(&mut det.grid, det.config.surface_jump_mm, lattice as f32);
     distance_transform(det, fx);
-    find_exits(det, z, w, height as usize, blob, pixels, exits);
-    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
     // distance.
     let node_mm = (det.grid.node_step_px() * pitch).max(1e-3);
     let min_nodes = (det.config.min_arm_exit_mm / node_mm).ceil().max(1.0) as usize;
+    find_exits(det, z, w, height as usize, blob, pixels, exits, min_nodes);
+    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     arms(det, gap_cells, min_nodes, node_mm);
     // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
     // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
@@ -215,7 +215,8 @@ pub(super) fn build(
 
 /// Where the arm leaves the blob (`Detector::sources`): behind the cut plane, else at the
 /// image border, else (a whole arm in front of the body) at its deepest nodes.
-fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &Blob, pixels: &[u32], exits: &[u32]) {
+#[allow(clippy::too_many_arguments)]
+fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &Blob, pixels: &[u32], exits: &[u32], min_nodes: usize) {
     let g: &Grid = &det.grid;
     det.sources.clear();
     let cell_of = |g: &Grid, p: u32| -> Option<u32> {
@@ -266,7 +267,23 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
         // the deepest one are its exit.
         let band = det.config.border_arm_band_mm;
         if band > 0.0 {
-            let zmax = det.sources.iter().fold(0.0f32, |m, &n| m.max(g.node_pos[n as usize][2]));
+            // The deepest depth that as many border nodes reach as an arm's exit needs: a
+            // strip of a deeper surface (the far forearm seen beside the hand's edge) is
+            // narrower than a forearm's cross-section, and does not set the band.
+            let mut top = [0.0f32; 16];
+            let k = min_nodes.clamp(1, top.len());
+            for &n in &det.sources {
+                let d = g.node_pos[n as usize][2];
+                if d > top[k - 1] {
+                    let mut j = k - 1;
+                    while j > 0 && top[j - 1] < d {
+                        top[j] = top[j - 1];
+                        j -= 1;
+                    }
+                    top[j] = d;
+                }
+            }
+            let zmax = top[k - 1];
             det.sources.retain(|&n| g.node_pos[n as usize][2] >= zmax - band);
         }
     }

@@ -1219,3 +1219,39 @@ fn exits_round_a_hole_in_the_hand_are_no_arm() {
     let down = on_dirs.first().copied().flatten().is_some_and(|d| d[1] > 0.8);
     assert!(down, "the hand's arm runs down the image: {on_dirs:?}");
 }
+
+#[test]
+fn a_deeper_strip_at_the_border_does_not_take_the_arms_exit() {
+    // A hand and forearm at 300 mm running off the image's bottom (no exit across the cut),
+    // and beside the forearm a strip one lattice point wide (column 19) that joins them at
+    // row 40 and recedes 8 mm per row to 612 mm at the bottom: the deepest border point, but
+    // no forearm's cross-section. The arm's exit is the forearm's.
+    let (w, h) = (320u32, 240u32);
+    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
+    let mut f = DepthFrame::new(w, h, 1.0);
+    for v in 0..h {
+        for u in 0..w {
+            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
+            let palm = (14..=40).contains(&lx) && (20..=45).contains(&ly);
+            let arm = (20..=34).contains(&lx) && ly > 45;
+            if palm || arm {
+                f.raw[(v * w + u) as usize] = 300;
+            } else if lx == 19 && ly >= 40 {
+                f.raw[(v * w + u) as usize] = 300 + 8 * (ly as u16 - 40);
+            }
+        }
+    }
+    let seg_cfg =
+        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 700.0, ..Default::default() };
+    let mut seg = Segmenter::new(seg_cfg);
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
+    let mut det = Detector::new(FingertipConfig::default());
+    let (mut obs, mut n) = (Vec::new(), 0);
+    det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
+    // Without the rule the band starts at the strip's end, and it is the only exit.
+    let exit_z: Vec<f32> = det.sources.iter().map(|&s| det.grid.node_pos[s as usize][2]).collect();
+    // (The strip's own border point stays an exit too: it is deeper than the band's floor.)
+    assert!(exit_z.iter().filter(|&&z| z < 350.0).count() >= 3, "exits at depths {exit_z:?}");
+}
