@@ -660,14 +660,13 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
             hi[l][k] = hi[l][k].max(p[k]);
         }
     }
-    let is_arm: [bool; 8] = std::array::from_fn(|l| {
+    let mut is_arm: [bool; 8] = std::array::from_fn(|l| {
         let span = (hi[l][0] - lo[l][0]).hypot(hi[l][1] - lo[l][1]) + node_mm;
         sizes[l] >= min_nodes && span >= det.config.min_arm_exit_mm
     });
     // An exit on the rim of a hole in the hand (a knuckle dipping behind the cut, seen
     // through the gap between two fingers) is no arm's while another arm leaves the hand on
     // its outside: a forearm crosses the cut at the blob's outline.
-    let mut is_arm = is_arm;
     if det.config.outline_arms {
         let pw = g.gw + 2;
         let dt = &det.dt;
