@@ -950,19 +950,30 @@ fn lattice_blob(inside: impl Fn(u32, u32) -> bool) -> Detector {
 
 /// `lattice_blob` with `cfg`, and the hands it observed.
 fn lattice_blob_with(inside: impl Fn(u32, u32) -> bool, cfg: FingertipConfig) -> (Detector, Vec<HandObservation>) {
+    depth_blob(|x, y| if inside(x, y) { 300 } else { 0 }, &[], 620.0, cfg)
+}
+
+/// A 320x240 frame of the time-of-flight model whose lattice point (x, y) reads `depth(x, y)`
+/// (mm, 0 for none; each point as its 3x3 pixels), plus single pixels at `specks` reading
+/// 300 mm, segmented in a fixed volume (100 mm to `far_mm`) into one blob, and the detector
+/// with `cfg` after running on it, with the hands it observed.
+fn depth_blob(
+    depth: impl Fn(u32, u32) -> u16,
+    specks: &[(u32, u32)],
+    far_mm: f32,
+    cfg: FingertipConfig,
+) -> (Detector, Vec<HandObservation>) {
     let (w, h) = (320u32, 240u32);
     let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
     let mut f = DepthFrame::new(w, h, 1.0);
     for v in 0..h {
         for u in 0..w {
-            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
-            if inside(lx, ly) {
-                f.raw[(v * w + u) as usize] = 300;
-            }
+            let z = depth((u + 1) / 3, (v + 1) / 3);
+            f.raw[(v * w + u) as usize] = if z == 0 && specks.contains(&(u, v)) { 300 } else { z };
         }
     }
     let seg_cfg =
-        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 620.0, ..Default::default() };
+        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: far_mm, ..Default::default() };
     let mut seg = Segmenter::new(seg_cfg);
     let mut sgm = crate::segment::Segmentation::default();
     seg.run(&f, &k, &mut sgm);
@@ -1044,32 +1055,6 @@ fn a_strip_too_thin_for_a_forearm_does_not_measure_the_hand() {
     assert_eq!(on[0].arm_radius_mm, None, "with the rule the palm measures the hand");
 }
 
-/// `lattice_blob_with`, plus single pixels at `specks` (at the blob's depth).
-fn lattice_blob_specks(inside: impl Fn(u32, u32) -> bool, specks: &[(u32, u32)], cfg: FingertipConfig) -> (Detector, Vec<HandObservation>) {
-    let (w, h) = (320u32, 240u32);
-    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
-    let mut f = DepthFrame::new(w, h, 1.0);
-    for v in 0..h {
-        for u in 0..w {
-            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
-            if inside(lx, ly) || specks.contains(&(u, v)) {
-                f.raw[(v * w + u) as usize] = 300;
-            }
-        }
-    }
-    let seg_cfg =
-        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 620.0, ..Default::default() };
-    let mut seg = Segmenter::new(seg_cfg);
-    let mut sgm = crate::segment::Segmentation::default();
-    seg.run(&f, &k, &mut sgm);
-    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
-    let mut det = Detector::new(cfg);
-    let (mut obs, mut n) = (Vec::new(), 0);
-    det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
-    obs.truncate(n);
-    (det, obs)
-}
-
 #[test]
 fn a_stray_reading_in_the_gap_between_two_fingers_does_not_join_them() {
     // Two fingers side by side, one lattice column (28) between them, joined below row 60
@@ -1094,8 +1079,9 @@ fn a_stray_reading_in_the_gap_between_two_fingers_does_not_join_them() {
         }
         false
     };
-    let (with, _) = lattice_blob_specks(shape, &[(84, 120)], FingertipConfig::default());
-    let (without, _) = lattice_blob_specks(shape, &[(84, 120)], FingertipConfig { speck_mm: 0.0, ..Default::default() });
+    let flat = |x, y| if shape(x, y) { 300 } else { 0 };
+    let (with, _) = depth_blob(flat, &[(84, 120)], 620.0, FingertipConfig::default());
+    let (without, _) = depth_blob(flat, &[(84, 120)], 620.0, FingertipConfig { speck_mm: 0.0, ..Default::default() });
     assert!(crosses(&without), "without the rule the stray pixel joins the fingers");
     assert!(!crosses(&with), "with the rule no edge crosses the gap");
 }
@@ -1115,8 +1101,8 @@ fn fingers_held_together_give_both_tips() {
         let joined = x == 24 && y >= 16;
         palm || arm || ((middle || index || joined) && y < 30)
     };
-    let (_, on) = lattice_blob_specks(shape, &[], FingertipConfig::default());
-    let (_, off) = lattice_blob_specks(shape, &[], FingertipConfig { fused_ratio: 0.0, ..Default::default() });
+    let (_, on) = lattice_blob_with(shape, FingertipConfig::default());
+    let (_, off) = lattice_blob_with(shape, FingertipConfig { fused_ratio: 0.0, ..Default::default() });
     assert_eq!((on.len(), off.len()), (1, 1), "one hand each");
     let near = |o: &HandObservation, x: f32, y: f32| o.tips.iter().any(|t| (t.px[0] - x).abs() < 8.0 && (t.px[1] - y).abs() < 8.0);
     let (index, middle) = ((21.5 * 3.0, 8.0 * 3.0), (26.5 * 3.0, 5.0 * 3.0));
@@ -1136,29 +1122,13 @@ fn a_deeper_part_of_the_arm_beside_the_hand_in_the_image_is_not_linked_to_it() {
     // beside them a strip (column 19) that joins them at row 40 and recedes 8 mm per lattice
     // row below it, to 612 mm at the bottom: one blob (each step along the strip is
     // continuous), two surfaces side by side.
-    let (w, h) = (320u32, 240u32);
-    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
-    let mut f = DepthFrame::new(w, h, 1.0);
-    for v in 0..h {
-        for u in 0..w {
-            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
-            if (20..=36).contains(&lx) && ly >= 20 {
-                f.raw[(v * w + u) as usize] = 300;
-            } else if lx == 19 && ly >= 40 {
-                f.raw[(v * w + u) as usize] = 300 + 8 * (ly as u16 - 40);
-            }
-        }
-    }
-    let seg_cfg =
-        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 700.0, ..Default::default() };
-    let mut seg = Segmenter::new(seg_cfg);
-    let mut sgm = crate::segment::Segmentation::default();
-    seg.run(&f, &k, &mut sgm);
-    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
+    let depth = |x: u32, y: u32| match (x, y) {
+        (20..=36, 20..) => 300,
+        (19, 40..) => 300 + 8 * (y as u16 - 40),
+        _ => 0,
+    };
     let widest = |cfg: FingertipConfig| {
-        let mut det = Detector::new(cfg);
-        let (mut obs, mut n) = (Vec::new(), 0);
-        det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
+        let (det, _) = depth_blob(depth, &[], 700.0, cfg);
         let g = &det.grid;
         let mut step = 0.0f32;
         for (i, nb) in g.node_nbr.iter().enumerate() {
@@ -1182,34 +1152,18 @@ fn exits_round_a_hole_in_the_hand_are_no_arm() {
     // the volume's far end (450 mm) below row 56, and a dip in the palm, 25 mm deeper per
     // lattice point towards its centre (a knuckle bending away behind the cut), whose middle
     // lies beyond the far end: both leave exits long enough for an arm's.
-    let (w, h) = (320u32, 240u32);
-    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
-    let mut f = DepthFrame::new(w, h, 1.0);
-    for v in 0..h {
-        for u in 0..w {
-            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
-            let r = (lx as i32 - 27).abs().max((ly as i32 - 32).abs());
-            let z = if (14..=40).contains(&lx) && (15..=50).contains(&ly) {
-                300 + 25 * (8 - r).max(0) as u16
-            } else if (20..=34).contains(&lx) && ly > 50 {
-                300 + 25 * (ly as u16 - 50)
-            } else {
-                0
-            };
-            f.raw[(v * w + u) as usize] = z;
+    let depth = |x: u32, y: u32| {
+        let r = (x as i32 - 27).abs().max((y as i32 - 32).abs());
+        if (14..=40).contains(&x) && (15..=50).contains(&y) {
+            300 + 25 * (8 - r).max(0) as u16
+        } else if (20..=34).contains(&x) && y > 50 {
+            300 + 25 * (y as u16 - 50)
+        } else {
+            0
         }
-    }
-    let seg_cfg =
-        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 450.0, ..Default::default() };
-    let mut seg = Segmenter::new(seg_cfg);
-    let mut sgm = crate::segment::Segmentation::default();
-    seg.run(&f, &k, &mut sgm);
-    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
+    };
     let arms = |cfg: FingertipConfig| {
-        let mut det = Detector::new(cfg);
-        let (mut obs, mut n) = (Vec::new(), 0);
-        det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
-        obs.truncate(n);
+        let (det, obs) = depth_blob(depth, &[], 450.0, cfg);
         (det.arms.len(), obs.iter().map(|o| o.arm_dir_px).collect::<Vec<_>>())
     };
     let (on, on_dirs) = arms(FingertipConfig::default());
@@ -1226,30 +1180,18 @@ fn a_deeper_strip_at_the_border_does_not_take_the_arms_exit() {
     // and beside the forearm a strip one lattice point wide (column 19) that joins them at
     // row 40 and recedes 8 mm per row to 612 mm at the bottom: the deepest border point, but
     // no forearm's cross-section. The arm's exit is the forearm's.
-    let (w, h) = (320u32, 240u32);
-    let k = crate::depth::Intrinsics { fx: 241.42, fy: 241.42, cx: 160.0, cy: 120.0 };
-    let mut f = DepthFrame::new(w, h, 1.0);
-    for v in 0..h {
-        for u in 0..w {
-            let (lx, ly) = ((u + 1) / 3, (v + 1) / 3);
-            let palm = (14..=40).contains(&lx) && (20..=45).contains(&ly);
-            let arm = (20..=34).contains(&lx) && ly > 45;
-            if palm || arm {
-                f.raw[(v * w + u) as usize] = 300;
-            } else if lx == 19 && ly >= 40 {
-                f.raw[(v * w + u) as usize] = 300 + 8 * (ly as u16 - 40);
-            }
+    let depth = |x: u32, y: u32| {
+        let palm = (14..=40).contains(&x) && (20..=45).contains(&y);
+        let arm = (20..=34).contains(&x) && y > 45;
+        if palm || arm {
+            300
+        } else if x == 19 && y >= 40 {
+            300 + 8 * (y as u16 - 40)
+        } else {
+            0
         }
-    }
-    let seg_cfg =
-        SegmentConfig { mode: crate::segment::SegmentMode::Volume, volume_near_mm: 100.0, volume_far_mm: 700.0, ..Default::default() };
-    let mut seg = Segmenter::new(seg_cfg);
-    let mut sgm = crate::segment::Segmentation::default();
-    seg.run(&f, &k, &mut sgm);
-    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
-    let mut det = Detector::new(FingertipConfig::default());
-    let (mut obs, mut n) = (Vec::new(), 0);
-    det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
+    };
+    let (det, _) = depth_blob(depth, &[], 700.0, FingertipConfig::default());
     // Without the rule the band starts at the strip's end, and it is the only exit.
     let exit_z: Vec<f32> = det.sources.iter().map(|&s| det.grid.node_pos[s as usize][2]).collect();
     // (The strip's own border point stays an exit too: it is deeper than the band's floor.)
