@@ -90,6 +90,43 @@ pub(super) fn forearm_test<'a>(g: &'a super::Grid, split: &'a Split, k: &Intrins
     move |node| points_at_arm(split, cpx, r_px, g.node_px[node]) || on_forearm(g, node)
 }
 
+/// A hand's measures the rejection tests share, from its split: the palm centre (mm, image),
+/// the palm radius (mm, at least 5; and in pixels), the fist sphere's radius, the widest neck a finger has, and the
+/// hand's size unit (the forearm's half-width when seen, else the palm's radius; mm).
+struct Measures {
+    centre: [f32; 3],
+    cpx: [f32; 2],
+    r: f32,
+    r_px: f32,
+    beta: f32,
+    neck_max: f32,
+    unit: f32,
+}
+
+impl Measures {
+    fn new(cfg: &super::FingertipConfig, g: &super::Grid, split: &Split, k: &Intrinsics) -> Self {
+        let centre = g.node_pos[split.centre];
+        let r = split.radius_mm.max(5.0);
+        Measures {
+            centre,
+            cpx: g.node_px[split.centre],
+            r,
+            r_px: r * k.fx as f32 / centre[2].max(1.0),
+            // The fist sphere (eq. 3.11): its radius from the hand's size measured at run
+            // time, the forearm's width when it is seen (pose-independent), else the palm's.
+            beta: split.arm_radius_mm.map_or(cfg.fist_factor * r, |a| cfg.fist_arm_factor * a),
+            neck_max: split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a),
+            unit: split.arm_radius_mm.unwrap_or(r),
+        }
+    }
+
+    /// A knuckle of a curled finger passes the fist sphere only just, and is wide: a
+    /// fingertip that close to the sphere is a narrow one.
+    fn knuckle(&self, cfg: &super::FingertipConfig, pos: [f32; 3], neck: f32) -> bool {
+        dist3(pos, self.centre) < cfg.knuckle_strength * self.beta && neck > cfg.knuckle_neck * self.unit
+    }
+}
+
 pub(super) fn classify(
     det: &mut Detector,
     split: &Split,
@@ -101,14 +138,8 @@ pub(super) fn classify(
 ) {
     let cfg = det.config;
     let g = &det.grid;
-    let centre = g.node_pos[split.centre];
-    let cpx = g.node_px[split.centre];
-    let r = split.radius_mm.max(5.0);
-    let r_px = r * k.fx as f32 / centre[2].max(1.0);
-    // The fist sphere (eq. 3.11): its radius from the hand's size measured at run time, the
-    // forearm's width when it is seen (pose-independent), else the palm's.
-    let beta = split.arm_radius_mm.map_or(cfg.fist_factor * r, |a| cfg.fist_arm_factor * a);
-    let neck_max = split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a);
+    let m = Measures::new(&cfg, g, split, k);
+    let (centre, cpx, beta) = (m.centre, m.cpx, m.beta);
     let prominence = prominence_mm(&cfg, split);
     let pitch_mm = g.node_step_px() * centre[2].max(1.0) / k.fx as f32;
     let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
@@ -121,19 +152,16 @@ pub(super) fn classify(
             .wrist
             .map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
-        let toward_arm = points_at_arm(split, cpx, r_px, px);
+        let toward_arm = points_at_arm(split, cpx, m.r_px, px);
         // A wrist extremum lies at the wrist, on the arm's side of the palm centre. A thumb
         // held up beside the hand starts at the palm's base, so its path crosses the wrist
         // ellipse going deeper too, but it ends on the far side.
         let arm_side = !cfg.wrist_arm_side || along_arm(split, cpx, px).is_none_or(|a| a > 0.0);
-        // A knuckle of a curled finger passes the fist sphere only just, and is wide: a
-        // fingertip that close to the sphere is a narrow one.
-        let unit = split.arm_radius_mm.unwrap_or(r);
-        let knuckle = dist3(pos, centre) < cfg.knuckle_strength * beta && neck > cfg.knuckle_neck * unit;
+        let knuckle = m.knuckle(&cfg, pos, neck);
         // Fingers reaching in from the border (a partial split) have no palm to measure a
         // fist by: a finger is narrow. They have no forearm or wrist either, so the tests
         // below pass them (no arm direction, no forearm node, no wrist ellipse).
-        let fist = if split.partial { neck > cfg.piece_neck_mm } else { dist3(pos, centre) <= beta || neck > neck_max || knuckle };
+        let fist = if split.partial { neck > cfg.piece_neck_mm } else { dist3(pos, centre) <= beta || neck > m.neck_max || knuckle };
         let verdict = if fist {
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
@@ -161,11 +189,11 @@ pub(super) fn classify(
             verdict,
         });
         if verdict == Verdict::Tip {
-            finish_tip(g, &cfg, path, pos, centre, beta, z, width, height, k, out);
+            finish_tip(g, &cfg, path, pos, &m, z, width, height, k, out);
         }
     }
     if cfg.fused_ratio > 0.0 && !split.partial && out.tips.len() < 5 {
-        fused_tips(det, split, z, width, height, k, beta, out);
+        fused_tips(det, split, &m, z, width, height, k, out);
     }
     let g = &det.grid;
     // Closed: a wide far end, and no fingertip but at that far end (a fist's front).
@@ -173,7 +201,7 @@ pub(super) fn classify(
         let far = g.node_pos[f];
         let at_front = |p: [f32; 3]| dist3(p, far) < cfg.fist_front_mm;
         let tips_at_front = out.candidates.iter().filter(|c| c.verdict == Verdict::Tip).all(|c| at_front(c.pos_mm));
-        out.closed = split.front_radius_mm >= cfg.fist_front_ratio * r && out.tips.len() <= 1 && out.border_tips == 0 && tips_at_front;
+        out.closed = split.front_radius_mm >= cfg.fist_front_ratio * m.r && out.tips.len() <= 1 && out.border_tips == 0 && tips_at_front;
     }
 }
 
@@ -190,11 +218,11 @@ pub(super) fn classify(
 fn fused_tips(
     det: &mut Detector,
     split: &Split,
+    m: &Measures,
     z: DepthMm<'_>,
     width: u32,
     height: u32,
     k: &Intrinsics,
-    beta: f32,
     out: &mut HandObservation,
 ) {
     let cfg = det.config;
@@ -202,12 +230,7 @@ fn fused_tips(
     det.geo.settle(&det.grid);
     let (g, geo) = (&det.grid, &det.geo);
     let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
-    let centre = g.node_pos[split.centre];
-    let cpx = g.node_px[split.centre];
-    let r = split.radius_mm.max(5.0);
-    let r_px = r * k.fx as f32 / centre[2].max(1.0);
-    let unit = split.arm_radius_mm.unwrap_or(r);
-    let neck_max = split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a);
+    let (centre, beta) = (m.centre, m.beta);
     for i in 0..g.node_pos.len() {
         if out.tips.len() >= 5 {
             break;
@@ -225,7 +248,7 @@ fn fused_tips(
             continue;
         }
         let (pos, px) = (g.node_pos[i], g.node_px[i]);
-        if dist3(pos, centre) <= beta || on_forearm(g, i) || points_at_arm(split, cpx, r_px, px) {
+        if dist3(pos, centre) <= beta || on_forearm(g, i) || points_at_arm(split, m.cpx, m.r_px, px) {
             continue;
         }
         if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
@@ -254,8 +277,7 @@ fn fused_tips(
             continue;
         }
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
-        let knuckle = dist3(pos, centre) < cfg.knuckle_strength * beta && neck > cfg.knuckle_neck * unit;
-        if neck > neck_max || knuckle {
+        if neck > m.neck_max || m.knuckle(&cfg, pos, neck) {
             continue;
         }
         out.candidates.push(Candidate {
@@ -268,7 +290,7 @@ fn fused_tips(
             neck_mm: neck,
             verdict: Verdict::Tip,
         });
-        finish_tip(g, &cfg, path, pos, centre, beta, z, width, height, k, out);
+        finish_tip(g, &cfg, path, pos, m, z, width, height, k, out);
     }
 }
 
@@ -281,15 +303,14 @@ fn finish_tip(
     cfg: &super::FingertipConfig,
     path: &[u32],
     pos: [f32; 3],
-    centre: [f32; 3],
-    beta: f32,
+    m: &Measures,
     z: DepthMm<'_>,
     width: u32,
     height: u32,
     k: &Intrinsics,
     out: &mut HandObservation,
 ) {
-    let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(centre);
+    let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(m.centre);
     // On a quincunx the finger's end can lie a lattice point beyond its last node: the
     // window reaches one stride further (with the stride's own reach, set 12900-15900's
     // time-of-flight recall was 97.6% against 97.7%).
@@ -306,7 +327,7 @@ fn finish_tip(
         }
         return;
     }
-    tip.strength = dist3(pos, centre) / beta.max(1.0);
+    tip.strength = dist3(pos, m.centre) / m.beta.max(1.0);
     tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
     out.tips.push(tip);
 }
