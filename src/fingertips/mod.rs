@@ -582,7 +582,8 @@ impl Detector {
         for h in 0..hands {
             let t1 = std::time::Instant::now();
             let arm = self.arms.get(h).copied();
-            let split = if blob.partial { palm::piece(self) } else { palm::hand(self, arm, blob) };
+            let split =
+                if blob.partial { palm::piece(self, z, seg.width as usize, seg.height as usize) } else { palm::hand(self, arm, blob) };
             let Some(mut split) = split else { continue };
             if !split.partial && self.cut_by_the_edge(&split, k, seg.width, seg.height) {
                 split.partial = true;

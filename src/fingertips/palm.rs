@@ -995,7 +995,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
 /// The split of a partial blob (`Blob::partial`, fingers reaching in from the image border,
 /// their palm outside it): nothing is forearm, and the fingertip search starts where the
 /// fingers enter the image, at the exit node nearest (in the image) to the exits' centroid.
-pub(super) fn piece(det: &mut Detector) -> Option<Split> {
+pub(super) fn piece(det: &mut Detector, z: DepthMm<'_>, w: usize, h: usize) -> Option<Split> {
     let g: &mut Grid = &mut det.grid;
     no_forearm(g);
     let n = det.sources.len() as f32;
@@ -1012,9 +1012,86 @@ pub(super) fn piece(det: &mut Detector) -> Option<Split> {
         let p = g.node_px[s as usize];
         (p[0] - cx).powi(2) + (p[1] - cy).powi(2)
     };
-    let centre = det.sources.iter().copied().min_by(|&a, &b| d2(a).total_cmp(&d2(b)))? as usize;
+    let mut centre = det.sources.iter().copied().min_by(|&a, &b| d2(a).total_cmp(&d2(b)))? as usize;
+    // A finger the border cuts lengthwise (lying along it, its root off the image) touches
+    // the border along most of its length: no node lies as far from the border as a tip
+    // must lie from the entry, and the entry's middle is nearer the tip than the finger is
+    // long. It enters at the end of its border furthest (round the piece) from its far end,
+    // and all of its border lies on that side of the far end. (A bent finger bulging in from
+    // the border, or one whose end runs off the image again, has border on both sides.)
+    let far = g.node_exit_dist.iter().enumerate().filter(|(_, d)| d.is_finite()).max_by(|a, b| a.1.total_cmp(b.1));
+    if let Some((far, &far_mm)) = far {
+        if far_mm < det.config.piece_tip_mm {
+            det.geo.from_sources(g, &[far as u32], &[0]);
+            let dist = &det.geo.dist;
+            let end = det.sources.iter().copied().filter(|&s| dist[s as usize].is_finite());
+            if let Some(root) = end.max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize])) {
+                let (pf, pr) = (g.node_px[far], g.node_px[root as usize]);
+                let root_side = |p: [f32; 2]| (p[0] - pf[0]) * (pr[0] - pf[0]) + (p[1] - pf[1]) * (pr[1] - pf[1]) >= 0.0;
+                let one_side = det.sources.iter().all(|&s| {
+                    let p = g.node_px[s as usize];
+                    root_side(p) && root_side(along_border(z, w, h, p, g.node_pos[s as usize][2], pf))
+                });
+                if one_side {
+                    centre = root as usize;
+                }
+            }
+        }
+    }
     let radius_mm = g.node_radius.iter().copied().fold(0.0f32, f32::max);
     Some(Split { centre, radius_mm, arm_dir: None, wrist: None, arm_radius_mm: None, far_node: None, front_radius_mm: 0.0, partial: true })
+}
+
+/// How far the surface at border pixel `p` (a node's pixel on the image's outermost
+/// lattice row or column, reading `zp` mm) runs along the image's edge towards `toward`, at full resolution:
+/// the last pixel of the edge's outermost line, from `p`'s place on it, reached by steps of
+/// depth-continuous readings (a dropped reading or two is stepped over). A finger whose end
+/// runs off the image again meets the edge in a strip narrower than the lattice.
+fn along_border(z: DepthMm<'_>, w: usize, h: usize, p: [f32; 2], zp: f32, toward: [f32; 2]) -> [f32; 2] {
+    const STEP_MM: f32 = 15.0;
+    const GAP_PX: usize = 2;
+    let (x, y) = (p[0].round().max(0.0) as usize, p[1].round().max(0.0) as usize);
+    let m = 4; // within a lattice step of the edge
+               // (fixed coordinate, along coordinate, vertical edge?)
+    let (fixed, t0, vertical) = if x + m >= w {
+        (w - 1, y, true)
+    } else if x < m {
+        (0, y, true)
+    } else if y + m >= h {
+        (h - 1, x, false)
+    } else if y < m {
+        (0, x, false)
+    } else {
+        return p;
+    };
+    let len = if vertical { h } else { w };
+    let target = if vertical { toward[1] } else { toward[0] };
+    let dir: isize = if target >= t0 as f32 { 1 } else { -1 };
+    let at = |t: usize| if vertical { z.at(t * w + fixed) } else { z.at(fixed * w + t) };
+    let mut last = t0;
+    let mut zl = zp;
+    let mut t = t0 as isize;
+    let mut gap = 0;
+    loop {
+        t += dir;
+        if t < 0 || t as usize >= len {
+            break;
+        }
+        let zt = at(t as usize);
+        if zt > 0.0 && (zt - zl).abs() <= STEP_MM * (gap + 1) as f32 {
+            (last, zl, gap) = (t as usize, zt, 0);
+        } else {
+            gap += 1;
+            if gap > GAP_PX {
+                break;
+            }
+        }
+    }
+    if vertical {
+        [fixed as f32, last as f32]
+    } else {
+        [last as f32, fixed as f32]
+    }
 }
 
 /// The palm centre reported for the hand: the mean of the nodes around the split's centre

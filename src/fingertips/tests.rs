@@ -786,6 +786,66 @@ fn fingers_reaching_in_from_the_border_give_their_tips() {
     }
 }
 
+/// A body 700 mm away, and at 350 mm a finger 14 px wide whose axis runs through each of
+/// `axis` in turn (pixels), clipped by the image: only its part inside the image is seen.
+fn finger_at_the_right_border(axis: &[(f32, f32)]) -> DepthFrame {
+    let (w, h) = (320usize, 240usize);
+    let mut f = DepthFrame::new(w as u32, h as u32, 1.0);
+    for y in 20..240 {
+        for x in 100..300 {
+            f.raw[y * w + x] = 700;
+        }
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let p = (x as f32, y as f32);
+            let near = axis.windows(2).any(|s| {
+                let (a, b) = (s[0], s[1]);
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy) <= 7.0
+            });
+            if near {
+                f.raw[y * w + x] = 350;
+            }
+        }
+    }
+    f
+}
+
+fn partial_tips(f: &DepthFrame) -> Vec<[f32; 2]> {
+    let k = crate::depth::Intrinsics::TOF_320X240;
+    let mut sgm = crate::segment::Segmentation::default();
+    Segmenter::new(SegmentConfig::default()).run(f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 1, "one blob: {:?}", sgm.blobs);
+    assert!(sgm.blobs[0].partial, "{:?}", sgm.blobs[0]);
+    let mut det = Detector::new(FingertipConfig::default());
+    let (mut obs, mut n) = (Vec::new(), 0);
+    det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
+    obs[..n].iter().flat_map(|o| o.tips.iter().map(|t| t.px)).collect()
+}
+
+#[test]
+fn a_finger_lying_along_the_border_gives_its_tip() {
+    // The finger's root lies off the image to the right; it runs up and left into it, its
+    // side along the border for most of its length. The middle of its border is 30 px
+    // (43 mm) from its tip, under the 45 mm a partial blob's tip must lie from its entry:
+    // from there no tip is found. From the entry's far end it is 66 mm.
+    let tips = partial_tips(&finger_at_the_right_border(&[(326.0, 95.0), (310.0, 46.0)]));
+    assert_eq!(tips.len(), 1, "tips {tips:?}");
+    let d = (tips[0][0] - 306.0).hypot(tips[0][1] - 40.0);
+    assert!(d <= 5.0, "tip at {:?}, {d:.1} px from the finger's end", tips[0]);
+    // A finger whose end runs off the image again, through a strip of the border's last
+    // column (narrower than the lattice, which has no point there), has no tip in the image:
+    // its border lies on both sides of its far point.
+    let mut f = finger_at_the_right_border(&[(326.0, 150.0), (310.0, 118.0)]);
+    for y in 95..118 {
+        f.raw[y * 320 + 319] = 350;
+    }
+    let tips = partial_tips(&f);
+    assert!(tips.is_empty(), "tips {tips:?}");
+}
+
 #[test]
 fn two_arms_never_share_a_palm() {
     // Two hands held together, thumbs touching, 1 m from a Kinect: in the first frames one
