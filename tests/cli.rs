@@ -260,6 +260,18 @@ fn eval_pools_several_sequences() {
     let rows = v["sequences"].as_array().expect("rows");
     let sum: u64 = rows.iter().map(|r| r["fingertips"]["truth_tips"].as_u64().expect("n")).sum();
     assert_eq!(v["pooled_fingertips"]["truth_tips"].as_u64(), Some(sum), "pooled counts are the sums");
+    // A reader that has gone before the report (`touchless eval ... | head -0`) ends the
+    // command quietly: no panic on the closed pipe.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_touchless"))
+        .args(["eval", &seqs[0], &seqs[1], "--no-files"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run touchless");
+    drop(child.stdout.take());
+    let o = child.wait_with_output().expect("wait");
+    assert!(o.status.success(), "{:?}: {}", o.status, String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]

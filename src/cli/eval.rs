@@ -174,12 +174,12 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!("{} ({}, {} frames, {}x{})", report.sequence, report.format, report.frames, report.width, report.height);
+        outln!("{} ({}, {} frames, {}x{})", report.sequence, report.format, report.frames, report.width, report.height);
         match &report.fingertips {
             Some(f) => {
-                println!(
+                outln!(
                     "  fingertips  recall {} precision {} (within 10 mm; {} truth, {} output, {} TP)",
                     fmt(f.recall, 100.0, "%"),
                     fmt(f.precision, 100.0, "%"),
@@ -187,7 +187,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
                     f.output_tips,
                     f.true_positives
                 );
-                println!(
+                outln!(
                     "  error       mean {} median {} p80 {} (pairs within 50 mm: {})",
                     fmt(f.error_mean_mm, 1.0, " mm"),
                     fmt(f.error_median_mm, 1.0, " mm"),
@@ -195,26 +195,26 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
                     f.pairs_within_50mm
                 );
             }
-            None => println!("  fingertips  no ground truth"),
+            None => outln!("  fingertips  no ground truth"),
         }
         let t = &report.timing;
-        println!("  per frame   {} ({:.2} hands on average)", fmt_t(&t.frame), t.mean_hands);
-        println!("  per hand    {}", fmt_t(&t.per_hand));
-        println!("  segment     {}", fmt_t(&t.segment));
-        println!(
+        outln!("  per frame   {} ({:.2} hands on average)", fmt_t(&t.frame), t.mean_hands);
+        outln!("  per hand    {}", fmt_t(&t.per_hand));
+        outln!("  segment     {}", fmt_t(&t.segment));
+        outln!(
             "  fingertips  {}  [split {}; geodesic {}; reject {}]",
             fmt_t(&t.fingertips),
             fmt_t(&t.split),
             fmt_t(&t.geodesic),
             fmt_t(&t.reject)
         );
-        println!("  track       {}", fmt_t(&t.track));
-        println!("  gestures    {}", fmt_t(&t.gestures));
+        outln!("  track       {}", fmt_t(&t.track));
+        outln!("  gestures    {}", fmt_t(&t.gestures));
         if let Some(g) = &report.gestures {
             print_gestures(g);
         }
         if !a.no_files {
-            println!("  wrote       {}/report.json and plots", dir.display());
+            outln!("  wrote       {}/report.json and plots", dir.display());
         }
     }
     for n in notes {
@@ -224,12 +224,19 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
 }
 
 fn print_gestures(g: &GestureReport) {
-    println!(
+    outln!(
         "  gestures    {:<8} {:>6} {:>6} {:>6} {:>9} {:>9} {:>7} {:>13}",
-        "kind", "labels", "events", "match", "precision", "recall", "F1", "latency med"
+        "kind",
+        "labels",
+        "events",
+        "match",
+        "precision",
+        "recall",
+        "F1",
+        "latency med"
     );
     let row = |k: &str, s: &gscore::KindScore| {
-        println!(
+        outln!(
             "              {:<8} {:>6} {:>6} {:>6} {:>9} {:>9} {:>7} {:>13}",
             k,
             s.labels,
@@ -245,7 +252,7 @@ fn print_gestures(g: &GestureReport) {
         row(k, s);
     }
     row("overall", &g.overall);
-    println!(
+    outln!(
         "              false positives {} ({:.2} per minute over {:.1} s){}",
         g.false_positives,
         g.false_per_minute,
@@ -283,7 +290,7 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
         pooled.pair_mm.extend_from_slice(&scorer.pair_mm);
         if !a.json {
             let f = report.fingertips.as_ref();
-            println!(
+            outln!(
                 "{:<40} recall {:>7} precision {:>7} median {:>8} per hand {}",
                 seq,
                 fmt(f.and_then(|f| f.recall), 100.0, "%"),
@@ -292,7 +299,7 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
                 report.timing.per_hand.as_ref().map_or("n/a".into(), |t| format!("{:.3} ms", t.median_ms))
             );
             if let Some(g) = &report.gestures {
-                println!(
+                outln!(
                     "{:<40} gestures F1 {} ({} labels, {} events, {} matched, {} false)",
                     "",
                     g.overall.f1.map_or("n/a".into(), |f| format!("{f:.3}")),
@@ -315,12 +322,12 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
         g
     });
     if a.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({ "sequences": rows, "pooled_fingertips": total, "pooled_gestures": gtotal }))?
         );
     } else {
-        println!(
+        outln!(
             "POOLED over {} sequences: recall {} precision {} (within 10 mm; {} truth, {} output), error median {} p80 {}",
             a.seqs.len(),
             fmt(total.recall, 100.0, "%"),
@@ -331,7 +338,7 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
             fmt(total.error_p80_mm, 1.0, " mm")
         );
         if let Some(g) = &gtotal {
-            println!("POOLED gestures:");
+            outln!("POOLED gestures:");
             print_gestures(g);
         }
     }

@@ -39,20 +39,20 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
             "truth": reader.has_truth(), "max_hands": hands, "joints": joints, "scored_tips": tips, "letter_frames": letters,
             "labels": summary.frames_with_labels, "gestures": gestures,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
     let k = m.intrinsics;
-    println!("{}: {} sequence, valid", a.seq, reader.format_name());
-    println!("  frames      {} at {} fps ({:.2} s)", m.frames, m.fps, summary.duration_ms / 1000.0);
-    println!("  size        {}x{}", m.width, m.height);
-    println!("  intrinsics  fx {} fy {} cx {} cy {}", k.fx, k.fy, k.cx, k.cy);
-    println!("  depth unit  {} mm", m.depth_scale_mm);
+    outln!("{}: {} sequence, valid", a.seq, reader.format_name());
+    outln!("  frames      {} at {} fps ({:.2} s)", m.frames, m.fps, summary.duration_ms / 1000.0);
+    outln!("  size        {}x{}", m.width, m.height);
+    outln!("  intrinsics  fx {} fy {} cx {} cy {}", k.fx, k.fy, k.cx, k.cy);
+    outln!("  depth unit  {} mm", m.depth_scale_mm);
     match summary.depth_range_mm {
-        Some((lo, hi)) => println!("  depth range {lo:.0}-{hi:.0} mm, {:.1}% of pixels valid", 100.0 * summary.mean_valid_fraction),
-        None => println!("  depth range none (every pixel is 0)"),
+        Some((lo, hi)) => outln!("  depth range {lo:.0}-{hi:.0} mm, {:.1}% of pixels valid", 100.0 * summary.mean_valid_fraction),
+        None => outln!("  depth range none (every pixel is 0)"),
     }
-    println!("  sensor      {}", if m.sensor.is_empty() { "(not given)" } else { &m.sensor });
+    outln!("  sensor      {}", if m.sensor.is_empty() { "(not given)" } else { &m.sensor });
     let mut truth = Vec::new();
     if reader.has_truth() {
         truth.push(format!("truth for every frame (up to {hands} hands)"));
@@ -72,6 +72,6 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     if let Some(g) = gestures {
         truth.push(format!("{g} labelled gestures"));
     }
-    println!("  truth       {}", if truth.is_empty() { "none".to_string() } else { truth.join(", ") });
+    outln!("  truth       {}", if truth.is_empty() { "none".to_string() } else { truth.join(", ") });
     Ok(())
 }

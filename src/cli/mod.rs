@@ -1,5 +1,26 @@
 //! The `touchless` command line: each subcommand in its own module, `main` only wires them.
 
+/// `println!` for a command's report on stdout. A reader that has gone (`touchless eval ... |
+/// head`) ends the command quietly, as for any Unix tool, instead of a panic.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            $crate::cli::stdout_failed(e);
+        }
+    }};
+}
+
+/// Where `outln!` lands when stdout cannot be written: a closed pipe ends the process
+/// with success (the reader has what it wanted); any other error is reported.
+pub fn stdout_failed(e: std::io::Error) {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0);
+    }
+    eprintln!("error: cannot write to stdout: {e}");
+    std::process::exit(1);
+}
+
 pub mod config;
 pub mod eval;
 pub mod info;

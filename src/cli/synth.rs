@@ -45,7 +45,7 @@ pub struct SynthArgs {
 pub fn run(a: SynthArgs) -> anyhow::Result<()> {
     if a.list {
         for (name, desc) in BUILTIN {
-            println!("{name:<16} {desc}");
+            outln!("{name:<16} {desc}");
         }
         return Ok(());
     }
@@ -111,7 +111,7 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let meta = writer.finish()?;
     let secs = started.elapsed().as_secs_f64();
-    println!(
+    outln!(
         "wrote {} frames ({}x{}, {}) to {} in {:.1} s ({:.0} frames/s including PNG encoding)",
         meta.frames,
         meta.width,
