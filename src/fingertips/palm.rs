@@ -994,7 +994,8 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
 
 /// The split of a partial blob (`Blob::partial`, fingers reaching in from the image border,
 /// their palm outside it): nothing is forearm, and the fingertip search starts where the
-/// fingers enter the image, at the exit node nearest (in the image) to the exits' centroid.
+/// fingers enter the image, at the exit node nearest (in the image) to the exits' centroid;
+/// for a finger lying along the border, at the end of its border furthest from its far end.
 pub(super) fn piece(det: &mut Detector, z: DepthMm<'_>, w: usize, h: usize) -> Option<Split> {
     let g: &mut Grid = &mut det.grid;
     no_forearm(g);
@@ -1042,17 +1043,19 @@ pub(super) fn piece(det: &mut Detector, z: DepthMm<'_>, w: usize, h: usize) -> O
     Some(Split { centre, radius_mm, arm_dir: None, wrist: None, arm_radius_mm: None, far_node: None, front_radius_mm: 0.0, partial: true })
 }
 
-/// How far the surface at border pixel `p` (a node's pixel on the image's outermost
-/// lattice row or column, reading `zp` mm) runs along the image's edge towards `toward`, at full resolution:
-/// the last pixel of the edge's outermost line, from `p`'s place on it, reached by steps of
-/// depth-continuous readings (a dropped reading or two is stepped over). A finger whose end
-/// runs off the image again meets the edge in a strip narrower than the lattice.
+/// How far the surface at border pixel `p` (a node's pixel on the image's outermost lattice
+/// row or column, reading `zp` mm) runs along the image's edge towards `toward`, at full
+/// resolution: the last pixel of the edge's outermost line, from `p`'s place on it, reached
+/// by steps of depth-continuous readings (a dropped reading or two is stepped over). A
+/// finger whose end runs off the image again meets the edge in a strip narrower than the
+/// lattice.
 fn along_border(z: DepthMm<'_>, w: usize, h: usize, p: [f32; 2], zp: f32, toward: [f32; 2]) -> [f32; 2] {
     const STEP_MM: f32 = 15.0;
     const GAP_PX: usize = 2;
     let (x, y) = (p[0].round().max(0.0) as usize, p[1].round().max(0.0) as usize);
-    let m = 4; // within a lattice step of the edge
-               // (fixed coordinate, along coordinate, vertical edge?)
+    // The edge `p` lies within a lattice step (at most 4 px) of: its line's fixed
+    // coordinate, `p`'s place along it, and whether it is a vertical edge.
+    let m = 4;
     let (fixed, t0, vertical) = if x + m >= w {
         (w - 1, y, true)
     } else if x < m {

@@ -828,9 +828,9 @@ fn partial_tips(f: &DepthFrame) -> Vec<[f32; 2]> {
 #[test]
 fn a_finger_lying_along_the_border_gives_its_tip() {
     // The finger's root lies off the image to the right; it runs up and left into it, its
-    // side along the border for most of its length. The middle of its border is 30 px
-    // (43 mm) from its tip, under the 45 mm a partial blob's tip must lie from its entry:
-    // from there no tip is found. From the entry's far end it is 66 mm.
+    // side along the border for most of its length. From the middle of its border the tip
+    // is nearer than the 45 mm a partial blob's tip must lie from its entry, and no tip is
+    // found (checked by searching from there); from the entry's far end it is found.
     let tips = partial_tips(&finger_at_the_right_border(&[(326.0, 95.0), (310.0, 46.0)]));
     assert_eq!(tips.len(), 1, "tips {tips:?}");
     let d = (tips[0][0] - 306.0).hypot(tips[0][1] - 40.0);
