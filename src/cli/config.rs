@@ -13,6 +13,6 @@ pub struct ConfigArgs {
 
 pub fn run(a: ConfigArgs) -> anyhow::Result<()> {
     let c = a.config.load()?;
-    print!("{}", toml::to_string(&c)?);
+    outln!("{}", toml::to_string(&c)?.trim_end_matches('\n'));
     Ok(())
 }

@@ -13,7 +13,7 @@ macro_rules! outln {
 
 /// Where `outln!` lands when stdout cannot be written: a closed pipe ends the process
 /// with success (the reader has what it wanted); any other error is reported.
-pub fn stdout_failed(e: std::io::Error) {
+pub fn stdout_failed(e: std::io::Error) -> ! {
     if e.kind() == std::io::ErrorKind::BrokenPipe {
         std::process::exit(0);
     }
