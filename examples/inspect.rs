@@ -24,7 +24,8 @@ fn main() -> anyhow::Result<()> {
     let cfg = match std::env::var("TL_CONFIG") {
         Ok(p) => touchless::engine::EngineConfig::from_toml(&std::fs::read_to_string(p)?).map_err(anyhow::Error::msg)?,
         Err(_) => touchless::engine::EngineConfig::default(),
-    };
+    }
+    .for_sensor(m.min_range_mm());
     let mut seg = Segmenter::new(cfg.segment);
     let mut s = Segmentation::default();
     if std::env::var_os("WARM").is_some() {
@@ -120,6 +121,7 @@ fn main() -> anyhow::Result<()> {
                     Verdict::Duplicate => [0, 255, 255],
                     Verdict::Border => [255, 128, 0],
                     Verdict::Surplus => [128, 128, 128],
+                    Verdict::TooNear => [128, 0, 255],
                 };
                 put(&mut rgb, c.px[0], c.px[1], col, 1);
                 println!(

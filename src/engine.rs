@@ -37,6 +37,15 @@ impl EngineConfig {
         Ok(c)
     }
 
+    /// This configuration for a source whose sensor gives no reading nearer than
+    /// `min_range_mm`: sets `fingertips.sensor_min_mm` where the configuration leaves it 0.
+    pub fn for_sensor(mut self, min_range_mm: Option<f32>) -> Self {
+        if self.fingertips.sensor_min_mm <= 0.0 {
+            self.fingertips.sensor_min_mm = min_range_mm.filter(|v| v.is_finite() && *v > 0.0).unwrap_or(0.0);
+        }
+        self
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         self.segment.validate()?;
         self.fingertips.validate()?;
@@ -135,5 +144,19 @@ impl Engine {
     /// Filters reset since the start because their state stopped being finite.
     pub fn filter_resets(&self) -> u64 {
         self.tracker.resets
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sensor_range_fills_only_what_the_configuration_leaves_open() {
+        assert_eq!(EngineConfig::default().for_sensor(Some(150.0)).fingertips.sensor_min_mm, 150.0);
+        assert_eq!(EngineConfig::default().for_sensor(None).fingertips.sensor_min_mm, 0.0);
+        assert_eq!(EngineConfig::default().for_sensor(Some(f32::NAN)).fingertips.sensor_min_mm, 0.0);
+        let set = EngineConfig::from_toml("[fingertips]\nsensor_min_mm = 200.0\n").expect("config");
+        assert_eq!(set.for_sensor(Some(150.0)).fingertips.sensor_min_mm, 200.0);
     }
 }

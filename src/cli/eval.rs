@@ -76,7 +76,7 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
     let cfg = config.load()?;
     let mut reader = depth::open(seq).with_context(|| format!("cannot open {seq}"))?;
     let m = reader.meta().clone();
-    let mut pipeline = Pipeline::new(cfg);
+    let mut pipeline = Pipeline::new(cfg.for_sensor(m.min_range_mm()));
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
     let mut scorer = TipScorer::default();
     let mut onsets = Vec::new();

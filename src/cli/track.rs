@@ -54,7 +54,7 @@ pub fn run(a: TrackArgs) -> anyhow::Result<()> {
         Box::new(std::fs::File::create(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?)
     };
     let mut out = BufWriter::new(out);
-    let mut pipeline = Pipeline::new(config);
+    let mut pipeline = Pipeline::new(config.for_sensor(m.min_range_mm()));
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
     for i in 0..reader.len() {
         if let Err(e) = reader.read_frame(i, &mut frame) {

@@ -13,6 +13,7 @@
 pub mod datasets;
 pub mod error;
 pub mod png_io;
+pub mod range;
 pub mod seq;
 pub mod truth;
 

@@ -29,11 +29,25 @@ pub struct SequenceMeta {
     pub frames: u64,
     #[serde(default)]
     pub sensor: String,
+    /// The sensor's range (mm, nearest and furthest reading it gives), when known. An optional
+    /// field this project adds to `touchless-seq/1`; readers that do not know it ignore it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_mm: Option<[f32; 2]>,
 }
 
 impl SequenceMeta {
     pub fn new(width: u32, height: u32, intrinsics: Intrinsics, depth_scale_mm: f64, fps: f64, sensor: impl Into<String>) -> Self {
-        SequenceMeta { format: FORMAT.into(), width, height, intrinsics, depth_scale_mm, fps, frames: 0, sensor: sensor.into() }
+        SequenceMeta {
+            format: FORMAT.into(),
+            width,
+            height,
+            intrinsics,
+            depth_scale_mm,
+            fps,
+            frames: 0,
+            sensor: sensor.into(),
+            range_mm: None,
+        }
     }
 
     /// Check the fields' values (not the frames).
@@ -53,7 +67,21 @@ impl SequenceMeta {
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return Err(SeqError::invalid(path, format!("fps {} must be positive", self.fps)));
         }
+        if let Some([near, far]) = self.range_mm {
+            if !(near.is_finite() && far.is_finite() && near >= 0.0 && far > near) {
+                return Err(SeqError::invalid(path, format!("range_mm [{near}, {far}] must be 0 <= nearest < furthest")));
+            }
+        }
         Ok(())
+    }
+
+    /// The sensor's minimum range (mm): `range_mm` when given, else that of the sensor
+    /// `sensor` names, if it is a known one ([`super::range::KNOWN`]).
+    pub fn min_range_mm(&self) -> Option<f32> {
+        match self.range_mm {
+            Some([near, _]) => (near > 0.0).then_some(near),
+            None => super::range::known_min_range_mm(&self.sensor),
+        }
     }
 }
 
@@ -489,5 +517,36 @@ mod tests {
         fs::write(dir.path().join("sequence.json"), serde_json::to_string(&m).expect("json")).expect("write");
         let e = SeqReader::open(dir.path()).err().expect("backwards").to_string();
         assert!(e.contains("frame 1") && e.contains("not after"), "{e}");
+    }
+
+    #[test]
+    fn the_sensor_range_is_read_when_given_and_looked_up_when_not() {
+        // Without the optional field: written without it, and known from the description.
+        let dir = tempfile::tempdir().expect("tmp");
+        let mut m = meta();
+        m.sensor = "Intel RealSense SR305".into();
+        let mut w = SequenceWriter::create(dir.path(), m.clone(), false).expect("create");
+        w.push(&[1; 48], None, None).expect("push");
+        w.finish().expect("finish");
+        let mp = dir.path().join("sequence.json");
+        assert!(!fs::read_to_string(&mp).expect("read").contains("range_mm"));
+        let r = SeqReader::open(dir.path()).expect("open");
+        assert_eq!(r.meta().range_mm, None);
+        assert_eq!(r.meta().min_range_mm(), Some(200.0));
+        // Given, it wins over the description, and survives the round trip.
+        m.range_mm = Some([120.0, 900.0]);
+        m.frames = 1;
+        fs::write(&mp, serde_json::to_string(&m).expect("json")).expect("write");
+        let r = SeqReader::open(dir.path()).expect("open");
+        assert_eq!(r.meta().min_range_mm(), Some(120.0));
+        // An unknown sensor and no field: unknown.
+        m.range_mm = None;
+        m.sensor = "a camera".into();
+        assert_eq!(m.min_range_mm(), None);
+        // A range that is no range names the field.
+        m.range_mm = Some([900.0, 120.0]);
+        fs::write(&mp, serde_json::to_string(&m).expect("json")).expect("write");
+        let e = SeqReader::open(dir.path()).err().expect("bad range").to_string();
+        assert!(e.contains("sequence.json") && e.contains("range_mm"), "{e}");
     }
 }

@@ -98,6 +98,15 @@ pub struct FingertipConfig {
     /// straight distance, and at least `fused_min_mm`, is a tip too. 0 turns this off.
     pub fused_ratio: f32,
     pub fused_min_mm: f32,
+    /// The sensor's minimum range (mm; 0: unknown, and [`crate::engine::EngineConfig::for_sensor`]
+    /// sets the source's where it is known). A hand held nearer than that reads as holes,
+    /// whose rims read within `near_band_mm` of the range (the sensor's noise, and the
+    /// grazing surface just beyond the rim that it drops). When the hand's nearest readings
+    /// include such a rim, a tip with a rim reading within `near_tip_px` pixels lies on a
+    /// hole's rim, not at a finger's end (`Verdict::TooNear`). `near_band_mm` 0 turns this off.
+    pub sensor_min_mm: f32,
+    pub near_band_mm: f32,
+    pub near_tip_px: u32,
     /// An exit cluster on the rim of a hole in the hand (a bent knuckle dipping behind the cut,
     /// seen through the gap between two fingers) is no arm while another cluster leaves the
     /// hand's outline. false: every cluster long enough is an arm.
@@ -261,6 +270,9 @@ impl Default for FingertipConfig {
             merge_mm: 14.0,
             fused_ratio: 2.5,
             fused_min_mm: 40.0,
+            sensor_min_mm: 0.0,
+            near_band_mm: 8.0,
+            near_tip_px: 3,
             speck_mm: 20.0,
             surface_jump_mm: 100.0,
             outline_arms: true,
@@ -328,6 +340,8 @@ impl FingertipConfig {
             ("merge_mm", self.merge_mm),
             ("fused_ratio", self.fused_ratio),
             ("fused_min_mm", self.fused_min_mm),
+            ("sensor_min_mm", self.sensor_min_mm),
+            ("near_band_mm", self.near_band_mm),
             ("speck_mm", self.speck_mm),
             ("surface_jump_mm", self.surface_jump_mm),
             ("extremity_mm", self.extremity_mm),
@@ -375,6 +389,10 @@ pub enum Verdict {
     Duplicate,
     /// The finger leaves the image: the extremum lies on its border.
     Border,
+    /// The extremum lies on the rim of readings the sensor dropped because the hand is
+    /// nearer than it can measure (`FingertipConfig::sensor_min_mm`): the finger's end is not
+    /// seen.
+    TooNear,
     /// A sixth tip: a hand has five fingers, and the five found first (the furthest from
     /// every earlier source) are kept.
     Surplus,

@@ -101,10 +101,12 @@ struct Measures {
     beta: f32,
     neck_max: f32,
     unit: f32,
+    /// The sensor's minimum range, when the hand reaches nearer than it (`near_floor`).
+    floor: Option<f32>,
 }
 
 impl Measures {
-    fn new(cfg: &super::FingertipConfig, g: &super::Grid, split: &Split, k: &Intrinsics) -> Self {
+    fn new(cfg: &super::FingertipConfig, g: &super::Grid, split: &Split, z: DepthMm<'_>, width: u32, k: &Intrinsics) -> Self {
         let centre = g.node_pos[split.centre];
         let r = split.radius_mm.max(5.0);
         Measures {
@@ -117,6 +119,7 @@ impl Measures {
             beta: split.arm_radius_mm.map_or(cfg.fist_factor * r, |a| cfg.fist_arm_factor * a),
             neck_max: split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a),
             unit: split.arm_radius_mm.unwrap_or(r),
+            floor: near_floor(cfg, g, z, width),
         }
     }
 
@@ -138,7 +141,7 @@ pub(super) fn classify(
 ) {
     let cfg = det.config;
     let g = &det.grid;
-    let m = Measures::new(&cfg, g, split, k);
+    let m = Measures::new(&cfg, g, split, z, width, k);
     let (centre, cpx, beta) = (m.centre, m.cpx, m.beta);
     let prominence = prominence_mm(&cfg, split);
     let pitch_mm = g.node_step_px() * centre[2].max(1.0) / k.fx as f32;
@@ -294,6 +297,70 @@ fn fused_tips(
     }
 }
 
+/// Pixels beyond a rim that read nothing, for the gap beside it to be a hole the sensor's
+/// minimum range made. A silhouette's gap is narrower: the grazing surface and the pixels
+/// that mix it with the background behind, one or two pixels, then the background.
+const HOLE_PX: i64 = 3;
+
+/// Whether pixel (x, y) lies on the rim of a hole: in one of the four directions, the next
+/// `HOLE_PX` pixels, all in the image, read nothing.
+fn beside_hole(z: DepthMm<'_>, w: usize, h: usize, x: usize, y: usize) -> bool {
+    let dropped = |x: i64, y: i64| x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && z.at(y as usize * w + x as usize) <= 0.0;
+    let (x, y) = (x as i64, y as i64);
+    [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|&(dx, dy)| (1..=HOLE_PX).all(|s| dropped(x + s * dx, y + s * dy)))
+}
+
+/// Whether a pixel within `r` pixels of `px` reads no deeper than `limit_mm` and lies
+/// beside a dropped reading: the tip at `px` lies on the rim of a hole the sensor's
+/// minimum range made.
+fn on_rim(z: DepthMm<'_>, width: u32, px: [f32; 2], r: u32, limit_mm: f32) -> bool {
+    let (w, r) = (width as usize, r as i64);
+    let h = z.len() / w.max(1);
+    let (u, v) = (px[0].round() as i64, px[1].round() as i64);
+    for y in (v - r).max(0)..(v + r + 1).min(h as i64) {
+        for x in (u - r).max(0)..(u + r + 1).min(w as i64) {
+            let (x, y) = (x as usize, y as usize);
+            let d = z.at(y * w + x);
+            if d > 0.0 && d <= limit_mm && beside_hole(z, w, h, x, y) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// The sensor's minimum range (`FingertipConfig::sensor_min_mm`), when the hand on grid `g`
+/// reaches it: a reading within `near_band_mm` of the range lies beside a dropped one. Judged
+/// at full resolution in the lattice cells of the nodes near the hand's nearest node (the
+/// lattice's nearest point can lie a few millimetres behind the hand's).
+fn near_floor(cfg: &super::FingertipConfig, g: &super::Grid, z: DepthMm<'_>, width: u32) -> Option<f32> {
+    const CELL_MM: f32 = 8.0;
+    let range = cfg.sensor_min_mm;
+    if range <= 0.0 || cfg.near_band_mm <= 0.0 {
+        return None;
+    }
+    let node_min = g.node_pos.iter().fold(f32::INFINITY, |m, p| m.min(p[2]));
+    // (No node at all: `node_min` is infinite.)
+    if node_min > range + cfg.near_band_mm + CELL_MM {
+        return None;
+    }
+    let (w, s) = (width as usize, g.stride.max(1) as usize);
+    let h = z.len() / w.max(1);
+    let limit = range + cfg.near_band_mm;
+    // The cells (pixel blocks from each node's pixel) of the nodes near the nearest one.
+    let mut cells = g.node_pos.iter().zip(&g.node_px).filter(|(p, _)| p[2] <= node_min + CELL_MM);
+    let rim = cells.any(|(_, u)| {
+        let (x0, y0) = (u[0] as usize, u[1] as usize);
+        (y0..(y0 + s).min(h)).any(|y| {
+            (x0..(x0 + s).min(w)).any(|x| {
+                let d = z.at(y * w + x);
+                d > 0.0 && d <= limit && beside_hole(z, w, h, x, y)
+            })
+        })
+    });
+    rim.then_some(range)
+}
+
 /// The tip of a finger whose extremum (at `pos`, reached along `path`) passed: refined at
 /// full resolution and added to `out`, or, for a finger that runs off the image, counted as
 /// one the border cuts (its candidate, the last one, is marked so).
@@ -315,6 +382,12 @@ fn finish_tip(
     // window reaches one stride further (with the stride's own reach, set 12900-15900's
     // time-of-flight recall was 97.6% against 97.7%).
     let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
+    if m.floor.is_some_and(|f| on_rim(z, width, tip.px, cfg.near_tip_px, f + cfg.near_band_mm)) {
+        if let Some(c) = out.candidates.last_mut() {
+            c.verdict = Verdict::TooNear;
+        }
+        return;
+    }
     // A finger that runs off the image ends at the border, not at its tip: the tip is not
     // seen, and the border pixel is no fingertip.
     if runs_off(tip, z, width, height, k) {

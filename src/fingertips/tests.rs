@@ -660,18 +660,22 @@ fn a_hand_held_beside_the_body_shows_its_fingers() {
     let mut sgm = crate::segment::Segmentation::default();
     seg.run(&f, &k, &mut sgm);
     assert_eq!(sgm.blobs.len(), 1);
-    let mut det = Detector::new(FingertipConfig::default());
-    let mut obs: Vec<HandObservation> = Vec::new();
-    let mut n = 0;
-    det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0], &mut obs, &mut n);
-    assert_eq!(n, 1, "one hand");
-    let o = &obs[0];
-    assert!((60.0..90.0).contains(&o.palm_px[0]) && (105.0..135.0).contains(&o.palm_px[1]), "palm at {:?}", o.palm_px);
-    let mut rows: Vec<f32> = o.tips.iter().filter(|t| t.px[0] < 42.0).map(|t| t.px[1]).collect();
-    rows.sort_by(f32::total_cmp);
-    assert_eq!(rows.len(), 4, "tips {:?}", o.tips.iter().map(|t| t.px).collect::<Vec<_>>());
-    for (r, y0) in rows.iter().zip([106.0, 114.0, 122.0, 130.0]) {
-        assert!((r - (y0 + 2.0)).abs() <= 3.0, "fingertip rows {rows:?}");
+    // With the sensor's minimum range known too: the fingers, their tips at one depth beside
+    // readings the sensor gives nothing for, are not mistaken for a hand held too near.
+    for sensor_min_mm in [0.0, 150.0] {
+        let mut det = Detector::new(FingertipConfig { sensor_min_mm, ..Default::default() });
+        let mut obs: Vec<HandObservation> = Vec::new();
+        let mut n = 0;
+        det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0], &mut obs, &mut n);
+        assert_eq!(n, 1, "one hand");
+        let o = &obs[0];
+        assert!((60.0..90.0).contains(&o.palm_px[0]) && (105.0..135.0).contains(&o.palm_px[1]), "palm at {:?}", o.palm_px);
+        let mut rows: Vec<f32> = o.tips.iter().filter(|t| t.px[0] < 42.0).map(|t| t.px[1]).collect();
+        rows.sort_by(f32::total_cmp);
+        assert_eq!(rows.len(), 4, "tips {:?}", o.tips.iter().map(|t| t.px).collect::<Vec<_>>());
+        for (r, y0) in rows.iter().zip([106.0, 114.0, 122.0, 130.0]) {
+            assert!((r - (y0 + 2.0)).abs() <= 3.0, "fingertip rows {rows:?}");
+        }
     }
 }
 
@@ -844,6 +848,41 @@ fn a_finger_lying_along_the_border_gives_its_tip() {
     }
     let tips = partial_tips(&f);
     assert!(tips.is_empty(), "tips {tips:?}");
+}
+
+#[test]
+fn a_hand_nearer_than_the_sensor_measures_gives_no_tips_on_its_holes_rims() {
+    // A push that brings the hand inside the time-of-flight sensor's 150 mm minimum range:
+    // the sensor drops the nearest parts of the hand, and the holes' rims read 150-158 mm.
+    // Their far ends are no fingertips. (Per frame: truth tips, found, and output tips more
+    // than 10 mm from every truth tip.)
+    let count = |cfg: FingertipConfig| {
+        let (mut truth_n, mut hit, mut wrong, mut near_frames) = (0, 0, 0, 0);
+        observe_script(("push", SensorKind::Tof, 25901), (true, Some(0.8)), 2, cfg, |_, truth, obs| {
+            let tips: Vec<[f64; 3]> = truth.hands.iter().flat_map(|h| h.scored_tips().map(|(_, p)| p)).collect();
+            let d = |q: [f32; 3], p: [f64; 3]| {
+                ((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2) + (q[2] as f64 - p[2]).powi(2)).sqrt()
+            };
+            let found: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            truth_n += tips.len();
+            hit += tips.iter().filter(|&&p| found.iter().any(|&q| d(q, p) < 10.0)).count();
+            wrong += found.iter().filter(|&&q| tips.iter().all(|&p| d(q, p) >= 10.0)).count();
+            near_frames += obs.iter().any(|o| o.candidates.iter().any(|c| c.verdict == Verdict::TooNear)) as usize;
+        });
+        (truth_n, hit, wrong, near_frames)
+    };
+    let (truth_n, hit, wrong, near) = count(FingertipConfig { sensor_min_mm: 150.0, ..Default::default() });
+    let (_, hit_off, wrong_off, near_off) = count(FingertipConfig::default());
+    eprintln!(
+        "truth {truth_n}: found {hit} (rule off {hit_off}), wrong {wrong} (off {wrong_off}), frames with a rim {near} (off {near_off})"
+    );
+    assert_eq!(near_off, 0);
+    assert!(near >= 10, "frames with a rim: {near}");
+    // Measured: 18 wrong against 50; 318 of 334 found against 330. The tips it costs lie at
+    // the range's edge, their caps partly dropped: they read like the rims. (Tracked, the
+    // recall of the script's whole sequence, `eval`, is the same with and without the rule.)
+    assert!(wrong * 2 <= wrong_off, "wrong tips: {wrong}, with the rule off {wrong_off}");
+    assert!(hit + truth_n / 20 >= hit_off, "found {hit}, with the rule off {hit_off}");
 }
 
 #[test]

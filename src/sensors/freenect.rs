@@ -120,6 +120,8 @@ impl FreenectSource {
                 fps: 30.0,
                 intrinsics: Intrinsics::KINECT_640X480,
                 depth_scale_mm: 1.0,
+                // A Kinect v1 ([`crate::depth::range::KNOWN`]).
+                min_range_mm: crate::depth::range::known_min_range_mm("kinect v1"),
             },
             // SAFETY: loading libfreenect runs its (side-effect free) initialisers only.
             lib: unsafe { Library::new(&lib_path) }.map_err(|e| {

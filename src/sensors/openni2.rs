@@ -128,6 +128,7 @@ impl OpenNi2Source {
                 fps: 30.0,
                 intrinsics: Intrinsics::KINECT_640X480,
                 depth_scale_mm: 1.0,
+                min_range_mm: None,
             },
             lib,
             dev: std::ptr::null_mut(),

@@ -71,6 +71,7 @@ impl RealSenseSource {
             fps: if h.fps > 0.0 { h.fps } else { 30.0 },
             intrinsics: Intrinsics { fx: h.fx, fy: h.fy, cx: h.cx, cy: h.cy },
             depth_scale_mm: h.depth_scale_mm,
+            min_range_mm: crate::depth::range::known_min_range_mm(&h.device),
         };
         Ok(RealSenseSource { info, child, out, buf: Vec::new(), spec: spec.into(), t0: None, frames: 0 })
     }

@@ -54,7 +54,7 @@ pub fn spawn(
 ) -> std::io::Result<std::thread::JoinHandle<()>> {
     std::thread::Builder::new().name(format!("engine-{id}")).spawn(move || {
         let info = src.info().clone();
-        let mut pipeline = Pipeline::new(config);
+        let mut pipeline = Pipeline::new(config.for_sensor(info.min_range_mm));
         let mut frame = DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32);
         let fps = if info.fps > 0.0 { info.fps } else { 30.0 };
         let preview_every = ((fps / opts.preview_fps.max(0.1)).round() as u64).max(1);

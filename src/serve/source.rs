@@ -31,6 +31,8 @@ pub struct SourceInfo {
     pub fps: f64,
     pub intrinsics: Intrinsics,
     pub depth_scale_mm: f64,
+    /// The sensor's minimum range (mm), when known ([`crate::depth::range`]).
+    pub min_range_mm: Option<f32>,
 }
 
 impl SourceInfo {
@@ -43,6 +45,7 @@ impl SourceInfo {
             fps: m.fps,
             intrinsics: m.intrinsics,
             depth_scale_mm: m.depth_scale_mm,
+            min_range_mm: m.min_range_mm(),
         }
     }
 }
@@ -206,6 +209,7 @@ impl Pending {
                 fps: 30.0,
                 intrinsics: crate::depth::Intrinsics::KINECT_640X480,
                 depth_scale_mm: 1.0,
+                min_range_mm: None,
             },
             inner: None,
         }

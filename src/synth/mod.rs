@@ -60,6 +60,7 @@ impl Synth {
             self.sensor.description(),
         );
         m.frames = self.frames() as u64;
+        m.range_mm = Some([self.sensor.range_mm.0, self.sensor.range_mm.1]);
         m
     }
 
@@ -320,6 +321,9 @@ mod tests {
         let fingers = l.iter().filter(|&&x| (3..=17).contains(&x)).count();
         assert!(palm > 500 && fingers > 200, "palm {palm} px, fingers {fingers} px");
         assert!(d.iter().all(|&z| z == 0 || (150..=1100).contains(&z)));
+        // The sequence says so, for the tracker's minimum-range rule.
+        assert_eq!(s.meta().range_mm, Some([150.0, 1100.0]));
+        assert_eq!(s.meta().min_range_mm(), Some(150.0));
         for (i, &lab) in l.iter().enumerate() {
             if lab != 0 {
                 assert!(d[i] != 0, "a labelled pixel has depth");
