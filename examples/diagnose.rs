@@ -23,7 +23,7 @@ fn main() -> anyhow::Result<()> {
             Ok(p) => EngineConfig::from_toml(&std::fs::read_to_string(p)?).map_err(anyhow::Error::msg)?,
             Err(_) => EngineConfig::default(),
         };
-        let mut e = Engine::new(cfg);
+        let mut e = Engine::new(cfg.for_sensor(m.min_range_mm()));
         let mut out = TrackedFrame::default();
         for i in 0..r.len() {
             r.read_frame(i, &mut f)?;
