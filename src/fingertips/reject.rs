@@ -310,8 +310,8 @@ fn beside_hole(z: DepthMm<'_>, w: usize, h: usize, x: usize, y: usize) -> bool {
     [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|&(dx, dy)| (1..=HOLE_PX).all(|s| dropped(x + s * dx, y + s * dy)))
 }
 
-/// Whether a pixel within `r` pixels of `px` reads no deeper than `limit_mm` and lies
-/// beside a dropped reading: the tip at `px` lies on the rim of a hole the sensor's
+/// Whether a pixel within `r` pixels of `px` reads no deeper than `limit_mm` and lies on
+/// the rim of a hole (`beside_hole`): the tip at `px` lies on the rim of a hole the sensor's
 /// minimum range made.
 fn on_rim(z: DepthMm<'_>, width: u32, px: [f32; 2], r: u32, limit_mm: f32) -> bool {
     let (w, r) = (width as usize, r as i64);
@@ -330,7 +330,7 @@ fn on_rim(z: DepthMm<'_>, width: u32, px: [f32; 2], r: u32, limit_mm: f32) -> bo
 }
 
 /// The sensor's minimum range (`FingertipConfig::sensor_min_mm`), when the hand on grid `g`
-/// reaches it: a reading within `near_band_mm` of the range lies beside a dropped one. Judged
+/// reaches it: a reading within `near_band_mm` of the range lies on a hole's rim. Judged
 /// at full resolution in the lattice cells of the nodes near the hand's nearest node (the
 /// lattice's nearest point can lie a few millimetres behind the hand's).
 fn near_floor(cfg: &super::FingertipConfig, g: &super::Grid, z: DepthMm<'_>, width: u32) -> Option<f32> {
