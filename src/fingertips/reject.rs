@@ -340,8 +340,9 @@ fn near_floor(cfg: &super::FingertipConfig, g: &super::Grid, z: DepthMm<'_>, wid
         return None;
     }
     let node_min = g.node_pos.iter().fold(f32::INFINITY, |m, p| m.min(p[2]));
-    // (No node at all: `node_min` is infinite.)
-    if node_min > range + cfg.near_band_mm + CELL_MM {
+    // (No node at all: `node_min` is infinite.) A reading well inside the range shows that
+    // the range the source gave is wrong: then nothing is judged by it.
+    if node_min > range + cfg.near_band_mm + CELL_MM || node_min < range - cfg.near_band_mm {
         return None;
     }
     let (w, s) = (width as usize, g.stride.max(1) as usize);

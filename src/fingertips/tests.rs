@@ -878,6 +878,9 @@ fn a_hand_nearer_than_the_sensor_measures_gives_no_tips_on_its_holes_rims() {
     );
     assert_eq!(near_off, 0);
     assert!(near >= 10, "frames with a rim: {near}");
+    // A range the hand's readings contradict (1 m: the hand reads 150-600 mm) judges nothing.
+    let (_, hit_bad, wrong_bad, near_bad) = count(FingertipConfig { sensor_min_mm: 1000.0, ..Default::default() });
+    assert_eq!((hit_bad, wrong_bad, near_bad), (hit_off, wrong_off, 0));
     // Measured: 18 wrong against 50; 318 of 334 found against 330. The tips it costs lie at
     // the range's edge, their caps partly dropped: they read like the rims. (Tracked, the
     // recall of the script's whole sequence, `eval`, is the same with and without the rule.)
