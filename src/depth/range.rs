@@ -8,8 +8,8 @@
 
 /// Known sensors' minimum range (mm), matched case-insensitively as a substring of the
 /// description, first match wins. Sources: `shared/reference/hand-model-facts.md`, section 5
-/// (Kinect v1: near mode 0.4 m, default 0.8 m, so 400 never claims a reading the sensor
-/// could give; Kinect v2 0.5 m; SR300/SR305/F200 0.2 m; D415 0.16 m and D435 0.11 m;
+/// (Kinect v1: near mode 0.4 m, default 0.8 m: the nearer of the two, so that no depth the
+/// sensor can read is taken for too near; Kinect v2 0.5 m; SR300/SR305/F200 0.2 m; D415 0.16 m and D435 0.11 m;
 /// Senz3D 0.15 m), and this project's renderer (`crate::synth::sensor`).
 pub const KNOWN: &[(&str, f32)] = &[
     ("synthetic-tof", 150.0),

@@ -660,8 +660,10 @@ fn a_hand_held_beside_the_body_shows_its_fingers() {
     let mut sgm = crate::segment::Segmentation::default();
     seg.run(&f, &k, &mut sgm);
     assert_eq!(sgm.blobs.len(), 1);
-    // With the sensor's minimum range known too: the fingers, their tips at one depth beside
-    // readings the sensor gives nothing for, are not mistaken for a hand held too near.
+    // With the sensor's minimum range known too (150 mm; the hand reads 615-645 mm): the
+    // same. The rule judges only a hand that reaches the range. (Session 22's version, which
+    // took the hand's own nearest reading for the range, lost these four tips: fingertips at
+    // one depth beside readings the sensor gives nothing for look like a hole's rims.)
     for sensor_min_mm in [0.0, 150.0] {
         let mut det = Detector::new(FingertipConfig { sensor_min_mm, ..Default::default() });
         let mut obs: Vec<HandObservation> = Vec::new();
