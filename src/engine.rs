@@ -99,6 +99,13 @@ impl Engine {
         }
     }
 
+    /// Judge hands by the sensor's minimum range `mm` (0: unknown) from now on: for a source
+    /// that learns its sensor only once its device opens.
+    pub fn set_sensor_min_mm(&mut self, mm: f32) {
+        self.config.fingertips.sensor_min_mm = mm;
+        self.detector.config.sensor_min_mm = mm;
+    }
+
     /// Forget temporal state (a new sequence or a source that restarted).
     pub fn reset(&mut self) {
         self.segmenter.reset();
@@ -158,5 +165,12 @@ mod tests {
         assert_eq!(EngineConfig::default().for_sensor(Some(f32::NAN)).fingertips.sensor_min_mm, 0.0);
         let set = EngineConfig::from_toml("[fingertips]\nsensor_min_mm = 200.0\n").expect("config");
         assert_eq!(set.for_sensor(Some(150.0)).fingertips.sensor_min_mm, 200.0);
+    }
+
+    #[test]
+    fn a_range_learnt_later_reaches_the_detector() {
+        let mut e = Engine::new(EngineConfig::default());
+        e.set_sensor_min_mm(200.0);
+        assert_eq!((e.config.fingertips.sensor_min_mm, e.detector.config.sensor_min_mm), (200.0, 200.0));
     }
 }

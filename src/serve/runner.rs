@@ -108,8 +108,13 @@ pub fn spawn(
                     None => clock = Some((now, t_ms)),
                 }
             }
-            // A source may only learn its intrinsics once its device opens: ask each frame.
+            // A source may only learn its intrinsics and its sensor once its device opens: ask
+            // each frame.
             let k = src.info().intrinsics;
+            let min_mm = config.for_sensor(src.info().min_range_mm).fingertips.sensor_min_mm;
+            if min_mm != pipeline.engine.config.fingertips.sensor_min_mm {
+                pipeline.engine.set_sensor_min_mm(min_mm);
+            }
             pipeline.process(&frame, &k, t_ms);
             let done = Instant::now();
             let st = pipeline.engine.times;
