@@ -55,6 +55,8 @@ pub fn spawn(
     std::thread::Builder::new().name(format!("engine-{id}")).spawn(move || {
         let info = src.info().clone();
         let mut pipeline = Pipeline::new(config.for_sensor(info.min_range_mm));
+        // The sensor range the engine was last given.
+        let mut source_range = info.min_range_mm;
         let mut frame = DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32);
         let fps = if info.fps > 0.0 { info.fps } else { 30.0 };
         let preview_every = ((fps / opts.preview_fps.max(0.1)).round() as u64).max(1);
@@ -111,9 +113,9 @@ pub fn spawn(
             // A source may only learn its intrinsics and its sensor once its device opens: ask
             // each frame.
             let k = src.info().intrinsics;
-            let min_mm = config.for_sensor(src.info().min_range_mm).fingertips.sensor_min_mm;
-            if min_mm != pipeline.engine.config.fingertips.sensor_min_mm {
-                pipeline.engine.set_sensor_min_mm(min_mm);
+            if src.info().min_range_mm != source_range {
+                source_range = src.info().min_range_mm;
+                pipeline.engine.set_sensor_min_mm(config.for_sensor(source_range).fingertips.sensor_min_mm);
             }
             pipeline.process(&frame, &k, t_ms);
             let done = Instant::now();
