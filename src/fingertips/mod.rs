@@ -217,6 +217,10 @@ pub struct FingertipConfig {
     /// depth (mm) is a whole arm in front of the body: its deepest nodes are taken as where
     /// the arm leaves it. 0 turns this off.
     pub floating_arm_depth_mm: f32,
+    /// Such a blob is a whole arm too when it is long: some node lies at least this far (mm,
+    /// in 3D) from its deepest nodes, further than a hand reaches from its wrist (a forearm
+    /// held across the body, parallel to it, spans little depth). 0 turns this off.
+    pub floating_arm_length_mm: f32,
     /// Exit points closer than this belong to one arm (mm).
     pub arm_gap_mm: f32,
     /// An arm's exit must be at least this long (mm): as many grid nodes at the blob's
@@ -309,6 +313,7 @@ impl Default for FingertipConfig {
             thumb_band_radii: 1.0,
             deep_exit_mm: 25.0,
             floating_arm_depth_mm: 150.0,
+            floating_arm_length_mm: 300.0,
             arm_gap_mm: 30.0,
             min_arm_exit_mm: 18.0,
             border_arm_band_mm: 40.0,
@@ -363,6 +368,8 @@ impl FingertipConfig {
             ("tip_depth_mm", self.tip_depth_mm),
             ("fork_mm", self.fork_mm),
             ("finger_axis_mm", self.finger_axis_mm),
+            ("floating_arm_depth_mm", self.floating_arm_depth_mm),
+            ("floating_arm_length_mm", self.floating_arm_length_mm),
         ];
         if let Some((key, x)) = v.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
             return Err(format!("fingertips.{key} {x} must be a non-negative number"));

@@ -303,17 +303,39 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
     // A whole arm in front of the body (an elbow tucked in, its end meeting the body across
     // a depth step) neither crosses the cut nor the border. The thesis's cue (eq. 3.2) still
     // holds: the forearm is the deepest part of an arm, so its deepest nodes are its exit.
-    // A hand alone (a push, its forearm hidden behind it) is too shallow to count.
-    let deep = det.config.floating_arm_depth_mm;
-    if det.sources.is_empty() && deep > 0.0 && blob.z_max_mm - blob.z_min_mm > deep {
+    // A hand alone (a push, its forearm hidden behind it) is too shallow to count, and too
+    // short: an arm held across the body spans little depth, but reaches further from its
+    // deepest end than a hand does from its wrist.
+    let (deep, long) = (det.config.floating_arm_depth_mm, det.config.floating_arm_length_mm);
+    if det.sources.is_empty() && (deep > 0.0 || long > 0.0) {
         let zmax = g.node_pos.iter().fold(0.0f32, |m, p| m.max(p[2]));
-        let zcut = zmax - 0.1 * deep;
+        let zcut = zmax - 0.1 * if deep > 0.0 { deep } else { long };
         for (i, p) in g.node_pos.iter().enumerate() {
             if p[2] >= zcut {
                 det.sources.push(i as u32);
             }
         }
+        let arm = (deep > 0.0 && blob.z_max_mm - blob.z_min_mm > deep) || (long > 0.0 && reaches(&g.node_pos, &det.sources, long));
+        if !arm {
+            det.sources.clear();
+        }
     }
+}
+
+/// Whether some node lies at least `mm` (3D) from the centroid of the nodes `from`.
+fn reaches(pos: &[[f32; 3]], from: &[u32], mm: f32) -> bool {
+    if from.is_empty() {
+        return false;
+    }
+    let n = from.len() as f32;
+    let mut c = [0.0f32; 3];
+    for &i in from {
+        let p = pos[i as usize];
+        for k in 0..3 {
+            c[k] += p[k] / n;
+        }
+    }
+    pos.iter().any(|&p| dist3(p, c) >= mm)
 }
 
 /// Whether node `i` lies on the hand's boundary: a lattice point next to it is not in the

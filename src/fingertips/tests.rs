@@ -1301,3 +1301,54 @@ fn a_deeper_strip_at_the_border_does_not_take_the_arms_exit() {
     // (The strip's own border point stays an exit too: it is deeper than the band's floor.)
     assert!(exit_z.iter().filter(|&&z| z < 350.0).count() >= 3, "exits at depths {exit_z:?}");
 }
+
+#[test]
+fn a_forearm_held_across_the_body_is_the_arm_not_a_finger() {
+    // An open right hand, palm to the camera, its forearm held out sideways and down almost
+    // parallel to the image (20° away from it: 90 mm of depth over its 270 mm), ending in
+    // the image with nothing behind it but a wall 1 m back: the blob crosses no cut and no
+    // border, and spans less depth than `floating_arm_depth_mm`. The real SR305 capture's
+    // open palm has this frame. Its deepest nodes are the forearm's end, 300 mm from the
+    // hand's far side: they are the arm's exit, and the hand shows its five fingers.
+    use crate::hand::{HandPose, HandShape};
+    use crate::synth::render::{Prim, Renderer, Scene, NO_HAND};
+    let k = crate::depth::Intrinsics::TOF_320X240;
+    let pose = HandPose {
+        wrist_mm: nalgebra::Vector3::new(90.0, 20.0, 450.0),
+        forearm_pitch: 20f32.to_radians(),
+        forearm_yaw: 60f32.to_radians(),
+        ..Default::default()
+    };
+    let geo = pose.geometry(&HandShape::default(), crate::depth::Side::Right);
+    let mut scene = Scene { wall_z_mm: Some(1450.0), ..Default::default() };
+    for c in &geo.capsules {
+        scene.prims.push(Prim { a: c.a, b: c.b, radius: c.radius, part: c.part, hand: NO_HAND });
+    }
+    let mut r = Renderer::new(320, 240, k);
+    r.render(&scene);
+    let raw: Vec<u16> = r.depth.iter().map(|&z| if z.is_finite() { z.round() as u16 } else { 0 }).collect();
+    let f = DepthFrame { width: 320, height: 240, raw, scale_mm: 1.0 };
+    let tips: Vec<[f32; 3]> = [4usize, 8, 12, 16, 20].iter().map(|&j| geo.joints[j].into()).collect();
+    let elbow: [f32; 3] = geo.elbow.into();
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    seg.run(&f, &k, &mut sgm);
+    assert_eq!(sgm.blobs.len(), 1, "one blob");
+    let b = sgm.blobs[0];
+    assert!(b.exit_range.0 == b.exit_range.1 && b.z_max_mm - b.z_min_mm < 150.0, "a floating, shallow blob: {b:?}");
+    let mut found = [0usize; 2];
+    let mut at_elbow = [0usize; 2];
+    for (run, floating_arm_length_mm) in [0.0, 300.0].into_iter().enumerate() {
+        let mut det = Detector::new(FingertipConfig { floating_arm_length_mm, ..Default::default() });
+        let mut obs: Vec<HandObservation> = Vec::new();
+        let mut n = 0;
+        det.run(&sgm, f.depth_mm(), &k, &b, &mut obs, &mut n);
+        assert_eq!(n, 1, "one hand");
+        let near = |a: [f32; 3], b: [f32; 3], mm: f32| reject::dist3(a, b) < mm;
+        found[run] = tips.iter().filter(|&&t| obs[0].tips.iter().any(|o| near(o.pos_mm, t, 15.0))).count();
+        at_elbow[run] = obs[0].tips.iter().filter(|o| near(o.pos_mm, elbow, 60.0)).count();
+    }
+    eprintln!("fingertips found without / with the rule: {found:?}; tips at the forearm's end: {at_elbow:?}");
+    assert_eq!((found[1], at_elbow[1]), (5, 0), "with the rule: {found:?} found, {at_elbow:?} at the forearm's end");
+    assert!(found[0] < 5 || at_elbow[0] > 0, "without the rule the hand is read right too: the test shows nothing");
+}
