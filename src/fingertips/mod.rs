@@ -80,7 +80,12 @@ pub struct FingertipConfig {
     /// held up beside the hand, whose path crosses the wrist ellipse, is not one).
     pub wrist_arm_side: bool,
     /// Fist sphere radius β (eq. 3.11) as a multiple of the palm's inscribed radius, used
-    /// when the forearm is not seen.
+    /// when the forearm is not seen. A real palm is nearly square: its inscribed radius is
+    /// about half the hand's breadth (41-50 mm on the SR305 and NYU captures), where the
+    /// renderer's palm, a fan of metacarpals, measures about 0.37 of it. At 2.3 the sphere
+    /// (about 100 mm) swallowed a real hand's extended ring finger and thumb (91 and 93 mm
+    /// from the palm centre); 2.0 keeps them, at the cost of about 0.02 points of precision
+    /// on the synthetic sets.
     pub fist_factor: f32,
     /// β as a multiple of the forearm's half-width just below the wrist, when it is seen: a
     /// steadier measure of the hand's size than the palm's foreshortened width.
@@ -266,7 +271,7 @@ impl Default for FingertipConfig {
             candidates: 7,
             wrist_threshold: 0.3,
             wrist_arm_side: true,
-            fist_factor: 2.3,
+            fist_factor: 2.0,
             fist_arm_factor: 3.4,
             split_factor: 1.3,
             prominence_factor: 0.9,
