@@ -116,6 +116,11 @@ pub struct FingertipConfig {
     /// seen through the gap between two fingers) is no arm while another cluster leaves the
     /// hand's outline. false: every cluster long enough is an arm.
     pub outline_arms: bool,
+    /// Exits that reach (through the grid) less than half of the blob's nodes are not the
+    /// hand's when the rest touches the image border: that border is its exit instead (a
+    /// hand pushed near the sensor, beside a deeper piece of its own forearm that the
+    /// segmentation joined to it). False keeps such exits.
+    pub stranded_exits: bool,
     /// Grid nodes side by side in the image whose depths differ by more than this, plus 3% of
     /// the depth per lattice step between them, lie on different surfaces (a hand held in
     /// front of its own arm): no edge joins them (mm). 0 turns this off.
@@ -285,6 +290,7 @@ impl Default for FingertipConfig {
             speck_mm: 20.0,
             surface_jump_mm: 100.0,
             outline_arms: true,
+            stranded_exits: true,
             extremity_mm: 12.0,
             palm_back_mm: [35.0, 150.0],
             palm_reach_mm: 150.0,

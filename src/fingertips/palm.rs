@@ -170,6 +170,9 @@ pub(super) fn build(
     find_exits(det, z, w, height as usize, blob, pixels, exits, min_nodes);
     let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     arms(det, gap_cells, min_nodes, node_mm);
+    if det.config.stranded_exits && stranded_exits(det, w, height as usize, min_nodes) {
+        arms(det, gap_cells, min_nodes, node_mm);
+    }
     // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
     // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
     // is then the furthest point from that exit, and would be taken for the hand. It is an
@@ -320,6 +323,36 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
             det.sources.clear();
         }
     }
+}
+
+/// Exits that reach only a minority of the blob's nodes (a deeper piece of the forearm
+/// seen beside a hand pushed near the sensor, which the segmentation joined to it but which
+/// lies on another surface, so the grid does not link them) are not the hand's. When the
+/// nodes they do not reach touch the image's border with at least an arm's exit of nodes,
+/// those border nodes replace them (`Detector::sources`): the hand's own arm leaves the
+/// image there. Returns whether the exits changed.
+fn stranded_exits(det: &mut Detector, w: usize, h: usize, min_nodes: usize) -> bool {
+    let g: &Grid = &det.grid;
+    let nn = g.node_pos.len();
+    if det.sources.is_empty() || g.node_exit_dist.len() != nn {
+        return false;
+    }
+    let reached = g.node_exit_dist.iter().filter(|d| d.is_finite()).count();
+    if 2 * reached >= nn {
+        return false;
+    }
+    let l = det.lattice as f32;
+    let (wf, hf) = (w as f32, h as f32);
+    let border = |i: usize| {
+        let [x, y] = g.node_px[i];
+        !g.node_exit_dist[i].is_finite() && (x < l || y < l || x + l >= wf || y + l >= hf)
+    };
+    if (0..nn).filter(|&i| border(i)).count() < min_nodes.max(1) {
+        return false;
+    }
+    det.sources.clear();
+    det.sources.extend((0..nn).filter(|&i| border(i)).map(|i| i as u32));
+    true
 }
 
 /// Whether some node lies at least `mm` (3D) from the centroid of the nodes `from`.

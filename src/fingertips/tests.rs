@@ -1352,3 +1352,33 @@ fn a_forearm_held_across_the_body_is_the_arm_not_a_finger() {
     assert_eq!((found[1], at_elbow[1]), (5, 0), "with the rule: {found:?} found, {at_elbow:?} at the forearm's end");
     assert!(found[0] < 5 || at_elbow[0] > 0, "without the rule the hand is read right too: the test shows nothing");
 }
+
+#[test]
+fn a_hand_pushed_near_the_sensor_beside_its_forearm_keeps_its_fingers() {
+    // Set 31900's push (seed 31901, scale 0.9) brings the hand to 18-20 cm, the forearm
+    // running back beside it to the body: the segmentation joins that deeper strip to the
+    // hand, whose grid does not link them (a 180 mm step). The strip's end at the cut was
+    // the only exit, so the strip was taken for the hand and the hand for forearm: no tip in
+    // frames 41-66. The hand's own forearm leaves the image at its bottom edge.
+    let frames = |cfg: FingertipConfig| {
+        let (mut truth_n, mut hit) = (0usize, 0usize);
+        observe_script(("push", SensorKind::Tof, 31901), (true, Some(0.9)), 1, cfg, |i, truth, obs| {
+            if !(41..=66).contains(&i) {
+                return;
+            }
+            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
+                truth_n += 1;
+                let p = [p[0] as f32, p[1] as f32, p[2] as f32];
+                hit += tips.iter().any(|&q| reject::dist3(q, p) < 10.0) as usize;
+            }
+        });
+        (truth_n, hit)
+    };
+    let on = frames(FingertipConfig::default());
+    let off = frames(FingertipConfig { stranded_exits: false, ..Default::default() });
+    eprintln!("frames 41-66: (truth, found) with the rule {on:?}, without {off:?}");
+    assert!(on.0 >= 100, "the hand is in view: {on:?}");
+    assert!(on.1 as f64 >= 0.95 * on.0 as f64, "with the rule: {on:?}");
+    assert!(off.1 as f64 <= 0.2 * off.0 as f64, "without the rule the hand is found too: the test shows nothing ({off:?})");
+}
