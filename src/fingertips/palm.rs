@@ -268,27 +268,7 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
         // A hand so near that its fingers, thumb and forearm all run off the image: the arm
         // is the deepest of them (the thesis's cue, eq. 3.2), so only the border nodes near
         // the deepest one are its exit.
-        let band = det.config.border_arm_band_mm;
-        if band > 0.0 {
-            // The deepest depth that as many border nodes reach as an arm's exit needs: a
-            // strip of a deeper surface (the far forearm seen beside the hand's edge) is
-            // narrower than a forearm's cross-section, and does not set the band.
-            let mut top = [0.0f32; 16];
-            let k = min_nodes.clamp(1, top.len());
-            for &n in &det.sources {
-                let d = g.node_pos[n as usize][2];
-                if d > top[k - 1] {
-                    let mut j = k - 1;
-                    while j > 0 && top[j - 1] < d {
-                        top[j] = top[j - 1];
-                        j -= 1;
-                    }
-                    top[j] = d;
-                }
-            }
-            let zmax = top[k - 1];
-            det.sources.retain(|&n| g.node_pos[n as usize][2] >= zmax - band);
-        }
+        deepest_border(g, &mut det.sources, det.config.border_arm_band_mm, min_nodes);
     }
     // An arm that ends just in front of the cut (an elbow tucked in, meeting the body across
     // a depth step rather than crossing the cut) leaves there too: its boundary nodes within
@@ -325,12 +305,38 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
     }
 }
 
+/// Keep only the border exits `sources` within `band` (`border_arm_band_mm`) of the deepest
+/// depth that as many of them reach as an arm's exit needs (`min_nodes`): a strip of a
+/// deeper surface (the far forearm seen beside the hand's edge) is narrower than a
+/// forearm's cross-section, and does not set the band.
+fn deepest_border(g: &Grid, sources: &mut Vec<u32>, band: f32, min_nodes: usize) {
+    if band <= 0.0 {
+        return;
+    }
+    let mut top = [0.0f32; 16];
+    let k = min_nodes.clamp(1, top.len());
+    for &n in sources.iter() {
+        let d = g.node_pos[n as usize][2];
+        if d > top[k - 1] {
+            let mut j = k - 1;
+            while j > 0 && top[j - 1] < d {
+                top[j] = top[j - 1];
+                j -= 1;
+            }
+            top[j] = d;
+        }
+    }
+    let zmax = top[k - 1];
+    sources.retain(|&n| g.node_pos[n as usize][2] >= zmax - band);
+}
+
 /// Exits that reach only a minority of the blob's nodes (a deeper piece of the forearm
 /// seen beside a hand pushed near the sensor, which the segmentation joined to it but which
 /// lies on another surface, so the grid does not link them) are not the hand's. When the
 /// nodes they do not reach touch the image's border with at least an arm's exit of nodes,
-/// those border nodes replace them (`Detector::sources`): the hand's own arm leaves the
-/// image there. Returns whether the exits changed.
+/// those border nodes replace them (`Detector::sources`), the deepest of them as in
+/// `find_exits`: the hand's own arm leaves the image there. Returns whether the exits
+/// changed.
 fn stranded_exits(det: &mut Detector, w: usize, h: usize, min_nodes: usize) -> bool {
     let g: &Grid = &det.grid;
     let nn = g.node_pos.len();
@@ -352,6 +358,7 @@ fn stranded_exits(det: &mut Detector, w: usize, h: usize, min_nodes: usize) -> b
     }
     det.sources.clear();
     det.sources.extend((0..nn).filter(|&i| border(i)).map(|i| i as u32));
+    deepest_border(g, &mut det.sources, det.config.border_arm_band_mm, min_nodes);
     true
 }
 
