@@ -1382,3 +1382,36 @@ fn a_hand_pushed_near_the_sensor_beside_its_forearm_keeps_its_fingers() {
     assert!(on.1 as f64 >= 0.95 * on.0 as f64, "with the rule: {on:?}");
     assert!(off.1 as f64 <= 0.2 * off.0 as f64, "without the rule the hand is found too: the test shows nothing ({off:?})");
 }
+
+#[test]
+fn a_palm_cut_by_the_edge_keeps_the_thumb_beside_it() {
+    // Set 34900's edge (seed 34904, scale 1.2), frames 139-177: the palm lies off the image's
+    // left edge, with the index finger and the thumb in view. The palm found at the edge is
+    // the index's base (judged cut by the edge: `edge_palm_min_mm`), and the thumb, nearer
+    // the arm's exit than it, was split off as forearm, or judged a wrist point by an
+    // ellipse measured from that false palm: one tip of two in most frames.
+    let frames = |cfg: FingertipConfig| {
+        let (mut truth_n, mut hit, mut out) = (0usize, 0usize, 0usize);
+        observe_script(("edge", SensorKind::Tof, 34904), (true, Some(1.2)), 1, cfg, |i, truth, obs| {
+            if !(139..=177).contains(&i) {
+                return;
+            }
+            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            out += tips.len();
+            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
+                truth_n += 1;
+                let p = [p[0] as f32, p[1] as f32, p[2] as f32];
+                hit += tips.iter().any(|&q| reject::dist3(q, p) < 10.0) as usize;
+            }
+        });
+        (truth_n, hit, out)
+    };
+    let on = frames(FingertipConfig::default());
+    let off = frames(FingertipConfig { edge_back_mm: 0.0, ..Default::default() });
+    eprintln!("frames 139-177: (truth, found, output) with the rule {on:?}, without {off:?}");
+    assert!(on.0 >= 60, "the fingers are in view: {on:?}");
+    assert!(on.1 >= off.1 + on.0 / 4, "with the rule {on:?}, without {off:?}");
+    // The forearm beyond the band stays forearm: the tips reported are as often right.
+    let precision = |(_, hit, out): (usize, usize, usize)| hit as f64 / out.max(1) as f64;
+    assert!(precision(on) >= precision(off), "precision with the rule {on:?}, without {off:?}");
+}
