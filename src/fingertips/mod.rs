@@ -122,7 +122,8 @@ pub struct FingertipConfig {
     /// segmentation joined to it). False keeps such exits.
     pub stranded_exits: bool,
     /// A palm judged cut by the image's edge (`edge_palm_min_mm`) takes the nodes up to this
-    /// much nearer the arm's exit (geodesically, mm) as hand too; 0 turns this off.
+    /// much nearer the arm's exit (geodesically, mm) as hand too, and judges no wrist
+    /// ellipse (`palm::edge_hand`); 0 turns this off.
     pub edge_back_mm: f32,
     /// Grid nodes side by side in the image whose depths differ by more than this, plus 3% of
     /// the depth per lattice step between them, lie on different surfaces (a hand held in
@@ -627,25 +628,7 @@ impl Detector {
             let Some(mut split) = split else { continue };
             if !split.partial && self.cut_by_the_edge(&split, k, seg.width, seg.height) {
                 split.partial = true;
-                // The palm found is a finger's base at the edge: the other fingers in view (a
-                // thumb) can lie nearer the arm's exit than it. Nodes up to `edge_back_mm`
-                // nearer are hand, not forearm.
-                let back = self.config.edge_back_mm;
-                let g = &mut self.grid;
-                if back > 0.0 {
-                    if let Some(&dc) = g.node_exit_dist.get(split.centre).filter(|d| d.is_finite()) {
-                        for i in 0..g.node_pos.len() {
-                            let mine = arm.is_none_or(|a| g.node_label.get(i) == Some(&a));
-                            if mine && g.node_exit_dist.get(i).is_some_and(|&d| d.is_finite() && d >= dc - back) {
-                                g.node_forearm[i] = false;
-                                g.node_excluded[i] = false;
-                            }
-                        }
-                        // Nor is there a wrist to judge them by: its ellipse is measured from
-                        // a palm that is not one.
-                        split.wrist = None;
-                    }
-                }
+                palm::edge_hand(&mut self.grid, arm, &mut split, self.config.edge_back_mm);
             }
             // A hand pushed inside the sensor's minimum range reads as a hole: what is left
             // of it is a rim of its edges and forearm, with no palm in it. (A palm the image's

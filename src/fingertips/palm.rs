@@ -1054,6 +1054,28 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
     Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm, far_node, front_radius_mm, partial: false })
 }
 
+/// The split of a palm the image's edge cuts (`Detector::cut_by_the_edge`): the palm found
+/// is a finger's base at the edge, and the other fingers in view (a thumb) can lie nearer
+/// the arm's exit than it. The nodes of arm `arm` up to `back_mm` nearer (geodesically) are
+/// hand, not forearm; the forearm beyond stays forearm. Nor is there a wrist to judge them
+/// by: its ellipse was measured from a palm that is not one. `back_mm` 0 changes nothing.
+pub(super) fn edge_hand(g: &mut Grid, arm: Option<u8>, split: &mut Split, back_mm: f32) {
+    if back_mm <= 0.0 {
+        return;
+    }
+    let Some(&dc) = g.node_exit_dist.get(split.centre).filter(|d| d.is_finite()) else {
+        return;
+    };
+    for i in 0..g.node_pos.len() {
+        let mine = arm.is_none_or(|a| g.node_label.get(i) == Some(&a));
+        if mine && g.node_exit_dist.get(i).is_some_and(|&d| d.is_finite() && d >= dc - back_mm) {
+            g.node_forearm[i] = false;
+            g.node_excluded[i] = false;
+        }
+    }
+    split.wrist = None;
+}
+
 /// The split of a partial blob (`Blob::partial`, fingers reaching in from the image border,
 /// their palm outside it): nothing is forearm, and the fingertip search starts where the
 /// fingers enter the image, at the exit node nearest (in the image) to the exits' centroid;
