@@ -168,6 +168,15 @@ pub struct FingertipConfig {
     /// seen) is the knuckle of a curled finger.
     pub knuckle_strength: f32,
     pub knuckle_neck: f32,
+    /// A curling finger: an extremum within `curl_reach_radii` palm radii of the palm centre
+    /// whose surface path from the centre is more than `curl_path_ratio` times that straight
+    /// distance. The path climbs over the finger bent towards the sensor; an extended
+    /// finger's runs nearly straight. 0 turns this off. On the quincunx (a hand near the
+    /// sensor, `quincunx_mm`) the ratio is `curl_path_ratio_quincunx`: its nodes lie √2
+    /// further apart, and the path cuts more of the curve over the finger.
+    pub curl_path_ratio: f32,
+    pub curl_path_ratio_quincunx: f32,
+    pub curl_reach_radii: f32,
     /// A forearm half-width above this many palm radii is not trusted as the hand's size
     /// (0 trusts every one).
     pub arm_palm_max: f32,
@@ -311,6 +320,9 @@ impl Default for FingertipConfig {
             arm_palm_min: 0.25,
             knuckle_strength: 1.2,
             knuckle_neck: 0.4,
+            curl_path_ratio: 1.5,
+            curl_path_ratio_quincunx: 1.3,
+            curl_reach_radii: 2.4,
             prominence_arm_factor: 4.0,
             prominence_palm_cap: 4.0,
             wrist_band_mm: 40.0,
@@ -386,6 +398,9 @@ impl FingertipConfig {
             ("finger_axis_mm", self.finger_axis_mm),
             ("floating_arm_depth_mm", self.floating_arm_depth_mm),
             ("floating_arm_length_mm", self.floating_arm_length_mm),
+            ("curl_path_ratio", self.curl_path_ratio),
+            ("curl_path_ratio_quincunx", self.curl_path_ratio_quincunx),
+            ("curl_reach_radii", self.curl_reach_radii),
         ];
         if let Some((key, x)) = v.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
             return Err(format!("fingertips.{key} {x} must be a non-negative number"));

@@ -103,6 +103,8 @@ struct Measures {
     unit: f32,
     /// The sensor's minimum range, when the hand reaches nearer than it (`near_floor`).
     floor: Option<f32>,
+    /// The path ratio of a curling finger on this grid (`FingertipConfig::curl_path_ratio`).
+    curl: f32,
 }
 
 impl Measures {
@@ -120,6 +122,7 @@ impl Measures {
             neck_max: split.arm_radius_mm.map_or(cfg.neck_factor * r, |a| cfg.neck_arm_factor * a),
             unit: split.arm_radius_mm.unwrap_or(r),
             floor: near_floor(cfg, g, z, width),
+            curl: if g.quincunx { cfg.curl_path_ratio_quincunx } else { cfg.curl_path_ratio },
         }
     }
 
@@ -127,6 +130,13 @@ impl Measures {
     /// fingertip that close to the sphere is a narrow one.
     fn knuckle(&self, cfg: &super::FingertipConfig, pos: [f32; 3], neck: f32) -> bool {
         dist3(pos, self.centre) < cfg.knuckle_strength * self.beta && neck > cfg.knuckle_neck * self.unit
+    }
+
+    /// A curling finger (`FingertipConfig::curl_path_ratio`): near the palm, at the end of a
+    /// surface path much longer than the straight line.
+    fn curled(&self, cfg: &super::FingertipConfig, pos: [f32; 3], from_centre_mm: f32) -> bool {
+        let d = dist3(pos, self.centre);
+        self.curl > 0.0 && d < cfg.curl_reach_radii * self.r && from_centre_mm > self.curl * d
     }
 }
 
@@ -161,10 +171,13 @@ pub(super) fn classify(
         // ellipse going deeper too, but it ends on the far side.
         let arm_side = !cfg.wrist_arm_side || along_arm(split, cpx, px).is_none_or(|a| a > 0.0);
         let knuckle = m.knuckle(&cfg, pos, neck);
+        let from_centre_mm = det.geo.from_centre.get(ex.node).copied().unwrap_or(0.0);
+        let curled = m.curled(&cfg, pos, from_centre_mm);
         // Fingers reaching in from the border (a partial split) have no palm to measure a
         // fist by: a finger is narrow. They have no forearm or wrist either, so the tests
         // below pass them (no arm direction, no forearm node, no wrist ellipse).
-        let fist = if split.partial { neck > cfg.piece_neck_mm } else { dist3(pos, centre) <= beta || neck > m.neck_max || knuckle };
+        let fist =
+            if split.partial { neck > cfg.piece_neck_mm } else { dist3(pos, centre) <= beta || neck > m.neck_max || knuckle || curled };
         let verdict = if fist {
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
@@ -180,7 +193,6 @@ pub(super) fn classify(
         } else {
             Verdict::Tip
         };
-        let from_centre_mm = det.geo.from_centre.get(ex.node).copied().unwrap_or(0.0);
         out.candidates.push(Candidate {
             pos_mm: pos,
             px,

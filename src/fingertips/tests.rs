@@ -1415,3 +1415,34 @@ fn a_palm_cut_by_the_edge_keeps_the_thumb_beside_it() {
     let precision = |(_, hit, out): (usize, usize, usize)| hit as f64 / out.max(1) as f64;
     assert!(precision(on) >= precision(off), "precision with the rule {on:?}, without {off:?}");
 }
+
+#[test]
+fn a_closing_hand_reports_no_tip_on_its_curling_fingers() {
+    // Set 36900's grasp (seed 36902, scale 1.0) closes and opens the hand towards the
+    // sensor, four times. Half-way, the curling fingers stand 30-40 mm out of the palm,
+    // their knuckles pointing at the sensor: beyond the fist sphere, and narrow. The surface
+    // path to such a knuckle climbs over the finger, 1.6-2.2 times the straight distance
+    // (`curl_path_ratio`), where an extended finger's runs nearly straight. Fingers curled
+    // further, or seen side on, still pass: the rule removes about half of these tips
+    // (89 -> 47 over the sequence, at the detector).
+    let frames = |cfg: FingertipConfig| {
+        let (mut truth_n, mut hit, mut far) = (0usize, 0usize, 0usize);
+        observe_script(("grasp", SensorKind::Tof, 36902), (true, Some(1.0)), 1, cfg, |_, truth, obs| {
+            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            let scored: Vec<[f32; 3]> =
+                truth.hands.iter().flat_map(|h| h.scored_tips()).map(|(_, p)| [p[0] as f32, p[1] as f32, p[2] as f32]).collect();
+            truth_n += scored.len();
+            hit += scored.iter().filter(|&&p| tips.iter().any(|&q| reject::dist3(q, p) < 10.0)).count();
+            // A tip 20 mm from every extended finger's is on no extended finger.
+            far += tips.iter().filter(|&&q| scored.iter().all(|&p| reject::dist3(q, p) > 20.0)).count();
+        });
+        (truth_n, hit, far)
+    };
+    let on = frames(FingertipConfig::default());
+    let off = frames(FingertipConfig { curl_path_ratio: 0.0, curl_path_ratio_quincunx: 0.0, ..Default::default() });
+    eprintln!("(truth, found, on no extended finger) with the rule {on:?}, without {off:?}");
+    assert!(on.0 >= 400, "extended fingers are in view: {on:?}");
+    // At least 40% fewer.
+    assert!(5 * on.2 <= 3 * off.2, "tips on curling fingers: with the rule {on:?}, without {off:?}");
+    assert!(on.1 + on.0 / 20 >= off.1, "extended fingers lost: with the rule {on:?}, without {off:?}");
+}
