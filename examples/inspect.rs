@@ -125,8 +125,8 @@ fn main() -> anyhow::Result<()> {
                 };
                 put(&mut rgb, c.px[0], c.px[1], col, 1);
                 println!(
-                    "  {:?} geo {:.0} pen {:.2} neck {:.1} euclid {:.0} at {:?}",
-                    c.verdict, c.geodesic_mm, c.wrist_penalty, c.neck_mm, c.euclid_mm, c.px
+                    "  {:?} geo {:.0} cen {:.0} pen {:.2} neck {:.1} euclid {:.0} at {:?}",
+                    c.verdict, c.geodesic_mm, c.from_centre_mm, c.wrist_penalty, c.neck_mm, c.euclid_mm, c.px
                 );
             }
             for t in &obs.tips {

@@ -173,7 +173,9 @@ pub struct FingertipConfig {
     /// distance. The path climbs over the finger bent towards the sensor; an extended
     /// finger's runs nearly straight. 0 turns this off. On the quincunx (a hand near the
     /// sensor, `quincunx_mm`) the ratio is `curl_path_ratio_quincunx`: its nodes lie √2
-    /// further apart, and the path cuts more of the curve over the finger.
+    /// further apart, and the path cuts more of the curve over the finger. There 1.3 would
+    /// also reject a straight finger or thumb pointing at the sensor (1.32-1.35 on the
+    /// SR305 capture), so 1.4.
     pub curl_path_ratio: f32,
     pub curl_path_ratio_quincunx: f32,
     pub curl_reach_radii: f32,
@@ -321,7 +323,7 @@ impl Default for FingertipConfig {
             knuckle_strength: 1.2,
             knuckle_neck: 0.4,
             curl_path_ratio: 1.5,
-            curl_path_ratio_quincunx: 1.3,
+            curl_path_ratio_quincunx: 1.4,
             curl_reach_radii: 2.4,
             prominence_arm_factor: 4.0,
             prominence_palm_cap: 4.0,
