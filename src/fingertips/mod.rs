@@ -98,6 +98,11 @@ pub struct FingertipConfig {
     pub depth_rise_mm: f32,
     /// Tips closer than this are one tip (mm).
     pub merge_mm: f32,
+    /// Tips of two hands closer than this are one tip, the weaker of them dropped (mm; 0
+    /// keeps both): where hands meet (thumbs crossed, a finger over the other hand), both
+    /// hands' searches reach the same end of the surface, which only one finger makes. Two
+    /// hands' real fingertips, even touching, stand further apart than 6 mm.
+    pub cross_hand_merge_mm: f32,
     /// Fingers held together (`reject::fused_tips`): a local end of the hand beyond the fist
     /// sphere whose way to the nearest earlier tip is at least `fused_ratio` times the
     /// straight distance, and at least `fused_min_mm`, is a tip too. 0 turns this off.
@@ -297,6 +302,7 @@ impl Default for FingertipConfig {
             prominence_factor: 0.9,
             depth_rise_mm: 1.5,
             merge_mm: 14.0,
+            cross_hand_merge_mm: 6.0,
             fused_ratio: 2.5,
             fused_min_mm: 40.0,
             sensor_min_mm: 0.0,
@@ -373,6 +379,7 @@ impl FingertipConfig {
             ("prominence_factor", self.prominence_factor),
             ("depth_rise_mm", self.depth_rise_mm),
             ("merge_mm", self.merge_mm),
+            ("cross_hand_merge_mm", self.cross_hand_merge_mm),
             ("fused_ratio", self.fused_ratio),
             ("fused_min_mm", self.fused_min_mm),
             ("sensor_min_mm", self.sensor_min_mm),
