@@ -11,7 +11,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::depth::{DepthFrame, Intrinsics};
-use crate::fingertips::{Detector, FingertipConfig, HandObservation};
+use crate::fingertips::{reject, Detector, FingertipConfig, HandObservation};
 use crate::segment::{SegmentConfig, Segmentation, Segmenter};
 use crate::track::users::Users;
 use crate::track::{TrackConfig, TrackedFrame, Tracker};
@@ -128,7 +128,7 @@ impl Engine {
             times.geodesic_ns += self.detector.last_ns[1];
             times.reject_ns += self.detector.last_ns[2];
         }
-        one_tip_per_point(&mut self.observations[..self.n_obs], self.config.fingertips.cross_hand_merge_mm);
+        reject::one_tip_per_point(&mut self.observations[..self.n_obs], self.config.fingertips.cross_hand_merge_mm);
         times.hands = self.n_obs as u32;
         let t2 = Instant::now();
         self.tracker.update(t_ms, &self.observations[..self.n_obs], k, out);
@@ -155,34 +155,6 @@ impl Engine {
     }
 }
 
-/// Two hands cannot both end at one point of the surface (`cross_hand_merge_mm`): of two
-/// tips of different hands closer than `mm`, the weaker goes (the one standing out less
-/// from its palm), so a finger over the other hand is one tip, not one per hand.
-fn one_tip_per_point(obs: &mut [HandObservation], mm: f32) {
-    let near = |p: [f32; 3], q: [f32; 3]| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2) < mm * mm;
-    for b in 1..obs.len() {
-        let (head, tail) = obs.split_at_mut(b);
-        let y = &mut tail[0];
-        for x in head.iter_mut() {
-            let mut i = 0;
-            while i < x.tips.len() {
-                let p = x.tips[i];
-                match y.tips.iter().position(|q| near(p.pos_mm, q.pos_mm)) {
-                    Some(j) if y.tips[j].strength >= p.strength => {
-                        x.tips.remove(i);
-                        continue;
-                    }
-                    Some(j) => {
-                        y.tips.remove(j);
-                    }
-                    None => {}
-                }
-                i += 1;
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,28 +166,6 @@ mod tests {
         assert_eq!(EngineConfig::default().for_sensor(Some(f32::NAN)).fingertips.sensor_min_mm, 0.0);
         let set = EngineConfig::from_toml("[fingertips]\nsensor_min_mm = 200.0\n").expect("config");
         assert_eq!(set.for_sensor(Some(150.0)).fingertips.sensor_min_mm, 200.0);
-    }
-
-    #[test]
-    fn two_hands_ending_at_one_point_report_one_tip_there() {
-        let tip = |x: f32, strength: f32| crate::fingertips::Tip { pos_mm: [x, 0.0, 800.0], px: [0.0, 0.0], strength };
-        let hand = |tips: Vec<crate::fingertips::Tip>| HandObservation { tips, ..HandObservation::default() };
-        // A shared end 3 mm apart, the second hand's the stronger; other tips 20 mm apart.
-        let mut obs = vec![hand(vec![tip(0.0, 1.4), tip(40.0, 2.0)]), hand(vec![tip(3.0, 1.9), tip(60.0, 1.5)])];
-        one_tip_per_point(&mut obs, 6.0);
-        let xs = |o: &HandObservation| o.tips.iter().map(|t| t.pos_mm[0]).collect::<Vec<_>>();
-        assert_eq!((xs(&obs[0]), xs(&obs[1])), (vec![40.0], vec![3.0, 60.0]));
-        // The first hand's the stronger: the second loses it.
-        let mut obs = vec![hand(vec![tip(0.0, 2.4)]), hand(vec![tip(3.0, 1.9), tip(20.0, 1.5)])];
-        one_tip_per_point(&mut obs, 6.0);
-        assert_eq!((xs(&obs[0]), xs(&obs[1])), (vec![0.0], vec![20.0]));
-        // 0 turns it off; one hand is left alone (its own tips merge in the detector).
-        let mut obs = vec![hand(vec![tip(0.0, 2.4)]), hand(vec![tip(3.0, 1.9)])];
-        one_tip_per_point(&mut obs, 0.0);
-        assert_eq!(obs.iter().map(|o| o.tips.len()).sum::<usize>(), 2);
-        let mut obs = vec![hand(vec![tip(0.0, 2.4), tip(3.0, 1.9)])];
-        one_tip_per_point(&mut obs, 6.0);
-        assert_eq!(obs[0].tips.len(), 2);
     }
 
     #[test]

@@ -140,6 +140,33 @@ impl Measures {
     }
 }
 
+/// Two hands cannot both end at one point of the surface (`cross_hand_merge_mm`): of two
+/// tips of different hands closer than `mm`, the weaker goes (the one standing out less
+/// from its palm), so a finger over the other hand is one tip, not one per hand.
+pub fn one_tip_per_point(obs: &mut [HandObservation], mm: f32) {
+    for b in 1..obs.len() {
+        let (head, tail) = obs.split_at_mut(b);
+        let y = &mut tail[0];
+        for x in head.iter_mut() {
+            let mut i = 0;
+            while i < x.tips.len() {
+                let p = x.tips[i];
+                match y.tips.iter().position(|q| dist3(p.pos_mm, q.pos_mm) < mm) {
+                    Some(j) if y.tips[j].strength >= p.strength => {
+                        x.tips.remove(i);
+                        continue;
+                    }
+                    Some(j) => {
+                        y.tips.remove(j);
+                    }
+                    None => {}
+                }
+                i += 1;
+            }
+        }
+    }
+}
+
 pub(super) fn classify(
     det: &mut Detector,
     split: &Split,

@@ -1455,3 +1455,25 @@ fn a_closing_hand_reports_no_tip_on_its_curling_fingers() {
     assert!(5 * on.2 <= 3 * off.2, "tips on curling fingers: with the rule {on:?}, without {off:?}");
     assert!(on.1 + on.0 / 20 >= off.1, "extended fingers lost: with the rule {on:?}, without {off:?}");
 }
+
+#[test]
+fn two_hands_ending_at_one_point_report_one_tip_there() {
+    let tip = |x: f32, strength: f32| Tip { pos_mm: [x, 0.0, 800.0], px: [0.0, 0.0], strength };
+    let hand = |tips: Vec<Tip>| HandObservation { tips, ..HandObservation::default() };
+    // A shared end 3 mm apart, the second hand's the stronger; other tips 20 mm apart.
+    let mut obs = vec![hand(vec![tip(0.0, 1.4), tip(40.0, 2.0)]), hand(vec![tip(3.0, 1.9), tip(60.0, 1.5)])];
+    reject::one_tip_per_point(&mut obs, 6.0);
+    let xs = |o: &HandObservation| o.tips.iter().map(|t| t.pos_mm[0]).collect::<Vec<_>>();
+    assert_eq!((xs(&obs[0]), xs(&obs[1])), (vec![40.0], vec![3.0, 60.0]));
+    // The first hand's the stronger: the second loses it.
+    let mut obs = vec![hand(vec![tip(0.0, 2.4)]), hand(vec![tip(3.0, 1.9), tip(20.0, 1.5)])];
+    reject::one_tip_per_point(&mut obs, 6.0);
+    assert_eq!((xs(&obs[0]), xs(&obs[1])), (vec![0.0], vec![20.0]));
+    // 0 turns it off; one hand is left alone (its own tips merge in the detector).
+    let mut obs = vec![hand(vec![tip(0.0, 2.4)]), hand(vec![tip(3.0, 1.9)])];
+    reject::one_tip_per_point(&mut obs, 0.0);
+    assert_eq!(obs.iter().map(|o| o.tips.len()).sum::<usize>(), 2);
+    let mut obs = vec![hand(vec![tip(0.0, 2.4), tip(3.0, 1.9)])];
+    reject::one_tip_per_point(&mut obs, 6.0);
+    assert_eq!(obs[0].tips.len(), 2);
+}
