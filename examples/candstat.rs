@@ -6,8 +6,12 @@ use touchless::engine::EngineConfig;
 use touchless::fingertips::{Detector, HandObservation, Verdict};
 use touchless::segment::{Segmentation, Segmenter};
 
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
 fn d3(a: [f32; 3], b: [f64; 3]) -> f64 {
-    ((a[0] as f64 - b[0]).powi(2) + (a[1] as f64 - b[1]).powi(2) + (a[2] as f64 - b[2]).powi(2)).sqrt()
+    dist(a.map(f64::from), b)
 }
 
 fn main() -> anyhow::Result<()> {
@@ -45,14 +49,8 @@ fn main() -> anyhow::Result<()> {
                                     if dd < best.0 {
                                         let seg: Vec<_> = (0..4).filter_map(|s| j[1 + 4 * fi + s]).collect();
                                         let st = if seg.len() == 4 {
-                                            let l: f64 = (0..3)
-                                                .map(|s| {
-                                                    let (a, b) = (seg[s], seg[s + 1]);
-                                                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-                                                })
-                                                .sum();
-                                            let (a, b) = (seg[0], seg[3]);
-                                            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt() / l
+                                            let l: f64 = (0..3).map(|s| dist(seg[s], seg[s + 1])).sum();
+                                            dist(seg[0], seg[3]) / l
                                         } else {
                                             f64::NAN
                                         };
