@@ -5,8 +5,9 @@
 //! duplicate, orange border; white crosses: truth tips (extended and visible).
 //! The segmenter is fresh for the frame (no body seen before); with `WARM=1` it first sees
 //! the frames before it, as `touchless track` does. `TL_CONFIG=FILE` reads an engine
-//! configuration; `EXITS=1` prints each blob's exit pixels; `GEO=FILE` writes each node's
-//! pixel and its geodesic distances from the palm centre and from the search's sources.
+//! configuration; `EXITS=1` prints each blob's exit pixels; `GEO=FILE` appends each node's
+//! pixel and its geodesic distances from the palm centre and from the search's sources, for
+//! every hand of the frame.
 
 use touchless::depth::{self, DepthFrame};
 use touchless::fingertips::{Detector, HandObservation, Verdict};
@@ -73,7 +74,9 @@ fn main() -> anyhow::Result<()> {
                 for (px, a, b) in det.debug_geo() {
                     text += &format!("{} {} {:.1} {:.1}\n", px[0], px[1], a, b);
                 }
-                std::fs::write(path, text)?;
+                let mut old = std::fs::read_to_string(&path).unwrap_or_default();
+                old += &text;
+                std::fs::write(path, old)?;
             }
             if let Ok(path) = std::env::var("NODES") {
                 let mut text = String::new();

@@ -512,6 +512,19 @@ impl Segmenter {
                 self.join[ci] = to as u32;
             }
         }
+        // A piece may join a hand that itself joins its forearm (a finger behind the thumb of
+        // a hand pushed in front of its arm): it belongs where that hand goes. Targets are
+        // hand-sized, and a hand-sized piece joins only one that reaches the cut, which joins
+        // nothing, so chains are at most two long; the guard only bounds the walk.
+        for ci in 0..self.join.len() {
+            let mut to = self.join[ci];
+            let mut guard = 0;
+            while to != u32::MAX && self.join[to as usize] != u32::MAX && guard < self.join.len() {
+                to = self.join[to as usize];
+                guard += 1;
+            }
+            self.join[ci] = to;
+        }
         // Merge the joined pieces into their hands' records (pixels are gathered below).
         for ci in 0..self.comps.len() {
             let to = self.join[ci];
@@ -1027,6 +1040,46 @@ pub(crate) mod tests {
         assert!(out.blobs.len() == 1 && out.blobs[0].near_body, "alone, the piece is a hand near the body: {:?}", out.blobs);
         Segmenter::new(SegmentConfig::default()).run(&scene(true), &k, &mut out);
         assert!(out.blobs.len() == 1 && !out.blobs[0].near_body && out.blobs[0].z_min_mm < 400.0, "{:?}", out.blobs);
+    }
+
+    #[test]
+    fn a_finger_behind_a_hand_in_front_of_its_forearm_stays_with_the_hand() {
+        // A hand pushed in front of its own forearm (a depth step of 100 mm between them) and
+        // its little finger seen behind the thumb (a step of 50 mm): the finger joins the
+        // hand, which joins the forearm, and the finger must reach the hand's blob too.
+        let (w, h) = (320usize, 240usize);
+        let mut raw = vec![0u16; w * h];
+        let mut finger = Vec::new();
+        for y in 20..240 {
+            for x in 200..300 {
+                raw[y * w + x] = 700;
+            }
+        }
+        for y in 110..135 {
+            for x in 120..200 {
+                raw[y * w + x] = (450.0 + 240.0 * (x - 120) as f32 / 80.0).round() as u16;
+            }
+        }
+        for y in 95..150 {
+            for x in 60..120 {
+                raw[y * w + x] = 350;
+            }
+        }
+        for y in 99..111 {
+            for x in 40..60 {
+                raw[y * w + x] = 400;
+                finger.push((y * w + x) as u32);
+            }
+        }
+        let f = DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 };
+        let mut out = Segmentation::default();
+        Segmenter::new(SegmentConfig::default()).run(&f, &Intrinsics::TOF_320X240, &mut out);
+        assert_eq!(out.blobs.len(), 1, "{:?}", out.blobs);
+        let b = out.blobs[0];
+        let px = &out.pixels[b.range.0 as usize..b.range.1 as usize];
+        assert!(px.iter().any(|&p| p % 320 > 150), "the forearm is in the blob");
+        let kept = finger.iter().filter(|p| px.contains(p)).count();
+        assert!(kept > 0 && b.bbox.0 <= 42, "the finger's pixels are in the blob: {kept}, box {:?}", b.bbox);
     }
 
     #[test]
