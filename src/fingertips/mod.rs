@@ -280,6 +280,20 @@ pub struct FingertipConfig {
     /// whose straight distance from the arm's far end exceeds what one branch allows by this
     /// much (mm) is a second hand's (see `palm::fork`). 0 turns this off.
     pub fork_mm: f32,
+    /// Two hands that touch on one arm's exit (see `palm::touching`): a second palm at least
+    /// this fraction of the first one's radius (0 turns this off), at least
+    /// `touch_apart_radii` of its radii from it (3D), within `touch_level_mm` of its distance
+    /// from the exit, with nodes of its own reaching `touch_finger_mm` beyond it and
+    /// `touch_arm_mm` back towards the exit, down to exit nodes of its own.
+    pub touch_palm_ratio: f32,
+    pub touch_apart_radii: f32,
+    pub touch_level_mm: f32,
+    pub touch_finger_mm: f32,
+    pub touch_arm_mm: f32,
+    /// A hole in the hand's outline at least this large (mm²) bounds the distance transform
+    /// as the outside does: background seen between two forearms that touch at both ends.
+    /// Smaller ones are readings the sensor dropped. 0: no hole does.
+    pub hole_edge_mm2: f32,
     /// How far back along its path (mm, 3D) a tip's finger direction is taken from, for the
     /// full-resolution refinement that moves the tip to the pixel furthest along the finger.
     /// Depth noise of a few millimetres on the tip and on a point 18 mm back could tilt the
@@ -359,6 +373,12 @@ impl Default for FingertipConfig {
             arm_merge_mm: 70.0,
             tip_depth_mm: 2.0,
             fork_mm: 250.0,
+            touch_palm_ratio: 0.8,
+            hole_edge_mm2: 600.0,
+            touch_apart_radii: 2.5,
+            touch_level_mm: 50.0,
+            touch_finger_mm: 40.0,
+            touch_arm_mm: 100.0,
             finger_axis_mm: 50.0,
         }
     }
@@ -404,6 +424,12 @@ impl FingertipConfig {
             ("fist_front_area_mm2", self.fist_front_area_mm2),
             ("tip_depth_mm", self.tip_depth_mm),
             ("fork_mm", self.fork_mm),
+            ("touch_palm_ratio", self.touch_palm_ratio),
+            ("hole_edge_mm2", self.hole_edge_mm2),
+            ("touch_apart_radii", self.touch_apart_radii),
+            ("touch_level_mm", self.touch_level_mm),
+            ("touch_finger_mm", self.touch_finger_mm),
+            ("touch_arm_mm", self.touch_arm_mm),
             ("finger_axis_mm", self.finger_axis_mm),
             ("floating_arm_depth_mm", self.floating_arm_depth_mm),
             ("floating_arm_length_mm", self.floating_arm_length_mm),
@@ -642,14 +668,29 @@ impl Detector {
             return;
         }
         self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;
-        let hands = if blob.partial { 1 } else { self.arms.len().max(1) };
+        let mut hands = if blob.partial { 1 } else { self.arms.len().max(1) };
         let n0 = *n;
-        for h in 0..hands {
+        let mut next = 0;
+        // At most one such split per blob: a hand split off is not split again.
+        let mut touched = false;
+        while next < hands {
+            let h = next;
+            next += 1;
             let t1 = std::time::Instant::now();
             let arm = self.arms.get(h).copied();
             let split =
                 if blob.partial { palm::piece(self, z, seg.width as usize, seg.height as usize) } else { palm::hand(self, arm, blob) };
             let Some(mut split) = split else { continue };
+            // Two hands that touch on this arm: the second becomes an arm of its own, and
+            // this one's palm is found again without it.
+            if let Some(a) = arm.filter(|_| !blob.partial && !touched) {
+                if palm::touching(self, a, split.centre) {
+                    touched = true;
+                    hands += 1;
+                    let Some(again) = palm::hand(self, arm, blob) else { continue };
+                    split = again;
+                }
+            }
             if !split.partial && self.cut_by_the_edge(&split, k, seg.width, seg.height) {
                 split.partial = true;
                 palm::edge_hand(&mut self.grid, arm, &mut split, self.config.edge_back_mm);

@@ -162,7 +162,7 @@ pub(super) fn build(
         return None;
     }
     edges(&mut det.grid, det.config.surface_jump_mm, lattice as f32);
-    distance_transform(det, fx);
+    distance_transform(det, fx, zmid);
     // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
     // distance.
     let node_mm = (det.grid.node_step_px() * pitch).max(1e-3);
@@ -491,9 +491,8 @@ fn link<const QUINCUNX: bool>(g: &mut Grid, jump: f32, lattice: f32) {
 
 /// Chamfer (3-4) distance transform on the grid: each node's distance to the blob's outside
 /// (`Grid::node_radius`, mm).
-fn distance_transform(det: &mut Detector, fx: f32) {
+fn distance_transform(det: &mut Detector, fx: f32, zmid: f32) {
     let g: &mut Grid = &mut det.grid;
-    let stride = g.stride;
     // Chamfer (3-4) distance transform on the grid, padded by one background cell on every
     // side so the passes need no bounds tests; the outside of the blob is the boundary.
     let (gw, gh) = (g.gw, g.gh);
@@ -544,6 +543,50 @@ fn distance_transform(det: &mut Detector, fx: f32) {
             }
         }
     }
+    // A large hole is background seen through the hand's outline, not dropped readings: the
+    // gap between two forearms that touch at both ends (hands held together), a thumb and
+    // finger ring held wide. It bounds the palms beside it.
+    let hole_min = det.config.hole_edge_mm2;
+    if hole_min > 0.0 {
+        let cell = g.stride as f32 * zmid * g.inv_fx;
+        let min_cells = (hole_min / (cell * cell).max(1e-3)).ceil() as usize;
+        const SEEN: u32 = FAR - 1;
+        for seed in pw..pw * (gh + 1) {
+            if dt[seed] != FAR || g.cell_node[seed] != -1 {
+                continue;
+            }
+            // Count the hole, marking it seen; then clear it if large enough.
+            for (from, to) in [(FAR, SEEN), (SEEN, 0)] {
+                let mut size = 0usize;
+                dt[seed] = to;
+                det.stack.push(seed as u32);
+                while let Some(i) = det.stack.pop() {
+                    let i = i as usize;
+                    size += 1;
+                    for j in [i - 1, i + 1, i - pw, i + pw] {
+                        if dt[j] == from && g.cell_node[j] == -1 {
+                            dt[j] = to;
+                            det.stack.push(j as u32);
+                        }
+                    }
+                }
+                if size < min_cells {
+                    break;
+                }
+            }
+        }
+    }
+    chamfer(det, fx);
+}
+
+/// The distance transform's two passes over `det.dt` (0 outside the hand, large inside),
+/// and each node's radius from it.
+fn chamfer(det: &mut Detector, fx: f32) {
+    let g: &mut Grid = &mut det.grid;
+    let stride = g.stride;
+    let (gw, gh) = (g.gw, g.gh);
+    let pw = gw + 2;
+    let dt = &mut det.dt;
     // The two passes, row by row against the row before (after): slices of one row each.
     for y in 1..=gh {
         let (before, rest) = dt.split_at_mut(y * pw);
@@ -627,6 +670,104 @@ fn fork(det: &mut Detector) {
         }
         det.arms.push(new);
     }
+}
+
+/// Two hands that touch, their forearms meeting before they leave the blob (one user's two
+/// hands held together in front of the body): their exits are one arm, and the paths
+/// between the hands run through where they touch, too short for a fork. Each hand has its
+/// palm: `c1`, the one found on arm `arm`, is one; a second disc about as wide (the narrower
+/// at least `touch_palm_ratio` of the wider, and both as wide as a whole palm,
+/// `edge_palm_min_mm`), `touch_apart_radii` of the first's radii away
+/// (a wrist or forearm behind a palm is wider than it, or near), at about the
+/// same distance from the exit (within `touch_level_mm`), is another hand's palm when
+/// nodes nearer to it than to the first reach `touch_finger_mm` further from the exit
+/// than it (its fingers; a wrist or an elbow has the first hand beyond it) and
+/// `touch_arm_mm` nearer the exit, down to exit nodes of its own (its forearm; curled or
+/// joined fingers beyond the first palm have none), and each disc keeps `touch_palm_ratio` of its radius clear of the other's side. The arm's nodes nearer to the second palm become an arm of their own (pushed to
+/// `det.arms`), and the radii are measured again with the seam between the two as an edge.
+/// Returns whether it split the arm.
+pub(super) fn touching(det: &mut Detector, arm: u8, c1: usize) -> bool {
+    let cfg = det.config;
+    if cfg.touch_palm_ratio <= 0.0 || det.arms.len() >= 4 {
+        return false;
+    }
+    let g = &det.grid;
+    let (de, lab, r) = (&g.node_exit_dist, &g.node_label, &g.node_radius);
+    let nn = g.node_pos.len();
+    if c1 >= nn || !de[c1].is_finite() {
+        return false;
+    }
+    let mine = |i: usize| lab[i] == arm && de[i].is_finite();
+    let widest = |keep: &dyn Fn(usize) -> bool| (0..nn).filter(|&i| mine(i) && keep(i)).max_by(|&x, &y| r[x].total_cmp(&r[y]));
+    let (p1, r1, d1) = (g.node_pos[c1], r[c1], de[c1]);
+    let apart = cfg.touch_apart_radii * r1;
+    let level = cfg.touch_level_mm;
+    let Some(c2) = widest(&|i| (de[i] - d1).abs() <= level && dist3(p1, g.node_pos[i]) >= apart) else { return false };
+    if r[c2].min(r1) < cfg.touch_palm_ratio * r[c2].max(r1) || r[c2].min(r1) < cfg.edge_palm_min_mm {
+        return false;
+    }
+    let Some(new) = (0..8u8).find(|l| !det.arms.contains(l) && !det.source_label.contains(l)) else { return false };
+    det.geo.from_sources(&det.grid, &[c1 as u32, c2 as u32], &[arm, new]);
+    let g = &det.grid;
+    let (de, lab, side) = (&g.node_exit_dist, &g.node_label, &det.geo.label);
+    // Its fingers reach beyond it, and its own forearm back to the exit: some of the arm's
+    // exit nodes lie nearer to it than to the first palm, and some nearer to that.
+    let (ahead, back) = (de[c2] + cfg.touch_finger_mm, de[c2] - cfg.touch_arm_mm);
+    let theirs = |i: usize| lab[i] == arm && side[i] == new && de[i].is_finite();
+    if !(0..nn).any(|i| theirs(i) && de[i] >= ahead) || !(0..nn).any(|i| theirs(i) && de[i] <= back) {
+        return false;
+    }
+    let exits = |s: u8| det.sources.iter().filter(|&&e| lab[e as usize] == arm && side[e as usize] == s).count();
+    if exits(new) < 2 || exits(arm) < 2 {
+        return false;
+    }
+    // Each disc lies on its own side of the seam (fingers held together beyond a palm make a
+    // disc too, but half of it lies on the palm's side).
+    let p2 = g.node_pos[c2];
+    let (mut seam1, mut seam2) = (f32::INFINITY, f32::INFINITY);
+    for i in 0..nn {
+        if lab[i] != arm || !de[i].is_finite() {
+            continue;
+        }
+        if side[i] == new {
+            seam1 = seam1.min(dist3(p1, g.node_pos[i]));
+        } else {
+            seam2 = seam2.min(dist3(p2, g.node_pos[i]));
+        }
+    }
+    if seam1 < cfg.touch_palm_ratio * r1 || seam2 < cfg.touch_palm_ratio * r[c2] {
+        return false;
+    }
+    let g = &mut det.grid;
+    for i in 0..nn {
+        if g.node_label[i] == arm && g.node_exit_dist[i].is_finite() && det.geo.label[i] == new {
+            g.node_label[i] = new;
+        }
+    }
+    det.arms.push(new);
+    // Where the hands touch, neither's palm ends in the blob's outline: the seam between
+    // the two arms' nodes bounds both, and the radii are measured again.
+    let g = &det.grid;
+    let pw = g.gw + 2;
+    let label_at = |c: usize| {
+        let n = g.cell_node[c];
+        if n < 0 {
+            u8::MAX
+        } else {
+            g.node_label[n as usize]
+        }
+    };
+    for &c in &g.node_cell {
+        let c = c as usize;
+        let l = label_at(c);
+        if (l == arm || l == new)
+            && [c - 1, c + 1, c - pw, c + pw].iter().any(|&o| matches!(label_at(o), x if x != l && (x == arm || x == new)))
+        {
+            det.dt[c] = 0;
+        }
+    }
+    chamfer(det, 1.0 / det.grid.inv_fx);
+    true
 }
 
 /// Cluster the exit nodes in `det.sources` into arms (`det.arms`, `det.source_label`) and

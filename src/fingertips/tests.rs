@@ -335,8 +335,12 @@ fn two_touching_hands_with_one_arm_exit_are_two_hands() {
 fn two_hands_whose_forearms_cross_are_two_hands() {
     // Two hands held apart, their forearms crossing in front of the body: the two arms meet
     // before they reach the cut and leave the blob through one exit. One arm, two far ends:
-    // the second hand was lost. The Y's second branch is a hand's (`fork_mm`).
-    let cfgs = [FingertipConfig { fork_mm: 0.0, ..Default::default() }, FingertipConfig::default()];
+    // the second hand was lost. The Y's second branch is a hand's (`fork_mm`). (The rule
+    // for hands that touch, off here, finds some of these too.)
+    let cfgs = [
+        FingertipConfig { fork_mm: 0.0, touch_palm_ratio: 0.0, ..Default::default() },
+        FingertipConfig { touch_palm_ratio: 0.0, ..Default::default() },
+    ];
     let (merged, found) = both_palms_in_one_blob(("two-hands", SensorKind::Tof, 701, 1.0), 200..230, cfgs);
     eprintln!("{merged} frames with both hands in one blob; both palms found without / with the fork: {found:?}");
     assert!(merged >= 5, "only {merged} frames with both hands in one blob");
@@ -1476,4 +1480,41 @@ fn two_hands_ending_at_one_point_report_one_tip_there() {
     let mut obs = vec![hand(vec![tip(0.0, 2.4), tip(3.0, 1.9)])];
     reject::one_tip_per_point(&mut obs, 6.0);
     assert_eq!(obs[0].tips.len(), 2);
+}
+
+#[test]
+fn two_hands_held_together_are_two_hands() {
+    // A window gesture (seed 50903, scale 1.1): one user's hands, thumb and index out, held
+    // side by side in front of the body. Their forearms meet where they reach the body (one
+    // exit) and their palms touch: without the rule they are one hand, its palm on one of
+    // them and the other hand's fingers judged from there.
+    let run = |cfg: FingertipConfig| {
+        let (mut both, mut two, mut truth_n, mut hit) = (0usize, 0usize, 0usize, 0usize);
+        observe_script(("window", SensorKind::Tof, 50903), (true, Some(1.1)), 2, cfg, |_, truth, obs| {
+            if truth.hands.len() == 2 {
+                both += 1;
+                two += (obs.len() == 2) as usize;
+            }
+            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
+                truth_n += 1;
+                hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
+            }
+        });
+        (both, two, truth_n, hit)
+    };
+    let on = run(FingertipConfig::default());
+    let off = run(FingertipConfig { touch_palm_ratio: 0.0, hole_edge_mm2: 0.0, ..Default::default() });
+    eprintln!("(two-hand frames, two hands found, scored tips, found) with the rule {on:?}, without {off:?}");
+    assert!(on.0 >= 80, "{on:?}");
+    assert!(on.1 >= on.0 * 9 / 10, "two hands found in {} of {} frames", on.1, on.0);
+    assert!(off.1 + on.0 / 10 <= on.1, "the rule finds the second hand: with {on:?}, without {off:?}");
+    assert!(on.3 >= off.3 + on.2 / 20, "and its tips: with {on:?}, without {off:?}");
+    // One hand counting (seed 50904, scale 1.2: near the sensor, its palm narrower than the
+    // wrist behind it, fingers curled beside it) stays one hand.
+    let mut split = 0;
+    observe_script(("counting", SensorKind::Tof, 50904), (true, Some(1.2)), 2, FingertipConfig::default(), |_, truth, obs| {
+        split += (truth.hands.len() == 1 && obs.len() > 1) as usize;
+    });
+    assert_eq!(split, 0, "frames where one hand was taken for two");
 }
