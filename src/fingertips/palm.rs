@@ -660,32 +660,43 @@ fn fork(det: &mut Detector) {
         if branch(b) < min {
             continue;
         }
-        let Some(new) = (0..8u8).find(|l| !det.arms.contains(l) && !det.source_label.contains(l)) else { return };
+        let Some(new) = free_label(det) else { return };
         det.geo.from_sources(&det.grid, &[a as u32, b as u32], &[arm, new]);
-        let g = &mut det.grid;
-        for i in 0..nn {
-            if g.node_label[i] == arm && g.node_exit_dist[i].is_finite() && det.geo.label[i] == new {
-                g.node_label[i] = new;
-            }
-        }
-        det.arms.push(new);
+        split_arm(det, arm, new);
     }
+}
+
+/// An arm label no arm or exit uses (there are 8).
+fn free_label(det: &Detector) -> Option<u8> {
+    (0..8u8).find(|l| !det.arms.contains(l) && !det.source_label.contains(l))
+}
+
+/// Arm `arm`'s nodes that the last two-source search (`det.geo`, sources labelled `arm` and
+/// `new`) gave to `new` become arm `new`'s.
+fn split_arm(det: &mut Detector, arm: u8, new: u8) {
+    let g = &mut det.grid;
+    for i in 0..g.node_pos.len() {
+        if g.node_label[i] == arm && g.node_exit_dist[i].is_finite() && det.geo.label[i] == new {
+            g.node_label[i] = new;
+        }
+    }
+    det.arms.push(new);
 }
 
 /// Two hands that touch, their forearms meeting before they leave the blob (one user's two
 /// hands held together in front of the body): their exits are one arm, and the paths
 /// between the hands run through where they touch, too short for a fork. Each hand has its
-/// palm: `c1`, the one found on arm `arm`, is one; a second disc about as wide (the narrower
-/// at least `touch_palm_ratio` of the wider, and both as wide as a whole palm,
-/// `edge_palm_min_mm`), `touch_apart_radii` of the first's radii away
-/// (a wrist or forearm behind a palm is wider than it, or near), at about the
-/// same distance from the exit (within `touch_level_mm`), is another hand's palm when
-/// nodes nearer to it than to the first reach `touch_finger_mm` further from the exit
-/// than it (its fingers; a wrist or an elbow has the first hand beyond it) and
-/// `touch_arm_mm` nearer the exit, down to exit nodes of its own (its forearm; curled or
-/// joined fingers beyond the first palm have none), and each disc keeps `touch_palm_ratio` of its radius clear of the other's side. The arm's nodes nearer to the second palm become an arm of their own (pushed to
-/// `det.arms`), and the radii are measured again with the seam between the two as an edge.
-/// Returns whether it split the arm.
+/// palm: `c1`, the one found on arm `arm`, is one. A second disc is another hand's palm when
+/// it is about as wide (the narrower at least `touch_palm_ratio` of the wider, both at least
+/// `edge_palm_min_mm`: a wrist or forearm behind a palm is wider than it), at least
+/// `touch_apart_radii` of the first's radii away, at about the same distance from the exit
+/// (within `touch_level_mm`), and the nodes nearer to it than to the first reach
+/// `touch_finger_mm` further from the exit than it (its fingers; a wrist or an elbow has the
+/// first hand beyond it) and `touch_arm_mm` nearer, down to exit nodes of its own (its
+/// forearm; curled or joined fingers beyond the first palm have none), each disc keeping
+/// `touch_palm_ratio` of its radius clear of the other's side. The arm's nodes nearer to the
+/// second palm become an arm of their own (pushed to `det.arms`), and the radii are measured
+/// again with the seam between the two as an edge. Returns whether it split the arm.
 pub(super) fn touching(det: &mut Detector, arm: u8, c1: usize) -> bool {
     let cfg = det.config;
     if cfg.touch_palm_ratio <= 0.0 || det.arms.len() >= 4 {
@@ -706,7 +717,7 @@ pub(super) fn touching(det: &mut Detector, arm: u8, c1: usize) -> bool {
     if r[c2].min(r1) < cfg.touch_palm_ratio * r[c2].max(r1) || r[c2].min(r1) < cfg.edge_palm_min_mm {
         return false;
     }
-    let Some(new) = (0..8u8).find(|l| !det.arms.contains(l) && !det.source_label.contains(l)) else { return false };
+    let Some(new) = free_label(det) else { return false };
     det.geo.from_sources(&det.grid, &[c1 as u32, c2 as u32], &[arm, new]);
     let g = &det.grid;
     let (de, lab, side) = (&g.node_exit_dist, &g.node_label, &det.geo.label);
@@ -738,13 +749,7 @@ pub(super) fn touching(det: &mut Detector, arm: u8, c1: usize) -> bool {
     if seam1 < cfg.touch_palm_ratio * r1 || seam2 < cfg.touch_palm_ratio * r[c2] {
         return false;
     }
-    let g = &mut det.grid;
-    for i in 0..nn {
-        if g.node_label[i] == arm && g.node_exit_dist[i].is_finite() && det.geo.label[i] == new {
-            g.node_label[i] = new;
-        }
-    }
-    det.arms.push(new);
+    split_arm(det, arm, new);
     // Where the hands touch, neither's palm ends in the blob's outline: the seam between
     // the two arms' nodes bounds both, and the radii are measured again.
     let g = &det.grid;
