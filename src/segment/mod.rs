@@ -1008,6 +1008,15 @@ pub(crate) mod tests {
         assert!(!exits.is_empty() && exits.iter().all(|&p| p % 320 > 100), "exits must lie on the forearm");
     }
 
+    /// Depth `z(x, y)` (mm, rounded) over columns `xs` and rows `ys` of a 320-pixel-wide frame.
+    fn paint(raw: &mut [u16], xs: std::ops::Range<usize>, ys: std::ops::Range<usize>, z: impl Fn(usize, usize) -> f32) {
+        for y in ys {
+            for x in xs.clone() {
+                raw[y * 320 + x] = z(x, y).round() as u16;
+            }
+        }
+    }
+
     #[test]
     fn a_piece_of_arm_near_the_body_beside_a_hand_in_front_is_no_hand() {
         // Two forearms crossing: the far part of one, 610-640 mm, seen beside the other hand
@@ -1015,22 +1024,10 @@ pub(crate) mod tests {
         let (w, h) = (320usize, 240usize);
         let scene = |with_hand: bool| {
             let mut raw = vec![0u16; w * h];
-            for y in 20..240 {
-                for x in 220..320 {
-                    raw[y * w + x] = 700;
-                }
-            }
-            for y in 150..200 {
-                for x in 120..160 {
-                    raw[y * w + x] = (610.0 + 30.0 * (y - 150) as f32 / 50.0).round() as u16;
-                }
-            }
+            paint(&mut raw, 220..320, 20..240, |_, _| 700.0);
+            paint(&mut raw, 120..160, 150..200, |_, y| 610.0 + 30.0 * (y - 150) as f32 / 50.0);
             if with_hand {
-                for y in 100..200 {
-                    for x in 60..120 {
-                        raw[y * w + x] = (350.0 + (y - 100) as f32).round() as u16;
-                    }
-                }
+                paint(&mut raw, 60..120, 100..200, |_, y| 350.0 + (y - 100) as f32);
             }
             DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 }
         };
@@ -1049,28 +1046,11 @@ pub(crate) mod tests {
         // hand, which joins the forearm, and the finger must reach the hand's blob too.
         let (w, h) = (320usize, 240usize);
         let mut raw = vec![0u16; w * h];
-        let mut finger = Vec::new();
-        for y in 20..240 {
-            for x in 200..300 {
-                raw[y * w + x] = 700;
-            }
-        }
-        for y in 110..135 {
-            for x in 120..200 {
-                raw[y * w + x] = (450.0 + 240.0 * (x - 120) as f32 / 80.0).round() as u16;
-            }
-        }
-        for y in 95..150 {
-            for x in 60..120 {
-                raw[y * w + x] = 350;
-            }
-        }
-        for y in 99..111 {
-            for x in 40..60 {
-                raw[y * w + x] = 400;
-                finger.push((y * w + x) as u32);
-            }
-        }
+        paint(&mut raw, 200..300, 20..240, |_, _| 700.0);
+        paint(&mut raw, 120..200, 110..135, |x, _| 450.0 + 240.0 * (x - 120) as f32 / 80.0);
+        paint(&mut raw, 60..120, 95..150, |_, _| 350.0);
+        paint(&mut raw, 40..60, 99..111, |_, _| 400.0);
+        let finger: Vec<u32> = (99..111).flat_map(|y| (40..60).map(move |x| (y * w + x) as u32)).collect();
         let f = DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 };
         let mut out = Segmentation::default();
         Segmenter::new(SegmentConfig::default()).run(&f, &Intrinsics::TOF_320X240, &mut out);
