@@ -280,11 +280,12 @@ pub struct FingertipConfig {
     /// whose straight distance from the arm's far end exceeds what one branch allows by this
     /// much (mm) is a second hand's (see `palm::fork`). 0 turns this off.
     pub fork_mm: f32,
-    /// Two hands that touch on one arm's exit (see `palm::touching`): a second palm at least
-    /// this fraction of the first one's radius (0 turns this off), at least
-    /// `touch_apart_radii` of its radii from it (3D), within `touch_level_mm` of its distance
-    /// from the exit, with nodes of its own reaching `touch_finger_mm` beyond it and
-    /// `touch_arm_mm` back towards the exit, down to exit nodes of its own.
+    /// Two hands that touch on one arm's exit (see `palm::touching`): a second palm about as
+    /// wide as the first (the narrower at least `touch_palm_ratio` of the wider; 0 turns this
+    /// off), at least `touch_apart_radii` of the first's radii from it (3D), within
+    /// `touch_level_mm` of its distance from the exit, with nodes of its own reaching
+    /// `touch_finger_mm` beyond it and `touch_arm_mm` back towards the exit, down to exit
+    /// nodes of its own.
     pub touch_palm_ratio: f32,
     pub touch_apart_radii: f32,
     pub touch_level_mm: f32,
@@ -374,11 +375,11 @@ impl Default for FingertipConfig {
             tip_depth_mm: 2.0,
             fork_mm: 250.0,
             touch_palm_ratio: 0.8,
-            hole_edge_mm2: 600.0,
             touch_apart_radii: 2.5,
             touch_level_mm: 50.0,
             touch_finger_mm: 40.0,
             touch_arm_mm: 100.0,
+            hole_edge_mm2: 600.0,
             finger_axis_mm: 50.0,
         }
     }
@@ -425,11 +426,11 @@ impl FingertipConfig {
             ("tip_depth_mm", self.tip_depth_mm),
             ("fork_mm", self.fork_mm),
             ("touch_palm_ratio", self.touch_palm_ratio),
-            ("hole_edge_mm2", self.hole_edge_mm2),
             ("touch_apart_radii", self.touch_apart_radii),
             ("touch_level_mm", self.touch_level_mm),
             ("touch_finger_mm", self.touch_finger_mm),
             ("touch_arm_mm", self.touch_arm_mm),
+            ("hole_edge_mm2", self.hole_edge_mm2),
             ("finger_axis_mm", self.finger_axis_mm),
             ("floating_arm_depth_mm", self.floating_arm_depth_mm),
             ("floating_arm_length_mm", self.floating_arm_length_mm),
