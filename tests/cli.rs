@@ -84,6 +84,34 @@ keys = [ { t_ms = 0, pos = [0, 0, 0], shape = "W" }, { t_ms = 500, pos = [50, 0,
     assert_eq!(first["hands"][0]["letter"], "W");
     assert_eq!(first["hands"][0]["side"], "left");
     assert!(!out.join("gestures.json").exists(), "a script without gestures claims none");
+    assert!(!text(&o).contains("pass through"), "one hand clashes with nothing: {}", text(&o));
+}
+
+/// Two hands a script pushes into each other still render, but the warning names them: no
+/// camera could see the scene, and its tips would be scored against it.
+#[test]
+fn a_script_whose_hands_pass_through_each_other_is_flagged() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let script = dir.path().join("clash.toml");
+    fs::write(
+        &script,
+        r#"name = "clash"
+duration_ms = 300
+[[hands]]
+id = 4
+side = "right"
+keys = [ { t_ms = 0, pos = [-40, 0, 0], shape = "open" }, { t_ms = 300, pos = [-40, 0, 0], shape = "open" } ]
+[[hands]]
+id = 7
+side = "left"
+keys = [ { t_ms = 0, pos = [40, 0, 0], shape = "open" }, { t_ms = 300, pos = [40, 0, 0], shape = "open" } ]
+"#,
+    )
+    .expect("write");
+    let out = dir.path().join("seq");
+    let o = touchless(&["synth", "--script", script.to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("hands 4 and 7 pass through each other in 9 frames"), "{}", text(&o));
 }
 
 /// A sequence written by another tool: compact JSON with extra fields, 8-bit labels,

@@ -59,6 +59,9 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
             Script::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {e}"))?
         }
     };
+    /// Overlaps between two hands' surfaces shallower than this (mm) pass: fingertips that
+    /// touch.
+    const CLASH_MM: f32 = 2.0;
     let script = match a.seed {
         Some(seed) => {
             let (s, v) = script.randomised(seed, a.hand_scale);
@@ -103,12 +106,29 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
     bar.set_message(format!("synth {name} ({})", sensor.kind.name()));
     let (mut depth, mut labels, mut present) = (Vec::new(), Vec::new(), Vec::new());
     let started = std::time::Instant::now();
+    // Frames where two hands pass through each other, and the deepest such overlap.
+    let (mut clashes, mut deepest): (usize, Option<(f32, usize, usize, usize)>) = (0, None);
     for i in 0..frames {
         let truth = synth.render_frame(i, &mut depth, &mut labels, &mut present);
         writer.push(&depth, (!a.no_labels).then_some(&labels[..]), Some(&truth))?;
+        if let Some((gap, h1, h2)) = synth.hand_gap_mm(i).filter(|g| g.0 < -CLASH_MM) {
+            clashes += 1;
+            if deepest.is_none_or(|d| gap < d.0) {
+                deepest = Some((gap, i, h1, h2));
+            }
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
+    if let Some((gap, i, h1, h2)) = deepest {
+        let id = |h: usize| synth.script.script.hands.get(h).map_or(h as u32, |t| t.id);
+        tracing::warn!(
+            "{name}: hands {} and {} pass through each other in {clashes} frames ({:.0} mm deep at frame {i}); no camera sees such a scene, and tips there are scored against it",
+            id(h1),
+            id(h2),
+            -gap
+        );
+    }
     let meta = writer.finish()?;
     let secs = started.elapsed().as_secs_f64();
     outln!(

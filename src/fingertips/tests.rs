@@ -74,14 +74,25 @@ fn observe_script_on(
     (randomise, scale): (bool, Option<f32>),
     step: usize,
     cfg: FingertipConfig,
-    mut f: impl FnMut(usize, &FrameTruth, &[HandObservation]),
+    f: impl FnMut(usize, &FrameTruth, &[HandObservation]),
 ) {
     let sensor = SensorModel::new(kind);
     let mut script = builtin(name, &sensor).expect("builtin");
     if randomise {
         script = script.randomised(seed, scale).0;
     }
-    let mut s = Synth::new(script, sensor, seed).expect("synth");
+    observe_synth(seg_cfg, Synth::new(script, sensor, seed).expect("synth"), step, cfg, f)
+}
+
+/// `observe_script_on` over any synthetic scene.
+fn observe_synth(
+    seg_cfg: SegmentConfig,
+    mut s: Synth,
+    step: usize,
+    cfg: FingertipConfig,
+    mut f: impl FnMut(usize, &FrameTruth, &[HandObservation]),
+) {
+    let sensor = s.sensor;
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
     let mut seg = Segmenter::new(seg_cfg);
     let mut sgm = crate::segment::Segmentation::default();
@@ -896,12 +907,13 @@ fn a_hand_nearer_than_the_sensor_measures_gives_no_tips_on_its_holes_rims() {
 
 #[test]
 fn two_arms_never_share_a_palm() {
-    // Two hands held together, thumbs touching, 1 m from a Kinect: in the first frames one
-    // blob with two arms, and the first arm's far end lies in the other hand. Measured when
-    // this was written: in frame 1 both arms' palms fell on the right hand, 3 mm apart, and
-    // the tracker held that hand twice.
+    // Two hands held together, thumbs touching, 1 m from a Kinect: one blob with two arms,
+    // and the first arm's far end lies in the other hand. Measured when this was written (on
+    // the window script's start, its hands then pressed into each other): in frame 1 both
+    // arms' palms fell on the right hand, 3 mm apart, and the tracker held that hand twice.
+    // Here 32 blobs with two arms over the 30 frames looked at.
     let mut sensor = SensorModel::new(SensorKind::Kinect);
-    let (script, v) = builtin("window", &sensor).expect("builtin").randomised(9226, Some(0.9));
+    let (script, v) = hands_held_together(74.0).randomised(9226, Some(0.9));
     sensor.noise_scale = v.noise_scale;
     let mut s = Synth::new(script, sensor, 9226).expect("synth");
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
@@ -910,7 +922,7 @@ fn two_arms_never_share_a_palm() {
     let mut det = Detector::new(FingertipConfig::default());
     let mut obs: Vec<HandObservation> = Vec::new();
     let mut two_arms = 0;
-    for i in 0..8 {
+    for i in (0..s.frames()).step_by(3) {
         s.render_frame(i, &mut d, &mut l, &mut p);
         let frame = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
         seg.run(&frame, &sensor.intrinsics, &mut sgm);
@@ -927,6 +939,7 @@ fn two_arms_never_share_a_palm() {
             }
         }
     }
+    eprintln!("blobs with two arms: {two_arms}");
     assert!(two_arms >= 1, "the case this guards: a blob with two arms");
 }
 
@@ -1482,25 +1495,62 @@ fn two_hands_ending_at_one_point_report_one_tip_there() {
     assert_eq!(obs[0].tips.len(), 2);
 }
 
+/// Two hands held together in front of the body, thumb and index out, the thumbs' tips
+/// touching (the start of a selection window): `x_mm` each wrist from the middle, the pair
+/// drifting a little up and down over three seconds.
+fn hands_held_together(x_mm: f32) -> crate::synth::script::Script {
+    let hand = |id: u32, side: &str, x: f32, y: f32, roll: f32| {
+        format!(
+            r#"[[hands]]
+id = {id}
+side = "{side}"
+keys = [ {{ t_ms = 0, pos = [{x}, {y}, 0], rot = [{roll}, 0, 0], shape = "cursor" }},
+         {{ t_ms = 1500, pos = [{x}, {y2}, 10], rot = [{roll}, 0, 0], shape = "cursor" }},
+         {{ t_ms = 3000, pos = [{x}, {y}, 0], rot = [{roll}, 0, 0], shape = "cursor" }} ]
+"#,
+            y2 = y - 25.0
+        )
+    };
+    let text = format!(
+        "name = \"held-together\"\nduration_ms = 3000\n{}{}",
+        hand(0, "right", -x_mm, 20.0, -15.0),
+        hand(1, "left", x_mm, -20.0, 15.0)
+    );
+    crate::synth::script::Script::parse(&text).expect("script")
+}
+
 #[test]
 fn two_hands_held_together_are_two_hands() {
-    // A window gesture (seed 50903, scale 1.1): one user's hands, thumb and index out, held
-    // side by side in front of the body. Their forearms meet where they reach the body (one
-    // exit) and their palms touch: without the rule they are one hand, its palm on one of
-    // them and the other hand's fingers judged from there.
+    // One user's hands, thumb and index out, held side by side in front of the body, the
+    // thumbs touching. Their forearms meet where they reach the body (one exit) and their
+    // palms nearly touch: without the rule they are one hand, its palm on one of them and
+    // the other hand's fingers judged from there.
+    // 74 mm: the thumbs 1.4 mm apart at the closest, 8.6 mm at the furthest.
+    let x_mm = 74.0;
+    let sensor = SensorModel::new(SensorKind::Tof);
+    let mut probe = Synth::new(hands_held_together(x_mm), sensor, 1).expect("synth");
+    let gaps: Vec<f32> = (0..probe.frames()).filter_map(|i| probe.hand_gap_mm(i).map(|g| g.0)).collect();
+    let (lo, hi) = gaps.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &g| (a.min(g), b.max(g)));
+    assert!(gaps.len() == probe.frames() && lo > -2.0 && hi < 10.0, "the hands touch, not pass through: {lo:.1}..{hi:.1} mm");
     let run = |cfg: FingertipConfig| {
         let (mut both, mut two, mut truth_n, mut hit) = (0usize, 0usize, 0usize, 0usize);
-        observe_script(("window", SensorKind::Tof, 50903), (true, Some(1.1)), 2, cfg, |_, truth, obs| {
-            if truth.hands.len() == 2 {
-                both += 1;
-                two += (obs.len() == 2) as usize;
-            }
-            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
-            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
-                truth_n += 1;
-                hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
-            }
-        });
+        observe_synth(
+            SegmentConfig::default(),
+            Synth::new(hands_held_together(x_mm), sensor, 1).expect("synth"),
+            1,
+            cfg,
+            |_, truth, obs| {
+                if truth.hands.len() == 2 {
+                    both += 1;
+                    two += (obs.len() == 2) as usize;
+                }
+                let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+                for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
+                    truth_n += 1;
+                    hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
+                }
+            },
+        );
         (both, two, truth_n, hit)
     };
     let on = run(FingertipConfig::default());

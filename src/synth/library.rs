@@ -47,6 +47,12 @@ pub const BUILTIN: [(&str, &str); 17] = [
     ("demo", "two users performing the whole gesture vocabulary"),
 ];
 
+/// The least distance between two users' homes (mm): shoulder to shoulder, with room for
+/// the inner hands' gestures between them.
+const USERS_APART_MM: f32 = 560.0;
+/// Room in the view beyond a user's home for the outer hand (mm).
+const OUTER_ROOM_MM: f32 = 200.0;
+
 const RIGHT: u32 = 0;
 const LEFT: u32 = 1;
 
@@ -62,8 +68,13 @@ impl HandKeys {
     fn last(&self) -> Option<&Key> {
         self.keys.last()
     }
-    /// Move (or appear) to this state at `t`.
+    /// Move (or appear) to this state at `t`. A hand that `hide` took out of the scene
+    /// stays out until `t` (a hidden copy of its last key there), rather than gliding to
+    /// the new state, visible, all the while it was meant to be away.
     fn at(&mut self, t: f64, pos: [f32; 3], rot: [f32; 3], shape: &str) {
+        if let Some(k) = self.last().filter(|k| k.hidden && k.t_ms < t).cloned() {
+            self.keys.push(Key { t_ms: t, ..k });
+        }
         self.keys.push(Key::new(t, pos, rot, shape));
     }
     /// Stay in the current state until `t`.
@@ -103,6 +114,9 @@ struct Builder {
     gestures: Vec<GestureLabel>,
     /// Half the image width and height in mm at the hands' home depth.
     half: (f32, f32),
+    /// The users' default body depth and the furthest the sensor reads (mm).
+    body_mm: f32,
+    far_mm: f32,
 }
 
 impl Builder {
@@ -110,7 +124,29 @@ impl Builder {
         let z = sensor.body_depth_mm - REACH_MM;
         let k = sensor.intrinsics;
         let half = ((sensor.width as f64 / 2.0 / k.fx) as f32 * z, (sensor.height as f64 / 2.0 / k.fy) as f32 * z);
-        Builder { name, hands: Vec::new(), users: vec![User::default()], gestures: Vec::new(), half }
+        Builder {
+            name,
+            hands: Vec::new(),
+            users: vec![User::default()],
+            gestures: Vec::new(),
+            half,
+            body_mm: sensor.body_depth_mm,
+            far_mm: sensor.range_mm.1,
+        }
+    }
+    /// Two users side by side, their homes `USERS_APART_MM` apart at least (half the view
+    /// apart where that is wider), so that neither's hands reach into the other's. Where the
+    /// view at arm's reach is too narrow to hold both (the time-of-flight model's 56 cm),
+    /// they stand further back, as two people sharing a narrow camera would, within the
+    /// sensor's range.
+    fn two_users(&mut self) {
+        let dx = (0.5 * self.half.0).max(0.5 * USERS_APART_MM);
+        let need = dx + OUTER_ROOM_MM;
+        let depth = (self.half.0 < need).then(|| {
+            let hands_z = (self.body_mm - REACH_MM) * need / self.half.0;
+            (hands_z + REACH_MM).min(self.far_mm - 20.0)
+        });
+        self.users = vec![User { x_mm: -dx, depth_mm: depth }, User { x_mm: dx, depth_mm: depth }];
     }
     fn hand(&mut self, id: u32, side: Side, user: usize) -> usize {
         if let Some(i) = self.hands.iter().position(|h| h.id == id) {
@@ -272,8 +308,8 @@ fn grasps(b: &mut Builder, u: usize, x0: f32, t: f64) -> f64 {
 fn windows(b: &mut Builder, u: usize, x0: f32, t: f64) -> f64 {
     let (r, l) = ids(u);
     let mut t = t;
-    b.h(r).at(t, [x0 - 85.0, 20.0, 0.0], [-15.0, 0.0, 0.0], "cursor");
-    b.h(l).at(t, [x0 + 85.0, -20.0, 0.0], [15.0, 0.0, 0.0], "cursor");
+    b.h(r).at(t, [x0 - 100.0, 20.0, 0.0], [-15.0, 0.0, 0.0], "cursor");
+    b.h(l).at(t, [x0 + 100.0, -20.0, 0.0], [15.0, 0.0, 0.0], "cursor");
     for (dx, dy) in [(170.0, 60.0), (150.0, -50.0)] {
         b.h(r).hold(t + 800.0);
         b.h(l).hold(t + 800.0);
@@ -282,8 +318,8 @@ fn windows(b: &mut Builder, u: usize, x0: f32, t: f64) -> f64 {
         b.label("window", ("", ""), &[r, l], t + 800.0, t + 1700.0);
         b.h(r).hold(t + 2400.0);
         b.h(l).hold(t + 2400.0);
-        b.h(r).to(t + 3600.0, [x0 - 85.0, 20.0, 0.0]);
-        b.h(l).to(t + 3600.0, [x0 + 85.0, -20.0, 0.0]);
+        b.h(r).to(t + 3600.0, [x0 - 100.0, 20.0, 0.0]);
+        b.h(l).to(t + 3600.0, [x0 + 100.0, -20.0, 0.0]);
         t += 3600.0;
     }
     b.h(r).hold(t + 400.0);
@@ -383,11 +419,11 @@ pub fn builtin(name: &str, sensor: &SensorModel) -> Option<Script> {
         }
         "swipe-two-hands" => {
             let (r, l) = ids(0);
-            b.h(r).at(0.0, [-90.0, 0.0, 0.0], Z, "open");
-            b.h(l).at(0.0, [90.0, 0.0, 0.0], Z, "open");
+            b.h(r).at(0.0, [-115.0, 0.0, 0.0], Z, "open");
+            b.h(l).at(0.0, [115.0, 0.0, 0.0], Z, "open");
             let mut t = 0.0;
             for (dir, dx) in [("left", 1.0), ("right", -1.0)] {
-                for (id, x) in [(r, -90.0), (l, 90.0)] {
+                for (id, x) in [(r, -115.0), (l, 115.0)] {
                     let h = b.h(id);
                     h.to(t + 900.0, [x - dx * 70.0, 0.0, 0.0]);
                     h.hold(t + 1300.0);
@@ -448,8 +484,7 @@ pub fn builtin(name: &str, sensor: &SensorModel) -> Option<Script> {
             b.finish(desc, None, end)
         }
         "two-users" => {
-            let dx = 0.5 * b.half.0;
-            b.users = vec![User { x_mm: -dx, depth_mm: None }, User { x_mm: dx, depth_mm: None }];
+            b.two_users();
             let mut end: f64 = 0.0;
             for u in 0..2 {
                 let (r, l) = ids(u);
@@ -462,6 +497,9 @@ pub fn builtin(name: &str, sensor: &SensorModel) -> Option<Script> {
             for (u, dir, s) in [(0usize, "left", 1.0f32), (1, "right", -1.0)] {
                 let (r, l) = ids(u);
                 let x = 0.0;
+                // The other hand makes way for the stroke, which sweeps across its side.
+                b.h(l).hold(end);
+                b.h(l).to(end + 400.0, [x + 170.0, 0.0, 0.0]);
                 b.h(l).hold(end + 2500.0);
                 let h = b.h(r);
                 h.hold(end);
@@ -525,15 +563,14 @@ pub fn builtin(name: &str, sensor: &SensorModel) -> Option<Script> {
             t += 2500.0;
             let end = t;
             let l = b.h(LEFT);
-            l.at(1000.0, [120.0, 60.0, 60.0], [15.0, 25.0, 0.0], "relaxed");
-            l.to(5000.0, [100.0, 40.0, 40.0]);
+            l.at(1000.0, [170.0, 60.0, 60.0], [15.0, 25.0, 0.0], "relaxed");
+            l.to(5000.0, [150.0, 40.0, 40.0]);
             l.shape(8000.0, "fist");
-            l.to(end, [130.0, 70.0, 70.0]);
+            l.to(end, [180.0, 70.0, 70.0]);
             b.finish(desc, Some(false), end)
         }
         "demo" => {
-            let dx = 0.5 * b.half.0;
-            b.users = vec![User { x_mm: -dx, depth_mm: None }, User { x_mm: dx, depth_mm: None }];
+            b.two_users();
             let e0 = vocabulary(&mut b, 0, 0.0, 0.0);
             let e1 = vocabulary(&mut b, 1, 0.0, 3000.0);
             b.finish(desc, Some(true), e0.max(e1))
@@ -564,5 +601,22 @@ mod tests {
             builtin("vocabulary", &sensor).and_then(|s| s.gestures).expect("g").into_iter().map(|g| g.kind).collect();
         assert_eq!(kinds.len(), 8, "the vocabulary covers every kind: {kinds:?}");
         assert!(builtin("nope", &sensor).is_none());
+    }
+
+    /// The vocabulary's left hand leaves after the zooms and comes back for the windows:
+    /// hidden in between, not gliding across the right hand's pushes, selects and grasps.
+    #[test]
+    fn a_hidden_hand_stays_out_until_it_is_placed_again() {
+        let sensor = SensorModel::new(SensorKind::Tof);
+        let s = builtin("vocabulary", &sensor).expect("vocabulary");
+        let label = |kind: &str| s.gestures.iter().flatten().filter(|g| g.kind == kind).map(|g| (g.start_ms, g.end_ms)).collect::<Vec<_>>();
+        let (zoom_end, window_start) = (label("zoom").last().expect("zoom").1, label("window")[0].0);
+        let left = s.hands.iter().position(|h| h.id == LEFT).expect("left hand");
+        let r = s.clone().resolve().expect("resolves");
+        for (start, end) in label("select").into_iter().chain(label("grasp")) {
+            assert!(start > zoom_end && end < window_start);
+            assert!(r.hand_at(left, 0.5 * (start + end)).is_none(), "the left hand is in the scene at {start} ms");
+        }
+        assert!(r.hand_at(left, zoom_end).is_some() && r.hand_at(left, window_start).is_some());
     }
 }

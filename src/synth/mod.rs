@@ -215,10 +215,65 @@ impl Synth {
         Some((own, other))
     }
 
+    /// The narrowest gap between two different hands' surfaces at frame `i` (mm, negative
+    /// where they pass through each other; forearms count), with the two hands' script
+    /// indices; `None` with fewer than two hands in the scene. A script whose hands
+    /// interpenetrate renders a scene no user can make: a hand pushed through another.
+    pub fn hand_gap_mm(&mut self, i: usize) -> Option<(f32, usize, usize)> {
+        let mut present = Vec::new();
+        self.build_scene(self.time_ms(i), &mut present);
+        let mut best: Option<(f32, usize, usize)> = None;
+        for (x, &(h1, _)) in present.iter().enumerate() {
+            for &(h2, _) in &present[x + 1..] {
+                for c1 in &self.geometry[h1].capsules {
+                    for c2 in &self.geometry[h2].capsules {
+                        let gap = segment_distance(c1.a, c1.b, c2.a, c2.b) - c1.radius - c2.radius;
+                        if best.is_none_or(|(g, _, _)| gap < g) {
+                            best = Some((gap, h1, h2));
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
     /// The clean render of the last frame (exact depth, `INFINITY` where nothing was hit).
     pub fn clean_depth(&self) -> &[f32] {
         &self.renderer.depth
     }
+}
+
+/// The distance between segments `p0 p1` and `q0 q1` (Ericson, *Real-Time Collision
+/// Detection*, 5.1.9: the closest points' parameters, each clamped to its segment).
+fn segment_distance(p0: Vector3<f32>, p1: Vector3<f32>, q0: Vector3<f32>, q1: Vector3<f32>) -> f32 {
+    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
+    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
+    const EPS: f32 = 1e-9;
+    let (s, t) = if a <= EPS && e <= EPS {
+        (0.0, 0.0)
+    } else if a <= EPS {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(&r);
+        if e <= EPS {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > EPS { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p0 + d1 * s) - (q0 + d2 * t)).norm()
 }
 
 /// Render `n` frames spread evenly over the built-in script `name` (for tests and
@@ -259,6 +314,52 @@ mod tests {
     /// lateral offset of the nearest sample (up to a pixel diagonal); at 4× the sensor's
     /// resolution (δ ≤ 0.6 mm, r ≈ 7 mm) that bound is ≈ 3 mm, and every sampled error must
     /// fall under it.
+    #[test]
+    fn segment_distance_is_exact_on_known_cases() {
+        let v = |x: f32, y: f32, z: f32| Vector3::new(x, y, z);
+        // Crossing at right angles, 5 apart in z.
+        assert!((segment_distance(v(-1.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, -1.0, 5.0), v(0.0, 1.0, 5.0)) - 5.0).abs() < 1e-5);
+        // Parallel, overlapping: the gap between the lines.
+        assert!((segment_distance(v(0.0, 0.0, 0.0), v(4.0, 0.0, 0.0), v(1.0, 3.0, 0.0), v(6.0, 3.0, 0.0)) - 3.0).abs() < 1e-5);
+        // Collinear, apart: end to end.
+        assert!((segment_distance(v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(3.0, 0.0, 0.0), v(5.0, 0.0, 0.0)) - 2.0).abs() < 1e-5);
+        // A point against a segment, beyond its end.
+        assert!((segment_distance(v(0.0, 0.0, 0.0), v(0.0, 0.0, 0.0), v(3.0, 4.0, 0.0), v(3.0, 9.0, 0.0)) - 5.0).abs() < 1e-5);
+    }
+
+    /// No built-in script pushes one hand through another (or through another user's
+    /// forearm), on either sensor, as written or randomised with the largest hands the
+    /// measurements use (scale 1.2, a random roll and offset): those scenes cannot be made
+    /// in front of a real camera, and their tips are scored against depth no sensor sees.
+    #[test]
+    fn builtin_scripts_keep_hands_apart() {
+        let mut worst = Vec::new();
+        for kind in [SensorKind::Tof, SensorKind::Kinect] {
+            for ((name, _), seed) in library::BUILTIN.iter().flat_map(|n| [(n, None), (n, Some(1)), (n, Some(2)), (n, Some(3))]) {
+                let sensor = SensorModel::new(kind);
+                let mut script = library::builtin(name, &sensor).expect("builtin");
+                if let Some(seed) = seed {
+                    script = script.randomised(seed, Some(1.2)).0;
+                }
+                let mut s = Synth::new(script, sensor, 7).expect("synth");
+                let mut w: Option<(f32, usize, usize, usize)> = None;
+                for i in (0..s.frames()).step_by(2) {
+                    if let Some((g, a, b)) = s.hand_gap_mm(i) {
+                        if w.is_none_or(|x| g < x.0) {
+                            w = Some((g, i, a, b));
+                        }
+                    }
+                }
+                if let Some(w) = w {
+                    eprintln!("{kind:?} {name} {seed:?}: narrowest gap {:.1} mm at frame {} (hands {} and {})", w.0, w.1, w.2, w.3);
+                    worst.push((kind, name.to_string(), seed, w));
+                }
+            }
+        }
+        let bad: Vec<_> = worst.iter().filter(|(_, _, _, w)| w.0 < -2.0).collect();
+        assert!(bad.is_empty(), "hands pass through each other: {bad:?}");
+    }
+
     #[test]
     fn visible_extended_tips_lie_on_the_rendered_surface() {
         let mut fine = SensorModel::new(SensorKind::Clean);

@@ -241,7 +241,8 @@ impl Script {
     }
 
     /// A randomised variant: hand proportions, speed, position, roll and noise drawn from
-    /// `seed`. `hand_scale` fixes the overall scale instead of drawing it.
+    /// `seed`. `hand_scale` fixes the overall scale instead of drawing it; a user's two
+    /// hands spread apart with it.
     pub fn randomised(&self, seed: u64, hand_scale: Option<f32>) -> (Script, Variation) {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0xa11ce);
         let v = Variation {
@@ -254,6 +255,28 @@ impl Script {
         };
         let mut s = self.clone();
         s.duration_ms *= v.time_scale as f64;
+        // A bigger person holds their two hands further apart: each user's hands spread about
+        // their keys' mean (across and up) in proportion to the hand, so that hands a script
+        // keeps apart stay apart however large they are drawn. (One hand alone moves as
+        // written.)
+        for u in 0..s.users.len().max(1) {
+            let mine = || s.hands.iter().filter(move |h| h.user == u);
+            if mine().count() < 2 {
+                continue;
+            }
+            let (mut sum, mut n) = ([0.0f64; 2], 0usize);
+            for k in mine().flat_map(|h| &h.keys) {
+                sum[0] += k.pos[0] as f64;
+                sum[1] += k.pos[1] as f64;
+                n += 1;
+            }
+            let mean = [(sum[0] / n as f64) as f32, (sum[1] / n as f64) as f32];
+            for k in s.hands.iter_mut().filter(|h| h.user == u).flat_map(|h| &mut h.keys) {
+                for a in 0..2 {
+                    k.pos[a] = mean[a] + (k.pos[a] - mean[a]) * v.hand_scale;
+                }
+            }
+        }
         for h in &mut s.hands {
             h.shape.scale = v.hand_scale;
             for f in 0..5 {
