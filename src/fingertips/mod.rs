@@ -602,9 +602,10 @@ impl Grid {
 pub struct Detector {
     pub config: FingertipConfig,
     pub(crate) grid: Grid,
-    /// The image size (pixels) and the segmentation lattice's spacing the buffers were
-    /// reserved for.
+    /// The image size (pixels) and the finest segmentation lattice the buffers were
+    /// reserved for; the lattice of the blob being looked at.
     reserved_px: usize,
+    reserved_lattice: usize,
     lattice: usize,
     pub(crate) dt: Vec<u32>,
     pub(crate) geo: geodesic::Geodesic,
@@ -628,6 +629,7 @@ impl Detector {
             config,
             grid: Grid::default(),
             reserved_px: 0,
+            reserved_lattice: usize::MAX,
             lattice: 0,
             dt: Vec::new(),
             geo: geodesic::Geodesic::new(),
@@ -652,13 +654,15 @@ impl Detector {
         let npx = seg.width as usize * seg.height as usize;
         // A segmentation made by hand (lattice 0) lies on the default lattice.
         let lattice = if seg.lattice == 0 { crate::segment::LATTICE } else { seg.lattice.clamp(1, 4) as usize };
-        if self.reserved_px != npx || self.lattice != lattice {
+        self.lattice = lattice;
+        // Every per-hand buffer is bounded by the lattice's size: reserve it once for this
+        // image size and the finest lattice the segmentation switches to for far hands
+        // (`segment::FINE_LATTICE`), so a larger hand later, or the switch, never grows one.
+        let finest = lattice.min(crate::segment::FINE_LATTICE);
+        if self.reserved_px != npx || finest < self.reserved_lattice {
             self.reserved_px = npx;
-            self.lattice = lattice;
-            // Every per-hand buffer is bounded by the lattice's size: reserve it once for this
-            // image size, so a larger hand later never grows one.
-            let nodes = npx / (lattice * lattice) + 1;
-            self.reserve(nodes);
+            self.reserved_lattice = finest;
+            self.reserve(npx / (finest * finest) + 1);
         }
         let pixels = seg.pixels.get(blob.range.0 as usize..blob.range.1 as usize).unwrap_or(&[]);
         if pixels.is_empty() || z.len() != npx {

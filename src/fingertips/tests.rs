@@ -141,6 +141,34 @@ fn a_coarser_lattice_still_finds_the_fingertips() {
     assert!(recall > 0.93 && precision > 0.95, "recall {recall}, precision {precision}");
 }
 
+/// Hands far from the sensor (two users standing back from the time-of-flight camera,
+/// hands at about 70 cm, fingers two or three 3-px lattice points wide) are segmented on
+/// the 2-px lattice (`segment.fine_lattice_mm`), and more of their tips found.
+#[test]
+fn far_hands_are_looked_at_on_the_fine_lattice() {
+    let run = |seg: SegmentConfig| {
+        let (mut truth_n, mut hit, mut out) = (0usize, 0usize, 0usize);
+        observe_script_on(seg, ("two-users", SensorKind::Tof, 61), (true, Some(1.0)), 3, FingertipConfig::default(), |_, truth, obs| {
+            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            out += tips.len();
+            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
+                truth_n += 1;
+                hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
+            }
+        });
+        (truth_n, hit, out)
+    };
+    let on = run(SegmentConfig::default());
+    let off = run(SegmentConfig { fine_lattice_mm: 0.0, ..Default::default() });
+    eprintln!("two users standing back (truth, found, output): fine lattice {on:?}, coarse only {off:?}");
+    assert!(on.0 >= 1000, "{on:?}");
+    // Measured when this was written: 1139 and 1104 of 1259 found, frame by frame (`touchless
+    // eval`, tracked, on a whole fresh sequence: recall 81.4% → 86.3%).
+    assert!(on.1 >= off.1 + on.0 / 50, "found with the fine lattice {on:?}, without {off:?}");
+    let precision = |(_, hit, out): (usize, usize, usize)| hit as f64 / out.max(1) as f64;
+    assert!(precision(on) >= precision(off) - 0.02, "precision with the fine lattice {on:?}, without {off:?}");
+}
+
 /// The bucket queue gives the binary heap's shortest paths: same candidates, same geodesic
 /// distances, on every hand of rendered frames (one hand tof, four hands Kinect).
 #[test]

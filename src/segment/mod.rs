@@ -90,6 +90,12 @@ pub struct SegmentConfig {
     /// of it. 3 is the default; 2 does about twice the work per frame and resolves narrow
     /// gaps between fingers better (see docs/configuration.md).
     pub lattice_px: usize,
+    /// Where `lattice_px` pixels span more than this at the furthest hand of the last frame
+    /// (mm; a hand far from the sensor: 8.7 mm at 70 cm from the 320x240 time-of-flight
+    /// camera), the next frames use a lattice of [`FINE_LATTICE`] pixels, until the coarse
+    /// one spans under 90% of this again. Fingers there are only two or three coarse
+    /// points wide, and merge. 0 keeps `lattice_px` always.
+    pub fine_lattice_mm: f32,
     /// A component smaller than a hand but at least this large (mm²) joins the hand it
     /// touches across a depth step of at most `attach_mm` (a finger behind its neighbour).
     pub attach_min_area_mm2: f32,
@@ -124,6 +130,7 @@ impl Default for SegmentConfig {
             continuity_mm: 20.0,
             max_hands: 4,
             lattice_px: LATTICE,
+            fine_lattice_mm: 7.5,
             attach_min_area_mm2: 300.0,
             attach_mm: 80.0,
             floating_attach_mm: 300.0,
@@ -156,6 +163,7 @@ impl SegmentConfig {
             self.max_hand_area_mm2,
             self.continuity_mm,
             self.border_piece_min_area_mm2,
+            self.fine_lattice_mm,
         ];
         if pos.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
             return Err("segment distances and areas must be non-negative numbers".into());
@@ -171,7 +179,7 @@ impl SegmentConfig {
 }
 
 /// One hand candidate. Its pixels are `Segmentation::pixels[range]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Blob {
     pub range: (u32, u32),
     /// Exit pixels (where the arm continues behind the cut plane) are
@@ -225,6 +233,8 @@ pub struct Segmentation {
 
 /// Default spacing of the segmentation lattice (pixels).
 pub const LATTICE: usize = 3;
+/// The lattice far hands are segmented on (`SegmentConfig::fine_lattice_mm`; pixels).
+pub const FINE_LATTICE: usize = 2;
 /// At most this many connected components per frame are examined.
 pub const MAX_COMPONENTS: usize = 4096;
 const HIST_BIN_MM: f32 = 20.0;
@@ -262,6 +272,9 @@ pub struct Segmenter {
     exits3: Vec<u32>,
     smoothed_body: Option<f32>,
     body_unseen: u32,
+    /// The lattice this frame is segmented on (`SegmentConfig::fine_lattice_mm`; 0 before
+    /// the first frame).
+    lattice: usize,
 }
 
 impl Segmenter {
@@ -288,6 +301,7 @@ impl Segmenter {
             exits3: Vec::new(),
             smoothed_body: None,
             body_unseen: 0,
+            lattice: 0,
         }
     }
 
@@ -295,17 +309,46 @@ impl Segmenter {
     pub fn reset(&mut self) {
         self.smoothed_body = None;
         self.body_unseen = 0;
+        self.lattice = 0;
+    }
+
+    /// The finest lattice this segmenter may use (pixels): buffers are sized for it.
+    fn finest(&self) -> usize {
+        if self.config.fine_lattice_mm > 0.0 {
+            self.config.lattice_px.min(FINE_LATTICE)
+        } else {
+            self.config.lattice_px
+        }
+    }
+
+    /// The next frame's lattice, from this one's hands: the fine lattice while the coarse
+    /// one spans more than `fine_lattice_mm` at the furthest hand's nearest point, the
+    /// coarse one again once it spans under 90% of that. No hands: no change.
+    fn choose_lattice(&mut self, out: &Segmentation, k: &Intrinsics) {
+        let (coarse, fine) = (self.config.lattice_px, self.finest());
+        let Some(z) = out.blobs.iter().map(|b| b.z_min_mm).filter(|z| z.is_finite()).reduce(f32::max) else { return };
+        let span = coarse as f32 * z / k.fx as f32;
+        let limit = self.config.fine_lattice_mm;
+        if fine < coarse && span > limit {
+            self.lattice = fine;
+        } else if span <= 0.9 * limit || fine == coarse {
+            self.lattice = coarse;
+        }
     }
 
     /// Segment `frame` into `out`.
     pub fn run(&mut self, frame: &DepthFrame, k: &Intrinsics, out: &mut Segmentation) {
+        if !(self.lattice == self.config.lattice_px || self.lattice == self.finest()) {
+            self.lattice = self.config.lattice_px;
+        }
         // One copy of the segmenter per lattice spacing, so its index arithmetic stays constant.
-        match self.config.lattice_px {
+        match self.lattice {
             1 => self.run_on::<1>(frame, k, out),
             3 => self.run_on::<3>(frame, k, out),
             4 => self.run_on::<4>(frame, k, out),
             _ => self.run_on::<2>(frame, k, out),
         }
+        self.choose_lattice(out, k);
     }
 
     fn run_on<const LATTICE: usize>(&mut self, frame: &DepthFrame, k: &Intrinsics, out: &mut Segmentation) {
@@ -334,8 +377,13 @@ impl Segmenter {
         let pw = lw + 2;
         // Every interior point is written below; the padding is never written, so it stays 0
         // from the first frame of this size.
+        // Every buffer is sized for the finest lattice this segmenter may switch to, so a
+        // switch allocates nothing either.
+        let fine = self.finest();
+        let most = (w.div_ceil(fine) + 2) * (h.div_ceil(fine) + 2);
         if self.lz_dims != (pw, lh) {
             self.lz.clear();
+            self.lz.reserve(most);
             self.lz.resize(pw * (lh + 2), 0.0);
             self.lz_dims = (pw, lh);
         }
@@ -404,9 +452,9 @@ impl Segmenter {
         // Every buffer below is bounded by the lattice's size (components by
         // `MAX_COMPONENTS`): reserve that once, so no frame ever grows them.
         for v in [&mut self.comp_pixels, &mut self.comp_exits] {
-            v.reserve(lw * lh);
+            v.reserve(most);
         }
-        self.stack.reserve(lw * lh);
+        self.stack.reserve(most);
         self.comps.reserve(MAX_COMPONENTS);
         self.join.reserve(MAX_COMPONENTS);
         self.order.reserve(MAX_COMPONENTS);
@@ -416,10 +464,10 @@ impl Segmenter {
         self.touched.reserve(MAX_COMPONENTS);
         self.front.reserve(MAX_COMPONENTS);
         for v in [&mut self.pixels2, &mut self.exits2, &mut self.pixels3, &mut self.exits3] {
-            v.reserve(lw * lh);
+            v.reserve(most);
         }
-        out.pixels.reserve(lw * lh);
-        out.exits.reserve(lw * lh);
+        out.pixels.reserve(most);
+        out.exits.reserve(most);
         out.blobs.reserve(16);
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
         // Each component's own cut: `arm_depth_mm` behind its nearest point, between the two
@@ -576,6 +624,8 @@ impl Segmenter {
         let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
         let pw = lw + 2;
         self.label.clear();
+        let fine = self.finest();
+        self.label.reserve((w.div_ceil(fine) + 2) * (h.div_ceil(fine) + 2));
         self.label.resize(pw * (lh + 2), 0);
         self.comp_pixels.clear();
         self.comp_exits.clear();
@@ -1100,5 +1150,31 @@ pub(crate) mod tests {
         }
         seg.run(&DepthFrame { width: 0, height: 0, raw: vec![], scale_mm: f32::NAN }, &k, &mut out);
         assert!(out.blobs.is_empty());
+    }
+
+    /// The lattice follows the furthest hand's depth: the fine one while the coarse one
+    /// spans more than `fine_lattice_mm` there, the coarse one again below 90% of that;
+    /// with no hand in view it stays; 0 turns the switch off.
+    #[test]
+    fn the_lattice_follows_the_furthest_hand() {
+        let k = Intrinsics::TOF_320X240;
+        let mut seg = Segmenter::new(SegmentConfig::default());
+        let at_all = |seg: &mut Segmenter, zs: &[f32]| {
+            let mut out = Segmentation::default();
+            out.blobs.extend(zs.iter().map(|&z| Blob { z_min_mm: z, ..Blob::default() }));
+            seg.choose_lattice(&out, &k);
+            seg.lattice
+        };
+        let at = |seg: &mut Segmenter, z: Option<f32>| at_all(seg, z.as_slice());
+        // 3 px span 7.5 mm at 603.6 mm from this camera.
+        assert_eq!(at(&mut seg, Some(450.0)), 3);
+        assert_eq!(at(&mut seg, Some(700.0)), 2);
+        assert_eq!(at(&mut seg, None), 2, "no hands: no change");
+        assert_eq!(at(&mut seg, Some(580.0)), 2, "within the band: no change");
+        assert_eq!(at(&mut seg, Some(530.0)), 3);
+        // The furthest hand decides.
+        assert_eq!(at_all(&mut seg, &[400.0, 720.0]), 2);
+        let mut fixed = Segmenter::new(SegmentConfig { fine_lattice_mm: 0.0, ..Default::default() });
+        assert_eq!(at(&mut fixed, Some(900.0)), 3);
     }
 }
