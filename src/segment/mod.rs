@@ -525,8 +525,11 @@ impl Segmenter {
             let c = self.comps[ci];
             let floating = c.exit_range.0 == c.exit_range.1;
             // A piece near the body is a hand of its own or nothing: followed up to the far
-            // cut, it would bring a hand the forearm its own cut left out.
-            if (c.area_mm2 >= min_a && !floating) || c.area_mm2 < self.config.attach_min_area_mm2 || c.near_body {
+            // cut, it would bring a hand the forearm its own cut left out. One that lies
+            // wholly in front of the near cut brought nothing from behind it (a finger whose
+            // base the thumb hides, too small to be final at the near cut): it may join.
+            let near_body = c.near_body && c.z_max_mm >= cut_near;
+            if (c.area_mm2 >= min_a && !floating) || c.area_mm2 < self.config.attach_min_area_mm2 || near_body {
                 continue;
             }
             let mut best: Option<(f32, usize)> = None;
@@ -1110,6 +1113,30 @@ pub(crate) mod tests {
         assert!(px.iter().any(|&p| p % 320 > 150), "the forearm is in the blob");
         let kept = finger.iter().filter(|p| px.contains(p)).count();
         assert!(kept > 0 && b.bbox.0 <= 42, "the finger's pixels are in the blob: {kept}, box {:?}", b.bbox);
+    }
+
+    #[test]
+    fn a_finger_behind_the_thumb_joins_its_hand_in_front_of_the_body() {
+        // A hand at 470 mm, 250 mm in front of the body, its forearm running back to it, and
+        // its little finger seen beside it 70 mm deeper, its base hidden behind the thumb: a
+        // piece too small to be final at the near cut (its own cut lies beyond it), so it was
+        // followed to the far cut and marked near the body, though nothing behind the near
+        // cut came with it. It joins the hand (set 52900's counting, frames 117-140).
+        let (w, h) = (320usize, 240usize);
+        let mut raw = vec![0u16; w * h];
+        paint(&mut raw, 200..300, 20..240, |_, _| 720.0);
+        paint(&mut raw, 120..200, 110..135, |x, _| 480.0 + 230.0 * (x - 120) as f32 / 80.0);
+        paint(&mut raw, 60..120, 95..150, |_, _| 470.0);
+        paint(&mut raw, 40..60, 99..111, |x, _| 540.0 + (60 - x) as f32);
+        let finger: Vec<u32> = (99..111).flat_map(|y| (40..60).map(move |x| (y * w + x) as u32)).collect();
+        let f = DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 };
+        let mut out = Segmentation::default();
+        Segmenter::new(SegmentConfig::default()).run(&f, &Intrinsics::TOF_320X240, &mut out);
+        assert_eq!(out.blobs.len(), 1, "{:?}", out.blobs);
+        let b = out.blobs[0];
+        let px = &out.pixels[b.range.0 as usize..b.range.1 as usize];
+        let kept = finger.iter().filter(|p| px.contains(p)).count();
+        assert!(kept > 0 && b.bbox.0 <= 42, "the finger's pixels are in the hand's blob: {kept}, box {:?}", b.bbox);
     }
 
     #[test]
