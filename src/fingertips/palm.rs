@@ -629,10 +629,11 @@ fn chamfer(det: &mut Detector, fx: f32) {
 /// is the distance from the exit and `d_a` from `a` (geodesic both): about 0 along one arm
 /// however bent, a finger's length between one hand's fingers. A branch at least `fork_mm`
 /// long is a second hand's: the arm's nodes nearer (geodesically) to its end than to `a`
-/// become an arm of their own. A first, cheap condition comes before the Dijkstra from `a`:
-/// some node's straight-line excess `|a b| + d(b) - d(a)` (never more than the geodesic
-/// one, `2 x` its branch) must itself reach `fork_mm`; two hands apart pass it, and a frame
-/// with one hand seldom runs the extra search.
+/// become an arm of their own. Every arm pays for the Dijkstra from `a` (5-9% of a hand's
+/// instructions): no cheaper test bounds the branch from below. (A straight-line excess
+/// `|a b| + d(b) - d(a)` of `fork_mm` was asked for first until session 27; it is at most
+/// twice the branch, not at least, and it skipped two hands whose forearms meet in a V
+/// below them, their ends 250 mm apart and as far from the exit.)
 fn fork(det: &mut Detector) {
     let min = det.config.fork_mm;
     if min <= 0.0 {
@@ -646,11 +647,6 @@ fn fork(det: &mut Detector) {
         let nn = g.node_pos.len();
         let mine = |i: usize| lab[i] == arm && de[i].is_finite();
         let Some(a) = (0..nn).filter(|&i| mine(i)).max_by(|&x, &y| de[x].total_cmp(&de[y])) else { continue };
-        let pa = g.node_pos[a];
-        let straight = |i: usize| dist3(pa, g.node_pos[i]) + de[i] - de[a];
-        if !(0..nn).any(|i| mine(i) && straight(i) >= min) {
-            continue;
-        }
         det.geo.from_sources(&det.grid, &[a as u32], &[arm]);
         let (g, da) = (&det.grid, &det.geo.dist);
         let (de, lab) = (&g.node_exit_dist, &g.node_label);

@@ -384,6 +384,12 @@ fn two_hands_whose_forearms_cross_are_two_hands() {
     eprintln!("{merged} frames with both hands in one blob; both palms found without / with the fork: {found:?}");
     assert!(merged >= 5, "only {merged} frames with both hands in one blob");
     assert!(found[1] >= found[0] + merged / 2, "without / with the fork: {found:?} of {merged}");
+    // Set 39900's two hands (seed 39900, scale 0.8), frames 236-249: the forearms meet in a V
+    // below the hands, whose far ends lie about 250 mm apart and as far from the exit. The
+    // straight-line test the fork once asked first skipped them: one hand in all 14 frames.
+    let (merged, found) = both_palms_in_one_blob(("two-hands", SensorKind::Tof, 39900, 0.8), 236..250, cfgs);
+    eprintln!("the V: {merged} frames with both hands in one blob; both palms found without / with the fork: {found:?}");
+    assert!(merged >= 10 && found[1] >= found[0] + merged * 3 / 4, "the V, without / with the fork: {found:?} of {merged}");
 }
 
 #[test]
