@@ -223,8 +223,9 @@ pub struct Segmentation {
     /// nearer still.
     pub cut_mm: f32,
     pub blobs: Vec<Blob>,
-    /// The lattice spacing the blobs' pixels lie on (`SegmentConfig::lattice_px`; 0, in a
-    /// segmentation made by hand, stands for the default `LATTICE`).
+    /// The lattice spacing the blobs' pixels lie on (`SegmentConfig::lattice_px`, or
+    /// `FINE_LATTICE` after a frame with a far hand, `SegmentConfig::fine_lattice_mm`; 0, in
+    /// a segmentation made by hand, stands for the default `LATTICE`).
     pub lattice: u32,
     /// Pixel indices of all kept blobs.
     pub pixels: Vec<u32>,
@@ -375,12 +376,12 @@ impl Segmenter {
         // read once (and only its lattice rows).
         let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
         let pw = lw + 2;
-        // Every interior point is written below; the padding is never written, so it stays 0
-        // from the first frame of this size.
         // Every buffer is sized for the finest lattice this segmenter may switch to, so a
         // switch allocates nothing either.
         let fine = self.finest();
         let most = (w.div_ceil(fine) + 2) * (h.div_ceil(fine) + 2);
+        // Every interior point is written below; the padding is never written, so it stays 0
+        // from the first frame of this size (and lattice).
         if self.lz_dims != (pw, lh) {
             self.lz.clear();
             self.lz.reserve(most);
