@@ -60,12 +60,20 @@ fn synth_then_info_round_trip_for_each_sensor() {
     assert!(!o.status.success() && text(&o).contains("--force"), "{}", text(&o));
 }
 
-#[test]
-fn a_script_file_renders() {
+/// Write `text` as a script file and render it with `touchless synth` into a temporary
+/// folder: the folder (kept alive by the handle), the run's output, the sequence's path.
+fn synth_script(text: &str) -> (tempfile::TempDir, Output, std::path::PathBuf) {
     let dir = tempfile::tempdir().expect("tmp");
     let script = dir.path().join("s.toml");
-    fs::write(
-        &script,
+    fs::write(&script, text).expect("write");
+    let out = dir.path().join("seq");
+    let o = touchless(&["synth", "--script", script.to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    (dir, o, out)
+}
+
+#[test]
+fn a_script_file_renders() {
+    let (_dir, o, out) = synth_script(
         r#"name = "file"
 duration_ms = 500
 [[hands]]
@@ -73,10 +81,7 @@ id = 9
 side = "left"
 keys = [ { t_ms = 0, pos = [0, 0, 0], shape = "W" }, { t_ms = 500, pos = [50, 0, -50], shape = "W" } ]
 "#,
-    )
-    .expect("write");
-    let out = dir.path().join("seq");
-    let o = touchless(&["synth", "--script", script.to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    );
     assert!(o.status.success(), "{}", text(&o));
     let truth = fs::read_to_string(out.join("truth.jsonl")).expect("truth");
     let first: serde_json::Value = serde_json::from_str(truth.lines().next().expect("line")).expect("json");
@@ -91,10 +96,7 @@ keys = [ { t_ms = 0, pos = [0, 0, 0], shape = "W" }, { t_ms = 500, pos = [50, 0,
 /// camera could see the scene, and its tips would be scored against it.
 #[test]
 fn a_script_whose_hands_pass_through_each_other_is_flagged() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let script = dir.path().join("clash.toml");
-    fs::write(
-        &script,
+    let (_dir, o, _) = synth_script(
         r#"name = "clash"
 duration_ms = 300
 [[hands]]
@@ -106,10 +108,7 @@ id = 7
 side = "left"
 keys = [ { t_ms = 0, pos = [40, 0, 0], shape = "open" }, { t_ms = 300, pos = [40, 0, 0], shape = "open" } ]
 "#,
-    )
-    .expect("write");
-    let out = dir.path().join("seq");
-    let o = touchless(&["synth", "--script", script.to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    );
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("hands 4 and 7 pass through each other in 9 frames"), "{}", text(&o));
 }

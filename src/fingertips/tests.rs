@@ -110,6 +110,18 @@ fn observe_synth(
     }
 }
 
+/// One frame's tips, scored as `touchless eval` scores them but without the one-to-one
+/// pairing: (scored truth tips, those with an observed tip within 10 mm, observed tips).
+fn frame_tips(truth: &FrameTruth, obs: &[HandObservation]) -> (usize, usize, usize) {
+    let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+    let (mut n, mut hit) = (0, 0);
+    for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
+        n += 1;
+        hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
+    }
+    (n, hit, tips.len())
+}
+
 /// A regression floor, just under what the detector measured when this was written
 /// (recall 0.86, precision 0.79 on this sequence, frame by frame without tracking). The
 /// issue's targets are measured with `touchless eval` on held-out sequences, not here.
@@ -147,16 +159,12 @@ fn a_coarser_lattice_still_finds_the_fingertips() {
 #[test]
 fn far_hands_are_looked_at_on_the_fine_lattice() {
     let run = |seg: SegmentConfig| {
-        let (mut truth_n, mut hit, mut out) = (0usize, 0usize, 0usize);
+        let mut sum = (0usize, 0usize, 0usize);
         observe_script_on(seg, ("two-users", SensorKind::Tof, 61), (true, Some(1.0)), 3, FingertipConfig::default(), |_, truth, obs| {
-            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
-            out += tips.len();
-            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
-                truth_n += 1;
-                hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
-            }
+            let (n, hit, out) = frame_tips(truth, obs);
+            sum = (sum.0 + n, sum.1 + hit, sum.2 + out);
         });
-        (truth_n, hit, out)
+        sum
     };
     let on = run(SegmentConfig::default());
     let off = run(SegmentConfig { fine_lattice_mm: 0.0, ..Default::default() });
@@ -1423,14 +1431,10 @@ fn a_hand_pushed_near_the_sensor_beside_its_forearm_keeps_its_fingers() {
     let frames = |cfg: FingertipConfig| {
         let (mut truth_n, mut hit) = (0usize, 0usize);
         observe_script(("push", SensorKind::Tof, 31901), (true, Some(0.9)), 1, cfg, |i, truth, obs| {
-            if !(41..=66).contains(&i) {
-                return;
-            }
-            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
-            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
-                truth_n += 1;
-                let p = [p[0] as f32, p[1] as f32, p[2] as f32];
-                hit += tips.iter().any(|&q| reject::dist3(q, p) < 10.0) as usize;
+            if (41..=66).contains(&i) {
+                let (n, found, _) = frame_tips(truth, obs);
+                truth_n += n;
+                hit += found;
             }
         });
         (truth_n, hit)
@@ -1451,20 +1455,14 @@ fn a_palm_cut_by_the_edge_keeps_the_thumb_beside_it() {
     // the arm's exit than it, was split off as forearm, or judged a wrist point by an
     // ellipse measured from that false palm: one tip of two in most frames.
     let frames = |cfg: FingertipConfig| {
-        let (mut truth_n, mut hit, mut out) = (0usize, 0usize, 0usize);
+        let mut sum = (0usize, 0usize, 0usize);
         observe_script(("edge", SensorKind::Tof, 34904), (true, Some(1.2)), 1, cfg, |i, truth, obs| {
-            if !(139..=177).contains(&i) {
-                return;
-            }
-            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
-            out += tips.len();
-            for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
-                truth_n += 1;
-                let p = [p[0] as f32, p[1] as f32, p[2] as f32];
-                hit += tips.iter().any(|&q| reject::dist3(q, p) < 10.0) as usize;
+            if (139..=177).contains(&i) {
+                let (n, hit, out) = frame_tips(truth, obs);
+                sum = (sum.0 + n, sum.1 + hit, sum.2 + out);
             }
         });
-        (truth_n, hit, out)
+        sum
     };
     let on = frames(FingertipConfig::default());
     let off = frames(FingertipConfig { edge_back_mm: 0.0, ..Default::default() });
@@ -1578,11 +1576,9 @@ fn two_hands_held_together_are_two_hands() {
                     both += 1;
                     two += (obs.len() == 2) as usize;
                 }
-                let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
-                for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
-                    truth_n += 1;
-                    hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
-                }
+                let (n, found, _) = frame_tips(truth, obs);
+                truth_n += n;
+                hit += found;
             },
         );
         (both, two, truth_n, hit)

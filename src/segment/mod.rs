@@ -1093,6 +1093,19 @@ pub(crate) mod tests {
         assert!(out.blobs.len() == 1 && !out.blobs[0].near_body && out.blobs[0].z_min_mm < 400.0, "{:?}", out.blobs);
     }
 
+    /// Segment a 320x240 frame of `raw` depths with the defaults; the one blob found, and
+    /// how many of the pixels of `xs` x `ys` (a finger) it holds. Panics unless one blob.
+    fn one_blob_holding(raw: Vec<u16>, xs: std::ops::Range<usize>, ys: std::ops::Range<usize>) -> (Blob, Vec<u32>, usize) {
+        let f = DepthFrame { width: 320, height: 240, raw, scale_mm: 1.0 };
+        let mut out = Segmentation::default();
+        Segmenter::new(SegmentConfig::default()).run(&f, &Intrinsics::TOF_320X240, &mut out);
+        assert_eq!(out.blobs.len(), 1, "{:?}", out.blobs);
+        let b = out.blobs[0];
+        let px = out.pixels[b.range.0 as usize..b.range.1 as usize].to_vec();
+        let kept = ys.flat_map(|y| xs.clone().map(move |x| (y * 320 + x) as u32)).filter(|p| px.contains(p)).count();
+        (b, px, kept)
+    }
+
     #[test]
     fn a_finger_behind_a_hand_in_front_of_its_forearm_stays_with_the_hand() {
         // A hand pushed in front of its own forearm (a depth step of 100 mm between them) and
@@ -1104,15 +1117,8 @@ pub(crate) mod tests {
         paint(&mut raw, 120..200, 110..135, |x, _| 450.0 + 240.0 * (x - 120) as f32 / 80.0);
         paint(&mut raw, 60..120, 95..150, |_, _| 350.0);
         paint(&mut raw, 40..60, 99..111, |_, _| 400.0);
-        let finger: Vec<u32> = (99..111).flat_map(|y| (40..60).map(move |x| (y * w + x) as u32)).collect();
-        let f = DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 };
-        let mut out = Segmentation::default();
-        Segmenter::new(SegmentConfig::default()).run(&f, &Intrinsics::TOF_320X240, &mut out);
-        assert_eq!(out.blobs.len(), 1, "{:?}", out.blobs);
-        let b = out.blobs[0];
-        let px = &out.pixels[b.range.0 as usize..b.range.1 as usize];
+        let (b, px, kept) = one_blob_holding(raw, 40..60, 99..111);
         assert!(px.iter().any(|&p| p % 320 > 150), "the forearm is in the blob");
-        let kept = finger.iter().filter(|p| px.contains(p)).count();
         assert!(kept > 0 && b.bbox.0 <= 42, "the finger's pixels are in the blob: {kept}, box {:?}", b.bbox);
     }
 
@@ -1129,14 +1135,7 @@ pub(crate) mod tests {
         paint(&mut raw, 120..200, 110..135, |x, _| 480.0 + 230.0 * (x - 120) as f32 / 80.0);
         paint(&mut raw, 60..120, 95..150, |_, _| 470.0);
         paint(&mut raw, 40..60, 99..111, |x, _| 540.0 + (60 - x) as f32);
-        let finger: Vec<u32> = (99..111).flat_map(|y| (40..60).map(move |x| (y * w + x) as u32)).collect();
-        let f = DepthFrame { width: w as u32, height: h as u32, raw, scale_mm: 1.0 };
-        let mut out = Segmentation::default();
-        Segmenter::new(SegmentConfig::default()).run(&f, &Intrinsics::TOF_320X240, &mut out);
-        assert_eq!(out.blobs.len(), 1, "{:?}", out.blobs);
-        let b = out.blobs[0];
-        let px = &out.pixels[b.range.0 as usize..b.range.1 as usize];
-        let kept = finger.iter().filter(|p| px.contains(p)).count();
+        let (b, _, kept) = one_blob_holding(raw, 40..60, 99..111);
         assert!(kept > 0 && b.bbox.0 <= 42, "the finger's pixels are in the hand's blob: {kept}, box {:?}", b.bbox);
     }
 
