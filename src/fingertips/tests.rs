@@ -171,7 +171,8 @@ fn far_hands_are_looked_at_on_the_fine_lattice() {
     eprintln!("two users standing back (truth, found, output): fine lattice {on:?}, coarse only {off:?}");
     assert!(on.0 >= 1000, "{on:?}");
     // Measured when this was written: 1139 and 1104 of 1259 found, frame by frame (`touchless
-    // eval`, tracked, on a whole fresh sequence: recall 81.4% → 86.3%).
+    // eval`, tracked, set 52900's whole sequence, hands at 70-77 cm: recall 81.4% → 86.3%; set
+    // 53900's, hands at 59-65 cm, just past the switch: 82.9% → 82.6%).
     assert!(on.1 >= off.1 + on.0 / 50, "found with the fine lattice {on:?}, without {off:?}");
     let precision = |(_, hit, out): (usize, usize, usize)| hit as f64 / out.max(1) as f64;
     assert!(precision(on) >= precision(off) - 0.02, "precision with the fine lattice {on:?}, without {off:?}");
