@@ -15,6 +15,10 @@ pub(crate) const MAX_EXITS: usize = 1024;
 /// limits were re-tuned on it with the margin kept.
 const RADIUS_MARGIN_PX: f32 = 2.0;
 
+/// How far back from the far end (in `FingertipConfig::arm_gap_mm`) the second-arm rule
+/// measures an arm's cut by the image border.
+const BORDER_BACK_GAPS: f32 = 4.0;
+
 /// Bins of the palm window's radius profile (`FingertipConfig::palm_first`).
 const PROFILE_BINS: usize = 16;
 const PROFILE_BIN_MM: f32 = 10.0;
@@ -187,15 +191,37 @@ pub(super) fn build(
         let exit_z = det.sources.iter().map(|&n| g.node_pos[n as usize][2]).sum::<f32>() / det.sources.len() as f32;
         if far >= far_min {
             let (mut zs, mut n, mut wide) = (0.0f32, 0usize, 0.0f32);
+            // Where the blob's arm crosses the cut, the far end may instead be another arm
+            // leaving through the image's side (one user's two hands touching in the image,
+            // one forearm running off it). The border cuts that arm short, and its radii
+            // with it: its width is then the cut's, half its length along the border, taken
+            // over `BORDER_BACK_GAPS` arm gaps since it crosses the border obliquely.
+            let (mut edge, mut on_edge) = ([0u32; 32], 0usize);
+            let (l, wf, hf) = (det.lattice as f32, w as f32, height as f32);
+            let border_back = far - BORDER_BACK_GAPS * det.config.arm_gap_mm;
             for (i, &d) in de.iter().enumerate() {
-                if d.is_finite() && d >= far - det.config.arm_gap_mm {
+                if !d.is_finite() {
+                    continue;
+                }
+                if d >= far - det.config.arm_gap_mm {
                     zs += g.node_pos[i][2];
                     n += 1;
                 }
                 // Its width a little further back (the very end of a rounded forearm is
                 // thin too).
-                if d.is_finite() && d >= far - 2.0 * det.config.arm_gap_mm {
+                if d >= far - 2.0 * det.config.arm_gap_mm {
                     wide = wide.max(g.node_radius[i]);
+                }
+                let [x, y] = g.node_px[i];
+                if !exits.is_empty() && d >= border_back && on_edge < edge.len() && (x < l || y < l || x + l >= wf || y + l >= hf) {
+                    edge[on_edge] = i as u32;
+                    on_edge += 1;
+                }
+            }
+            let edge = &edge[..on_edge];
+            for (k, &a) in edge.iter().enumerate() {
+                for &b in &edge[k + 1..] {
+                    wide = wide.max(0.5 * dist3(g.node_pos[a as usize], g.node_pos[b as usize]));
                 }
             }
             // A forearm ends wide; a hand's furthest point is a fingertip.

@@ -380,6 +380,45 @@ fn two_touching_hands_with_one_arm_exit_are_two_hands() {
 }
 
 #[test]
+fn a_second_arm_that_runs_off_the_image_is_an_arm() {
+    // Two users before the time-of-flight camera (set 53900's, seed 53905, scale 0.85), the
+    // second user's two hands touching in the image in frames 151-161: one forearm crosses
+    // the cut, the other runs off the image's side. The far end from the cut's exit was that
+    // forearm's end at the border, which the border cuts to a sliver too thin for the
+    // second-arm rule's width; a hand was sought there, on the forearm, and both hands' nine
+    // tips were lost. Measured across the border, the forearm is an arm's width.
+    let sensor = SensorModel::new(SensorKind::Tof);
+    let (script, _) = builtin("two-users", &sensor).expect("builtin").randomised(53905, Some(0.85));
+    let mut s = Synth::new(script, sensor, 53905).expect("synth");
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seg = Segmenter::new(SegmentConfig::default());
+    let mut sgm = crate::segment::Segmentation::default();
+    let mut det = Detector::new(FingertipConfig::default());
+    let mut obs: Vec<HandObservation> = Vec::new();
+    let (mut merged, mut found) = (0usize, 0usize);
+    for i in 151..162 {
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&f, &sensor.intrinsics, &mut sgm);
+        if sgm.blobs.len() >= truth.hands.len() {
+            continue;
+        }
+        merged += 1;
+        let mut n = 0;
+        for b in sgm.blobs.clone() {
+            det.run(&sgm, f.depth_mm(), &sensor.intrinsics, &b, &mut obs, &mut n);
+        }
+        let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
+        let wrist = |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
+        found += truth.hands.iter().all(|h| wrist(h).is_some_and(near)) as usize;
+    }
+    eprintln!("{found} of {merged} frames with two hands in one blob have every palm");
+    assert!(merged >= 8, "only {merged} frames with two hands in one blob");
+    // Measured when this was written: 8 of 11 frames, none before.
+    assert!(found * 3 >= merged * 2, "every palm found in {found} of {merged} frames");
+}
+
+#[test]
 fn two_hands_whose_forearms_cross_are_two_hands() {
     // Two hands held apart, their forearms crossing in front of the body: the two arms meet
     // before they reach the cut and leave the blob through one exit. One arm, two far ends:
