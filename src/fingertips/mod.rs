@@ -683,8 +683,11 @@ impl Detector {
             next += 1;
             let t1 = std::time::Instant::now();
             let arm = self.arms.get(h).copied();
-            let split =
-                if blob.partial { palm::piece(self, z, seg.width as usize, seg.height as usize) } else { palm::hand(self, arm, blob) };
+            let split = if blob.partial {
+                palm::piece(self, z, seg.width as usize, seg.height as usize)
+            } else {
+                palm::hand(self, arm, blob, (seg.width, seg.height))
+            };
             let Some(mut split) = split else { continue };
             // Two hands that touch on this arm: the second becomes an arm of its own, and
             // this one's palm is found again without it.
@@ -692,7 +695,7 @@ impl Detector {
                 if palm::touching(self, a, split.centre) {
                     touched = true;
                     hands += 1;
-                    let Some(again) = palm::hand(self, arm, blob) else { continue };
+                    let Some(again) = palm::hand(self, arm, blob, (seg.width, seg.height)) else { continue };
                     split = again;
                 }
             }

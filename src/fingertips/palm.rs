@@ -23,6 +23,17 @@ const BORDER_BACK_GAPS: f32 = 4.0;
 const PROFILE_BINS: usize = 16;
 const PROFILE_BIN_MM: f32 = 10.0;
 
+/// A forearm whose band below the wrist has at least one node in `OFF_IMAGE_FRACTION` on the
+/// image's border runs off the image there (`hand`).
+const OFF_IMAGE_FRACTION: usize = 5;
+
+/// Whether node `i` lies on the image's border (within a grid step of it).
+fn on_image_border(g: &Grid, i: usize, width: u32, height: u32) -> bool {
+    let [x, y] = g.node_px[i];
+    let to_border = x.min(y).min(width as f32 - 1.0 - x).min(height as f32 - 1.0 - y);
+    to_border < g.stride as f32
+}
+
 /// The result of the split.
 #[derive(Debug, Clone, Copy)]
 pub struct Split {
@@ -969,7 +980,7 @@ fn argmax(g: &Grid, keep: impl Fn(usize) -> bool) -> Option<usize> {
 
 /// Find the palm of the hand on arm `arm` (or, with no arm, of the whole blob) and mark
 /// every node that is not that hand as forearm.
-pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<Split> {
+pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, height): (u32, u32)) -> Option<Split> {
     let cfg = det.config;
     let g: &mut Grid = &mut det.grid;
     let nn = g.node_pos.len();
@@ -1147,6 +1158,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
             // The corridor, and the forearm's widths just below the wrist (read after the
             // corridor has moved a node to the hand), in one pass.
             det.arm_widths.clear();
+            let mut off_image = 0usize;
             for i in 0..nn {
                 if !(mine(i) && g.node_forearm[i]) {
                     continue;
@@ -1162,7 +1174,16 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob) -> Option<S
                 }
                 if de[i] < limit && de[i] >= limit - 60.0 {
                     det.arm_widths.push(g.node_radius[i]);
+                    off_image += on_image_border(g, i, width, height) as usize;
                 }
+            }
+            // A forearm that runs off the image just below the wrist (a hand at the image's
+            // side, its arm along the border) shows a slice of its width, not its width: the
+            // hand's size is then the palm's. (Set 41900's edge, time-of-flight: a forearm
+            // half-width of 8 mm made the fist tests reject the ring and little fingers in
+            // 40 frames.)
+            if off_image * OFF_IMAGE_FRACTION >= det.arm_widths.len() {
+                det.arm_widths.clear();
             }
             c
         }

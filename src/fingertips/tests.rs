@@ -419,6 +419,32 @@ fn a_second_arm_that_runs_off_the_image_is_an_arm() {
 }
 
 #[test]
+fn a_forearm_along_the_image_border_does_not_size_the_hand() {
+    // The edge script as set 41900 drew it (seed 41904, scale 1.2, time-of-flight): in frames
+    // 48-89 the hand stands at the image's right side, only its ring and little fingers in
+    // view, its forearm running down along the border. The border cut the forearm to a
+    // slice 8 mm in half-width; sized by that, the fist tests took both fingers for curled
+    // ones. The forearm's width is not measured where it runs off the image.
+    let (mut hit, mut n) = (0usize, 0usize);
+    observe_script(("edge", SensorKind::Tof, 41904), (true, Some(1.2)), 1, FingertipConfig::default(), |i, truth, obs| {
+        if !(48..90).contains(&i) {
+            return;
+        }
+        for h in &truth.hands {
+            for (_, tp) in h.scored_tips() {
+                n += 1;
+                let d = |q: [f32; 3]| (0..3).map(|c| (q[c] as f64 - tp[c]).powi(2)).sum::<f64>().sqrt();
+                hit += obs.iter().flat_map(|o| &o.tips).any(|t| d(t.pos_mm) <= 10.0) as usize;
+            }
+        }
+    });
+    eprintln!("{hit} of {n} tips found in frames 48-89");
+    assert!(n >= 60, "only {n} scored tips");
+    // Measured when this was written: 84 of 84, and 40 with the forearm's slice as its width.
+    assert!(hit * 10 >= n * 9, "{hit} of {n} tips found");
+}
+
+#[test]
 fn two_hands_whose_forearms_cross_are_two_hands() {
     // Two hands held apart, their forearms crossing in front of the body: the two arms meet
     // before they reach the cut and leave the blob through one exit. One arm, two far ends:
