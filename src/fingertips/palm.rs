@@ -342,18 +342,11 @@ fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &B
     }
 }
 
-/// Keep only the border exits `sources` within `band` (`border_arm_band_mm`) of the deepest
-/// depth that as many of them reach as an arm's exit needs (`min_nodes`): a strip of a
-/// deeper surface (the far forearm seen beside the hand's edge) is narrower than a
-/// forearm's cross-section, and does not set the band.
-fn deepest_border(g: &Grid, sources: &mut Vec<u32>, band: f32, min_nodes: usize) {
-    if band <= 0.0 {
-        return;
-    }
+/// The `k`-th largest of `depths` (k at most 16; 0 if there are fewer).
+fn kth_deepest(depths: impl Iterator<Item = f32>, k: usize) -> f32 {
     let mut top = [0.0f32; 16];
-    let k = min_nodes.clamp(1, top.len());
-    for &n in sources.iter() {
-        let d = g.node_pos[n as usize][2];
+    let k = k.clamp(1, top.len());
+    for d in depths {
         if d > top[k - 1] {
             let mut j = k - 1;
             while j > 0 && top[j - 1] < d {
@@ -363,7 +356,18 @@ fn deepest_border(g: &Grid, sources: &mut Vec<u32>, band: f32, min_nodes: usize)
             top[j] = d;
         }
     }
-    let zmax = top[k - 1];
+    top[k - 1]
+}
+
+/// Keep only the border exits `sources` within `band` (`border_arm_band_mm`) of the deepest
+/// depth that as many of them reach as an arm's exit needs (`min_nodes`): a strip of a
+/// deeper surface (the far forearm seen beside the hand's edge) is narrower than a
+/// forearm's cross-section, and does not set the band.
+fn deepest_border(g: &Grid, sources: &mut Vec<u32>, band: f32, min_nodes: usize) {
+    if band <= 0.0 {
+        return;
+    }
+    let zmax = kth_deepest(sources.iter().map(|&n| g.node_pos[n as usize][2]), min_nodes);
     sources.retain(|&n| g.node_pos[n as usize][2] >= zmax - band);
 }
 
@@ -372,8 +376,10 @@ fn deepest_border(g: &Grid, sources: &mut Vec<u32>, band: f32, min_nodes: usize)
 /// lies on another surface, so the grid does not link them) are not the hand's. When the
 /// nodes they do not reach touch the image's border with at least an arm's exit of nodes,
 /// those border nodes replace them (`Detector::sources`), the deepest of them as in
-/// `find_exits`: the hand's own arm leaves the image there. Returns whether the exits
-/// changed.
+/// `find_exits`: the hand's own arm leaves the image there. When they do not (a forearm
+/// ending in front of the body, its exit a few mixed readings at the hand's silhouette that
+/// lie deeper than the forearm's end), the deepest of them replace them, as for an arm
+/// wholly in front of the body (`floating_arm_depth_mm`). Returns whether the exits changed.
 fn stranded_exits(det: &mut Detector, w: usize, h: usize, min_nodes: usize) -> bool {
     let g: &Grid = &det.grid;
     let nn = g.node_pos.len();
@@ -391,7 +397,19 @@ fn stranded_exits(det: &mut Detector, w: usize, h: usize, min_nodes: usize) -> b
         !g.node_exit_dist[i].is_finite() && (x < l || y < l || x + l >= wf || y + l >= hf)
     };
     if (0..nn).filter(|&i| border(i)).count() < min_nodes.max(1) {
-        return false;
+        // No border: the stranded nodes' own deepest ones (set 42900's push, frames 240-249:
+        // the forearm ends at 510 mm in front of nothing, and two readings mixing hand and
+        // body at 655-674 mm, beside the hand, were its exit).
+        let deep = det.config.floating_arm_depth_mm;
+        if deep <= 0.0 {
+            return false;
+        }
+        let free = |i: usize| !g.node_exit_dist[i].is_finite();
+        let zmax = kth_deepest((0..nn).filter(|&i| free(i)).map(|i| g.node_pos[i][2]), min_nodes);
+        let zcut = zmax - 0.1 * deep;
+        det.sources.clear();
+        det.sources.extend((0..nn).filter(|&i| free(i) && g.node_pos[i][2] >= zcut).map(|i| i as u32));
+        return true;
     }
     det.sources.clear();
     det.sources.extend((0..nn).filter(|&i| border(i)).map(|i| i as u32));

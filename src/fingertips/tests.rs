@@ -445,6 +445,33 @@ fn a_forearm_along_the_image_border_does_not_size_the_hand() {
 }
 
 #[test]
+fn stranded_exits_without_a_border_give_way_to_the_arms_deepest_nodes() {
+    // Set 42900's push (seed 42901, scale 0.9, time-of-flight), frames 238-251: an open hand
+    // pushed to 330 mm, its forearm ending at 510 mm in front of nothing (the body's lower
+    // part is out of range). No exit crosses the cut or the border; a few readings at the
+    // hand's silhouette that mix hand and body, 655-674 mm deep, were taken for the arm's
+    // end, and its exit reached only themselves. The hand's palm was sought from there and
+    // the hand lost. The stranded nodes' own deepest ones, the forearm's end, are the exit.
+    let (mut hit, mut n) = (0usize, 0usize);
+    observe_script(("push", SensorKind::Tof, 42901), (true, Some(0.9)), 1, FingertipConfig::default(), |i, truth, obs| {
+        if !(238..252).contains(&i) {
+            return;
+        }
+        for h in &truth.hands {
+            for (_, tp) in h.scored_tips() {
+                n += 1;
+                let d = |q: [f32; 3]| (0..3).map(|c| (q[c] as f64 - tp[c]).powi(2)).sum::<f64>().sqrt();
+                hit += obs.iter().flat_map(|o| &o.tips).any(|t| d(t.pos_mm) <= 10.0) as usize;
+            }
+        }
+    });
+    eprintln!("{hit} of {n} tips found in frames 238-251");
+    assert!(n >= 50, "only {n} scored tips");
+    // Measured when this was written: 65 of 70, and 35 with the stranded exits kept.
+    assert!(hit * 20 >= n * 17, "{hit} of {n} tips found");
+}
+
+#[test]
 fn two_hands_whose_forearms_cross_are_two_hands() {
     // Two hands held apart, their forearms crossing in front of the body: the two arms meet
     // before they reach the cut and leave the blob through one exit. One arm, two far ends:
