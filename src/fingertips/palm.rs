@@ -27,6 +27,12 @@ const PROFILE_BIN_MM: f32 = 10.0;
 /// image's border runs off the image there (`hand`).
 const OFF_IMAGE_FRACTION: usize = 5;
 
+/// Whether `blob` reaches the image's border (its outermost lattice rows or columns).
+fn touches_border(blob: &Blob, width: u32, height: u32, lattice: u32) -> bool {
+    let (u0, u1, v0, v1) = blob.bbox;
+    u0 < lattice || v0 < lattice || u1 + lattice >= width || v1 + lattice >= height
+}
+
 /// Whether node `i` lies on the image's border (within a grid step of it).
 fn on_image_border(g: &Grid, i: usize, width: u32, height: u32) -> bool {
     let [x, y] = g.node_px[i];
@@ -210,6 +216,7 @@ pub(super) fn build(
             let (mut edge, mut on_edge) = ([0u32; 32], 0usize);
             let (l, wf, hf) = (det.lattice as f32, w as f32, height as f32);
             let border_back = far - BORDER_BACK_GAPS * det.config.arm_gap_mm;
+            let across_border = !exits.is_empty() && touches_border(blob, width, height, det.lattice as u32);
             for (i, &d) in de.iter().enumerate() {
                 if !d.is_finite() {
                     continue;
@@ -223,10 +230,12 @@ pub(super) fn build(
                 if d >= far - 2.0 * det.config.arm_gap_mm {
                     wide = wide.max(g.node_radius[i]);
                 }
-                let [x, y] = g.node_px[i];
-                if !exits.is_empty() && d >= border_back && on_edge < edge.len() && (x < l || y < l || x + l >= wf || y + l >= hf) {
-                    edge[on_edge] = i as u32;
-                    on_edge += 1;
+                if across_border && d >= border_back && on_edge < edge.len() {
+                    let [x, y] = g.node_px[i];
+                    if x < l || y < l || x + l >= wf || y + l >= hf {
+                        edge[on_edge] = i as u32;
+                        on_edge += 1;
+                    }
                 }
             }
             let edge = &edge[..on_edge];
@@ -1177,6 +1186,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, hei
             // corridor has moved a node to the hand), in one pass.
             det.arm_widths.clear();
             let mut off_image = 0usize;
+            let at_border = touches_border(blob, width, height, g.stride);
             for i in 0..nn {
                 if !(mine(i) && g.node_forearm[i]) {
                     continue;
@@ -1192,7 +1202,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, hei
                 }
                 if de[i] < limit && de[i] >= limit - 60.0 {
                     det.arm_widths.push(g.node_radius[i]);
-                    off_image += on_image_border(g, i, width, height) as usize;
+                    off_image += (at_border && on_image_border(g, i, width, height)) as usize;
                 }
             }
             // A forearm that runs off the image just below the wrist (a hand at the image's
