@@ -331,14 +331,14 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
 }
 
 /// Over frames `frames` of built-in script `name` (randomised with `seed` and hand scale
-/// `scale`) in which both truth hands fall in one blob, detect with each of `cfgs`: returns
-/// how many such frames there are, and per config in how many every truth wrist has a palm
-/// within 80 mm.
-fn both_palms_in_one_blob(
+/// `scale`) in which two truth hands fall in one blob (fewer blobs than hands), detect with
+/// each of `cfgs` on every blob: returns how many such frames there are, and per config in
+/// how many every truth wrist has a palm within 80 mm.
+fn both_palms_in_one_blob<const N: usize>(
     (name, kind, seed, scale): (&str, SensorKind, u64, f32),
     frames: std::ops::Range<usize>,
-    cfgs: [FingertipConfig; 2],
-) -> (usize, [usize; 2]) {
+    cfgs: [FingertipConfig; N],
+) -> (usize, [usize; N]) {
     let sensor = SensorModel::new(kind);
     let (script, _) = builtin(name, &sensor).expect("builtin").randomised(seed, Some(scale));
     let mut s = Synth::new(script, sensor, seed).expect("synth");
@@ -346,23 +346,25 @@ fn both_palms_in_one_blob(
     let mut seg = Segmenter::new(SegmentConfig::default());
     let mut sgm = crate::segment::Segmentation::default();
     let mut obs: Vec<HandObservation> = Vec::new();
-    let (mut merged, mut found) = (0usize, [0usize; 2]);
-    for (k, cfg) in cfgs.into_iter().enumerate() {
-        let mut det = Detector::new(cfg);
-        for i in frames.start..frames.end.min(s.frames()) {
-            let truth = s.render_frame(i, &mut d, &mut l, &mut p);
-            let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
-            seg.run(&f, &sensor.intrinsics, &mut sgm);
-            if truth.hands.len() != 2 || sgm.blobs.len() != 1 {
-                continue;
-            }
-            merged += (k == 0) as usize;
+    let mut dets = cfgs.map(Detector::new);
+    let (mut merged, mut found) = (0usize, [0usize; N]);
+    for i in frames.start..frames.end.min(s.frames()) {
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        seg.run(&f, &sensor.intrinsics, &mut sgm);
+        if sgm.blobs.is_empty() || sgm.blobs.len() >= truth.hands.len() {
+            continue;
+        }
+        merged += 1;
+        for (det, found) in dets.iter_mut().zip(&mut found) {
             let mut n = 0;
-            det.run(&sgm, f.depth_mm(), &sensor.intrinsics, &sgm.blobs[0].clone(), &mut obs, &mut n);
+            for b in &sgm.blobs {
+                det.run(&sgm, f.depth_mm(), &sensor.intrinsics, b, &mut obs, &mut n);
+            }
             let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
             let wrist =
                 |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
-            found[k] += truth.hands.iter().all(|h| wrist(h).is_some_and(near)) as usize;
+            *found += truth.hands.iter().all(|h| wrist(h).is_some_and(near)) as usize;
         }
     }
     (merged, found)
@@ -387,31 +389,7 @@ fn a_second_arm_that_runs_off_the_image_is_an_arm() {
     // forearm's end at the border, which the border cuts to a sliver too thin for the
     // second-arm rule's width; a hand was sought there, on the forearm, and both hands' nine
     // tips were lost. Measured across the border, the forearm is an arm's width.
-    let sensor = SensorModel::new(SensorKind::Tof);
-    let (script, _) = builtin("two-users", &sensor).expect("builtin").randomised(53905, Some(0.85));
-    let mut s = Synth::new(script, sensor, 53905).expect("synth");
-    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    let mut seg = Segmenter::new(SegmentConfig::default());
-    let mut sgm = crate::segment::Segmentation::default();
-    let mut det = Detector::new(FingertipConfig::default());
-    let mut obs: Vec<HandObservation> = Vec::new();
-    let (mut merged, mut found) = (0usize, 0usize);
-    for i in 151..162 {
-        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
-        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
-        seg.run(&f, &sensor.intrinsics, &mut sgm);
-        if sgm.blobs.len() >= truth.hands.len() {
-            continue;
-        }
-        merged += 1;
-        let mut n = 0;
-        for b in sgm.blobs.clone() {
-            det.run(&sgm, f.depth_mm(), &sensor.intrinsics, &b, &mut obs, &mut n);
-        }
-        let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
-        let wrist = |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
-        found += truth.hands.iter().all(|h| wrist(h).is_some_and(near)) as usize;
-    }
+    let (merged, [found]) = both_palms_in_one_blob(("two-users", SensorKind::Tof, 53905, 0.85), 151..162, [FingertipConfig::default()]);
     eprintln!("{found} of {merged} frames with two hands in one blob have every palm");
     assert!(merged >= 8, "only {merged} frames with two hands in one blob");
     // Measured when this was written: 8 of 11 frames, none before.
@@ -427,15 +405,9 @@ fn a_forearm_along_the_image_border_does_not_size_the_hand() {
     // ones. The forearm's width is not measured where it runs off the image.
     let (mut hit, mut n) = (0usize, 0usize);
     observe_script(("edge", SensorKind::Tof, 41904), (true, Some(1.2)), 1, FingertipConfig::default(), |i, truth, obs| {
-        if !(48..90).contains(&i) {
-            return;
-        }
-        for h in &truth.hands {
-            for (_, tp) in h.scored_tips() {
-                n += 1;
-                let d = |q: [f32; 3]| (0..3).map(|c| (q[c] as f64 - tp[c]).powi(2)).sum::<f64>().sqrt();
-                hit += obs.iter().flat_map(|o| &o.tips).any(|t| d(t.pos_mm) <= 10.0) as usize;
-            }
+        if (48..90).contains(&i) {
+            let (truths, hits, _) = frame_tips(truth, obs);
+            (n, hit) = (n + truths, hit + hits);
         }
     });
     eprintln!("{hit} of {n} tips found in frames 48-89");
@@ -454,15 +426,9 @@ fn stranded_exits_without_a_border_give_way_to_the_arms_deepest_nodes() {
     // the hand lost. The stranded nodes' own deepest ones, the forearm's end, are the exit.
     let (mut hit, mut n) = (0usize, 0usize);
     observe_script(("push", SensorKind::Tof, 42901), (true, Some(0.9)), 1, FingertipConfig::default(), |i, truth, obs| {
-        if !(238..252).contains(&i) {
-            return;
-        }
-        for h in &truth.hands {
-            for (_, tp) in h.scored_tips() {
-                n += 1;
-                let d = |q: [f32; 3]| (0..3).map(|c| (q[c] as f64 - tp[c]).powi(2)).sum::<f64>().sqrt();
-                hit += obs.iter().flat_map(|o| &o.tips).any(|t| d(t.pos_mm) <= 10.0) as usize;
-            }
+        if (238..252).contains(&i) {
+            let (truths, hits, _) = frame_tips(truth, obs);
+            (n, hit) = (n + truths, hit + hits);
         }
     });
     eprintln!("{hit} of {n} tips found in frames 238-251");
