@@ -672,19 +672,6 @@ impl Detector {
         if palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits).is_none() {
             return;
         }
-        if std::env::var("DBG").is_ok() {
-            eprintln!(
-                "arms {:?} sources {} at {:?} exits {} min_nodes?",
-                self.arms,
-                self.sources.len(),
-                self.sources
-                    .iter()
-                    .take(12)
-                    .map(|&s| (self.grid.node_px[s as usize], self.grid.node_pos[s as usize][2]))
-                    .collect::<Vec<_>>(),
-                exits.len()
-            );
-        }
         self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;
         let mut hands = if blob.partial { 1 } else { self.arms.len().max(1) };
         let n0 = *n;
