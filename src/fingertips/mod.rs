@@ -13,7 +13,9 @@
 //!    ([`Grid::quincunx`]): half the nodes, at most 7.1 mm apart, as a hand 57 cm from the
 //!    time-of-flight model is on the full grid. A pixel none of whose neighbours reads near
 //!    its depth (a stray return in the gap between two fingers) is left out (`speck_mm`),
-//!    and neighbours on different surfaces (a hand beside a deeper stretch of its arm) are
+//!    so is one that lies between two opposite neighbours' depths, well behind one and in
+//!    front of the other (a flying pixel: a reading that mixes a far finger's side with the
+//!    background, `flying_mm`), and neighbours on different surfaces (a hand beside a deeper stretch of its arm) are
 //!    not linked (`surface_jump_mm`).
 //! 2. **Hand and forearm.** The thesis's cut at a quarter of the arm's depth range (eq. 3.2)
 //!    gives a first hand set; its distance-transform maximum is a first palm centre. Then the
@@ -138,6 +140,11 @@ pub struct FingertipConfig {
     /// reading (one in the gap between two fingers would join them), not part of the hand
     /// (mm). 0 turns this off.
     pub speck_mm: f32,
+    /// A hand pixel that lies between two opposite neighbours (along a row, a column or a
+    /// diagonal), more than this in front of one and behind the other, is a mixed reading
+    /// at a depth edge (a flying pixel: part finger, part what lies behind it), not part of
+    /// the hand (mm). 0 turns this off.
+    pub flying_mm: f32,
     /// An extremum must be the furthest point from the palm centre within this radius (mm).
     pub extremity_mm: f32,
     /// The palm centre lies this far (min, max; mm, geodesically) behind the point of the
@@ -324,6 +331,7 @@ impl Default for FingertipConfig {
             near_band_mm: 8.0,
             near_tip_px: 3,
             speck_mm: 20.0,
+            flying_mm: 25.0,
             surface_jump_mm: 100.0,
             outline_arms: true,
             stranded_exits: true,
@@ -406,6 +414,7 @@ impl FingertipConfig {
             ("sensor_min_mm", self.sensor_min_mm),
             ("near_band_mm", self.near_band_mm),
             ("speck_mm", self.speck_mm),
+            ("flying_mm", self.flying_mm),
             ("surface_jump_mm", self.surface_jump_mm),
             ("extremity_mm", self.extremity_mm),
             ("palm_reach_mm", self.palm_reach_mm),

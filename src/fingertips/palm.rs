@@ -119,7 +119,7 @@ pub(super) fn build(
         return None;
     }
     let npx = w * height as usize;
-    let speck_mm = det.config.speck_mm;
+    let (speck_mm, flying_mm) = (det.config.speck_mm, det.config.flying_mm);
     for &p in pixels {
         let (uu, vv) = (p % width, p / width);
         if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
@@ -131,7 +131,7 @@ pub(super) fn build(
         if off != dv % stride || off % lattice != 0 || gx >= g.gw || gy >= g.gh {
             continue;
         }
-        if speck(z, w, npx, p as usize, speck_mm) {
+        if speck(z, w, npx, p as usize, speck_mm) || flying(z, w, npx, p as usize, flying_mm) {
             continue;
         }
         let mark = -2 - (off / lattice) as i32;
@@ -462,6 +462,25 @@ fn speck(z: DepthMm<'_>, w: usize, npx: usize, p: usize, tol_mm: f32) -> bool {
     let zp = z.at(p);
     let near = |q: usize| (z.at(q) - zp).abs() <= tol_mm;
     !(near(p - 1) || near(p + 1) || near(p - w) || near(p + w) || near(p - w - 1) || near(p - w + 1) || near(p + w - 1) || near(p + w + 1))
+}
+
+/// Whether pixel `p` is a flying pixel: a mixed reading at a depth edge, which lies between
+/// two opposite neighbours (along a row, a column or a diagonal), more than `tol_mm` behind
+/// the nearer and in front of the further. (A surface steep enough to do that is seen at a
+/// grazing angle, where the sensor mixes too.)
+fn flying(z: DepthMm<'_>, w: usize, npx: usize, p: usize, tol_mm: f32) -> bool {
+    if tol_mm <= 0.0 || p < w + 1 || p + w + 1 >= npx {
+        return false;
+    }
+    // In raw units, on the three rows around `p` (read once each, bounds checked once).
+    let (r, t) = (z.raw(), tol_mm / z.scale());
+    let (up, mid, down) = (&r[p - w - 1..p - w + 2], &r[p - 1..p + 2], &r[p + w - 1..p + w + 2]);
+    let zp = mid[1] as f32;
+    let between = |a: u16, b: u16| {
+        let (near, far) = (a.min(b), a.max(b));
+        near > 0 && (near as f32) < zp - t && far as f32 > zp + t
+    };
+    between(mid[0], mid[2]) || between(up[1], down[1]) || between(up[0], down[2]) || between(up[2], down[0])
 }
 
 /// The graph: 8-neighbours and their 3D edge lengths, once per hand. Each edge is measured

@@ -1318,6 +1318,30 @@ fn a_stray_reading_in_the_gap_between_two_fingers_does_not_join_them() {
 }
 
 #[test]
+fn flying_pixels_at_a_far_fingers_side_are_no_fingertips() {
+    // Two users' hands 60-75 cm from the time-of-flight camera: fingers 5-6 px wide, each
+    // side of them lined with readings that mix finger and background (the renderer's
+    // time-of-flight model, as real ones do). Such a reading lies 50-200 mm behind the
+    // finger, so the graph's 3D edge to it made it the hand's furthest point: a false tip,
+    // and often the true one next to it suppressed.
+    let count = |cfg: FingertipConfig| {
+        let (mut hit, mut out) = (0, 0);
+        observe_script(("two-users", SensorKind::Tof, 56905), (true, Some(0.85)), 4, cfg, |_, truth, obs| {
+            let (_, h, o) = frame_tips(truth, obs);
+            hit += h;
+            out += o;
+        });
+        (hit, out)
+    };
+    let (hit_off, out_off) = count(FingertipConfig { flying_mm: 0.0, ..Default::default() });
+    let (hit_on, out_on) = count(FingertipConfig::default());
+    // Measured: 768 of 834 without the rule (66 false), 789 of 821 with it (32 false).
+    let (false_off, false_on) = (out_off - hit_off, out_on - hit_on);
+    assert!(3 * false_on <= 2 * false_off, "false tips: {false_off} without the rule, {false_on} with it");
+    assert!(hit_on >= hit_off + 10, "tips found: {hit_off} without the rule, {hit_on} with it");
+}
+
+#[test]
 fn fingers_held_together_give_both_tips() {
     // A palm on a forearm that runs off the image's bottom, and two fingers 4 lattice points
     // wide that touch from the palm up to row 16 and part above it (column 24 empty), ending
