@@ -159,6 +159,10 @@ pub struct FingertipConfig {
     /// the image, and its finger's half-width stays below `piece_neck_mm`.
     pub piece_tip_mm: f32,
     pub piece_neck_mm: f32,
+    /// ...and lies at most `piece_recede_mm` deeper than where its finger enters: a strip of
+    /// forearm (beside a hand held inside the sensor's minimum range) recedes to the body.
+    /// 0 turns this off.
+    pub piece_recede_mm: f32,
     /// A palm narrower than `edge_palm_min_mm` (inscribed radius) whose centre lies within
     /// `EDGE_REACH_MM` of the image's edge, on an arm narrower than `edge_arm_min_mm`
     /// (half-width) or with none seen, is a palm the edge cuts: its piece of hand is judged
@@ -341,6 +345,7 @@ impl Default for FingertipConfig {
             palm_reach_mm: 150.0,
             piece_tip_mm: 45.0,
             piece_neck_mm: 12.0,
+            piece_recede_mm: 60.0,
             edge_palm_min_mm: 16.0,
             edge_arm_min_mm: 12.0,
             min_palm_mm: 10.0,
@@ -423,6 +428,7 @@ impl FingertipConfig {
             ("palm_dip", self.palm_dip),
             ("piece_tip_mm", self.piece_tip_mm),
             ("piece_neck_mm", self.piece_neck_mm),
+            ("piece_recede_mm", self.piece_recede_mm),
             ("edge_palm_min_mm", self.edge_palm_min_mm),
             ("edge_arm_min_mm", self.edge_arm_min_mm),
             ("min_palm_mm", self.min_palm_mm),

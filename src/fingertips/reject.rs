@@ -203,8 +203,11 @@ pub(super) fn classify(
         // Fingers reaching in from the border (a partial split) have no palm to measure a
         // fist by: a finger is narrow. They have no forearm or wrist either, so the tests
         // below pass them (no arm direction, no forearm node, no wrist ellipse).
-        let fist =
-            if split.partial { neck > cfg.piece_neck_mm } else { dist3(pos, centre) <= beta || neck > m.neck_max || knuckle || curled };
+        let fist = if split.partial {
+            neck > cfg.piece_neck_mm || recedes(cfg.piece_recede_mm, pos, centre)
+        } else {
+            dist3(pos, centre) <= beta || neck > m.neck_max || knuckle || curled
+        };
         let verdict = if fist {
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
@@ -443,6 +446,12 @@ fn finish_tip(
     tip.strength = dist3(pos, m.centre) / m.beta.max(1.0);
     tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
     out.tips.push(tip);
+}
+
+/// Whether `pos` lies more than `mm` deeper than `entry` (`FingertipConfig::piece_recede_mm`;
+/// 0: never).
+fn recedes(mm: f32, pos: [f32; 3], entry: [f32; 3]) -> bool {
+    mm > 0.0 && pos[2] - entry[2] > mm
 }
 
 /// `p` moved `mm` further along its viewing ray (its pixel stays the same). The sensor sees

@@ -1342,6 +1342,36 @@ fn flying_pixels_at_a_far_fingers_side_are_no_fingertips() {
 }
 
 #[test]
+fn a_strip_of_forearm_beside_a_hand_inside_the_minimum_range_gives_no_tips() {
+    // A hand pushed to 110-170 mm from the time-of-flight camera, inside its 150 mm minimum
+    // range: it reads as a hole, and beside it a strip of the forearm, 370-490 mm deep,
+    // reaches the image's bottom edge and looks like a finger reaching in from there (a
+    // partial blob). Its far end lies 100 mm deeper than where it enters the image.
+    let count = |cfg: FingertipConfig| {
+        let (mut hit, mut partial_out) = (0, 0);
+        observe_script(("push", SensorKind::Tof, 41901), (true, Some(0.9)), 2, cfg, |_, truth, obs| {
+            hit += frame_tips(truth, obs).1;
+            // Tips of partial blobs more than 10 mm from every scored truth tip.
+            let scored: Vec<[f32; 3]> =
+                truth.hands.iter().flat_map(|h| h.scored_tips()).map(|(_, p)| [p[0] as f32, p[1] as f32, p[2] as f32]).collect();
+            partial_out += obs
+                .iter()
+                .filter(|o| o.partial)
+                .flat_map(|o| o.tips.iter())
+                .filter(|t| scored.iter().all(|&p| reject::dist3(t.pos_mm, p) >= 10.0))
+                .count();
+        });
+        (hit, partial_out)
+    };
+    let (hit_off, out_off) = count(FingertipConfig { piece_recede_mm: 0.0, ..Default::default() });
+    let (hit_on, out_on) = count(FingertipConfig::default());
+    // Measured: 369 tips found either way; 41 false tips on partial blobs without the
+    // rule, 31 with it.
+    assert!(out_on + 8 <= out_off, "false tips on partial blobs: {out_off} without the rule, {out_on} with it");
+    assert!(hit_on >= hit_off, "tips found: {hit_off} without the rule, {hit_on} with it");
+}
+
+#[test]
 fn fingers_held_together_give_both_tips() {
     // A palm on a forearm that runs off the image's bottom, and two fingers 4 lattice points
     // wide that touch from the palm up to row 16 and part above it (column 24 empty), ending
