@@ -118,6 +118,10 @@ pub struct FingertipConfig {
     /// hole's rim, not at a finger's end (`Verdict::TooNear`). `near_band_mm` 0 turns this off.
     pub sensor_min_mm: f32,
     pub near_band_mm: f32,
+    /// A hand that reaches the sensor's minimum range (`sensor_min_mm`) has its fingertips
+    /// near it: an extremum more than `near_reach_mm` behind the range lies on the arm (a
+    /// strip of forearm joined to the hole's rim). 0 turns this off.
+    pub near_reach_mm: f32,
     pub near_tip_px: u32,
     /// An exit cluster on the rim of a hole in the hand (a bent knuckle dipping behind the cut,
     /// seen through the gap between two fingers) is no arm while another cluster leaves the
@@ -333,6 +337,7 @@ impl Default for FingertipConfig {
             fused_min_mm: 40.0,
             sensor_min_mm: 0.0,
             near_band_mm: 8.0,
+            near_reach_mm: 200.0,
             near_tip_px: 3,
             speck_mm: 20.0,
             flying_mm: 25.0,
@@ -418,6 +423,7 @@ impl FingertipConfig {
             ("fused_min_mm", self.fused_min_mm),
             ("sensor_min_mm", self.sensor_min_mm),
             ("near_band_mm", self.near_band_mm),
+            ("near_reach_mm", self.near_reach_mm),
             ("speck_mm", self.speck_mm),
             ("flying_mm", self.flying_mm),
             ("surface_jump_mm", self.surface_jump_mm),

@@ -425,7 +425,9 @@ fn finish_tip(
     // window reaches one stride further (with the stride's own reach, set 12900-15900's
     // time-of-flight recall was 97.6% against 97.7%).
     let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
-    if m.floor.is_some_and(|f| on_rim(z, width, tip.px, cfg.near_tip_px, f + cfg.near_band_mm)) {
+    if m.floor
+        .is_some_and(|f| on_rim(z, width, tip.px, cfg.near_tip_px, f + cfg.near_band_mm) || beyond(cfg.near_reach_mm, tip.pos_mm[2], f))
+    {
         if let Some(c) = out.candidates.last_mut() {
             c.verdict = Verdict::TooNear;
         }
@@ -446,6 +448,11 @@ fn finish_tip(
     tip.strength = dist3(pos, m.centre) / m.beta.max(1.0);
     tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
     out.tips.push(tip);
+}
+
+/// Whether depth `z_mm` lies more than `mm` beyond `floor_mm` (0: never).
+fn beyond(mm: f32, z_mm: f32, floor_mm: f32) -> bool {
+    mm > 0.0 && z_mm > floor_mm + mm
 }
 
 /// Whether `pos` lies more than `mm` deeper than `entry` (`FingertipConfig::piece_recede_mm`;

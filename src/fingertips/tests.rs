@@ -1372,6 +1372,27 @@ fn a_strip_of_forearm_beside_a_hand_inside_the_minimum_range_gives_no_tips() {
 }
 
 #[test]
+fn tips_far_behind_a_hand_inside_the_minimum_range_are_on_its_arm() {
+    // The push of the test above: where the hole's rim (150-170 mm) and the strip of
+    // forearm behind it (370-490 mm) form one blob, the strip's end was a hand's tip.
+    let count = |cfg: FingertipConfig| {
+        let (mut hit, mut out) = (0, 0);
+        observe_script(("push", SensorKind::Tof, 41901), (true, Some(0.9)), 2, cfg, |_, truth, obs| {
+            let (_, h, o) = frame_tips(truth, obs);
+            hit += h;
+            out += o;
+        });
+        (hit, out)
+    };
+    // The engine sets the range from the sequence's sensor.
+    let (hit_off, out_off) = count(FingertipConfig { sensor_min_mm: 150.0, near_reach_mm: 0.0, ..Default::default() });
+    let (hit_on, out_on) = count(FingertipConfig { sensor_min_mm: 150.0, ..Default::default() });
+    // Measured: 361 of 409 tips true without the rule, 361 of 392 with it.
+    assert!(out_on + 12 <= out_off, "tips: {out_off} without the rule, {out_on} with it");
+    assert!(hit_on >= hit_off, "tips found: {hit_off} without the rule, {hit_on} with it");
+}
+
+#[test]
 fn fingers_held_together_give_both_tips() {
     // A palm on a forearm that runs off the image's bottom, and two fingers 4 lattice points
     // wide that touch from the palm up to row 16 and part above it (column 24 empty), ending
