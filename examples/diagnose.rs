@@ -68,7 +68,15 @@ fn main() -> anyhow::Result<()> {
                         }
                     }
                     let key = match best {
-                        Some((_, v)) if v == "Tip" => format!("f{fi} detected-but-not-output"),
+                        Some((dd, v)) if v == "Tip" => {
+                            // With `DIST=1`: how far the candidate and the nearest output lie.
+                            if std::env::var("DIST").is_ok() {
+                                let o =
+                                    out.hands().iter().flat_map(|h| h.tips.iter()).map(|o| d(o.pos_mm, tip)).fold(f64::INFINITY, f64::min);
+                                println!("{seq} frame {i} finger {fi} candidate {dd:.1} mm, output {o:.1} mm");
+                            }
+                            format!("f{fi} detected-but-not-output")
+                        }
                         Some((_, v)) => format!("f{fi} rejected:{v}"),
                         None if e.observations().is_empty() => format!("f{fi} no-hand"),
                         None => {
