@@ -145,7 +145,7 @@ pub struct FingertipConfig {
     /// (mm). 0 turns this off.
     pub speck_mm: f32,
     /// A hand pixel that lies between two opposite neighbours (along a row, a column or a
-    /// diagonal), more than this in front of one and behind the other, is a mixed reading
+    /// diagonal), more than this behind the nearer and in front of the further, is a mixed reading
     /// at a depth edge (a flying pixel: part finger, part what lies behind it), not part of
     /// the hand (mm). 0 turns this off.
     pub flying_mm: f32,

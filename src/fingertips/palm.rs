@@ -472,13 +472,14 @@ fn flying(z: DepthMm<'_>, w: usize, npx: usize, p: usize, tol_mm: f32) -> bool {
     if tol_mm <= 0.0 || p < w + 1 || p + w + 1 >= npx {
         return false;
     }
-    // In raw units, on the three rows around `p` (read once each, bounds checked once).
-    let (r, t) = (z.raw(), tol_mm / z.scale());
+    // In raw units (the tolerance rounded down to one), on the three rows around `p` (read
+    // once each, bounds checked once).
+    let (r, t) = (z.raw(), (tol_mm / z.scale()) as i32);
     let (up, mid, down) = (&r[p - w - 1..p - w + 2], &r[p - 1..p + 2], &r[p + w - 1..p + w + 2]);
-    let zp = mid[1] as f32;
+    let (lo, hi) = (mid[1] as i32 - t, mid[1] as i32 + t);
     let between = |a: u16, b: u16| {
-        let (near, far) = (a.min(b), a.max(b));
-        near > 0 && (near as f32) < zp - t && far as f32 > zp + t
+        let (near, far) = (a.min(b) as i32, a.max(b) as i32);
+        near > 0 && near < lo && far > hi
     };
     between(mid[0], mid[2]) || between(up[1], down[1]) || between(up[0], down[2]) || between(up[2], down[0])
 }
