@@ -15,8 +15,8 @@
 //!    its depth (a stray return in the gap between two fingers) is left out (`speck_mm`),
 //!    so is one that lies between two opposite neighbours' depths, well behind one and in
 //!    front of the other (a flying pixel: a reading that mixes a far finger's side with the
-//!    background, `flying_mm`), and neighbours on different surfaces (a hand beside a deeper stretch of its arm) are
-//!    not linked (`surface_jump_mm`).
+//!    background, `flying_mm`), and neighbours on different surfaces (a hand beside a
+//!    deeper stretch of its arm) are not linked (`surface_jump_mm`).
 //! 2. **Hand and forearm.** The thesis's cut at a quarter of the arm's depth range (eq. 3.2)
 //!    gives a first hand set; its distance-transform maximum is a first palm centre. Then the
 //!    split is made robust to a hand leaning backwards: the arm's direction is taken from
@@ -145,9 +145,9 @@ pub struct FingertipConfig {
     /// (mm). 0 turns this off.
     pub speck_mm: f32,
     /// A hand pixel that lies between two opposite neighbours (along a row, a column or a
-    /// diagonal), more than this behind the nearer and in front of the further, is a mixed reading
-    /// at a depth edge (a flying pixel: part finger, part what lies behind it), not part of
-    /// the hand (mm). 0 turns this off.
+    /// diagonal), more than this behind the nearer and in front of the further, is a mixed
+    /// reading at a depth edge (a flying pixel: part finger, part what lies behind it), not
+    /// part of the hand (mm). 0 turns this off.
     pub flying_mm: f32,
     /// An extremum must be the furthest point from the palm centre within this radius (mm).
     pub extremity_mm: f32,

@@ -1317,6 +1317,19 @@ fn a_stray_reading_in_the_gap_between_two_fingers_does_not_join_them() {
     assert!(!crosses(&with), "with the rule no edge crosses the gap");
 }
 
+/// Over every `step`-th frame of built-in script `script`, randomised with its seed and
+/// hand scale `scale`: the scored truth tips with an observed tip within 10 mm, and the
+/// observed tips (`frame_tips`, summed).
+fn tips_found(script: (&str, SensorKind, u64), scale: f32, step: usize, cfg: FingertipConfig) -> (usize, usize) {
+    let (mut hit, mut out) = (0, 0);
+    observe_script(script, (true, Some(scale)), step, cfg, |_, truth, obs| {
+        let (_, h, o) = frame_tips(truth, obs);
+        hit += h;
+        out += o;
+    });
+    (hit, out)
+}
+
 #[test]
 fn flying_pixels_at_a_far_fingers_side_are_no_fingertips() {
     // Two users' hands 60-75 cm from the time-of-flight camera: fingers 5-6 px wide, each
@@ -1324,15 +1337,7 @@ fn flying_pixels_at_a_far_fingers_side_are_no_fingertips() {
     // time-of-flight model, as real ones do). Such a reading lies 50-200 mm behind the
     // finger, so the graph's 3D edge to it made it the hand's furthest point: a false tip,
     // and often the true one next to it suppressed.
-    let count = |cfg: FingertipConfig| {
-        let (mut hit, mut out) = (0, 0);
-        observe_script(("two-users", SensorKind::Tof, 56905), (true, Some(0.85)), 4, cfg, |_, truth, obs| {
-            let (_, h, o) = frame_tips(truth, obs);
-            hit += h;
-            out += o;
-        });
-        (hit, out)
-    };
+    let count = |cfg| tips_found(("two-users", SensorKind::Tof, 56905), 0.85, 4, cfg);
     let (hit_off, out_off) = count(FingertipConfig { flying_mm: 0.0, ..Default::default() });
     let (hit_on, out_on) = count(FingertipConfig::default());
     // Measured: 768 of 834 without the rule (66 false), 789 of 821 with it (32 false).
@@ -1375,15 +1380,7 @@ fn a_strip_of_forearm_beside_a_hand_inside_the_minimum_range_gives_no_tips() {
 fn tips_far_behind_a_hand_inside_the_minimum_range_are_on_its_arm() {
     // The push of the test above: where the hole's rim (150-170 mm) and the strip of
     // forearm behind it (370-490 mm) form one blob, the strip's end was a hand's tip.
-    let count = |cfg: FingertipConfig| {
-        let (mut hit, mut out) = (0, 0);
-        observe_script(("push", SensorKind::Tof, 41901), (true, Some(0.9)), 2, cfg, |_, truth, obs| {
-            let (_, h, o) = frame_tips(truth, obs);
-            hit += h;
-            out += o;
-        });
-        (hit, out)
-    };
+    let count = |cfg| tips_found(("push", SensorKind::Tof, 41901), 0.9, 2, cfg);
     // The engine sets the range from the sequence's sensor.
     let (hit_off, out_off) = count(FingertipConfig { sensor_min_mm: 150.0, near_reach_mm: 0.0, ..Default::default() });
     let (hit_on, out_on) = count(FingertipConfig { sensor_min_mm: 150.0, ..Default::default() });
