@@ -204,7 +204,7 @@ pub(super) fn classify(
         // fist by: a finger is narrow. They have no forearm or wrist either, so the tests
         // below pass them (no arm direction, no forearm node, no wrist ellipse).
         let fist = if split.partial {
-            neck > cfg.piece_neck_mm || recedes(cfg.piece_recede_mm, pos, centre)
+            neck > cfg.piece_neck_mm || beyond(cfg.piece_recede_mm, pos[2], centre[2])
         } else {
             dist3(pos, centre) <= beta || neck > m.neck_max || knuckle || curled
         };
@@ -450,15 +450,10 @@ fn finish_tip(
     out.tips.push(tip);
 }
 
-/// Whether depth `z_mm` lies more than `mm` beyond `floor_mm` (0: never).
-fn beyond(mm: f32, z_mm: f32, floor_mm: f32) -> bool {
-    mm > 0.0 && z_mm > floor_mm + mm
-}
-
-/// Whether `pos` lies more than `mm` deeper than `entry` (`FingertipConfig::piece_recede_mm`;
-/// 0: never).
-fn recedes(mm: f32, pos: [f32; 3], entry: [f32; 3]) -> bool {
-    mm > 0.0 && pos[2] - entry[2] > mm
+/// Whether depth `z_mm` lies more than `mm` behind depth `from_mm` (`mm` 0: never). For
+/// `FingertipConfig::near_reach_mm` and `piece_recede_mm`.
+fn beyond(mm: f32, z_mm: f32, from_mm: f32) -> bool {
+    mm > 0.0 && z_mm > from_mm + mm
 }
 
 /// `p` moved `mm` further along its viewing ray (its pixel stays the same). The sensor sees
