@@ -472,9 +472,10 @@ fn flying(z: DepthMm<'_>, w: usize, npx: usize, p: usize, tol_mm: f32) -> bool {
     if tol_mm <= 0.0 || p < w + 1 || p + w + 1 >= npx {
         return false;
     }
-    // In raw units (the tolerance rounded down to one), on the three rows around `p` (read
+    // In raw units (the tolerance rounded down to one, and at most the raw range, so the
+    // bounds below cannot overflow whatever the scale), on the three rows around `p` (read
     // once each, bounds checked once).
-    let (r, t) = (z.raw(), (tol_mm / z.scale()) as i32);
+    let (r, t) = (z.raw(), (tol_mm / z.scale()).min(u16::MAX as f32) as i32);
     let (up, mid, down) = (&r[p - w - 1..p - w + 2], &r[p - 1..p + 2], &r[p + w - 1..p + w + 2]);
     let (lo, hi) = (mid[1] as i32 - t, mid[1] as i32 + t);
     let between = |a: u16, b: u16| {
