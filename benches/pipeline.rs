@@ -1,7 +1,7 @@
 //! Per-stage and whole-pipeline benchmarks of fingertip tracking on rendered frames:
 //! one hand at 320x240 (time-of-flight model; a hand at arm's length, and one pushed
 //! nearer the sensor) and four hands at 640x480 (Kinect model).
-//! Targets (issue 3): ≤ 0.25 ms per hand per frame at 320x240, four hands at 640x480
+//! Targets: ≤ 0.25 ms per hand per frame at 320x240, four hands at 640x480
 //! within 2 ms, single thread.
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -27,8 +27,8 @@ use std::time::Duration;
 use futures_util::StreamExt;
 use tokio_tungstenite::tungstenite::Message;
 use touchless::depth::DepthFrame;
-use touchless::serve::source::{self, Source, SourceError, SourceInfo};
 use touchless::serve::{self, hub::DONE_RING, ServeFile};
+use touchless::source::{self, Source, SourceError, SourceInfo};
 
 const SPEC: &str = "synth:idle:clean@90";
 

@@ -36,7 +36,7 @@ fn main() -> anyhow::Result<()> {
                 let mut n = 0;
                 det.run(&s, f.depth_mm(), &m.intrinsics, &b, &mut obs, &mut n);
                 for o in &obs[..n] {
-                    let ntips = o.tips.len();
+                    let ntips = o.hand.tips.len();
                     for c in o.candidates.iter().filter(|c| c.verdict == Verdict::Tip) {
                         let mut best = (f64::INFINITY, false, 0usize, f64::NAN);
                         if let Some(t) = &truth {
@@ -71,18 +71,18 @@ fn main() -> anyhow::Result<()> {
                             c.euclid_mm,
                             c.neck_mm,
                             c.wrist_penalty,
-                            o.palm_radius_mm,
+                            o.hand.facts.palm_radius_mm,
                             o.arm_radius_mm.unwrap_or(-1.0),
-                            c.pos_mm[2] - o.palm_mm[2],
-                            c.pos_mm[2] - o.depth_mm,
-                            o.extent_mm,
+                            c.pos_mm[2] - o.hand.palm_mm[2],
+                            c.pos_mm[2] - o.hand.facts.depth_mm,
+                            o.hand.facts.extent_mm,
                             ntips,
-                            o.partial as u8,
+                            o.hand.facts.partial as u8,
                             best.0,
                             best.2,
                             best.3,
                             o.arm_dir_px.map_or(9.0, |a| {
-                                let (dx, dy) = (c.px[0] - o.palm_px[0], c.px[1] - o.palm_px[1]);
+                                let (dx, dy) = (c.px[0] - o.hand.palm_px[0], c.px[1] - o.hand.palm_px[1]);
                                 -(dx * a[0] + dy * a[1]) / (dx * dx + dy * dy).sqrt().max(1e-3)
                             })
                         );

@@ -36,7 +36,7 @@ fn main() -> anyhow::Result<()> {
                         seq.rsplit('/').next().unwrap_or(""),
                         c.verdict,
                         near as u8,
-                        o.palm_radius_mm,
+                        o.hand.facts.palm_radius_mm,
                         c.euclid_mm,
                         c.from_centre_mm,
                         c.geodesic_mm,
@@ -44,7 +44,7 @@ fn main() -> anyhow::Result<()> {
                         c.wrist_penalty,
                         c.pos_mm[2],
                         o.arm_radius_mm.unwrap_or(-1.0),
-                        o.palm_mm[2]
+                        o.hand.palm_mm[2]
                     );
                 }
             }

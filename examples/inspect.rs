@@ -93,19 +93,19 @@ fn main() -> anyhow::Result<()> {
                     put(&mut rgb, px[0], px[1], [200, 40, 40], 0);
                 }
             }
-            let rp = obs.palm_radius_mm * k.fx as f32 / obs.palm_mm[2].max(1.0);
+            let rp = obs.hand.facts.palm_radius_mm * k.fx as f32 / obs.hand.palm_mm[2].max(1.0);
             for a in 0..90 {
                 let t = a as f32 / 90.0 * std::f32::consts::TAU;
-                put(&mut rgb, obs.palm_px[0] + rp * t.cos(), obs.palm_px[1] + rp * t.sin(), [255, 255, 255], 0);
+                put(&mut rgb, obs.hand.palm_px[0] + rp * t.cos(), obs.hand.palm_px[1] + rp * t.sin(), [255, 255, 255], 0);
             }
-            put(&mut rgb, obs.palm_px[0], obs.palm_px[1], [255, 255, 255], 1);
+            put(&mut rgb, obs.hand.palm_px[0], obs.hand.palm_px[1], [255, 255, 255], 1);
             println!(
                 "blob area {:.0} mm² z {:.0}-{:.0} exits {} palm r {:.1} mm arm r {:?} mm arm {:?}",
                 b.area_mm2,
                 b.z_min_mm,
                 b.z_max_mm,
                 b.exit_range.1 - b.exit_range.0,
-                obs.palm_radius_mm,
+                obs.hand.facts.palm_radius_mm,
                 obs.arm_radius_mm,
                 obs.arm_dir_px
             );
@@ -132,7 +132,7 @@ fn main() -> anyhow::Result<()> {
                     c.verdict, c.geodesic_mm, c.from_centre_mm, c.wrist_penalty, c.neck_mm, c.euclid_mm, c.px
                 );
             }
-            for t in &obs.tips {
+            for t in &obs.hand.tips {
                 put(&mut rgb, t.px[0], t.px[1], [0, 255, 0], 0);
                 println!("  tip at {:?} {:?} mm", t.px, t.pos_mm.map(|v| (v * 10.0).round() / 10.0));
             }

@@ -23,8 +23,11 @@ fn main() -> anyhow::Result<()> {
         if i >= from {
             let s = e.segmentation();
             // Per observation: tips seen, fingers running off the image, closed, reach (mm).
-            let obs: Vec<(usize, u8, bool, i32)> =
-                e.observations().iter().map(|o| (o.tips.len(), o.border_tips, o.closed, o.extent_mm.round() as i32)).collect();
+            let obs: Vec<(usize, u8, bool, i32)> = e
+                .observations()
+                .iter()
+                .map(|o| (o.hand.tips.len(), o.hand.facts.border_tips, o.hand.facts.closed, o.hand.facts.extent_mm.round() as i32))
+                .collect();
             let hands: Vec<(u32, usize)> = out.hands().iter().map(|h| (h.id, h.tips.len())).collect();
             println!(
                 "{i}: body {:?} cut {:.0} blobs {} obs (tips, border, closed, reach) {:?} -> hands {:?}",

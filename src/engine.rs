@@ -1,20 +1,25 @@
-//! The engine: one depth frame in, tracked hands out. Wires the stages in frame order —
-//! [`crate::segment`] → [`crate::fingertips`] (per hand) → [`crate::track`] — and times
-//! each one.
+//! The engine: one depth frame in, tracked hands out. Runs the stages in frame order —
+//! [`crate::segment`] → [`crate::fingertips`] (per hand, into [`HandEstimate`]s) → hand
+//! association ([`crate::track::hands`], and users) → tip smoothing
+//! ([`crate::track::tips`]) — and times each one ([`Stage`]). A new stage reads and fills
+//! the estimates between association and smoothing, and adds its [`Stage`].
 //!
-//! Cost budget (issue target): ≤ 0.25 ms per hand per frame at 320x240 on one core, four
-//! hands at 640x480 within 2 ms. Allocates nothing after warm-up: every stage writes into
-//! buffers it or the caller keeps.
+//! Cost budget: ≤ 0.25 ms per hand per frame at 320x240 on one core, four hands at 640x480
+//! within 2 ms. Allocates nothing after warm-up: every stage writes into buffers it or the
+//! caller keeps.
 
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
 use crate::depth::{DepthFrame, Intrinsics};
+use crate::estimate::HandEstimate;
 use crate::fingertips::{reject, Detector, FingertipConfig, HandObservation};
 use crate::segment::{SegmentConfig, Segmentation, Segmenter};
+use crate::track::hands::HandTracker;
+use crate::track::tips::TipTracker;
 use crate::track::users::Users;
-use crate::track::{TrackConfig, TrackedFrame, Tracker};
+use crate::track::{TrackConfig, TrackedFrame};
 
 /// Everything the engine can be told (the configuration file's `[segment]`,
 /// `[fingertips]` and `[track]` tables).
@@ -57,18 +62,65 @@ impl EngineConfig {
 /// Hand observations per frame the engine reserves room for (blobs × arms).
 pub const MAX_OBSERVATIONS: usize = 32;
 
+/// A stage of the engine, as its times are reported. `Split`, `Geodesic` and `Reject` are
+/// parts of `Fingertips`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    Segment,
+    Fingertips,
+    /// The fingertip stage's working grid, palm and forearm split.
+    Split,
+    /// The fingertip stage's geodesic extrema.
+    Geodesic,
+    /// The fingertip stage's rejection and refinement.
+    Reject,
+    /// Hand association and users.
+    Associate,
+    /// Tip tracks and smoothing.
+    Smooth,
+}
+
+impl Stage {
+    pub const COUNT: usize = 7;
+    pub const ALL: [Stage; Stage::COUNT] =
+        [Stage::Segment, Stage::Fingertips, Stage::Split, Stage::Geodesic, Stage::Reject, Stage::Associate, Stage::Smooth];
+
+    pub const fn name(self) -> &'static str {
+        match self {
+            Stage::Segment => "segment",
+            Stage::Fingertips => "fingertips",
+            Stage::Split => "split",
+            Stage::Geodesic => "geodesic",
+            Stage::Reject => "reject",
+            Stage::Associate => "associate",
+            Stage::Smooth => "smooth",
+        }
+    }
+}
+
 /// Time spent per stage in the last frame (ns).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {
-    pub segment_ns: u64,
-    /// Sum over hands.
-    pub fingertips_ns: u64,
-    pub split_ns: u64,
-    pub geodesic_ns: u64,
-    pub reject_ns: u64,
-    pub track_ns: u64,
+    ns: [u64; Stage::COUNT],
     pub total_ns: u64,
+    /// Hands the fingertip stage found.
     pub hands: u32,
+}
+
+impl StageTimes {
+    /// One stage's time (ns; summed over hands for the per-hand stages).
+    pub fn get(&self, stage: Stage) -> u64 {
+        self.ns[stage as usize]
+    }
+    fn add(&mut self, stage: Stage, ns: u64) {
+        self.ns[stage as usize] += ns;
+    }
+}
+
+/// Nanoseconds from `a` to `b`.
+fn ns(a: Instant, b: Instant) -> u64 {
+    (b - a).as_nanos() as u64
 }
 
 /// The per-frame pipeline with all its scratch memory.
@@ -76,8 +128,9 @@ pub struct Engine {
     pub config: EngineConfig,
     segmenter: Segmenter,
     detector: Detector,
-    tracker: Tracker,
+    hands: HandTracker,
     users: Users,
+    tips: TipTracker,
     segmentation: Segmentation,
     observations: Vec<HandObservation>,
     n_obs: usize,
@@ -90,8 +143,9 @@ impl Engine {
             config,
             segmenter: Segmenter::new(config.segment),
             detector: Detector::new(config.fingertips),
-            tracker: Tracker::new(config.track),
+            hands: HandTracker::new(config.track),
             users: Users::default(),
+            tips: TipTracker::new(config.track),
             segmentation: Segmentation::default(),
             observations: (0..MAX_OBSERVATIONS).map(|_| HandObservation::with_capacity()).collect(),
             n_obs: 0,
@@ -109,40 +163,55 @@ impl Engine {
     /// Forget temporal state (a new sequence or a source that restarted).
     pub fn reset(&mut self) {
         self.segmenter.reset();
-        self.tracker.reset();
+        self.hands.reset();
+        self.tips.reset();
         self.users.reset();
     }
 
     /// Process one frame taken at `t_ms`.
     pub fn process(&mut self, frame: &DepthFrame, k: &Intrinsics, t_ms: f64, out: &mut TrackedFrame) {
+        let mut times = StageTimes::default();
         let t0 = Instant::now();
         self.segmenter.run(frame, k, &mut self.segmentation);
         let t1 = Instant::now();
-        let nb = self.segmentation.blobs.len();
-        let mut times = StageTimes { segment_ns: (t1 - t0).as_nanos() as u64, ..Default::default() };
+        times.add(Stage::Segment, ns(t0, t1));
+        self.detect(frame, k, &mut times);
+        let t2 = Instant::now();
+        times.add(Stage::Fingertips, ns(t1, t2));
+        let obs = &self.observations[..self.n_obs];
+        self.hands.update(t_ms, obs, k, out);
+        self.users.assign(out);
+        let t3 = Instant::now();
+        times.add(Stage::Associate, ns(t2, t3));
+        self.tips.update(self.hands.dt(), self.hands.live(), obs, k, out);
+        let t4 = Instant::now();
+        times.add(Stage::Smooth, ns(t3, t4));
+        times.total_ns = ns(t0, t4);
+        self.times = times;
+    }
+
+    /// The fingertip stage over every blob, then one tip per point across hands.
+    fn detect(&mut self, frame: &DepthFrame, k: &Intrinsics, times: &mut StageTimes) {
         self.n_obs = 0;
-        for b in 0..nb {
+        for b in 0..self.segmentation.blobs.len() {
             let blob = self.segmentation.blobs[b];
             self.detector.run(&self.segmentation, frame.depth_mm(), k, &blob, &mut self.observations, &mut self.n_obs);
-            times.split_ns += self.detector.last_ns[0];
-            times.geodesic_ns += self.detector.last_ns[1];
-            times.reject_ns += self.detector.last_ns[2];
+            for (stage, ns) in [Stage::Split, Stage::Geodesic, Stage::Reject].into_iter().zip(self.detector.last_ns) {
+                times.add(stage, ns);
+            }
         }
         reject::one_tip_per_point(&mut self.observations[..self.n_obs], self.config.fingertips.cross_hand_merge_mm);
         times.hands = self.n_obs as u32;
-        let t2 = Instant::now();
-        self.tracker.update(t_ms, &self.observations[..self.n_obs], k, out);
-        self.users.assign(out);
-        let t3 = Instant::now();
-        times.fingertips_ns = (t2 - t1).as_nanos() as u64;
-        times.track_ns = (t3 - t2).as_nanos() as u64;
-        times.total_ns = (t3 - t0).as_nanos() as u64;
-        self.times = times;
     }
 
     /// This frame's per-hand observations (before tracking).
     pub fn observations(&self) -> &[HandObservation] {
         &self.observations[..self.n_obs]
+    }
+
+    /// This frame's per-hand estimates.
+    pub fn estimates(&self) -> impl Iterator<Item = &HandEstimate> {
+        self.observations().iter().map(|o| &o.hand)
     }
 
     pub fn segmentation(&self) -> &Segmentation {
@@ -151,7 +220,7 @@ impl Engine {
 
     /// Filters reset since the start because their state stopped being finite.
     pub fn filter_resets(&self) -> u64 {
-        self.tracker.resets
+        self.hands.resets + self.tips.resets
     }
 }
 

@@ -8,13 +8,14 @@
 
 pub mod depth;
 pub mod engine;
+pub mod estimate;
 pub mod eval;
 pub mod fingertips;
 pub mod hand;
 pub mod pipeline;
 pub mod protocol;
 pub mod segment;
-pub mod sensors;
 pub mod serve;
+pub mod source;
 pub mod synth;
 pub mod track;

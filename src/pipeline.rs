@@ -59,12 +59,12 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
     input.t_ms = t_ms;
     // A hand whose palm is outside the image gives fingertips, not gestures: the gesture
     // layer reads a hand by its palm.
-    for h in tracked.hands().iter().filter(|h| !h.partial) {
+    for h in tracked.hands().iter().filter(|h| !h.facts.partial) {
         let (mut tips, mut unseen_mm) = spare.pop().map(|s| (s.tips, s.unseen_mm)).unwrap_or_default();
         tips.clear();
         tips.extend(h.tips.iter().map(|t| TipInput { id: t.id, pos_mm: t.pos_mm, finger: None }));
         unseen_mm.clear();
-        unseen_mm.extend_from_slice(&h.border_mm[..(h.border_tips as usize).min(5)]);
+        unseen_mm.extend_from_slice(&h.facts.border_mm[..(h.facts.border_tips as usize).min(5)]);
         input.hands.push(HandInput {
             id: h.id,
             user: h.user,
@@ -72,11 +72,11 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
             palm_mm: h.palm_mm,
             palm_vel_mm_s: h.palm_vel_mm_s,
             // Fingers running off the image are extended too (their tips are not reported).
-            extended: (h.tips.len() + h.border_tips as usize).min(5) as u8,
+            extended: (h.tips.len() + h.facts.border_tips as usize).min(5) as u8,
             unseen_mm,
-            closed: Some(h.closed),
-            extent_mm: (h.extent_mm > 0.0).then_some(h.extent_mm),
-            depth_mm: (h.depth_mm > 0.0).then_some(h.depth_mm),
+            closed: Some(h.facts.closed),
+            extent_mm: (h.facts.extent_mm > 0.0).then_some(h.facts.extent_mm),
+            depth_mm: (h.facts.depth_mm > 0.0).then_some(h.facts.depth_mm),
             tips,
             joints: None,
             letter: None,
@@ -87,6 +87,7 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimate::HandFacts;
     use crate::track::{TrackedHand, TrackedTip};
 
     #[test]
@@ -97,11 +98,14 @@ mod tests {
             TrackedHand {
                 id: 1,
                 tips: vec![tip],
-                border_tips: 2,
-                border_mm: [[1.0, -90.0, 400.0], [20.0, -95.0, 400.0], [0.0; 3], [0.0; 3], [0.0; 3]],
+                facts: HandFacts {
+                    border_tips: 2,
+                    border_mm: [[1.0, -90.0, 400.0], [20.0, -95.0, 400.0], [0.0; 3], [0.0; 3], [0.0; 3]],
+                    ..Default::default()
+                },
                 ..Default::default()
             },
-            TrackedHand { id: 2, tips: vec![tip; 4], border_tips: 3, ..Default::default() },
+            TrackedHand { id: 2, tips: vec![tip; 4], facts: HandFacts { border_tips: 3, ..Default::default() }, ..Default::default() },
         ]);
         let (mut input, mut spare) = (FrameInput::default(), Vec::new());
         to_gesture_input(&f, 0.0, &mut input, &mut spare);
@@ -120,7 +124,7 @@ mod tests {
         let tip = TrackedTip { id: 7, pos_mm: [-200.0, -80.0, 350.0], px: [20.0, 60.0], blind: 0 };
         let mut f = TrackedFrame::default();
         f.set_for_test(vec![
-            TrackedHand { id: 1, tips: vec![tip], partial: true, ..Default::default() },
+            TrackedHand { id: 1, tips: vec![tip], facts: HandFacts { partial: true, ..Default::default() }, ..Default::default() },
             TrackedHand { id: 2, tips: vec![tip; 2], ..Default::default() },
         ]);
         let (mut input, mut spare) = (FrameInput::default(), Vec::new());

@@ -7,9 +7,9 @@
 
 use touchless::depth::DepthFrame;
 use touchless::engine::{Engine, EngineConfig};
-use touchless::sensors::fakenect::FakenectWriter;
-use touchless::sensors::{kinect_mm_to_raw, kinect_raw_to_mm};
-use touchless::serve::source;
+use touchless::source;
+use touchless::source::fakenect::FakenectWriter;
+use touchless::source::kinect::{kinect_mm_to_raw, kinect_raw_to_mm};
 use touchless::synth::sensor::SensorKind;
 use touchless::track::TrackedFrame;
 

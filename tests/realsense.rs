@@ -7,7 +7,7 @@
 
 use touchless::depth::{self, DepthFrame};
 use touchless::engine::{Engine, EngineConfig};
-use touchless::serve::source;
+use touchless::source;
 use touchless::synth::sensor::SensorKind;
 use touchless::track::TrackedFrame;
 

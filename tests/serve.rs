@@ -340,7 +340,7 @@ async fn a_vanishing_source_is_reported_and_reopened() {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     use touchless::depth::DepthFrame;
-    use touchless::serve::source::{self, Source, SourceError, SourceInfo};
+    use touchless::source::{self, Source, SourceError, SourceInfo};
 
     struct Flaky {
         inner: Box<dyn Source>,

@@ -8,6 +8,7 @@ use clap::Args;
 use serde::Serialize;
 
 use touchless::depth::{self, DepthFrame, GestureLabel};
+use touchless::engine::Stage;
 use touchless::eval::gestures::{self as gscore, GestureReport, Onset};
 use touchless::eval::{plot, time_stat, TimeStat, TipReport, TipScorer};
 use touchless::pipeline::Pipeline;
@@ -58,7 +59,10 @@ pub struct Timing {
     pub split: Option<TimeStat>,
     pub geodesic: Option<TimeStat>,
     pub reject: Option<TimeStat>,
-    pub track: Option<TimeStat>,
+    /// Hand association and users.
+    pub associate: Option<TimeStat>,
+    /// Tip tracks and smoothing.
+    pub smooth: Option<TimeStat>,
     /// The gesture layer (tracked hands to events and touches).
     pub gestures: Option<TimeStat>,
     pub mean_hands: f64,
@@ -80,23 +84,24 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
     let mut scorer = TipScorer::default();
     let mut onsets = Vec::new();
-    let mut t: [Vec<u64>; 9] = Default::default();
+    // The whole frame, each stage, per hand, the gesture layer.
+    let mut t: [Vec<u64>; Stage::COUNT + 3] = Default::default();
+    let (per_hand, gestures) = (Stage::COUNT + 1, Stage::COUNT + 2);
     let mut tips: Vec<[f64; 3]> = Vec::new();
     let mut hands_sum = 0usize;
     for i in 0..reader.len() {
         reader.read_frame(i, &mut frame).with_context(|| format!("frame {i}"))?;
         pipeline.process(&frame, &m.intrinsics, reader.time_ms(i));
         onsets.extend(pipeline.events.iter().filter_map(Onset::from_event));
-        t[8].push(pipeline.gestures_ns);
+        t[gestures].push(pipeline.gestures_ns);
         let tracked = &pipeline.tracked;
         let s = pipeline.engine.times;
-        for (k, v) in
-            [s.total_ns, s.segment_ns, s.fingertips_ns, s.split_ns, s.geodesic_ns, s.reject_ns, s.track_ns].into_iter().enumerate()
-        {
-            t[k].push(v);
+        t[0].push(s.total_ns);
+        for stage in Stage::ALL {
+            t[1 + stage as usize].push(s.get(stage));
         }
         if s.hands > 0 {
-            t[7].push(s.total_ns / s.hands as u64);
+            t[per_hand].push(s.total_ns / s.hands as u64);
         }
         hands_sum += s.hands as usize;
         if let Some(truth) = reader.truth(i) {
@@ -120,14 +125,15 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
         gestures: labels.as_ref().map(|l| gscore::score(l, &onsets, duration_ms)),
         timing: Timing {
             frame: time_stat(&t[0]),
-            per_hand: time_stat(&t[7]),
-            segment: time_stat(&t[1]),
-            fingertips: time_stat(&t[2]),
-            split: time_stat(&t[3]),
-            geodesic: time_stat(&t[4]),
-            reject: time_stat(&t[5]),
-            track: time_stat(&t[6]),
-            gestures: time_stat(&t[8]),
+            per_hand: time_stat(&t[per_hand]),
+            segment: time_stat(&t[1 + Stage::Segment as usize]),
+            fingertips: time_stat(&t[1 + Stage::Fingertips as usize]),
+            split: time_stat(&t[1 + Stage::Split as usize]),
+            geodesic: time_stat(&t[1 + Stage::Geodesic as usize]),
+            reject: time_stat(&t[1 + Stage::Reject as usize]),
+            associate: time_stat(&t[1 + Stage::Associate as usize]),
+            smooth: time_stat(&t[1 + Stage::Smooth as usize]),
+            gestures: time_stat(&t[gestures]),
             mean_hands: hands_sum as f64 / n.max(1) as f64,
         },
         filter_resets: pipeline.engine.filter_resets(),
@@ -208,7 +214,8 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
             fmt_t(&t.geodesic),
             fmt_t(&t.reject)
         );
-        outln!("  track       {}", fmt_t(&t.track));
+        outln!("  associate   {}", fmt_t(&t.associate));
+        outln!("  smooth      {}", fmt_t(&t.smooth));
         outln!("  gestures    {}", fmt_t(&t.gestures));
         if let Some(g) = &report.gestures {
             print_gestures(g);

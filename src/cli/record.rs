@@ -11,7 +11,7 @@ use clap::Args;
 
 use touchless::depth::seq::{SequenceMeta, SequenceWriter};
 use touchless::depth::DepthFrame;
-use touchless::serve::source;
+use touchless::source;
 
 #[derive(Debug, Args)]
 pub struct RecordArgs {

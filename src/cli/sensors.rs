@@ -6,15 +6,15 @@ use clap::Args;
 pub struct SensorsArgs {}
 
 pub fn run(_: SensorsArgs) -> anyhow::Result<()> {
-    match touchless::sensors::freenect::probe() {
+    match touchless::source::freenect::probe() {
         Ok(0) => outln!("kinect      libfreenect is installed; no Kinect v1 connected"),
         Ok(n) => outln!("kinect      {n} Kinect v1 connected: --source kinect (or kinect:INDEX)"),
         Err(e) => outln!("kinect      unavailable: {e}"),
     }
     outln!("fakenect    --source fakenect:DIR replays a fakenect recording through libfreenect");
-    match touchless::sensors::openni2::OpenNi2Source::open("openni2") {
+    match touchless::source::openni2::OpenNi2Source::open("openni2") {
         Ok(s) => {
-            use touchless::serve::source::Source;
+            use touchless::source::Source;
             outln!(
                 "openni2     a device: {}x{} at {} fps: --source openni2 (or openni2:URI, openni2:FILE.oni)",
                 s.info().width,
@@ -24,9 +24,9 @@ pub fn run(_: SensorsArgs) -> anyhow::Result<()> {
         }
         Err(e) => outln!("openni2     unavailable: {e}"),
     }
-    match touchless::sensors::realsense::RealSenseSource::open("realsense") {
+    match touchless::source::realsense::RealSenseSource::open("realsense") {
         Ok(s) => {
-            use touchless::serve::source::Source;
+            use touchless::source::Source;
             outln!("realsense   {}: {}x{}: --source realsense", s.info().name, s.info().width, s.info().height)
         }
         Err(e) => outln!("realsense   unavailable: {e}"),

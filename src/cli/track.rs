@@ -1,6 +1,6 @@
-//! `touchless track SEQ --out FILE`: run the tracker over a sequence and write
-//! `touchless-track/1` JSON lines. A corrupt frame stops the run after every frame before
-//! it has been written, and the error names it.
+//! `touchless track SEQ --out FILE`: run the tracker over a sequence (or a live camera, until
+//! it ends) and write `touchless-track/1` JSON lines. A corrupt frame stops the run after
+//! every frame before it has been written, and the error names it.
 
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
@@ -8,14 +8,16 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
-use touchless::depth::{self, DepthFrame};
+use touchless::depth::DepthFrame;
 use touchless::engine::EngineConfig;
 use touchless::pipeline::Pipeline;
 use touchless::protocol::track_json::TrackLine;
+use touchless::source::{self, SeqSource, Source, SourceError};
 
 #[derive(Debug, Args)]
 pub struct TrackArgs {
-    /// The sequence (any supported format; see `touchless info`).
+    /// The sequence (any supported format; see `touchless info`), or a live camera
+    /// (`kinect`, `openni2`, `realsense`, as `touchless serve --source` takes them).
     pub seq: String,
     /// Where to write the JSON lines (`-` for standard output).
     #[arg(long)]
@@ -46,25 +48,38 @@ impl ConfigArg {
 
 pub fn run(a: TrackArgs) -> anyhow::Result<()> {
     let config = a.config.load()?;
-    let mut reader = depth::open(&a.seq).with_context(|| format!("cannot open {}", a.seq))?;
-    let m = reader.meta().clone();
+    let mut src: Box<dyn Source> = if source::is_live(&a.seq) {
+        source::open(&a.seq, false)?
+    } else {
+        Box::new(SeqSource::new(&a.seq, false).with_context(|| format!("cannot open {}", a.seq))?)
+    };
+    let info = src.info().clone();
     let out: Box<dyn Write> = if a.out.as_os_str() == "-" {
         Box::new(std::io::stdout().lock())
     } else {
         Box::new(std::fs::File::create(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?)
     };
     let mut out = BufWriter::new(out);
-    let mut pipeline = Pipeline::new(config.for_sensor(m.min_range_mm()));
-    let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
-    for i in 0..reader.len() {
-        if let Err(e) = reader.read_frame(i, &mut frame) {
-            out.flush()?;
-            return Err(anyhow::Error::new(e).context(format!("frame {i}: tracking stopped; frames 0..{i} were written")));
-        }
-        let t = reader.time_ms(i);
-        pipeline.process(&frame, &m.intrinsics, t);
+    let mut pipeline = Pipeline::new(config.for_sensor(info.min_range_mm));
+    let mut frame = DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32);
+    let mut i = 0;
+    loop {
+        let t = match src.next(&mut frame) {
+            Ok(Some(t)) => t,
+            Ok(None) => break,
+            Err(e) => {
+                out.flush()?;
+                let e = match e {
+                    SourceError::Frame { message, .. } => anyhow::anyhow!(message),
+                    e => anyhow::Error::new(e),
+                };
+                return Err(e.context(format!("frame {i}: tracking stopped; frames 0..{i} were written")));
+            }
+        };
+        pipeline.process(&frame, &info.intrinsics, t);
         serde_json::to_writer(&mut out, &TrackLine { frame: i, t_ms: t, tracked: &pipeline.tracked, events: &pipeline.events })?;
         out.write_all(b"\n")?;
+        i += 1;
     }
     out.flush()?;
     Ok(())

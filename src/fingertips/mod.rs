@@ -60,6 +60,7 @@ const EDGE_REACH_MM: f32 = 50.0;
 use serde::{Deserialize, Serialize};
 
 use crate::depth::{DepthMm, Intrinsics};
+pub use crate::estimate::{HandEstimate, HandFacts, Tip};
 use crate::segment::{Blob, Segmentation};
 
 /// Fingertip settings (the `[fingertips]` table of the configuration file).
@@ -508,66 +509,46 @@ pub struct Candidate {
     pub verdict: Verdict,
 }
 
-/// A detected fingertip.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Tip {
-    pub pos_mm: [f32; 3],
-    pub px: [f32; 2],
-    /// Distance from the palm centre over the fist sphere's radius (> 1): how clearly the
-    /// finger stands out. Knuckles that pass the sphere barely pass it.
-    pub strength: f32,
-}
-
-/// What the detector found for one blob.
+/// What the detector found for one hand: the estimate the later stages read, and the
+/// detector's own working (for the examples and the tests).
 #[derive(Debug, Clone, Default)]
 pub struct HandObservation {
-    pub palm_mm: [f32; 3],
-    pub palm_px: [f32; 2],
-    /// Inscribed radius of the palm (mm): half the palm width.
-    pub palm_radius_mm: f32,
+    /// The palm, the tips and the hand's facts (`HandFacts::closed`: the far end is as wide
+    /// as a palm and no fingertip was found elsewhere, `FingertipConfig::fist_front_ratio`;
+    /// `HandFacts::partial`: `Blob::partial`).
+    pub hand: HandEstimate,
     /// Half-width of the forearm below the wrist (mm), when seen.
     pub arm_radius_mm: Option<f32>,
     /// Unit image direction from the palm centre towards the forearm, if known.
     pub arm_dir_px: Option<[f32; 2]>,
-    /// How far the hand reaches from the palm centre (mm, 3D): its furthest point that is
-    /// not forearm. An open hand reaches about twice as far as a fist, whatever the tips.
-    pub extent_mm: f32,
-    /// Mean depth of the hand's surface (mm): its nodes that are not forearm. Steadier than
-    /// the palm centre's depth, which jumps by a finger's thickness when curling fingers
-    /// cover it; the whole hand moves only when the hand does.
-    pub depth_mm: f32,
-    pub tips: Vec<Tip>,
-    /// Fingers found running off the image (their tips unseen, so not in `tips`): extended
-    /// fingers all the same, for the finger count.
-    pub border_tips: u8,
-    /// Where each of them leaves the image (mm, camera frame): the first `border_tips`.
-    pub border_mm: [[f32; 3]; 5],
-    /// The hand looks closed: its far end is as wide as a palm (curled fingers), and no
-    /// fingertip was found elsewhere (see `FingertipConfig::fist_front_ratio`).
-    pub closed: bool,
-    /// The palm lies outside the image (`Blob::partial`): `palm_mm` is where the fingers
-    /// enter the image, and only the tips are this hand's.
-    pub partial: bool,
     pub candidates: Vec<Candidate>,
 }
 
 impl HandObservation {
     /// An observation with room for every candidate and tip, so filling it never allocates.
     pub fn with_capacity() -> Self {
-        HandObservation { tips: Vec::with_capacity(MAX_EXTREMA), candidates: Vec::with_capacity(MAX_EXTREMA), ..Default::default() }
+        let hand = HandEstimate { tips: Vec::with_capacity(MAX_EXTREMA), ..Default::default() };
+        HandObservation { hand, candidates: Vec::with_capacity(MAX_EXTREMA), ..Default::default() }
     }
 
     fn clear(&mut self) {
-        self.tips.clear();
+        self.hand.clear();
         self.candidates.clear();
-        self.border_tips = 0;
-        self.closed = false;
-        self.partial = false;
         self.arm_dir_px = None;
-        self.palm_radius_mm = 0.0;
-        self.extent_mm = 0.0;
-        self.depth_mm = 0.0;
     }
+}
+
+impl AsRef<HandEstimate> for HandObservation {
+    fn as_ref(&self) -> &HandEstimate {
+        &self.hand
+    }
+}
+
+/// Euclidean distance (mm).
+#[inline]
+pub(crate) fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    (x * x + y * y + z * z).sqrt()
 }
 
 /// The working grid of one hand.
@@ -733,7 +714,7 @@ impl Detector {
             // Two arms of one blob never share a palm: hands that touch (thumbs meeting) can
             // lead both arms' searches to one of them, which is then one hand, not two.
             let p = self.grid.node_pos[split.centre];
-            if out[n0..*n].iter().any(|o| reject::dist3(o.palm_mm, p) < o.palm_radius_mm.max(split.radius_mm)) {
+            if out[n0..*n].iter().any(|o| dist3(o.hand.palm_mm, p) < o.hand.facts.palm_radius_mm.max(split.radius_mm)) {
                 continue;
             }
             if out.len() <= *n {
@@ -741,13 +722,13 @@ impl Detector {
             }
             let o = &mut out[*n];
             o.clear();
-            o.palm_mm = self.grid.node_pos[split.centre];
-            o.palm_px = self.grid.node_px[split.centre];
-            o.palm_radius_mm = split.radius_mm;
-            o.partial = split.partial;
+            o.hand.palm_mm = self.grid.node_pos[split.centre];
+            o.hand.palm_px = self.grid.node_px[split.centre];
+            o.hand.facts.palm_radius_mm = split.radius_mm;
+            o.hand.facts.partial = split.partial;
             o.arm_dir_px = split.arm_dir;
             o.arm_radius_mm = split.arm_radius_mm;
-            (o.extent_mm, o.depth_mm) = palm::reach(&self.grid, arm, split.centre);
+            (o.hand.facts.extent_mm, o.hand.facts.depth_mm) = palm::reach(&self.grid, arm, split.centre);
             let t2 = std::time::Instant::now();
             // Extrema only get weaker as sources are added: the search stops at the first
             // that is too weak to be a finger.
@@ -756,7 +737,7 @@ impl Detector {
             self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema, on_arm);
             let t3 = std::time::Instant::now();
             reject::classify(self, &split, z, seg.width, seg.height, k, &mut out[*n]);
-            (out[*n].palm_mm, out[*n].palm_px) = palm::palm_point(&self.grid, arm, &split, self.config.palm_point_radii);
+            (out[*n].hand.palm_mm, out[*n].hand.palm_px) = palm::palm_point(&self.grid, arm, &split, self.config.palm_point_radii);
             let t4 = std::time::Instant::now();
             *n += 1;
             self.last_ns[0] += (t2 - t1).as_nanos() as u64;

@@ -1,7 +1,6 @@
 //! The working grid, the palm centre and the hand/forearm split.
 
-use super::reject::dist3;
-use super::{Detector, Grid};
+use super::{dist3, Detector, Grid};
 use crate::depth::{DepthMm, Intrinsics};
 use crate::segment::Blob;
 
@@ -9,10 +8,8 @@ use crate::segment::Blob;
 pub(crate) const MAX_EXITS: usize = 1024;
 
 /// A node's distance-transform radius is the distance to the last hand node towards the
-/// nearest edge plus this margin (pixels). It was the default grid's stride (2 px) when the
-/// radius-relative limits were tuned, so that on that grid the radius was the cell count
-/// times the stride; the default stride is now 3 px (the segmentation lattice), and the
-/// limits were re-tuned on it with the margin kept.
+/// nearest edge plus this margin (pixels): on a 2-px grid the radius is then the cell count
+/// times the stride. The radius-relative limits are set with this margin on every stride.
 const RADIUS_MARGIN_PX: f32 = 2.0;
 
 /// How far back from the far end (in `FingertipConfig::arm_gap_mm`) the second-arm rule
@@ -406,9 +403,8 @@ fn stranded_exits(det: &mut Detector, w: usize, h: usize, min_nodes: usize) -> b
         !g.node_exit_dist[i].is_finite() && (x < l || y < l || x + l >= wf || y + l >= hf)
     };
     if (0..nn).filter(|&i| border(i)).count() < min_nodes.max(1) {
-        // No border: the stranded nodes' own deepest ones (set 42900's push, frames 240-249:
-        // the forearm ends at 510 mm in front of nothing, and two readings mixing hand and
-        // body at 655-674 mm, beside the hand, were its exit).
+        // No border: the stranded nodes' own deepest ones (a forearm that ends in front of
+        // nothing, where readings mixing hand and body beside the hand would be its exit).
         let deep = det.config.floating_arm_depth_mm;
         if deep <= 0.0 {
             return false;
@@ -716,9 +712,9 @@ fn chamfer(det: &mut Detector, fx: f32) {
 /// long is a second hand's: the arm's nodes nearer (geodesically) to its end than to `a`
 /// become an arm of their own. Every arm pays for the Dijkstra from `a` (5-9% of a hand's
 /// instructions): no cheaper test bounds the branch from below. (A straight-line excess
-/// `|a b| + d(b) - d(a)` of `fork_mm` was asked for first until session 27; it is at most
-/// twice the branch, not at least, and it skipped two hands whose forearms meet in a V
-/// below them, their ends 250 mm apart and as far from the exit.)
+/// `|a b| + d(b) - d(a)` is at most twice the branch, not at least: asked first, it skips
+/// two hands whose forearms meet in a V below them, their ends 250 mm apart and as far from
+/// the exit.)
 fn fork(det: &mut Detector) {
     let min = det.config.fork_mm;
     if min <= 0.0 {
@@ -1228,9 +1224,8 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, hei
             }
             // A forearm that runs off the image just below the wrist (a hand at the image's
             // side, its arm along the border) shows a slice of its width, not its width: the
-            // hand's size is then the palm's. (Set 41900's edge, time-of-flight: a forearm
-            // half-width of 8 mm made the fist tests reject the ring and little fingers in
-            // 40 frames.)
+            // hand's size is then the palm's. (Sized by such a slice, 8 mm in half-width, the
+            // fist tests reject the fingers beside it.)
             if off_image * OFF_IMAGE_FRACTION >= det.arm_widths.len() {
                 det.arm_widths.clear();
             }

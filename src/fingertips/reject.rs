@@ -1,14 +1,8 @@
 //! Rejecting extrema that are not fingertips, and refining the ones that are.
 
 use super::palm::Split;
-use super::{Candidate, Detector, HandObservation, Tip, Verdict};
+use super::{dist3, Candidate, Detector, HandObservation, Tip, Verdict};
 use crate::depth::{DepthMm, Intrinsics};
-
-#[inline]
-pub(super) fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
-    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-    (x * x + y * y + z * z).sqrt()
-}
 
 /// The geodesic distance (to the nearest earlier source) below which an extremum is too
 /// weak to be a finger (mm).
@@ -149,15 +143,15 @@ pub fn one_tip_per_point(obs: &mut [HandObservation], mm: f32) {
         let y = &mut tail[0];
         for x in head.iter_mut() {
             let mut i = 0;
-            while i < x.tips.len() {
-                let p = x.tips[i];
-                match y.tips.iter().position(|q| dist3(p.pos_mm, q.pos_mm) < mm) {
-                    Some(j) if y.tips[j].strength >= p.strength => {
-                        x.tips.remove(i);
+            while i < x.hand.tips.len() {
+                let p = x.hand.tips[i];
+                match y.hand.tips.iter().position(|q| dist3(p.pos_mm, q.pos_mm) < mm) {
+                    Some(j) if y.hand.tips[j].strength >= p.strength => {
+                        x.hand.tips.remove(i);
                         continue;
                     }
                     Some(j) => {
-                        y.tips.remove(j);
+                        y.hand.tips.remove(j);
                     }
                     None => {}
                 }
@@ -218,7 +212,7 @@ pub(super) fn classify(
             Verdict::Weak
         } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
             Verdict::Duplicate
-        } else if out.tips.len() >= 5 {
+        } else if out.hand.tips.len() >= 5 {
             Verdict::Surplus
         } else {
             Verdict::Tip
@@ -237,7 +231,7 @@ pub(super) fn classify(
             finish_tip(g, &cfg, path, pos, &m, z, width, height, k, out);
         }
     }
-    if cfg.fused_ratio > 0.0 && !split.partial && out.tips.len() < 5 {
+    if cfg.fused_ratio > 0.0 && !split.partial && out.hand.tips.len() < 5 {
         fused_tips(det, split, &m, z, width, height, k, out);
     }
     let g = &det.grid;
@@ -246,7 +240,10 @@ pub(super) fn classify(
         let far = g.node_pos[f];
         let at_front = |p: [f32; 3]| dist3(p, far) < cfg.fist_front_mm;
         let tips_at_front = out.candidates.iter().filter(|c| c.verdict == Verdict::Tip).all(|c| at_front(c.pos_mm));
-        out.closed = split.front_radius_mm >= cfg.fist_front_ratio * m.r && out.tips.len() <= 1 && out.border_tips == 0 && tips_at_front;
+        out.hand.facts.closed = split.front_radius_mm >= cfg.fist_front_ratio * m.r
+            && out.hand.tips.len() <= 1
+            && out.hand.facts.border_tips == 0
+            && tips_at_front;
     }
 }
 
@@ -277,7 +274,7 @@ fn fused_tips(
     let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
     let (centre, beta) = (m.centre, m.beta);
     for i in 0..g.node_pos.len() {
-        if out.tips.len() >= 5 {
+        if out.hand.tips.len() >= 5 {
             break;
         }
         let (dc, de) = (geo.from_centre[i], geo.dist[i]);
@@ -422,8 +419,7 @@ fn finish_tip(
 ) {
     let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(m.centre);
     // On a quincunx the finger's end can lie a lattice point beyond its last node: the
-    // window reaches one stride further (with the stride's own reach, set 12900-15900's
-    // time-of-flight recall was 97.6% against 97.7%).
+    // window reaches one stride further.
     let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
     if m.floor
         .is_some_and(|f| on_rim(z, width, tip.px, cfg.near_tip_px, f + cfg.near_band_mm) || beyond(cfg.near_reach_mm, tip.pos_mm[2], f))
@@ -439,15 +435,15 @@ fn finish_tip(
         if let Some(c) = out.candidates.last_mut() {
             c.verdict = Verdict::Border;
         }
-        if let Some(b) = out.border_mm.get_mut(out.border_tips as usize) {
+        if let Some(b) = out.hand.facts.border_mm.get_mut(out.hand.facts.border_tips as usize) {
             *b = tip.pos_mm;
-            out.border_tips += 1;
+            out.hand.facts.border_tips += 1;
         }
         return;
     }
     tip.strength = dist3(pos, m.centre) / m.beta.max(1.0);
     tip.pos_mm = behind(tip.pos_mm, cfg.tip_depth_mm);
-    out.tips.push(tip);
+    out.hand.tips.push(tip);
 }
 
 /// Whether depth `z_mm` lies more than `mm` behind depth `from_mm` (`mm` 0: never). For
@@ -555,9 +551,9 @@ pub(super) fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32, k: &In
 fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32, height: u32, k: &Intrinsics) -> Tip {
     let mut dir = [tip[0] - back[0], tip[1] - back[1], tip[2] - back[2]];
     let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-    let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0], strength: 0.0 } };
+    let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0], strength: 0.0, finger: None } };
     if len < 1e-3 {
-        return Tip { pos_mm: tip, px: [tu, tv], strength: 0.0 };
+        return Tip { pos_mm: tip, px: [tu, tv], strength: 0.0, finger: None };
     }
     dir.iter_mut().for_each(|d| *d /= len);
     let reach = stride as i32 + 2;
@@ -684,7 +680,7 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32
             best.0 = k.camera_from_image(best.1[0], best.1[1], zm);
         }
     }
-    Tip { pos_mm: best.0, px: best.1, strength: 0.0 }
+    Tip { pos_mm: best.0, px: best.1, strength: 0.0, finger: None }
 }
 
 #[cfg(test)]
@@ -717,7 +713,7 @@ mod tests {
 
     fn off(f: &DepthFrame, top: usize) -> bool {
         let k = Intrinsics { fx: 300.0, fy: 300.0, cx: 20.0, cy: 20.0 };
-        let tip = Tip { pos_mm: [0.0, (top as f32 - 20.0) * 400.0 / 300.0, 400.0], px: [20.0, top as f32], strength: 0.0 };
+        let tip = Tip { pos_mm: [0.0, (top as f32 - 20.0) * 400.0 / 300.0, 400.0], px: [20.0, top as f32], strength: 0.0, finger: None };
         runs_off(tip, f.depth_mm(), f.width, f.height, &k)
     }
 

@@ -37,8 +37,8 @@ fn detect_script_with(seg_cfg: SegmentConfig, name: &str, kind: SensorKind, seed
             det.run(&sgm, f.depth_mm(), &sensor.intrinsics, &b, &mut obs, &mut n);
         }
         for o in &obs[..n] {
-            assert!(o.tips.len() <= 5, "a hand has five fingers: {} tips", o.tips.len());
-            found.extend(o.tips.iter().map(|t| t.pos_mm));
+            assert!(o.hand.tips.len() <= 5, "a hand has five fingers: {} tips", o.hand.tips.len());
+            found.extend(o.hand.tips.iter().map(|t| t.pos_mm));
         }
         dets += found.len();
         for h in &truth.hands {
@@ -113,18 +113,18 @@ fn observe_synth(
 /// One frame's tips, scored as `touchless eval` scores them but without the one-to-one
 /// pairing: (scored truth tips, those with an observed tip within 10 mm, observed tips).
 fn frame_tips(truth: &FrameTruth, obs: &[HandObservation]) -> (usize, usize, usize) {
-    let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+    let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.hand.tips.iter().map(|t| t.pos_mm)).collect();
     let (mut n, mut hit) = (0, 0);
     for (_, p) in truth.hands.iter().flat_map(|h| h.scored_tips()) {
         n += 1;
-        hit += tips.iter().any(|&q| reject::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
+        hit += tips.iter().any(|&q| super::dist3(q, [p[0] as f32, p[1] as f32, p[2] as f32]) < 10.0) as usize;
     }
     (n, hit, tips.len())
 }
 
-/// A regression floor, just under what the detector measured when this was written
-/// (recall 0.86, precision 0.79 on this sequence, frame by frame without tracking). The
-/// issue's targets are measured with `touchless eval` on held-out sequences, not here.
+/// A regression floor, just under what the detector finds here (recall 0.86, precision
+/// 0.79 on this sequence, frame by frame without tracking). Accuracy is measured with
+/// `touchless eval` on held-out sequences, not here.
 #[test]
 fn finds_most_tips_on_a_clean_counting_sequence() {
     let (n, hit, dets) = detect_script("counting", SensorKind::Clean, 11, 5);
@@ -136,7 +136,7 @@ fn finds_most_tips_on_a_clean_counting_sequence() {
 
 /// The default 3-px segmentation lattice (`segment.lattice_px`: about half the work per
 /// frame of the 2-px one) still finds the fingertips; a regression floor just under what it
-/// measured when this was written, next to the 2-px lattice's on the same frames.
+/// finds, next to the 2-px lattice's on the same frames.
 #[test]
 fn a_coarser_lattice_still_finds_the_fingertips() {
     let coarse = SegmentConfig::default();
@@ -147,9 +147,7 @@ fn a_coarser_lattice_still_finds_the_fingertips() {
     let (recall, precision) = (hit as f64 / n as f64, hit as f64 / dets.max(1) as f64);
     let (recall2, precision2) = (hit2 as f64 / n2 as f64, hit2 as f64 / dets2.max(1) as f64);
     eprintln!("counting/tof, lattice 3: recall {recall:.3}, precision {precision:.3}; lattice 2: {recall2:.3}, {precision2:.3}");
-    // Measured: lattice 3 0.967 / 0.961 (0.967 / 0.982 before the radius was made the same
-    // on every grid stride), lattice 2 0.970 / 0.976; in session 16, with `palm_first` 0.9
-    // and the connected tip refinement, lattice 3 0.964 / 0.967.
+    // Lattice 3 finds about 0.96 / 0.96 here, lattice 2 about 0.97 / 0.98.
     assert!(recall > 0.93 && precision > 0.95, "recall {recall}, precision {precision}");
 }
 
@@ -170,9 +168,8 @@ fn far_hands_are_looked_at_on_the_fine_lattice() {
     let off = run(SegmentConfig { fine_lattice_mm: 0.0, ..Default::default() });
     eprintln!("two users standing back (truth, found, output): fine lattice {on:?}, coarse only {off:?}");
     assert!(on.0 >= 1000, "{on:?}");
-    // Measured when this was written: 1139 and 1104 of 1259 found, frame by frame (`touchless
-    // eval`, tracked, set 52900's whole sequence, hands at 70-77 cm: recall 81.4% → 86.3%; set
-    // 53900's, hands at 59-65 cm, just past the switch: 82.9% → 82.6%).
+    // About 1140 and 1100 of 1260 are found, frame by frame; hands just past the switch
+    // gain little.
     assert!(on.1 >= off.1 + on.0 / 50, "found with the fine lattice {on:?}, without {off:?}");
     let precision = |(_, hit, out): (usize, usize, usize)| hit as f64 / out.max(1) as f64;
     assert!(precision(on) >= precision(off) - 0.02, "precision with the fine lattice {on:?}, without {off:?}");
@@ -247,7 +244,7 @@ fn exits_everywhere_are_capped() {
     }
     assert!(n <= 8 * sgm.blobs.len());
     for o in &obs[..n] {
-        assert!(o.tips.iter().all(|t| t.pos_mm.iter().all(|c| c.is_finite())));
+        assert!(o.hand.tips.iter().all(|t| t.pos_mm.iter().all(|c| c.is_finite())));
     }
 }
 
@@ -261,10 +258,10 @@ fn a_fist_reaches_less_far_than_an_open_hand() {
         if obs.len() != 1 {
             return;
         }
-        let e = obs[0].extent_mm;
+        let e = obs[0].hand.facts.extent_mm;
         assert!(e.is_finite() && e > 0.0, "frame {i}: extent {e}");
         // The hand's mean surface depth lies on the hand, near its palm.
-        let (dz, pz) = (obs[0].depth_mm, obs[0].palm_mm[2]);
+        let (dz, pz) = (obs[0].hand.facts.depth_mm, obs[0].hand.palm_mm[2]);
         assert!(dz.is_finite() && (dz - pz).abs() < 60.0, "frame {i}: surface depth {dz}, palm depth {pz}");
         match ext.iter().filter(|&&x| x).count() {
             5 => open.push(e),
@@ -315,14 +312,14 @@ fn a_hand_near_enough_to_run_off_the_image_on_every_side_is_one_hand() {
         if n == 1 {
             let o = &obs[0];
             let off = o.candidates.iter().filter(|c| c.verdict == Verdict::Border).count();
-            assert_eq!(o.border_tips as usize, off);
+            assert_eq!(o.hand.facts.border_tips as usize, off);
             // Where they leave the image: near its border, at the hand's depth.
-            for b in &o.border_mm[..(o.border_tips as usize).min(5)] {
+            for b in &o.hand.facts.border_mm[..(o.hand.facts.border_tips as usize).min(5)] {
                 let px = sensor.intrinsics.image_from_camera(*b).expect("in front of the sensor");
                 let edge = px[0].min(px[1]).min(sensor.width as f32 - 1.0 - px[0]).min(sensor.height as f32 - 1.0 - px[1]);
-                assert!(edge <= 6.0 && (b[2] - o.palm_mm[2]).abs() < 150.0, "border point {b:?} at {px:?}");
+                assert!(edge <= 6.0 && (b[2] - o.hand.palm_mm[2]).abs() < 150.0, "border point {b:?} at {px:?}");
             }
-            counted += (o.border_tips > 0) as usize;
+            counted += (o.hand.facts.border_tips > 0) as usize;
         }
     }
     assert!(near >= 10, "only {near} near frames");
@@ -361,7 +358,7 @@ fn both_palms_in_one_blob<const N: usize>(
             for b in &sgm.blobs {
                 det.run(&sgm, f.depth_mm(), &sensor.intrinsics, b, &mut obs, &mut n);
             }
-            let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
+            let near = |w: [f32; 3]| obs[..n].iter().any(|o| (0..3).map(|c| (o.hand.palm_mm[c] - w[c]).powi(2)).sum::<f32>() < 80.0 * 80.0);
             let wrist =
                 |h: &crate::depth::HandTruth| h.joints.as_ref().and_then(|j| j.first().copied().flatten()).map(|w| w.map(|c| c as f32));
             *found += truth.hands.iter().all(|h| wrist(h).is_some_and(near)) as usize;
@@ -383,7 +380,7 @@ fn two_touching_hands_with_one_arm_exit_are_two_hands() {
 
 #[test]
 fn a_second_arm_that_runs_off_the_image_is_an_arm() {
-    // Two users before the time-of-flight camera (set 53900's, seed 53905, scale 0.85), the
+    // Two users before the time-of-flight camera (seed 53905, scale 0.85), the
     // second user's two hands touching in the image in frames 151-161: one forearm crosses
     // the cut, the other runs off the image's side. The far end from the cut's exit was that
     // forearm's end at the border, which the border cuts to a sliver too thin for the
@@ -392,13 +389,13 @@ fn a_second_arm_that_runs_off_the_image_is_an_arm() {
     let (merged, [found]) = both_palms_in_one_blob(("two-users", SensorKind::Tof, 53905, 0.85), 151..162, [FingertipConfig::default()]);
     eprintln!("{found} of {merged} frames with two hands in one blob have every palm");
     assert!(merged >= 8, "only {merged} frames with two hands in one blob");
-    // Measured when this was written: 8 of 11 frames, none before.
+    // 8 of 11 frames have every palm; none without measuring across the border.
     assert!(found * 3 >= merged * 2, "every palm found in {found} of {merged} frames");
 }
 
 #[test]
 fn a_forearm_along_the_image_border_does_not_size_the_hand() {
-    // The edge script as set 41900 drew it (seed 41904, scale 1.2, time-of-flight): in frames
+    // The edge script drawn from seed 41904 (scale 1.2, time-of-flight): in frames
     // 48-89 the hand stands at the image's right side, only its ring and little fingers in
     // view, its forearm running down along the border. The border cut the forearm to a
     // slice 8 mm in half-width; sized by that, the fist tests took both fingers for curled
@@ -412,13 +409,13 @@ fn a_forearm_along_the_image_border_does_not_size_the_hand() {
     });
     eprintln!("{hit} of {n} tips found in frames 48-89");
     assert!(n >= 60, "only {n} scored tips");
-    // Measured when this was written: 84 of 84, and 40 with the forearm's slice as its width.
+    // 84 of 84 are found, and 40 with the forearm's slice as its width.
     assert!(hit * 10 >= n * 9, "{hit} of {n} tips found");
 }
 
 #[test]
 fn stranded_exits_without_a_border_give_way_to_the_arms_deepest_nodes() {
-    // Set 42900's push (seed 42901, scale 0.9, time-of-flight), frames 238-251: an open hand
+    // The push drawn from seed 42901 (scale 0.9, time-of-flight), frames 238-251: an open hand
     // pushed to 330 mm, its forearm ending at 510 mm in front of nothing (the body's lower
     // part is out of range). No exit crosses the cut or the border; a few readings at the
     // hand's silhouette that mix hand and body, 655-674 mm deep, were taken for the arm's
@@ -433,7 +430,7 @@ fn stranded_exits_without_a_border_give_way_to_the_arms_deepest_nodes() {
     });
     eprintln!("{hit} of {n} tips found in frames 238-251");
     assert!(n >= 50, "only {n} scored tips");
-    // Measured when this was written: 65 of 70, and 35 with the stranded exits kept.
+    // 65 of 70 are found, and 35 with the stranded exits kept.
     assert!(hit * 20 >= n * 17, "{hit} of {n} tips found");
 }
 
@@ -451,9 +448,9 @@ fn two_hands_whose_forearms_cross_are_two_hands() {
     eprintln!("{merged} frames with both hands in one blob; both palms found without / with the fork: {found:?}");
     assert!(merged >= 5, "only {merged} frames with both hands in one blob");
     assert!(found[1] >= found[0] + merged / 2, "without / with the fork: {found:?} of {merged}");
-    // Set 39900's two hands (seed 39900, scale 0.8), frames 236-249: the forearms meet in a V
-    // below the hands, whose far ends lie about 250 mm apart and as far from the exit. The
-    // straight-line test the fork once asked first skipped them: one hand in all 14 frames.
+    // Two hands drawn from seed 39900 (scale 0.8), frames 236-249: the forearms meet in a V
+    // below the hands, whose far ends lie about 250 mm apart and as far from the exit. A
+    // straight-line test of the fork's excess skips them: one hand in all 14 frames.
     let (merged, found) = both_palms_in_one_blob(("two-hands", SensorKind::Tof, 39900, 0.8), 236..250, cfgs);
     eprintln!("the V: {merged} frames with both hands in one blob; both palms found without / with the fork: {found:?}");
     assert!(merged >= 10 && found[1] >= found[0] + merged * 3 / 4, "the V, without / with the fork: {found:?} of {merged}");
@@ -485,7 +482,7 @@ fn the_finger_direction_from_its_base_finds_the_tip() {
                 for (_, tp) in h.scored_tips() {
                     n += 1;
                     let d = |q: [f32; 3]| (0..3).map(|i| (q[i] as f64 - tp[i]).powi(2)).sum::<f64>().sqrt();
-                    hit += obs.iter().flat_map(|o| &o.tips).any(|t| d(t.pos_mm) <= 10.0) as usize;
+                    hit += obs.iter().flat_map(|o| &o.hand.tips).any(|t| d(t.pos_mm) <= 10.0) as usize;
                 }
             }
         });
@@ -495,7 +492,7 @@ fn the_finger_direction_from_its_base_finds_the_tip() {
     let long = hits(FingertipConfig::default());
     eprintln!("tips within 10 mm: {short:?} with an 18 mm axis, {long:?} with the default");
     assert!(long.1 > 300, "too few truth tips: {}", long.1);
-    // Measured when this was written: 653 and 661 of 677.
+    // 653 and 661 of 677 are found.
     assert!(long.0 as f64 >= short.0 as f64 + 0.008 * long.1 as f64, "18 mm: {short:?}, default: {long:?}");
 }
 
@@ -644,19 +641,19 @@ fn a_fist_pointed_at_the_sensor_looks_closed() {
         match ext.iter().filter(|&&x| x).count() {
             0 => {
                 fists += 1;
-                tipped += (!obs[0].tips.is_empty()) as usize;
-                closed += (obs[0].closed && !obs[0].tips.is_empty()) as usize;
+                tipped += (!obs[0].hand.tips.is_empty()) as usize;
+                closed += (obs[0].hand.facts.closed && !obs[0].hand.tips.is_empty()) as usize;
             }
             5 => {
                 open += 1;
-                open_closed += obs[0].closed as usize;
+                open_closed += obs[0].hand.facts.closed as usize;
             }
             _ => {}
         }
     });
     eprintln!("fists {fists}, with a tip {tipped}, of those closed {closed}; open {open}, closed {open_closed}");
     assert!(fists >= 20 && tipped >= 10, "fists {fists}, with a tip {tipped}");
-    // Measured when this was written: 18 of the 25 fist frames with a tip look closed.
+    // 18 of the 25 fist frames with a tip look closed.
     assert!(closed as f32 >= 0.6 * tipped as f32, "closed in {closed} of {tipped} fist frames with a tip");
     assert_eq!(open_closed, 0, "an open hand is never closed");
 }
@@ -668,7 +665,7 @@ fn ray_bias(name: &str, seed: u64, cfg: FingertipConfig) -> (f64, usize) {
     observe_script((name, SensorKind::Tof, seed), (true, None), 3, cfg, |_, truth, obs| {
         for h in &truth.hands {
             for (_, tp) in h.scored_tips() {
-                let near = obs.iter().flat_map(|o| &o.tips).map(|t| t.pos_mm).min_by(|a, b| {
+                let near = obs.iter().flat_map(|o| &o.hand.tips).map(|t| t.pos_mm).min_by(|a, b| {
                     let d = |q: &[f32; 3]| (0..3).map(|i| (q[i] as f64 - tp[i]).powi(2)).sum::<f64>();
                     d(a).total_cmp(&d(b))
                 });
@@ -719,7 +716,7 @@ fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
             if obs.len() != 1 {
                 return;
             }
-            let q = obs[0].palm_mm;
+            let q = obs[0].hand.palm_mm;
             let off = ((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > 50.0;
             match ext.iter().filter(|&&x| x).count() {
                 0 => (fist, fist_off) = (fist + 1, fist_off + off as usize),
@@ -731,7 +728,7 @@ fn a_small_far_fist_keeps_its_palm_off_the_forearm() {
     };
     // Links between surfaces (`surface_jump_mm`) take part in the case too: without the
     // fist's window the palm is off in 20 of 91 fist frames, and in 52 without the surface
-    // rule as well (measured when the rule was added). The case is measured with neither.
+    // rule as well. The case is measured with neither.
     let on = palm_err(FingertipConfig::default());
     let off = palm_err(FingertipConfig { fist_palm_back_mm: 0.0, surface_jump_mm: 0.0, ..FingertipConfig::default() });
     eprintln!("(fist frames, palm off by 50 mm, open frames, off): with the fist window {on:?}, without it and the surface rule {off:?}");
@@ -777,9 +774,9 @@ fn a_hand_held_beside_the_body_shows_its_fingers() {
     seg.run(&f, &k, &mut sgm);
     assert_eq!(sgm.blobs.len(), 1);
     // With the sensor's minimum range known too (150 mm; the hand reads 615-645 mm): the
-    // same. The rule judges only a hand that reaches the range. (Session 22's version, which
-    // took the hand's own nearest reading for the range, lost these four tips: fingertips at
-    // one depth beside readings the sensor gives nothing for look like a hole's rims.)
+    // same. The rule judges only a hand that reaches the range. (Taking the hand's own
+    // nearest reading for the range loses these four tips: fingertips at one depth beside
+    // readings the sensor gives nothing for look like a hole's rims.)
     for sensor_min_mm in [0.0, 150.0] {
         let mut det = Detector::new(FingertipConfig { sensor_min_mm, ..Default::default() });
         let mut obs: Vec<HandObservation> = Vec::new();
@@ -787,10 +784,10 @@ fn a_hand_held_beside_the_body_shows_its_fingers() {
         det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0], &mut obs, &mut n);
         assert_eq!(n, 1, "one hand");
         let o = &obs[0];
-        assert!((60.0..90.0).contains(&o.palm_px[0]) && (105.0..135.0).contains(&o.palm_px[1]), "palm at {:?}", o.palm_px);
-        let mut rows: Vec<f32> = o.tips.iter().filter(|t| t.px[0] < 42.0).map(|t| t.px[1]).collect();
+        assert!((60.0..90.0).contains(&o.hand.palm_px[0]) && (105.0..135.0).contains(&o.hand.palm_px[1]), "palm at {:?}", o.hand.palm_px);
+        let mut rows: Vec<f32> = o.hand.tips.iter().filter(|t| t.px[0] < 42.0).map(|t| t.px[1]).collect();
         rows.sort_by(f32::total_cmp);
-        assert_eq!(rows.len(), 4, "tips {:?}", o.tips.iter().map(|t| t.px).collect::<Vec<_>>());
+        assert_eq!(rows.len(), 4, "tips {:?}", o.hand.tips.iter().map(|t| t.px).collect::<Vec<_>>());
         for (r, y0) in rows.iter().zip([106.0, 114.0, 122.0, 130.0]) {
             assert!((r - (y0 + 2.0)).abs() <= 3.0, "fingertip rows {rows:?}");
         }
@@ -818,7 +815,7 @@ fn palm_off_on(
         if truth.hands.len() != 1 || obs.len() != 1 {
             return;
         }
-        let q = obs[0].palm_mm;
+        let q = obs[0].hand.palm_mm;
         n += 1;
         off += (((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2)).sqrt() > limit_mm) as usize;
     });
@@ -830,7 +827,7 @@ fn the_palm_window_does_not_reach_the_forearm_beyond_the_wrist() {
     // A hand (0.9) pushed to 230 mm of the sensor, its forearm running off the image: the
     // forearm near the image border is as far from the arm's exit as a palm and wider, so
     // without the reach test the palm is found there, more than 50 mm from the truth, in
-    // 11 of 136 frames (measured when this was written; 0 with it).
+    // 11 of 136 frames (0 with it).
     let script = ("push", SensorKind::Tof, 27);
     let on = palm_off(script, 0.9, 2, FingertipConfig::default());
     // The forearm there lies beside the hand's edge in the image, deeper: with the edges
@@ -857,7 +854,7 @@ fn the_palm_radius_does_not_grow_with_the_grid_stride() {
         let mut r = Vec::new();
         let seg = SegmentConfig { lattice_px, ..Default::default() };
         observe_script_on(seg, ("counting", SensorKind::Clean, 4), (true, Some(1.0)), 4, FingertipConfig::default(), |_, _, obs| {
-            r.push(obs.first().map(|o| (o.palm_radius_mm, o.palm_mm[2])));
+            r.push(obs.first().map(|o| (o.hand.facts.palm_radius_mm, o.hand.palm_mm[2])));
         });
         r
     };
@@ -895,12 +892,12 @@ fn fingers_reaching_in_from_the_border_give_their_tips() {
         det.run(&sgm, f.depth_mm(), &k, &b, &mut obs, &mut n);
     }
     assert_eq!(n, 2, "two partial hands");
-    let mut ends: Vec<[f32; 2]> = obs[..n].iter().flat_map(|o| o.tips.iter().map(|t| t.px)).collect();
+    let mut ends: Vec<[f32; 2]> = obs[..n].iter().flat_map(|o| o.hand.tips.iter().map(|t| t.px)).collect();
     ends.sort_by(|a, b| a[1].total_cmp(&b[1]));
     assert!(
-        obs[..n].iter().all(|o| o.partial && o.tips.len() == 1),
+        obs[..n].iter().all(|o| o.hand.facts.partial && o.hand.tips.len() == 1),
         "{:?}",
-        obs[..n].iter().map(|o| (o.partial, o.tips.len())).collect::<Vec<_>>()
+        obs[..n].iter().map(|o| (o.hand.facts.partial, o.hand.tips.len())).collect::<Vec<_>>()
     );
     // At the square end of each finger (a corner of it is as far as its middle).
     for (e, (x, y0)) in ends.iter().zip([(49.0, 60.0), (39.0, 100.0)]) {
@@ -944,7 +941,7 @@ fn partial_tips(f: &DepthFrame) -> Vec<[f32; 2]> {
     let mut det = Detector::new(FingertipConfig::default());
     let (mut obs, mut n) = (Vec::new(), 0);
     det.run(&sgm, f.depth_mm(), &k, &sgm.blobs[0].clone(), &mut obs, &mut n);
-    obs[..n].iter().flat_map(|o| o.tips.iter().map(|t| t.px)).collect()
+    obs[..n].iter().flat_map(|o| o.hand.tips.iter().map(|t| t.px)).collect()
 }
 
 #[test]
@@ -981,7 +978,7 @@ fn a_hand_nearer_than_the_sensor_measures_gives_no_tips_on_its_holes_rims() {
             let d = |q: [f32; 3], p: [f64; 3]| {
                 ((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2) + (q[2] as f64 - p[2]).powi(2)).sqrt()
             };
-            let found: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            let found: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.hand.tips.iter().map(|t| t.pos_mm)).collect();
             truth_n += tips.len();
             hit += tips.iter().filter(|&&p| found.iter().any(|&q| d(q, p) < 10.0)).count();
             wrong += found.iter().filter(|&&q| tips.iter().all(|&p| d(q, p) >= 10.0)).count();
@@ -1009,10 +1006,9 @@ fn a_hand_nearer_than_the_sensor_measures_gives_no_tips_on_its_holes_rims() {
 #[test]
 fn two_arms_never_share_a_palm() {
     // Two hands held together, thumbs touching, 1 m from a Kinect: one blob with two arms,
-    // and the first arm's far end lies in the other hand. Measured when this was written (on
-    // the window script's start, its hands then pressed into each other): in frame 1 both
-    // arms' palms fell on the right hand, 3 mm apart, and the tracker held that hand twice.
-    // Here 32 blobs with two arms over the 30 frames looked at.
+    // and the first arm's far end lies in the other hand: both arms' searches can lead to
+    // the right hand's palm, and the tracker would hold that hand twice. Here 32 blobs with
+    // two arms over the 30 frames looked at.
     let mut sensor = SensorModel::new(SensorKind::Kinect);
     let (script, v) = hands_held_together(74.0).randomised(9226, Some(0.9));
     sensor.noise_scale = v.noise_scale;
@@ -1034,8 +1030,11 @@ fn two_arms_never_share_a_palm() {
             two_arms += (det.arms.len() >= 2) as usize;
             for a in n0..n {
                 for b in a + 1..n {
-                    let dist = reject::dist3(obs[a].palm_mm, obs[b].palm_mm);
-                    assert!(dist > obs[a].palm_radius_mm.max(obs[b].palm_radius_mm), "frame {i}: palms {dist:.0} mm apart");
+                    let dist = super::dist3(obs[a].hand.palm_mm, obs[b].hand.palm_mm);
+                    assert!(
+                        dist > obs[a].hand.facts.palm_radius_mm.max(obs[b].hand.facts.palm_radius_mm),
+                        "frame {i}: palms {dist:.0} mm apart"
+                    );
                 }
             }
         }
@@ -1055,7 +1054,7 @@ fn palm_jitter(script: (&str, SensorKind, u64), seg: SegmentConfig, cfg: Fingert
             last = None;
             return;
         };
-        let q = obs[0].palm_mm;
+        let q = obs[0].hand.palm_mm;
         if let Some((_, p0, q0)) = last.filter(|l| l.0 + 1 == i) {
             let (dx, dy) = ((q[0] - q0[0]) as f64 - (p[0] - p0[0]), (q[1] - q0[1]) as f64 - (p[1] - p0[1]));
             d.push(dx.hypot(dy));
@@ -1070,7 +1069,7 @@ fn palm_jitter(script: (&str, SensorKind, u64), seg: SegmentConfig, cfg: Fingert
 fn the_reported_palm_moves_with_the_hand_not_between_grid_nodes() {
     // The distance transform's maximum is a plateau of nodes; its argmax hops between them
     // from frame to frame. The plateau's weighted mean moves with the hand. Median
-    // frame-to-frame error of the palm's motion when this was written (plateau mean / the
+    // frame-to-frame error of the palm's motion (plateau mean / the
     // maximum's node), on the 2-px lattice: swipe 1.14 / 2.84 mm, Kinect grasp 1.67 / 3.48
     // mm. On the default 3-px lattice the swipe's is 1.64 / 3.79 mm; the grasp's, a hand held
     // still while it closes, 1.94 / 0.50 mm: the coarser grid's maximum stays on one node,
@@ -1096,8 +1095,8 @@ fn on_the_coarse_lattice_the_palm_is_the_first_of_two_maxima() {
         let cfg = FingertipConfig { palm_first, ..FingertipConfig::default() };
         palm_off_on(seg, ("push", SensorKind::Tof, 9901), 0.9, 1, cfg, 17.0)
     };
-    // Measured when this was written: off by more than 17 mm in 16 of 304 frames with the
-    // first maximum, in 40 with the widest (a folded thumb then lies outside the fist sphere
+    // Off by more than 17 mm in 16 of 304 frames with the first maximum, in 40 with the
+    // widest (a folded thumb then lies outside the fist sphere
     // and is taken for a tip).
     let (first, widest) = (count(0.9), count(0.0));
     eprintln!("(frames, palm off by 17 mm): first maximum {first:?}, widest {widest:?}");
@@ -1120,7 +1119,7 @@ fn with_and_without(script: &str, seed: u64, scale: f32, without: FingertipConfi
 fn script_tips(script: &str, seed: u64, scale: f32, cfg: FingertipConfig) -> (f64, f64) {
     let (mut truth_n, mut hit, mut dets, mut good) = (0usize, 0usize, 0usize, 0usize);
     observe_script((script, SensorKind::Tof, seed), (true, Some(scale)), 3, cfg, |_, truth, obs| {
-        let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+        let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.hand.tips.iter().map(|t| t.pos_mm)).collect();
         let scored: Vec<[f64; 3]> = truth.hands.iter().flat_map(|h| h.scored_tips().map(|(_, p)| p)).collect();
         let d =
             |q: [f32; 3], p: [f64; 3]| ((q[0] as f64 - p[0]).powi(2) + (q[1] as f64 - p[1]).powi(2) + (q[2] as f64 - p[2]).powi(2)).sqrt();
@@ -1282,7 +1281,11 @@ fn a_strip_too_thin_for_a_forearm_does_not_measure_the_hand() {
     let (_, off) = lattice_blob_with(shape, FingertipConfig { arm_palm_min: 0.0, ..Default::default() });
     assert_eq!((on.len(), off.len()), (1, 1), "one hand each");
     let strip = off[0].arm_radius_mm.expect("the strip is measured without the rule");
-    assert!(strip < 0.25 * off[0].palm_radius_mm, "strip half-width {strip:.1} mm, palm {:.1} mm", off[0].palm_radius_mm);
+    assert!(
+        strip < 0.25 * off[0].hand.facts.palm_radius_mm,
+        "strip half-width {strip:.1} mm, palm {:.1} mm",
+        off[0].hand.facts.palm_radius_mm
+    );
     assert_eq!(on[0].arm_radius_mm, None, "with the rule the palm measures the hand");
 }
 
@@ -1361,9 +1364,9 @@ fn a_strip_of_forearm_beside_a_hand_inside_the_minimum_range_gives_no_tips() {
                 truth.hands.iter().flat_map(|h| h.scored_tips()).map(|(_, p)| [p[0] as f32, p[1] as f32, p[2] as f32]).collect();
             partial_out += obs
                 .iter()
-                .filter(|o| o.partial)
-                .flat_map(|o| o.tips.iter())
-                .filter(|t| scored.iter().all(|&p| reject::dist3(t.pos_mm, p) >= 10.0))
+                .filter(|o| o.hand.facts.partial)
+                .flat_map(|o| o.hand.tips.iter())
+                .filter(|t| scored.iter().all(|&p| super::dist3(t.pos_mm, p) >= 10.0))
                 .count();
         });
         (hit, partial_out)
@@ -1407,16 +1410,16 @@ fn fingers_held_together_give_both_tips() {
     let (_, on) = lattice_blob_with(shape, FingertipConfig::default());
     let (_, off) = lattice_blob_with(shape, FingertipConfig { fused_ratio: 0.0, ..Default::default() });
     assert_eq!((on.len(), off.len()), (1, 1), "one hand each");
-    let near = |o: &HandObservation, x: f32, y: f32| o.tips.iter().any(|t| (t.px[0] - x).abs() < 8.0 && (t.px[1] - y).abs() < 8.0);
+    let near = |o: &HandObservation, x: f32, y: f32| o.hand.tips.iter().any(|t| (t.px[0] - x).abs() < 8.0 && (t.px[1] - y).abs() < 8.0);
     let (index, middle) = ((21.5 * 3.0, 8.0 * 3.0), (26.5 * 3.0, 5.0 * 3.0));
     eprintln!(
         "tips with the rule {:?}, without {:?}",
-        on[0].tips.iter().map(|t| t.px).collect::<Vec<_>>(),
-        off[0].tips.iter().map(|t| t.px).collect::<Vec<_>>()
+        on[0].hand.tips.iter().map(|t| t.px).collect::<Vec<_>>(),
+        off[0].hand.tips.iter().map(|t| t.px).collect::<Vec<_>>()
     );
     assert!(near(&off[0], middle.0, middle.1) && !near(&off[0], index.0, index.1), "without the rule only the middle finger's tip");
     assert!(near(&on[0], middle.0, middle.1) && near(&on[0], index.0, index.1), "with the rule both tips");
-    assert_eq!(on[0].tips.len(), 2, "and nothing else");
+    assert_eq!(on[0].hand.tips.len(), 2, "and nothing else");
 }
 
 #[test]
@@ -1543,9 +1546,9 @@ fn a_forearm_held_across_the_body_is_the_arm_not_a_finger() {
         let mut n = 0;
         det.run(&sgm, f.depth_mm(), &k, &b, &mut obs, &mut n);
         assert_eq!(n, 1, "one hand");
-        let near = |a: [f32; 3], b: [f32; 3], mm: f32| reject::dist3(a, b) < mm;
-        found[run] = tips.iter().filter(|&&t| obs[0].tips.iter().any(|o| near(o.pos_mm, t, 15.0))).count();
-        at_elbow[run] = obs[0].tips.iter().filter(|o| near(o.pos_mm, elbow, 60.0)).count();
+        let near = |a: [f32; 3], b: [f32; 3], mm: f32| super::dist3(a, b) < mm;
+        found[run] = tips.iter().filter(|&&t| obs[0].hand.tips.iter().any(|o| near(o.pos_mm, t, 15.0))).count();
+        at_elbow[run] = obs[0].hand.tips.iter().filter(|o| near(o.pos_mm, elbow, 60.0)).count();
     }
     eprintln!("fingertips found without / with the rule: {found:?}; tips at the forearm's end: {at_elbow:?}");
     assert_eq!((found[1], at_elbow[1]), (5, 0), "with the rule: {found:?} found, {at_elbow:?} at the forearm's end");
@@ -1554,7 +1557,7 @@ fn a_forearm_held_across_the_body_is_the_arm_not_a_finger() {
 
 #[test]
 fn a_hand_pushed_near_the_sensor_beside_its_forearm_keeps_its_fingers() {
-    // Set 31900's push (seed 31901, scale 0.9) brings the hand to 18-20 cm, the forearm
+    // The push drawn from seed 31901 (scale 0.9) brings the hand to 18-20 cm, the forearm
     // running back beside it to the body: the segmentation joins that deeper strip to the
     // hand, whose grid does not link them (a 180 mm step). The strip's end at the cut was
     // the only exit, so the strip was taken for the hand and the hand for forearm: no tip in
@@ -1580,7 +1583,7 @@ fn a_hand_pushed_near_the_sensor_beside_its_forearm_keeps_its_fingers() {
 
 #[test]
 fn a_palm_cut_by_the_edge_keeps_the_thumb_beside_it() {
-    // Set 34900's edge (seed 34904, scale 1.2), frames 139-177: the palm lies off the image's
+    // The edge drawn from seed 34904 (scale 1.2), frames 139-177: the palm lies off the image's
     // left edge, with the index finger and the thumb in view. The palm found at the edge is
     // the index's base (judged cut by the edge: `edge_palm_min_mm`), and the thumb, nearer
     // the arm's exit than it, was split off as forearm, or judged a wrist point by an
@@ -1607,7 +1610,7 @@ fn a_palm_cut_by_the_edge_keeps_the_thumb_beside_it() {
 
 #[test]
 fn a_closing_hand_reports_no_tip_on_its_curling_fingers() {
-    // Set 36900's grasp (seed 36902, scale 1.0) closes and opens the hand towards the
+    // The grasp drawn from seed 36902 (scale 1.0) closes and opens the hand towards the
     // sensor, four times. Half-way, the curling fingers stand 30-40 mm out of the palm,
     // their knuckles pointing at the sensor: beyond the fist sphere, and narrow. The surface
     // path to such a knuckle climbs over the finger, 1.6-2.2 times the straight distance
@@ -1617,13 +1620,13 @@ fn a_closing_hand_reports_no_tip_on_its_curling_fingers() {
     let frames = |cfg: FingertipConfig| {
         let (mut truth_n, mut hit, mut far) = (0usize, 0usize, 0usize);
         observe_script(("grasp", SensorKind::Tof, 36902), (true, Some(1.0)), 1, cfg, |_, truth, obs| {
-            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.tips.iter().map(|t| t.pos_mm)).collect();
+            let tips: Vec<[f32; 3]> = obs.iter().flat_map(|o| o.hand.tips.iter().map(|t| t.pos_mm)).collect();
             let scored: Vec<[f32; 3]> =
                 truth.hands.iter().flat_map(|h| h.scored_tips()).map(|(_, p)| [p[0] as f32, p[1] as f32, p[2] as f32]).collect();
             truth_n += scored.len();
-            hit += scored.iter().filter(|&&p| tips.iter().any(|&q| reject::dist3(q, p) < 10.0)).count();
+            hit += scored.iter().filter(|&&p| tips.iter().any(|&q| super::dist3(q, p) < 10.0)).count();
             // A tip 20 mm from every extended finger's is on no extended finger.
-            far += tips.iter().filter(|&&q| scored.iter().all(|&p| reject::dist3(q, p) > 20.0)).count();
+            far += tips.iter().filter(|&&q| scored.iter().all(|&p| super::dist3(q, p) > 20.0)).count();
         });
         (truth_n, hit, far)
     };
@@ -1638,12 +1641,12 @@ fn a_closing_hand_reports_no_tip_on_its_curling_fingers() {
 
 #[test]
 fn two_hands_ending_at_one_point_report_one_tip_there() {
-    let tip = |x: f32, strength: f32| Tip { pos_mm: [x, 0.0, 800.0], px: [0.0, 0.0], strength };
-    let hand = |tips: Vec<Tip>| HandObservation { tips, ..HandObservation::default() };
+    let tip = |x: f32, strength: f32| Tip { pos_mm: [x, 0.0, 800.0], px: [0.0, 0.0], strength, finger: None };
+    let hand = |tips: Vec<Tip>| HandObservation { hand: HandEstimate { tips, ..Default::default() }, ..HandObservation::default() };
     // A shared end 3 mm apart, the second hand's the stronger; other tips 20 mm apart.
     let mut obs = vec![hand(vec![tip(0.0, 1.4), tip(40.0, 2.0)]), hand(vec![tip(3.0, 1.9), tip(60.0, 1.5)])];
     reject::one_tip_per_point(&mut obs, 6.0);
-    let xs = |o: &HandObservation| o.tips.iter().map(|t| t.pos_mm[0]).collect::<Vec<_>>();
+    let xs = |o: &HandObservation| o.hand.tips.iter().map(|t| t.pos_mm[0]).collect::<Vec<_>>();
     assert_eq!((xs(&obs[0]), xs(&obs[1])), (vec![40.0], vec![3.0, 60.0]));
     // The first hand's the stronger: the second loses it.
     let mut obs = vec![hand(vec![tip(0.0, 2.4)]), hand(vec![tip(3.0, 1.9), tip(20.0, 1.5)])];
@@ -1652,10 +1655,10 @@ fn two_hands_ending_at_one_point_report_one_tip_there() {
     // 0 turns it off; one hand is left alone (its own tips merge in the detector).
     let mut obs = vec![hand(vec![tip(0.0, 2.4)]), hand(vec![tip(3.0, 1.9)])];
     reject::one_tip_per_point(&mut obs, 0.0);
-    assert_eq!(obs.iter().map(|o| o.tips.len()).sum::<usize>(), 2);
+    assert_eq!(obs.iter().map(|o| o.hand.tips.len()).sum::<usize>(), 2);
     let mut obs = vec![hand(vec![tip(0.0, 2.4), tip(3.0, 1.9)])];
     reject::one_tip_per_point(&mut obs, 6.0);
-    assert_eq!(obs[0].tips.len(), 2);
+    assert_eq!(obs[0].hand.tips.len(), 2);
 }
 
 /// Two hands held together in front of the body, thumb and index out, the thumbs' tips

@@ -5,6 +5,7 @@
 //! - [`pose`]: `HandPose` (wrist position and orientation, 20 joint angles, forearm
 //!   direction) and forward kinematics to the 21 joints in the spec's order and to the
 //!   capsules the renderer casts rays against.
+//! - [`skeleton`]: the fingers and the spec's 21 joints by name.
 //! - [`shapes`]: named hand shapes (open, fist, point, cursor, counting) and the 24 static
 //!   ASL letters, as joint angles.
 //!
@@ -15,10 +16,12 @@
 pub mod model;
 pub mod pose;
 pub mod shapes;
+pub mod skeleton;
 
 pub use model::{Body, Capsule, HandShape, BODY_COUNT};
 pub use pose::{HandGeometry, HandPose};
 pub use shapes::{letter_shape, named_shape, Shape, LETTERS, SHAPE_NAMES};
+pub use skeleton::{Finger, Joint, JOINT_COUNT};
 
 /// Fingers in the spec's order.
 pub const FINGER_NAMES: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];

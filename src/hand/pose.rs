@@ -6,33 +6,21 @@
 //!
 //! Flexion curls towards the palm (+z of the hand frame); abduction is positive towards the
 //! thumb side (for the thumb, away from the index). A digit is `extended` when it is nearly
-//! straight and its tip stands clear of the palm (see `geometry_into`). [`LIMITS`] holds the anatomical ranges
-//! (Lin et al. 2000 static limits, Sancho-Bru abduction and thumb ranges;
-//! `hand-model-facts.md` §3); [`HandPose::clamp_to_limits`] enforces them.
+//! straight and its tip stands clear of the palm (see `geometry_into`). [`LIMITS`] holds the
+//! anatomical ranges; [`HandPose::clamp_to_limits`] enforces them. Forward kinematics walks
+//! the skeleton's joint table and emits the capsules of its capsule table
+//! ([`super::skeleton`]), so the renderer, the labels and the model fit share one skeleton.
 
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::model::{Body, Capsule, HandShape, BASE_JOINT};
-use super::part;
+use super::model::{Capsule, HandShape, BASE_JOINT};
+pub use super::skeleton::LIMITS;
+use super::skeleton::{Axis, CapsuleDef, Finger, Joint, Place, Rest, BODIES, CAPSULES, JOINTS};
+use super::{Body, JOINT_COUNT};
 use crate::depth::Side;
 
 const DEG: f32 = std::f32::consts::PI / 180.0;
-
-/// Joint limits in degrees, `[min, max]` per angle of [`HandPose::fingers`].
-pub const LIMITS: [[[f32; 2]; 4]; 5] = [
-    [[-25.0, 60.0], [-30.0, 60.0], [-10.0, 80.0], [-15.0, 80.0]],
-    [[-20.0, 90.0], [-15.0, 42.0], [0.0, 110.0], [-10.0, 90.0]],
-    [[-20.0, 90.0], [-8.0, 35.0], [0.0, 110.0], [-10.0, 90.0]],
-    [[-20.0, 90.0], [-20.0, 14.0], [0.0, 110.0], [-20.0, 90.0]],
-    [[-20.0, 90.0], [-40.0, 30.0], [0.0, 110.0], [-30.0, 90.0]],
-];
-
-/// Rest splay of each finger's MCP frame (deg, + towards the thumb): fingers fan slightly.
-const REST_SPLAY: [f32; 5] = [0.0, 4.0, 0.0, -5.0, -11.0];
-/// The thumb's rest frame: turned `THUMB_OUT` towards +x, then pronated by `THUMB_PRONATION`.
-const THUMB_OUT: f32 = 40.0;
-const THUMB_PRONATION: f32 = -50.0;
 
 /// A hand's pose: where it is, how it is turned, and its joint angles.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -133,90 +121,109 @@ impl HandPose {
     /// Forward kinematics into a reused `HandGeometry`.
     pub fn geometry_into(&self, shape: &HandShape, side: Side, g: &mut HandGeometry) {
         let hl = shape.hl();
-        let hb = shape.hb();
         let mirror = if side == Side::Left { -1.0 } else { 1.0 };
         let to_cam = |p: Vector3<f32>| self.wrist_mm + self.orientation * Vector3::new(mirror * p.x, p.y, p.z);
-        let mut local = [Vector3::zeros(); 21];
-        type Piece = (Vector3<f32>, Vector3<f32>, f32, u8, Body);
-        let mut caps: [Piece; 21] = [(Vector3::zeros(), Vector3::zeros(), 0.0, 0, Body::Palm); 21];
-        let mut nc = 0;
-        let mut push = |a: Vector3<f32>, b: Vector3<f32>, r: f32, p: u8, body: Body| {
-            if nc < caps.len() {
-                caps[nc] = (a, b, r, p, body);
-                nc += 1;
-            }
-        };
-
-        for f in 0..5 {
-            let [ax, rad] = BASE_JOINT[f];
-            let base = if f == 0 { Vector3::new(rad * hb, ax * hl, 0.06 * hb) } else { Vector3::new(rad * hb, ax * hl, 0.0) };
-            let ang = self.fingers[f];
-            let mut frame = if f == 0 {
-                rz(-THUMB_OUT * DEG) * ry(THUMB_PRONATION * DEG) * rz(-ang[1]) * rx(ang[0])
-            } else {
-                rz(-REST_SPLAY[f] * DEG) * rz(-ang[1]) * rx(ang[0])
-            };
-            let flex = [0.0, ang[2], ang[3]];
-            let j0 = if f == 0 { 1 } else { 4 * f + 1 };
-            local[j0] = base;
-            let mut p = base;
-            for s in 0..3 {
-                if s > 0 {
-                    frame *= rx(flex[s]);
-                }
-                let dir = frame * Vector3::y();
-                let len = shape.segment_length(f, s);
-                let r = shape.segment_radius(f, s);
-                let q = p + dir * len;
-                let end = if s == 2 { q - dir * r.min(0.9 * len) } else { q };
-                push(p, end, r, part::digit(f, s), Body::Phalanx { finger: f as u8, seg: s as u8 });
-                local[j0 + s + 1] = q;
-                p = q;
-            }
-            if f > 0 {
-                // Metacarpal inside the palm, from the carpus to the MCP.
-                let carpal = Vector3::new(0.45 * rad * hb, 0.12 * hl, 0.0);
-                push(carpal, base, shape.metacarpal_radius(f), part::PALM, Body::Palm);
-            }
-        }
-        // Carpus: a transverse capsule across the base of the palm.
-        push(Vector3::new(-0.20 * hb, 0.07 * hl, 0.0), Vector3::new(0.16 * hb, 0.07 * hl, 0.0), 0.16 * hb, part::PALM, Body::Palm);
-        // Forearm.
+        let (local, frames) = self.joint_frames(shape);
         let fdir = rx(self.forearm_pitch) * rz(-self.forearm_yaw) * -Vector3::y();
         let fa = Vector3::new(0.0, 0.02 * hl, 0.0);
         let fb = fa + fdir * shape.forearm_length_mm();
-        push(fa, fb, shape.forearm_radius(), part::FOREARM, Body::Forearm);
-
+        g.capsules.clear();
+        g.bodies.clear();
+        for c in CAPSULES {
+            let (a, b, radius) = capsule(c, shape, &local, &frames, (fa, fb));
+            g.capsules.push(Capsule { a: to_cam(a), b: to_cam(b), radius, part: BODIES[c.body().index()].part });
+            g.bodies.push(c.body());
+        }
         // Extended: the digit is nearly straight (its tip at least 88% of its length from its
         // base joint, 85% for the thumb from the CMC) and its tip stands clear of the palm
         // centre (0.40 hand lengths): then the tip is an extremity of the hand surface.
-        let palm_local = (local[0] + local[5] + local[9] + local[13] + local[17]) / 5.0;
-        for f in 0..5 {
-            let base = local[if f == 0 { 1 } else { 4 * f + 1 }];
-            let tip = local[4 + 4 * f];
-            let length: f32 = (0..3).map(|s| shape.segment_length(f, s)).sum();
+        let [w, i, m, r, l] = [Joint::Wrist, Joint::IndexMcp, Joint::MiddleMcp, Joint::RingMcp, Joint::LittleMcp].map(|j| local[j.index()]);
+        let palm_local = (w + i + m + r + l) / 5.0;
+        for f in Finger::ALL {
+            let [base, .., tip] = f.joints().map(|j| local[j.index()]);
+            let length: f32 = (0..3).map(|s| shape.segment_length(f.index(), s)).sum();
             let straight = (tip - base).norm() / length.max(1e-3);
             let clear = (tip - palm_local).norm();
-            g.extended[f] = straight >= if f == 0 { 0.85 } else { 0.88 } && clear > 0.40 * hl;
+            g.extended[f.index()] = straight >= if f == Finger::Thumb { 0.85 } else { 0.88 } && clear > 0.40 * hl;
         }
         for (j, p) in local.iter().enumerate() {
             g.joints[j] = to_cam(*p);
         }
-        g.capsules.clear();
-        g.bodies.clear();
-        for &(a, b, r, p, body) in &caps[..nc] {
-            g.capsules.push(Capsule { a: to_cam(a), b: to_cam(b), radius: r, part: p });
-            g.bodies.push(body);
-        }
         let palm_surface = palm_local + Vector3::new(0.0, 0.0, 0.8 * shape.metacarpal_radius(2));
         g.palm_centre = to_cam(palm_surface);
         g.elbow = to_cam(fb);
+    }
+
+    /// Every joint's position and frame in the hand frame, walking the joint table from the
+    /// wrist out: a joint's frame is its rest frame turned by its degrees of freedom in order.
+    fn joint_frames(&self, shape: &HandShape) -> ([Vector3<f32>; JOINT_COUNT], [Rotation3<f32>; JOINT_COUNT]) {
+        let (hl, hb) = (shape.hl(), shape.hb());
+        let mut local = [Vector3::zeros(); JOINT_COUNT];
+        let mut frames = [Rotation3::identity(); JOINT_COUNT];
+        for d in &JOINTS {
+            let parent = d.parent.map_or(0, |p| p.index());
+            let pos = match d.place {
+                Place::Origin => Vector3::zeros(),
+                Place::Base(f) => {
+                    let [ax, rad] = BASE_JOINT[f.index()];
+                    let lift = if f == Finger::Thumb { 0.06 * hb } else { 0.0 };
+                    Vector3::new(rad * hb, ax * hl, lift)
+                }
+                Place::Along(f, s) => local[parent] + frames[parent] * Vector3::y() * shape.segment_length(f.index(), s as usize),
+            };
+            let mut frame = match d.rest {
+                Rest::Parent => frames[parent],
+                Rest::Splay(deg) => rz(-deg * DEG),
+                Rest::Thumb { out, pronation } => rz(-out * DEG) * ry(pronation * DEG),
+            };
+            for dof in d.dofs {
+                let a = self.fingers[dof.finger.index()][dof.angle];
+                frame *= match dof.axis {
+                    Axis::Flex => rx(a),
+                    Axis::Abduct => rz(-a),
+                };
+            }
+            local[d.joint.index()] = pos;
+            frames[d.joint.index()] = frame;
+        }
+        (local, frames)
+    }
+}
+
+/// A capsule's ends and radius in the hand frame; the forearm's ends are given.
+fn capsule(
+    c: CapsuleDef,
+    shape: &HandShape,
+    local: &[Vector3<f32>; JOINT_COUNT],
+    frames: &[Rotation3<f32>; JOINT_COUNT],
+    forearm: (Vector3<f32>, Vector3<f32>),
+) -> (Vector3<f32>, Vector3<f32>, f32) {
+    let (hl, hb) = (shape.hl(), shape.hb());
+    match c {
+        CapsuleDef::Phalanx(f, s) => {
+            let (f, s) = (f.index(), s as usize);
+            let j = Finger::ALL[f].joints()[s].index();
+            let dir = frames[j] * Vector3::y();
+            let (len, r) = (shape.segment_length(f, s), shape.segment_radius(f, s));
+            let q = local[j + 1];
+            // The tip joint is the surface's extreme point: the distal capsule ends its radius
+            // short of it.
+            let end = if s == 2 { q - dir * r.min(0.9 * len) } else { q };
+            (local[j], end, r)
+        }
+        CapsuleDef::Metacarpal(f) => {
+            let rad = BASE_JOINT[f.index()][1];
+            (Vector3::new(0.45 * rad * hb, 0.12 * hl, 0.0), local[f.joints()[0].index()], shape.metacarpal_radius(f.index()))
+        }
+        CapsuleDef::Carpus => (Vector3::new(-0.20 * hb, 0.07 * hl, 0.0), Vector3::new(0.16 * hb, 0.07 * hl, 0.0), 0.16 * hb),
+        CapsuleDef::Forearm => (forearm.0, forearm.1, shape.forearm_radius()),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hand::part;
 
     #[test]
     fn open_hand_facing_camera_points_up_with_thumb_on_image_right() {

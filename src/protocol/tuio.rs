@@ -95,7 +95,7 @@ pub fn tuio1_bundles(frame: &TrackedFrame, fseq: i32, source: &str, cfg: &TouchC
             y0 = y0.min(q[1]);
             y1 = y1.max(q[1]);
         }
-        let r = h.palm_radius_mm / (cfg.box_max_mm[0] - cfg.box_min_mm[0]);
+        let r = h.facts.palm_radius_mm / (cfg.box_max_mm[0] - cfg.box_min_mm[0]);
         let (w, hh) = ((x1 - x0).max(2.0 * r), (y1 - y0).max(2.0 * r));
         let id = OscType::Int(h.id as i32);
         blb_alive.push(id.clone());
@@ -177,7 +177,7 @@ mod tests {
         f.set_for_test(vec![TrackedHand {
             id: 4,
             palm_mm: [0.0, 0.0, 600.0],
-            palm_radius_mm: 40.0,
+            facts: crate::estimate::HandFacts { palm_radius_mm: 40.0, ..Default::default() },
             tips: vec![TrackedTip { id: 9, pos_mm: [50.0, -80.0, 590.0], px: [0.0; 2], blind: 0 }],
             user: 1,
             ..Default::default()

@@ -1128,7 +1128,7 @@ pub(crate) mod tests {
         // its little finger seen beside it 70 mm deeper, its base hidden behind the thumb: a
         // piece too small to be final at the near cut (its own cut lies beyond it), so it was
         // followed to the far cut and marked near the body, though nothing behind the near
-        // cut came with it. It joins the hand (set 52900's counting, frames 117-140).
+        // cut came with it. It joins the hand.
         let (w, h) = (320usize, 240usize);
         let mut raw = vec![0u16; w * h];
         paint(&mut raw, 200..300, 20..240, |_, _| 720.0);

@@ -4,7 +4,6 @@
 
 pub mod hub;
 pub mod runner;
-pub mod source;
 pub mod transport;
 
 use std::net::{IpAddr, SocketAddr};
@@ -20,6 +19,7 @@ use crate::engine::EngineConfig;
 use crate::fingertips::FingertipConfig;
 use crate::protocol::ws_json::SourceDesc;
 use crate::segment::SegmentConfig;
+use crate::source;
 use crate::track::TrackConfig;
 
 /// The `[server]` table of the configuration file.

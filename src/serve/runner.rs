@@ -11,23 +11,48 @@ use axum::body::Bytes;
 use rosc::OscTime;
 
 use super::hub::{FrameMsg, GestureMsg, Hub, TuioMsg};
-use super::source::Source;
 use crate::depth::DepthFrame;
-use crate::engine::EngineConfig;
+use crate::engine::{EngineConfig, Stage};
 use crate::pipeline::Pipeline;
 use crate::protocol::{tuio, ws_json};
+use crate::source::Source;
 
 pub struct RunOpts {
     pub preview_fps: f64,
     pub host: String,
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
+/// The last [`Ring::LEN`] times of one stage (ms), for the status's medians.
+#[derive(Clone, Copy)]
+struct Ring {
+    v: [f64; Ring::LEN],
+    len: usize,
+    next: usize,
+}
+
+impl Ring {
+    const LEN: usize = 64;
+
+    fn new() -> Self {
+        Ring { v: [0.0; Ring::LEN], len: 0, next: 0 }
     }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+
+    fn push(&mut self, x: f64) {
+        self.v[self.next] = x;
+        self.next = (self.next + 1) % Ring::LEN;
+        self.len = (self.len + 1).min(Ring::LEN);
+    }
+
+    /// The median of what it holds (0 when empty), sorted in a copy.
+    fn median(&self) -> f64 {
+        let mut v = self.v;
+        let v = &mut v[..self.len];
+        if v.is_empty() {
+            return 0.0;
+        }
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    }
 }
 
 /// Downsample the depth to about 80 columns, one byte per pixel (255 near, 1 far, 0 none).
@@ -60,7 +85,8 @@ pub fn spawn(
         let mut frame = DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32);
         let fps = if info.fps > 0.0 { info.fps } else { 30.0 };
         let preview_every = ((fps / opts.preview_fps.max(0.1)).round() as u64).max(1);
-        let mut times: [Vec<f64>; 5] = Default::default();
+        // The whole engine, segment, fingertips, tracking (association and smoothing), gestures.
+        let mut times = [Ring::new(); 5];
         let mut n: u64 = 0;
         let mut clock: Option<(Instant, f64)> = None;
         let mut last_error = String::new();
@@ -120,11 +146,10 @@ pub fn spawn(
             pipeline.process(&frame, &k, t_ms);
             let done = Instant::now();
             let st = pipeline.engine.times;
-            for (k, v) in [st.total_ns, st.segment_ns, st.fingertips_ns, st.track_ns, pipeline.gestures_ns].into_iter().enumerate() {
-                if times[k].len() >= 64 {
-                    times[k].remove(0);
-                }
-                times[k].push(v as f64 / 1e6);
+            let track_ns = st.get(Stage::Associate) + st.get(Stage::Smooth);
+            let stages = [st.total_ns, st.get(Stage::Segment), st.get(Stage::Fingertips), track_ns, pipeline.gestures_ns];
+            for (ring, v) in times.iter_mut().zip(stages) {
+                ring.push(v as f64 / 1e6);
             }
             let hands = pipeline.tracked.hands();
             let cfg = &config.gestures.touch;
@@ -180,11 +205,7 @@ pub fn spawn(
             n += 1;
             if n % 15 == 1 {
                 let nh = hands.len();
-                let mut med = [0.0; 5];
-                for k in 0..5 {
-                    let mut v = times[k].clone();
-                    med[k] = median(&mut v);
-                }
+                let med = times.map(|r| r.median());
                 hub.with_source(id, |s| {
                     s.state = "running".into();
                     s.frames = n;

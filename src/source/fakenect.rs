@@ -7,7 +7,7 @@ use std::fs;
 use std::io::Write;
 use std::path::Path;
 
-use super::kinect_mm_to_raw;
+use super::kinect::kinect_mm_to_raw;
 
 pub struct FakenectWriter {
     dir: std::path::PathBuf,

@@ -4,7 +4,7 @@
 //! `FAKENECT_PATH=DIR`: the same API, fed from a recording.
 //!
 //! Depth comes as 11-bit disparity at 640x480 and 30 fps (`FREENECT_DEPTH_11BIT`) and is
-//! converted to millimetres with the OpenKinect calibration ([`super::kinect_raw_to_mm`]);
+//! converted to millimetres with the OpenKinect calibration ([`super::kinect::kinect_raw_to_mm`]);
 //! the intrinsics come from the device's registration data (`freenect_camera_to_world`), or
 //! are the Kinect v1 depth camera's nominal ones where that is missing (fakenect). One Kinect per process:
 //! libfreenect's callback carries no user data we could use without global state.
@@ -18,8 +18,8 @@ use std::time::{Duration, Instant};
 
 use libloading::{Library, Symbol};
 
+use super::{Source, SourceError, SourceInfo};
 use crate::depth::{DepthFrame, Intrinsics};
-use crate::serve::source::{Source, SourceError, SourceInfo};
 
 /// libfreenect's `freenect_frame_mode`, passed by value.
 #[repr(C)]
@@ -253,7 +253,7 @@ impl Source for FreenectSource {
                         *fresh = false;
                         out.reset(640, 480, 1.0);
                         for (o, &r) in out.raw.iter_mut().zip(buf.iter()) {
-                            *o = super::kinect_raw_to_mm(r);
+                            *o = super::kinect::kinect_raw_to_mm(r);
                         }
                         // Frame times at the depth stream's 30 fps (the device timestamp is a
                         // free-running counter that fakenect replays as recorded).

@@ -1,17 +1,4 @@
-//! Live depth sensors. Each is loaded at run time, so the binary runs, and says clearly what
-//! is missing, on machines without the sensor's driver stack:
-//! - [`freenect`]: Kinect v1 through libfreenect (Debian `libfreenect0.5`), and its replay mode
-//!   fakenect (`fakenect:DIR`, libfreenect's own simulator reading a recording);
-//!   [`fakenect`] writes such recordings from any depth frames;
-//! - [`openni2`]: OpenNI2 cameras and `.oni` playback through OpenNI2's C API (Debian
-//!   `libopenni2-0`);
-//! - [`realsense`]: Intel RealSense live (or a `.bag` through librealsense) via a bundled
-//!   pyrealsense2 bridge; `.bag` files are also read natively by `depth::datasets::realsense_bag`.
-
-pub mod fakenect;
-pub mod freenect;
-pub mod openni2;
-pub mod realsense;
+//! Kinect v1's depth encoding: 11-bit disparity and millimetres, both ways.
 
 /// Kinect v1's 11-bit disparity → millimetres (the OpenKinect calibration the renderer's
 /// Kinect model also uses); `0` where there is no reading (2047) or no valid depth.

@@ -1,12 +1,30 @@
-//! Where depth frames come from. A [`Source`] may fail, vanish and come back: the engine
-//! thread reports the error, waits, and calls [`Source::reopen`]. Built in: `synth:NAME`
-//! (a built-in script rendered live, looping) and `seq:DIR` (or any other reader spec of
-//! `touchless info`), replayed at its recorded rate, looping or not.
+//! Where depth frames come from, for `touchless serve`, `record` and `track`. A [`Source`]
+//! may fail, vanish and come back: its user reports the error, waits, and calls
+//! [`Source::reopen`]. [`open`] maps a spec to a source:
+//! - `synth:NAME` ([`synthetic`]): a built-in script rendered live, looping;
+//! - `seq:DIR` (or any other reader spec of `touchless info`, [`recorded`]): a recorded
+//!   sequence, replayed at its recorded rate, looping or not;
+//! - live cameras, each loaded at run time, so the binary runs, and says clearly what is
+//!   missing, on machines without the sensor's driver stack: [`freenect`] (Kinect v1 through
+//!   libfreenect, Debian `libfreenect0.5`, and its replay mode `fakenect:DIR`; [`fakenect`]
+//!   writes such recordings), [`openni2`] (OpenNI2 cameras and `.oni` playback, Debian
+//!   `libopenni2-0`) and [`realsense`] (Intel RealSense live, or a `.bag` through
+//!   librealsense, via a bundled pyrealsense2 bridge; `.bag` files are also read natively by
+//!   `depth::datasets::realsense_bag`).
 
-use crate::depth::{self, DepthFrame, Intrinsics, SequenceReader};
-use crate::synth::library;
-use crate::synth::sensor::{SensorKind, SensorModel};
-use crate::synth::Synth;
+pub mod fakenect;
+pub mod freenect;
+pub mod kinect;
+pub mod openni2;
+pub mod realsense;
+pub mod recorded;
+pub mod synthetic;
+
+pub use recorded::SeqSource;
+pub use synthetic::SynthSource;
+
+use crate::depth::{DepthFrame, Intrinsics};
+use crate::synth::sensor::SensorKind;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
@@ -85,107 +103,18 @@ pub fn open(spec: &str, looping: bool) -> Result<Box<dyn Source>, SourceError> {
         return Ok(Box::new(SynthSource::new(spec, name, kind, fps)?));
     }
     if spec == "kinect" || spec.starts_with("kinect:") || spec.starts_with("fakenect:") {
-        return Ok(Box::new(crate::sensors::freenect::FreenectSource::open(spec)?));
+        return Ok(Box::new(freenect::FreenectSource::open(spec)?));
     }
     if spec == "realsense" || spec.starts_with("realsense:") {
-        return Ok(Box::new(crate::sensors::realsense::RealSenseSource::open(spec)?));
+        return Ok(Box::new(realsense::RealSenseSource::open(spec)?));
     }
     if spec == "openni2" || spec.starts_with("openni2:") {
-        return Ok(Box::new(crate::sensors::openni2::OpenNi2Source::open(spec)?));
+        return Ok(Box::new(openni2::OpenNi2Source::open(spec)?));
     }
     if ["seq:", "icvl:", "msra:", "nyu:", "bag:"].iter().any(|p| spec.starts_with(p)) {
         return Ok(Box::new(SeqSource::new(spec, looping)?));
     }
     Err(SourceError::Unknown { spec: spec.into() })
-}
-
-pub struct SynthSource {
-    info: SourceInfo,
-    synth: Synth,
-    i: usize,
-    lap: u64,
-    depth: Vec<u16>,
-    labels: Vec<u8>,
-    present: Vec<(usize, Option<char>)>,
-}
-
-impl SynthSource {
-    /// `fps` renders the script at another frame rate (the motion keeps its timing).
-    pub fn new(spec: &str, name: &str, kind: SensorKind, fps: Option<f64>) -> Result<Self, SourceError> {
-        let sensor = SensorModel::new(kind);
-        let mut script = library::builtin(name, &sensor).ok_or_else(|| SourceError::NoScript { name: name.into() })?;
-        if let Some(f) = fps {
-            script.fps = f;
-        }
-        let synth = Synth::new(script, sensor, 0).map_err(|message| SourceError::Open { spec: spec.into(), message })?;
-        let info = SourceInfo::from_meta(spec, &synth.meta());
-        Ok(SynthSource { info, synth, i: 0, lap: 0, depth: Vec::new(), labels: Vec::new(), present: Vec::new() })
-    }
-}
-
-impl Source for SynthSource {
-    fn info(&self) -> &SourceInfo {
-        &self.info
-    }
-    fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError> {
-        let n = self.synth.frames().max(1);
-        if self.i >= n {
-            self.i = 0;
-            self.lap += 1;
-        }
-        self.synth.render_frame(self.i, &mut self.depth, &mut self.labels, &mut self.present);
-        out.reset(self.info.width, self.info.height, 1.0);
-        out.raw.copy_from_slice(&self.depth);
-        let lap_ms = n as f64 * 1000.0 / self.info.fps.max(1.0);
-        let t = self.lap as f64 * lap_ms + self.synth.time_ms(self.i);
-        self.i += 1;
-        Ok(Some(t))
-    }
-}
-
-pub struct SeqSource {
-    spec: String,
-    info: SourceInfo,
-    reader: Box<dyn SequenceReader>,
-    i: usize,
-    lap: u64,
-    looping: bool,
-}
-
-impl SeqSource {
-    pub fn new(spec: &str, looping: bool) -> Result<Self, SourceError> {
-        let reader = depth::open(spec).map_err(|e| SourceError::Open { spec: spec.into(), message: e.to_string() })?;
-        let info = SourceInfo::from_meta(spec, reader.meta());
-        Ok(SeqSource { spec: spec.into(), info, reader, i: 0, lap: 0, looping })
-    }
-}
-
-impl Source for SeqSource {
-    fn info(&self) -> &SourceInfo {
-        &self.info
-    }
-    fn next(&mut self, out: &mut DepthFrame) -> Result<Option<f64>, SourceError> {
-        let n = self.reader.len();
-        if n == 0 {
-            return Ok(None);
-        }
-        if self.i >= n {
-            if !self.looping {
-                return Ok(None);
-            }
-            self.i = 0;
-            self.lap += 1;
-        }
-        let i = self.i;
-        self.i += 1;
-        self.reader.read_frame(i, out).map_err(|e| SourceError::Frame { spec: self.spec.clone(), frame: i, message: e.to_string() })?;
-        let span = self.reader.time_ms(n - 1) - self.reader.time_ms(0) + 1000.0 / self.info.fps.max(1.0);
-        Ok(Some(self.lap as f64 * span + self.reader.time_ms(i)))
-    }
-    fn reopen(&mut self) -> Result<(), SourceError> {
-        // Skip the frame that failed: the next call reads the one after it.
-        Ok(())
-    }
 }
 
 /// A live camera that is not there yet: opening is retried on every `next` (the runner waits

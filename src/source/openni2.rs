@@ -10,8 +10,8 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 
 use libloading::{Library, Symbol};
 
+use super::{Source, SourceError, SourceInfo};
 use crate::depth::{DepthFrame, Intrinsics};
-use crate::serve::source::{Source, SourceError, SourceInfo};
 
 const API_VERSION: c_int = 2 * 1000 + 2;
 const SENSOR_DEPTH: c_int = 3;

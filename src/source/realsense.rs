@@ -7,8 +7,8 @@
 use std::io::{BufRead, BufReader, Read};
 use std::process::{Child, ChildStdout, Command, Stdio};
 
+use super::{Source, SourceError, SourceInfo};
 use crate::depth::{DepthFrame, Intrinsics};
-use crate::serve::source::{Source, SourceError, SourceInfo};
 
 const BRIDGE: &str = include_str!("py/realsense_bridge.py");
 
