@@ -544,6 +544,15 @@ impl AsRef<HandEstimate> for HandObservation {
     }
 }
 
+/// The frame a hand is looked at in: its depth, the camera, the image size.
+#[derive(Clone, Copy)]
+pub(crate) struct View<'a> {
+    pub z: DepthMm<'a>,
+    pub k: &'a Intrinsics,
+    pub width: u32,
+    pub height: u32,
+}
+
 /// Euclidean distance (mm).
 #[inline]
 pub(crate) fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
@@ -671,7 +680,8 @@ impl Detector {
             return;
         }
         let exits = seg.exits.get(blob.exit_range.0 as usize..blob.exit_range.1 as usize).unwrap_or(&[]);
-        if palm::build(self, seg.width, seg.height, z, k, blob, pixels, exits).is_none() {
+        let view = View { z, k, width: seg.width, height: seg.height };
+        if palm::build(self, view, blob, pixels, exits).is_none() {
             return;
         }
         self.last_ns[0] += (std::time::Instant::now() - t0).as_nanos() as u64;
@@ -736,7 +746,7 @@ impl Detector {
             let on_arm = reject::forearm_test(&self.grid, &split, k);
             self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema, on_arm);
             let t3 = std::time::Instant::now();
-            reject::classify(self, &split, z, seg.width, seg.height, k, &mut out[*n]);
+            reject::classify(self, &split, view, &mut out[*n]);
             (out[*n].hand.palm_mm, out[*n].hand.palm_px) = palm::palm_point(&self.grid, arm, &split, self.config.palm_point_radii);
             let t4 = std::time::Instant::now();
             *n += 1;

@@ -1,7 +1,7 @@
 //! The working grid, the palm centre and the hand/forearm split.
 
-use super::{dist3, Detector, Grid};
-use crate::depth::{DepthMm, Intrinsics};
+use super::{dist3, Detector, Grid, View};
+use crate::depth::DepthMm;
 use crate::segment::Blob;
 
 /// Exit nodes kept for the arm clustering.
@@ -64,17 +64,8 @@ pub struct Split {
 
 /// Build the grid for `blob`, its distance transform, and the arms: where they leave the
 /// blob, and which nodes belong to which.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn build(
-    det: &mut Detector,
-    width: u32,
-    height: u32,
-    z: DepthMm<'_>,
-    k: &Intrinsics,
-    blob: &Blob,
-    pixels: &[u32],
-    exits: &[u32],
-) -> Option<()> {
+pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u32], exits: &[u32]) -> Option<()> {
+    let View { z, k, width, height } = view;
     let w = width as usize;
     let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
     let fx = k.fx as f32;
@@ -185,7 +176,7 @@ pub(super) fn build(
     // distance.
     let node_mm = (det.grid.node_step_px() * pitch).max(1e-3);
     let min_nodes = (det.config.min_arm_exit_mm / node_mm).ceil().max(1.0) as usize;
-    find_exits(det, z, w, height as usize, blob, pixels, exits, min_nodes);
+    find_exits(det, view, blob, pixels, exits, min_nodes);
     let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
     arms(det, gap_cells, min_nodes, node_mm);
     if det.config.stranded_exits && stranded_exits(det, w, height as usize, min_nodes) {
@@ -261,8 +252,8 @@ pub(super) fn build(
 
 /// Where the arm leaves the blob (`Detector::sources`): behind the cut plane, else at the
 /// image border, else (a whole arm in front of the body) at its deepest nodes.
-#[allow(clippy::too_many_arguments)]
-fn find_exits(det: &mut Detector, z: DepthMm<'_>, w: usize, hgt: usize, blob: &Blob, pixels: &[u32], exits: &[u32], min_nodes: usize) {
+fn find_exits(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u32], exits: &[u32], min_nodes: usize) {
+    let (z, w, hgt) = (view.z, view.width as usize, view.height as usize);
     let g: &Grid = &det.grid;
     det.sources.clear();
     let cell_of = |g: &Grid, p: u32| -> Option<u32> {

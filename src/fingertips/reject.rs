@@ -1,7 +1,7 @@
 //! Rejecting extrema that are not fingertips, and refining the ones that are.
 
 use super::palm::Split;
-use super::{dist3, Candidate, Detector, HandObservation, Tip, Verdict};
+use super::{dist3, Candidate, Detector, HandObservation, Tip, Verdict, View};
 use crate::depth::{DepthMm, Intrinsics};
 
 /// The geodesic distance (to the nearest earlier source) below which an extremum is too
@@ -161,15 +161,8 @@ pub fn one_tip_per_point(obs: &mut [HandObservation], mm: f32) {
     }
 }
 
-pub(super) fn classify(
-    det: &mut Detector,
-    split: &Split,
-    z: DepthMm<'_>,
-    width: u32,
-    height: u32,
-    k: &Intrinsics,
-    out: &mut HandObservation,
-) {
+pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &mut HandObservation) {
+    let View { z, k, width, .. } = view;
     let cfg = det.config;
     let g = &det.grid;
     let m = Measures::new(&cfg, g, split, z, width, k);
@@ -228,11 +221,11 @@ pub(super) fn classify(
             verdict,
         });
         if verdict == Verdict::Tip {
-            finish_tip(g, &cfg, path, pos, &m, z, width, height, k, out);
+            finish_tip(g, &cfg, path, pos, &m, view, out);
         }
     }
     if cfg.fused_ratio > 0.0 && !split.partial && out.hand.tips.len() < 5 {
-        fused_tips(det, split, &m, z, width, height, k, out);
+        fused_tips(det, split, &m, view, out);
     }
     let g = &det.grid;
     // Closed: a wide far end, and no fingertip but at that far end (a fist's front).
@@ -256,17 +249,7 @@ pub(super) fn classify(
 /// nearest source runs round a fork: `fused_ratio` times the straight distance, and at least
 /// `fused_min_mm`. A point on a finger's side, whose way to its own tip is nearly straight,
 /// is not one.
-#[allow(clippy::too_many_arguments)]
-fn fused_tips(
-    det: &mut Detector,
-    split: &Split,
-    m: &Measures,
-    z: DepthMm<'_>,
-    width: u32,
-    height: u32,
-    k: &Intrinsics,
-    out: &mut HandObservation,
-) {
+fn fused_tips(det: &mut Detector, split: &Split, m: &Measures, view: View<'_>, out: &mut HandObservation) {
     let cfg = det.config;
     // The last extremum the search found spreads as a source too.
     det.geo.settle(&det.grid);
@@ -332,7 +315,7 @@ fn fused_tips(
             neck_mm: neck,
             verdict: Verdict::Tip,
         });
-        finish_tip(g, &cfg, path, pos, m, z, width, height, k, out);
+        finish_tip(g, &cfg, path, pos, m, view, out);
     }
 }
 
@@ -404,19 +387,16 @@ fn near_floor(cfg: &super::FingertipConfig, g: &super::Grid, z: DepthMm<'_>, wid
 /// The tip of a finger whose extremum (at `pos`, reached along `path`) passed: refined at
 /// full resolution and added to `out`, or, for a finger that runs off the image, counted as
 /// one the border cuts (its candidate, the last one, is marked so).
-#[allow(clippy::too_many_arguments)]
 fn finish_tip(
     g: &super::Grid,
     cfg: &super::FingertipConfig,
     path: &[u32],
     pos: [f32; 3],
     m: &Measures,
-    z: DepthMm<'_>,
-    width: u32,
-    height: u32,
-    k: &Intrinsics,
+    view: View<'_>,
     out: &mut HandObservation,
 ) {
+    let View { z, k, width, height } = view;
     let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(m.centre);
     // On a quincunx the finger's end can lie a lattice point beyond its last node: the
     // window reaches one stride further.

@@ -203,20 +203,21 @@ pub fn gestures_msg(source: u32, frame: u64, t_ms: f64, events: &[GestureEvent],
     serde_json::to_string(&Frame { kind: "gestures", source, frame, t_ms, body: &Events { events } }).ok()
 }
 
+/// A small depth image for visualisation.
 #[derive(Serialize)]
-struct Preview<'a> {
-    width: u32,
-    height: u32,
-    near_mm: f32,
-    far_mm: f32,
+pub struct Preview<'a> {
+    pub width: u32,
+    pub height: u32,
+    /// The depth range its bytes span (mm).
+    pub near_mm: f32,
+    pub far_mm: f32,
     /// Row-major, one byte per pixel: 0 no depth, 1 (far) to 255 (near).
-    depth: &'a [u8],
+    pub depth: &'a [u8],
 }
 
 /// `preview`: a small depth image for visualisation.
-pub fn preview_msg(source: u32, frame: u64, t_ms: f64, width: u32, height: u32, near_mm: f32, far_mm: f32, depth: &[u8]) -> String {
-    serde_json::to_string(&Frame { kind: "preview", source, frame, t_ms, body: &Preview { width, height, near_mm, far_mm, depth } })
-        .unwrap_or_default()
+pub fn preview_msg(source: u32, frame: u64, t_ms: f64, image: &Preview<'_>) -> String {
+    serde_json::to_string(&Frame { kind: "preview", source, frame, t_ms, body: image }).unwrap_or_default()
 }
 
 pub fn error_msg(message: &str) -> String {

@@ -717,7 +717,7 @@ impl Segmenter {
                 let q = pad(p);
                 if self.label[q] == 0 && f.lz[q] < cc && self.comps3.len() < MAX_COMPONENTS {
                     let lab = (na + nb + 1 + self.comps3.len()) as u16;
-                    let (b, _) = f.grow::<false>(&mut self.label, &mut self.stack, &mut self.pixels3, &mut self.exits3, q, cc, lab, 0);
+                    let (b, _) = f.grow::<false>((&mut self.label, &mut self.stack), (&mut self.pixels3, &mut self.exits3), q, cc, lab, 0);
                     self.comps3.push(b);
                 }
             }
@@ -811,7 +811,7 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
                     break 'seeds;
                 }
                 let lab = (lab0 + comps.len() + 1) as u16;
-                let (b, t) = self.grow::<WALL>(label, stack, pixels, exits, seed, cut, lab, wall);
+                let (b, t) = self.grow::<WALL>((&mut *label, &mut *stack), (&mut *pixels, &mut *exits), seed, cut, lab, wall);
                 comps.push(b);
                 if WALL {
                     touched.push(t);
@@ -824,13 +824,11 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
     /// labelling it `lab`; its pixels and exits are appended to `pixels` and `exits`. Points
     /// labelled `1..=wall` are another component's: not entered, but with `WALL` the returned
     /// flag says whether the component touches one (across the continuity rule).
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::type_complexity)]
     fn grow<const WALL: bool>(
         &self,
-        label: &mut [u16],
-        stack: &mut Vec<(u32, u32, u32)>,
-        pixels: &mut Vec<u32>,
-        exits: &mut Vec<u32>,
+        (label, stack): (&mut [u16], &mut Vec<(u32, u32, u32)>),
+        (pixels, exits): (&mut Vec<u32>, &mut Vec<u32>),
         seed: usize,
         cut: f32,
         lab: u16,

@@ -154,8 +154,9 @@ pub fn spawn(
             let hands = pipeline.tracked.hands();
             let cfg = &config.gestures.touch;
             let preview_json = (n % preview_every == 0).then(|| {
-                let (w, h, near, far) = preview(&frame, &mut prev_buf);
-                ws_json::preview_msg(id, n, t_ms, w, h, near, far, &prev_buf).into()
+                let (width, height, near_mm, far_mm) = preview(&frame, &mut prev_buf);
+                let image = ws_json::Preview { width, height, near_mm, far_mm, depth: &prev_buf };
+                ws_json::preview_msg(id, n, t_ms, &image).into()
             });
             let msg = FrameMsg {
                 source: id,
