@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use futures_util::{SinkExt, StreamExt};
 use tokio_tungstenite::tungstenite::Message;
+use touchless::serve::hub::SourceState;
 use touchless::serve::{self, ServeFile};
 
 /// A server on a free loopback port playing `sources`, with no TUIO targets.
@@ -371,11 +372,11 @@ async fn a_vanishing_source_is_reported_and_reopened() {
         .await
         .expect("starts");
     tokio::time::sleep(Duration::from_millis(1200)).await;
-    assert_eq!(source_status(&running.hub)[0].state, "running");
+    assert_eq!(source_status(&running.hub)[0].state, SourceState::Running);
     gone.store(true, Ordering::Relaxed);
     tokio::time::sleep(Duration::from_millis(1500)).await;
     let s = source_status(&running.hub);
-    assert_eq!(s[0].state, "error", "{:?}", s[0]);
+    assert_eq!(s[0].state, SourceState::Error, "{:?}", s[0]);
     assert!(s[0].last_error.as_deref().is_some_and(|e| e.contains("unplugged")), "{:?}", s[0]);
     let other_before = s[1].frames;
     tokio::time::sleep(Duration::from_millis(800)).await;
@@ -384,7 +385,7 @@ async fn a_vanishing_source_is_reported_and_reopened() {
     tokio::time::sleep(Duration::from_millis(2000)).await;
     let s = source_status(&running.hub);
     assert!(reopened.load(Ordering::Relaxed), "the source was reopened");
-    assert_eq!(s[0].state, "running", "{:?}", s[0]);
+    assert_eq!(s[0].state, SourceState::Running, "{:?}", s[0]);
     running.stop().await;
 }
 
@@ -396,7 +397,7 @@ async fn a_camera_missing_at_start_is_waited_for() {
     let running = serve::start(file).await.expect("starts without the camera");
     tokio::time::sleep(Duration::from_millis(1500)).await;
     let s = source_status(&running.hub);
-    assert_eq!(s[0].state, "error", "{:?}", s[0]);
+    assert_eq!(s[0].state, SourceState::Error, "{:?}", s[0]);
     let e = s[0].last_error.clone().unwrap_or_default();
     assert!(e.contains("OpenNI2") || e.contains("libOpenNI2"), "{e}");
     assert!(s[1].frames > 10, "the other source streams: {:?}", s[1]);

@@ -21,7 +21,7 @@ pub mod skeleton;
 pub use model::{Body, Capsule, HandShape, BODY_COUNT};
 pub use pose::{HandGeometry, HandPose};
 pub use shapes::{letter_shape, named_shape, Shape, LETTERS, SHAPE_NAMES};
-pub use skeleton::{Finger, Joint, JOINT_COUNT};
+pub use skeleton::{Finger, FingerJoints, Joint, FINGERS, JOINT_COUNT};
 
 /// Fingers in the spec's order.
 pub const FINGER_NAMES: [&str; 5] = ["thumb", "index", "middle", "ring", "little"];

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::model::{Capsule, HandShape, BASE_JOINT};
 pub use super::skeleton::LIMITS;
-use super::skeleton::{Axis, CapsuleDef, Finger, Joint, Place, Rest, BODIES, CAPSULES, JOINTS};
+use super::skeleton::{Axis, CapsuleDef, Finger, FingerJoints, Joint, Place, Rest, BODIES, CAPSULES, FINGERS, JOINTS};
 use super::{Body, JOINT_COUNT};
 use crate::depth::Side;
 
@@ -139,7 +139,7 @@ impl HandPose {
         // centre (0.40 hand lengths): then the tip is an extremity of the hand surface.
         let [w, i, m, r, l] = [Joint::Wrist, Joint::IndexMcp, Joint::MiddleMcp, Joint::RingMcp, Joint::LittleMcp].map(|j| local[j.index()]);
         let palm_local = (w + i + m + r + l) / 5.0;
-        for f in Finger::ALL {
+        for f in FINGERS {
             let [base, .., tip] = f.joints().map(|j| local[j.index()]);
             let length: f32 = (0..3).map(|s| shape.segment_length(f.index(), s)).sum();
             let straight = (tip - base).norm() / length.max(1e-3);
@@ -202,7 +202,7 @@ fn capsule(
     match c {
         CapsuleDef::Phalanx(f, s) => {
             let (f, s) = (f.index(), s as usize);
-            let j = Finger::ALL[f].joints()[s].index();
+            let j = FINGERS[f].joints()[s].index();
             let dir = frames[j] * Vector3::y();
             let (len, r) = (shape.segment_length(f, s), shape.segment_radius(f, s));
             let q = local[j + 1];

@@ -7,38 +7,35 @@ use serde::Serialize;
 use super::model::{Body, BODY_COUNT};
 use super::part;
 
-/// A finger, thumb first (the spec's order).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Finger {
-    Thumb,
-    Index,
-    Middle,
-    Ring,
-    Little,
+/// A finger (the gesture layer's type, thumb first in the spec's order).
+pub use touchless_gestures::Finger;
+
+/// The fingers in the spec's order.
+pub const FINGERS: [Finger; 5] = [Finger::Thumb, Finger::Index, Finger::Middle, Finger::Ring, Finger::Little];
+
+/// A finger's place in the skeleton.
+pub trait FingerJoints: Copy {
+    /// 0 for the thumb … 4 for the little finger.
+    fn index(self) -> usize;
+    fn name(self) -> &'static str;
+    /// The finger's four joints from its base to its tip: for the thumb CMC, MCP, IP and
+    /// tip; for the others MCP, PIP, DIP and tip.
+    fn joints(self) -> [Joint; 4];
+    fn tip(self) -> Joint {
+        self.joints()[3]
+    }
 }
 
-impl Finger {
-    pub const ALL: [Finger; 5] = [Finger::Thumb, Finger::Index, Finger::Middle, Finger::Ring, Finger::Little];
-
-    /// 0 for the thumb … 4 for the little finger.
-    pub const fn index(self) -> usize {
+impl FingerJoints for Finger {
+    fn index(self) -> usize {
         self as usize
     }
-
-    pub const fn name(self) -> &'static str {
+    fn name(self) -> &'static str {
         super::FINGER_NAMES[self as usize]
     }
-
-    /// The finger's four joints from its base to its tip: for the thumb CMC, MCP, IP and tip;
-    /// for the others MCP, PIP, DIP and tip.
-    pub const fn joints(self) -> [Joint; 4] {
+    fn joints(self) -> [Joint; 4] {
         let b = 1 + 4 * self as usize;
         [Joint::ALL[b], Joint::ALL[b + 1], Joint::ALL[b + 2], Joint::ALL[b + 3]]
-    }
-
-    pub const fn tip(self) -> Joint {
-        self.joints()[3]
     }
 }
 
@@ -105,7 +102,7 @@ impl Joint {
     pub const fn finger(self) -> Option<Finger> {
         match self {
             Joint::Wrist => None,
-            j => Some(Finger::ALL[(j as usize - 1) / 4]),
+            j => Some(FINGERS[(j as usize - 1) / 4]),
         }
     }
 
@@ -271,7 +268,7 @@ const fn build_capsules() -> [CapsuleDef; 21] {
     let mut t = [CapsuleDef::Carpus; 21];
     let (mut n, mut f) = (0, 0);
     while f < 5 {
-        let finger = Finger::ALL[f];
+        let finger = FINGERS[f];
         let mut s = 0;
         while s < 3 {
             t[n] = CapsuleDef::Phalanx(finger, s as u8);
@@ -344,7 +341,7 @@ mod tests {
         assert_eq!(Joint::RingDip.parent(), Some(Joint::RingPip));
         assert_eq!(Joint::Wrist.parent(), None);
         // Every finger's tip is the fourth joint after its base, in five blocks of four.
-        let tips: Vec<usize> = Finger::ALL.iter().map(|f| f.tip().index()).collect();
+        let tips: Vec<usize> = FINGERS.iter().map(|f| f.tip().index()).collect();
         assert_eq!(tips, vec![4, 8, 12, 16, 20]);
     }
 

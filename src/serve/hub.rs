@@ -108,13 +108,24 @@ pub struct Counters {
     pub send_latency: SendLatency,
 }
 
+/// Where a source's engine thread stands (`/api/status` gives it in lower case).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SourceState {
+    Starting,
+    Running,
+    /// Its last frame failed; it is being reopened.
+    Error,
+    /// A sequence that does not loop has played to its end.
+    Ended,
+}
+
 /// Per-source state for `/api/status`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct SourceStatus {
     pub id: u32,
     pub name: String,
-    /// `starting`, `running`, `error`, `ended`.
-    pub state: String,
+    pub state: SourceState,
     pub last_error: Option<String>,
     pub frames: u64,
     pub hands: usize,
@@ -215,7 +226,7 @@ impl Hub {
             }
             let _ = writeln!(out, "# HELP touchless_source_up Whether the source delivers frames.\n# TYPE touchless_source_up gauge");
             for s in s.iter() {
-                let _ = writeln!(out, "touchless_source_up{{source=\"{}\"}} {}", s.id, (s.state == "running") as u8);
+                let _ = writeln!(out, "touchless_source_up{{source=\"{}\"}} {}", s.id, (s.state == SourceState::Running) as u8);
             }
         }
         out

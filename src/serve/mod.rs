@@ -187,7 +187,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
             s.push(hub::SourceStatus {
                 id: i as u32,
                 name: info.name.clone(),
-                state: "starting".into(),
+                state: hub::SourceState::Starting,
                 last_error: None,
                 frames: 0,
                 hands: 0,

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use axum::body::Bytes;
 use rosc::OscTime;
 
-use super::hub::{FrameMsg, GestureMsg, Hub, TuioMsg};
+use super::hub::{FrameMsg, GestureMsg, Hub, SourceState, TuioMsg};
 use crate::depth::DepthFrame;
 use crate::engine::{EngineConfig, Stage};
 use crate::pipeline::Pipeline;
@@ -69,156 +69,221 @@ fn preview(frame: &DepthFrame, out: &mut Vec<u8>) -> (u32, u32, f32, f32) {
     (w, h, near, far)
 }
 
+/// One source's engine thread and everything it keeps between frames.
+struct Runner {
+    id: u32,
+    src: Box<dyn Source>,
+    config: EngineConfig,
+    hub: Arc<Hub>,
+    pipeline: Pipeline,
+    /// The sensor range the engine was last given.
+    source_range: Option<f32>,
+    frame: DepthFrame,
+    preview_every: u64,
+    /// The whole engine, segment, fingertips, tracking (association and smoothing), gestures.
+    times: [Ring; 5],
+    n: u64,
+    /// When the frame at source time `.1` (ms) was due, for pacing.
+    clock: Option<(Instant, f64)>,
+    last_error: String,
+    prev_buf: Vec<u8>,
+    source_name: String,
+    source1: String,
+}
+
+/// What reading a frame gave.
+enum Read {
+    Frame(f64),
+    Failed,
+    Ended,
+}
+
 pub fn spawn(
     id: u32,
-    mut src: Box<dyn Source>,
+    src: Box<dyn Source>,
     config: EngineConfig,
     hub: Arc<Hub>,
     stop: Arc<AtomicBool>,
     opts: RunOpts,
 ) -> std::io::Result<std::thread::JoinHandle<()>> {
-    std::thread::Builder::new().name(format!("engine-{id}")).spawn(move || {
+    std::thread::Builder::new().name(format!("engine-{id}")).spawn(move || Runner::new(id, src, config, hub, &opts).run(&stop))
+}
+
+impl Runner {
+    fn new(id: u32, src: Box<dyn Source>, config: EngineConfig, hub: Arc<Hub>, opts: &RunOpts) -> Self {
         let info = src.info().clone();
-        let mut pipeline = Pipeline::new(config.for_sensor(info.min_range_mm));
-        // The sensor range the engine was last given.
-        let mut source_range = info.min_range_mm;
-        let mut frame = DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32);
         let fps = if info.fps > 0.0 { info.fps } else { 30.0 };
-        let preview_every = ((fps / opts.preview_fps.max(0.1)).round() as u64).max(1);
-        // The whole engine, segment, fingertips, tracking (association and smoothing), gestures.
-        let mut times = [Ring::new(); 5];
-        let mut n: u64 = 0;
-        let mut clock: Option<(Instant, f64)> = None;
-        let mut last_error = String::new();
-        let mut prev_buf = Vec::new();
-        let source_name = format!("touchless:{id}@{}", opts.host);
-        let source1 = format!("touchless@{}", opts.host);
+        Runner {
+            id,
+            pipeline: Pipeline::new(config.for_sensor(info.min_range_mm)),
+            source_range: info.min_range_mm,
+            frame: DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32),
+            preview_every: ((fps / opts.preview_fps.max(0.1)).round() as u64).max(1),
+            times: [Ring::new(); 5],
+            n: 0,
+            clock: None,
+            last_error: String::new(),
+            prev_buf: Vec::new(),
+            source_name: format!("touchless:{id}@{}", opts.host),
+            source1: format!("touchless@{}", opts.host),
+            src,
+            config,
+            hub,
+        }
+    }
+
+    fn run(mut self, stop: &AtomicBool) {
         while !stop.load(Ordering::Relaxed) {
-            let t_ms = match src.next(&mut frame) {
-                Ok(Some(t)) => t,
-                Ok(None) => {
-                    hub.with_source(id, |s| s.state = "ended".into());
-                    tracing::info!(source = id, "source ended");
-                    break;
-                }
-                Err(e) => {
-                    Hub::inc(&hub.counters.frame_errors, 1);
-                    let msg = e.to_string();
-                    if msg != last_error {
-                        tracing::warn!(source = id, "{msg}; retrying");
-                        last_error = msg.clone();
-                    }
-                    hub.with_source(id, |s| {
-                        s.state = "error".into();
-                        s.last_error = Some(msg);
-                    });
-                    std::thread::sleep(Duration::from_millis(500));
-                    if let Err(e) = src.reopen() {
-                        tracing::debug!(source = id, "reopen failed: {e}");
-                    }
-                    pipeline.reset();
-                    clock = None;
-                    continue;
-                }
+            let t_ms = match self.read() {
+                Read::Frame(t) => t,
+                Read::Failed => continue,
+                Read::Ended => break,
             };
-            // Keep the source's rate.
-            if src.paced() {
-                let now = Instant::now();
-                match clock {
-                    Some((t0, s0)) => {
-                        let due = t0 + Duration::from_secs_f64(((t_ms - s0) / 1000.0).max(0.0));
-                        if due > now {
-                            std::thread::sleep(due - now);
-                        } else if now - due > Duration::from_secs(1) || t_ms < s0 {
-                            clock = Some((now, t_ms)); // fell behind or looped: start again
-                        }
-                    }
-                    None => clock = Some((now, t_ms)),
-                }
-            }
+            self.pace(t_ms);
             // A source may only learn its intrinsics and its sensor once its device opens: ask
             // each frame.
-            let k = src.info().intrinsics;
-            if src.info().min_range_mm != source_range {
-                source_range = src.info().min_range_mm;
-                pipeline.engine.set_sensor_min_mm(config.for_sensor(source_range).fingertips.sensor_min_mm);
+            let k = self.src.info().intrinsics;
+            if self.src.info().min_range_mm != self.source_range {
+                self.source_range = self.src.info().min_range_mm;
+                self.pipeline.engine.set_sensor_min_mm(self.config.for_sensor(self.source_range).fingertips.sensor_min_mm);
             }
-            pipeline.process(&frame, &k, t_ms);
+            self.pipeline.process(&self.frame, &k, t_ms);
             let done = Instant::now();
-            let st = pipeline.engine.times;
-            let track_ns = st.get(Stage::Associate) + st.get(Stage::Smooth);
-            let stages = [st.total_ns, st.get(Stage::Segment), st.get(Stage::Fingertips), track_ns, pipeline.gestures_ns];
-            for (ring, v) in times.iter_mut().zip(stages) {
-                ring.push(v as f64 / 1e6);
-            }
-            let hands = pipeline.tracked.hands();
-            let cfg = &config.gestures.touch;
-            let preview_json = (n % preview_every == 0).then(|| {
-                let (width, height, near_mm, far_mm) = preview(&frame, &mut prev_buf);
-                let image = ws_json::Preview { width, height, near_mm, far_mm, depth: &prev_buf };
-                ws_json::preview_msg(id, n, t_ms, &image).into()
-            });
-            let msg = FrameMsg {
-                source: id,
-                frame: n,
-                t_ms,
-                done,
-                hands_json: ws_json::hands_msg(id, n, t_ms, hands, |_| true).into(),
-                touches_json: ws_json::touches_msg(id, n, t_ms, &pipeline.touches, |_| true).into(),
-                preview_json,
-                hands: hands.to_vec(),
-                touches: pipeline.touches.clone(),
-            };
-            if id == 0 {
-                let ns = done.saturating_duration_since(hub.started).as_nanos() as u64;
-                if let Some(slot) = hub.done_ns.get(n as usize % super::hub::DONE_RING) {
-                    slot.store(ns, std::sync::atomic::Ordering::Relaxed);
-                }
-            }
-            let _ = hub.frames.send(Arc::new(msg));
-            if let Some(json) = ws_json::gestures_msg(id, n, t_ms, &pipeline.events, |_| true) {
-                Hub::inc(&hub.counters.gesture_events, pipeline.events.len() as u64);
-                let _ = hub.gestures.send(Arc::new(GestureMsg {
-                    source: id,
-                    frame: n,
-                    t_ms,
-                    json: json.into(),
-                    events: pipeline.events.clone(),
-                }));
-            }
-            // TUIO after JSON, and only while a TUIO transport listens.
-            if hub.tuio.receiver_count() > 0 {
-                let unix = std::time::SystemTime::now();
-                let osc_time = OscTime::try_from(unix).unwrap_or(OscTime { seconds: 0, fractional: 1 });
-                let _ = hub.tuio.send(Arc::new(TuioMsg {
-                    tuio1: tuio::tuio1_bundles(&pipeline.tracked, n as i32, &source1, cfg).into_iter().map(Bytes::from).collect(),
-                    tuio2: Bytes::from(tuio::tuio2_bundle(
-                        &pipeline.tracked,
-                        n as i32,
-                        osc_time,
-                        (frame.width, frame.height),
-                        &source_name,
-                        cfg,
-                    )),
-                }));
-            }
-            Hub::inc(&hub.counters.frames, 1);
-            n += 1;
-            if n % 15 == 1 {
-                let nh = hands.len();
-                let med = times.map(|r| r.median());
-                hub.with_source(id, |s| {
-                    s.state = "running".into();
-                    s.frames = n;
-                    s.hands = nh;
-                    s.engine_ms = med[0];
-                    s.segment_ms = med[1];
-                    s.fingertips_ms = med[2];
-                    s.track_ms = med[3];
-                    s.gestures_ms = med[4];
-                });
-                last_error.clear();
+            self.keep_times();
+            self.publish(t_ms, done);
+            self.publish_tuio();
+            Hub::inc(&self.hub.counters.frames, 1);
+            self.n += 1;
+            if self.n % 15 == 1 {
+                self.report_status();
             }
         }
-    })
+    }
+
+    /// The next frame; a failed read is reported, counted and logged (once per distinct
+    /// message), and the source reopened after a pause.
+    fn read(&mut self) -> Read {
+        let (id, hub) = (self.id, &self.hub);
+        match self.src.next(&mut self.frame) {
+            Ok(Some(t)) => Read::Frame(t),
+            Ok(None) => {
+                hub.with_source(id, |s| s.state = SourceState::Ended);
+                tracing::info!(source = id, "source ended");
+                Read::Ended
+            }
+            Err(e) => {
+                Hub::inc(&hub.counters.frame_errors, 1);
+                let msg = e.to_string();
+                if msg != self.last_error {
+                    tracing::warn!(source = id, "{msg}; retrying");
+                    self.last_error = msg.clone();
+                }
+                hub.with_source(id, |s| {
+                    s.state = SourceState::Error;
+                    s.last_error = Some(msg);
+                });
+                std::thread::sleep(Duration::from_millis(500));
+                if let Err(e) = self.src.reopen() {
+                    tracing::debug!(source = id, "reopen failed: {e}");
+                }
+                self.pipeline.reset();
+                self.clock = None;
+                Read::Failed
+            }
+        }
+    }
+
+    /// Keep the source's rate.
+    fn pace(&mut self, t_ms: f64) {
+        if !self.src.paced() {
+            return;
+        }
+        let now = Instant::now();
+        match self.clock {
+            Some((t0, s0)) => {
+                let due = t0 + Duration::from_secs_f64(((t_ms - s0) / 1000.0).max(0.0));
+                if due > now {
+                    std::thread::sleep(due - now);
+                } else if now - due > Duration::from_secs(1) || t_ms < s0 {
+                    self.clock = Some((now, t_ms)); // fell behind or looped: start again
+                }
+            }
+            None => self.clock = Some((now, t_ms)),
+        }
+    }
+
+    fn keep_times(&mut self) {
+        let st = self.pipeline.engine.times;
+        let track_ns = st.get(Stage::Associate) + st.get(Stage::Smooth);
+        let stages = [st.total_ns, st.get(Stage::Segment), st.get(Stage::Fingertips), track_ns, self.pipeline.gestures_ns];
+        for (ring, v) in self.times.iter_mut().zip(stages) {
+            ring.push(v as f64 / 1e6);
+        }
+    }
+
+    /// The frame's JSON messages (hands, touches, a preview now and then) and its gestures.
+    fn publish(&mut self, t_ms: f64, done: Instant) {
+        let (id, n, hub) = (self.id, self.n, &self.hub);
+        let hands = self.pipeline.tracked.hands();
+        let preview_json = (n % self.preview_every == 0).then(|| {
+            let (width, height, near_mm, far_mm) = preview(&self.frame, &mut self.prev_buf);
+            let image = ws_json::Preview { width, height, near_mm, far_mm, depth: &self.prev_buf };
+            ws_json::preview_msg(id, n, t_ms, &image).into()
+        });
+        let msg = FrameMsg {
+            source: id,
+            frame: n,
+            t_ms,
+            done,
+            hands_json: ws_json::hands_msg(id, n, t_ms, hands, |_| true).into(),
+            touches_json: ws_json::touches_msg(id, n, t_ms, &self.pipeline.touches, |_| true).into(),
+            preview_json,
+            hands: hands.to_vec(),
+            touches: self.pipeline.touches.clone(),
+        };
+        if id == 0 {
+            let ns = done.saturating_duration_since(hub.started).as_nanos() as u64;
+            if let Some(slot) = hub.done_ns.get(n as usize % super::hub::DONE_RING) {
+                slot.store(ns, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
+        let _ = hub.frames.send(Arc::new(msg));
+        let events = &self.pipeline.events;
+        if let Some(json) = ws_json::gestures_msg(id, n, t_ms, events, |_| true) {
+            Hub::inc(&hub.counters.gesture_events, events.len() as u64);
+            let _ = hub.gestures.send(Arc::new(GestureMsg { source: id, frame: n, t_ms, json: json.into(), events: events.clone() }));
+        }
+    }
+
+    /// TUIO after JSON, and only while a TUIO transport listens.
+    fn publish_tuio(&self) {
+        if self.hub.tuio.receiver_count() == 0 {
+            return;
+        }
+        let (tracked, n, cfg) = (&self.pipeline.tracked, self.n as i32, &self.config.gestures.touch);
+        let osc_time = OscTime::try_from(std::time::SystemTime::now()).unwrap_or(OscTime { seconds: 0, fractional: 1 });
+        let size = (self.frame.width, self.frame.height);
+        let _ = self.hub.tuio.send(Arc::new(TuioMsg {
+            tuio1: tuio::tuio1_bundles(tracked, n, &self.source1, cfg).into_iter().map(Bytes::from).collect(),
+            tuio2: Bytes::from(tuio::tuio2_bundle(tracked, n, osc_time, size, &self.source_name, cfg)),
+        }));
+    }
+
+    /// The status `/api/status` shows: running, frames, hands, stage medians.
+    fn report_status(&mut self) {
+        let nh = self.pipeline.tracked.hands().len();
+        let med = self.times.map(|r| r.median());
+        let n = self.n;
+        self.hub.with_source(self.id, |s| {
+            s.state = SourceState::Running;
+            s.frames = n;
+            s.hands = nh;
+            s.engine_ms = med[0];
+            s.segment_ms = med[1];
+            s.fingertips_ms = med[2];
+            s.track_ms = med[3];
+            s.gestures_ms = med[4];
+        });
+        self.last_error.clear();
+    }
 }
