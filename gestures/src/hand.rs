@@ -308,9 +308,31 @@ impl HandState {
     }
 
     pub fn update(&mut self, h: &HandInput, t_ms: f64, cfg: &GestureConfig) {
-        // A palm that jumps further than a hand moves in one frame is another hand under this
-        // id (a tracker swap): its history says nothing about this one. Gestures in progress
-        // are kept (they end by their own rules); what motion and shape changes are measured
+        self.forget_another_hand(h, cfg);
+        self.seen = true;
+        self.last_seen_ms = t_ms;
+        self.user = h.user;
+        // Steady the finger count.
+        let raw = h.extended;
+        if raw != self.pending {
+            self.pending = raw;
+            self.pending_since = t_ms;
+        }
+        if t_ms - self.pending_since >= cfg.pose.count_stable_ms || self.len == 0 {
+            self.count = self.pending;
+        }
+        self.cursor_pose(h, t_ms, cfg);
+        let (step, common) = self.roll(h, t_ms, cfg);
+        let fist = self.fist(h, raw, cfg);
+        self.record(h, t_ms, raw, fist, (step, common));
+        self.open_state(t_ms, cfg);
+    }
+
+    /// A palm that jumps further than a hand moves in one frame is another hand under this
+    /// id (a tracker swap): its history says nothing about this one, unless the palm is back
+    /// the next frame.
+    fn forget_another_hand(&mut self, h: &HandInput, cfg: &GestureConfig) {
+        // Gestures in progress are kept (they end by their own rules); what motion and shape changes are measured
         // against starts afresh.
         let dist = |p: [f32; 3]| ((h.palm_mm[0] - p[0]).powi(2) + (h.palm_mm[1] - p[1]).powi(2) + (h.palm_mm[2] - p[2]).powi(2)).sqrt();
         // Back, one frame after a jump, to within a jump of where the palm was before it: the
@@ -351,18 +373,10 @@ impl HandState {
                 self.prev_tips_len = 0;
             }
         }
-        self.seen = true;
-        self.last_seen_ms = t_ms;
-        self.user = h.user;
-        // Steady the finger count.
-        let raw = h.extended;
-        if raw != self.pending {
-            self.pending = raw;
-            self.pending_since = t_ms;
-        }
-        if t_ms - self.pending_since >= cfg.pose.count_stable_ms || self.len == 0 {
-            self.count = self.pending;
-        }
+    }
+
+    /// The cursor pose and the index tip.
+    fn cursor_pose(&mut self, h: &HandInput, t_ms: f64, cfg: &GestureConfig) {
         // The cursor pose: two fingers at a wide angle, or a known thumb and index. Judged
         // only when the two are the only extended fingers: the two tips, one tip and a finger
         // out of view (a hand near the sensor, its index held up off the image; where it
@@ -414,6 +428,11 @@ impl HandState {
         } else {
             self.pose_since = None;
         }
+    }
+
+    /// Roll and flow from the tips seen in this frame and the last; returns the tips' summed
+    /// step and how many tips it sums.
+    fn roll(&mut self, h: &HandInput, t_ms: f64, cfg: &GestureConfig) -> ([f32; 2], u32) {
         // Roll: the mean turn, about the palm, of the tips seen in both frames; and their
         // mean step (the flow).
         let mut sum = 0.0f32;
@@ -470,6 +489,11 @@ impl HandState {
             self.prev_tips_len += 1;
         }
         self.prev_t_ms = t_ms;
+        (step, common)
+    }
+
+    /// Whether the hand looks like a fist, measured against the open hand's reach.
+    fn fist(&mut self, h: &HandInput, raw: u8, cfg: &GestureConfig) -> bool {
         // The open hand's reach: how far its tips lie from the palm.
         let dist = |p: [f32; 3]| ((p[0] - h.palm_mm[0]).powi(2) + (p[1] - h.palm_mm[1]).powi(2) + (p[2] - h.palm_mm[2]).powi(2)).sqrt();
         if raw >= 4 {
@@ -492,13 +516,17 @@ impl HandState {
             _ => true,
         };
         // Or the tracker saw a fist, with at most its front taken for a tip.
-        let fist = (h.closed == Some(true) && h.tips.len() <= 1)
+        (h.closed == Some(true) && h.tips.len() <= 1)
             || (shrunk
                 && match h.tips.len() {
                     0 => true,
                     1 => self.reach_mm > 0.0 && dist(h.tips[0].pos_mm) < cfg.grasp.closed_reach * self.reach_mm,
                     _ => false,
-                });
+                })
+    }
+
+    /// The frame's sample into the history ring.
+    fn record(&mut self, h: &HandInput, t_ms: f64, raw: u8, fist: bool, (step, common): ([f32; 2], u32)) {
         // History.
         let mut flow = if self.len > 0 { self.now().flow } else { [0.0; 2] };
         if self.len > 0 && common >= 2 {
@@ -518,6 +546,10 @@ impl HandState {
         };
         self.head = (self.head + 1) % HISTORY;
         self.len = (self.len + 1).min(HISTORY);
+    }
+
+    /// When the hand was last open (and weakly open).
+    fn open_state(&mut self, t_ms: f64, cfg: &GestureConfig) {
         // Open: over `open_hold_ms` the reported count averages within half a finger of the
         // open count (an open hand's count flickers by one or two as tips come and go).
         let (mut sum, mut n, mut most) = (0u32, 0u32, 0u8);
