@@ -332,8 +332,8 @@ impl HandState {
     /// id (a tracker swap): its history says nothing about this one, unless the palm is back
     /// the next frame.
     fn forget_another_hand(&mut self, h: &HandInput, cfg: &GestureConfig) {
-        // Gestures in progress are kept (they end by their own rules); what motion and shape changes are measured
-        // against starts afresh.
+        // Gestures in progress are kept (they end by their own rules); what motion and shape
+        // changes are measured against starts afresh.
         let dist = |p: [f32; 3]| ((h.palm_mm[0] - p[0]).powi(2) + (h.palm_mm[1] - p[1]).powi(2) + (h.palm_mm[2] - p[2]).powi(2)).sqrt();
         // Back, one frame after a jump, to within a jump of where the palm was before it: the
         // jump was a glitch. Its sample goes (its slot held the oldest sample of a full ring),
