@@ -4,7 +4,9 @@
 //! the last 200 ms of that distance, and an anchor: the distance where the hands last rested. A gesture begins when the distance has left its anchor by a margin and a
 //! ratio, and ends when it rests again (or, for zoom, turns back).
 
+use crate::config::GestureConfig;
 use crate::event::{Direction, GestureEvent, Hands, Kind, Phase, Rect};
+use crate::hand::HandState;
 use crate::input::{FrameInput, HandInput};
 use crate::{Gestures, UserState};
 
@@ -184,83 +186,9 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
             next = next.wrapping_add(1).max(1);
             id
         };
-        // Zoom.
-        match (zoom_pose && cfg.zoom.enabled, inputs) {
-            (true, Some((a, b))) => {
-                u.zoom.lost_since = None;
-                let d = distance(a, b, false);
-                let prm = Params {
-                    min_change: cfg.zoom.min_change_mm,
-                    min_ratio: cfg.zoom.min_ratio,
-                    rest_speed: cfg.zoom.rest_speed_mm_s,
-                    end_rest_ms: cfg.zoom.end_rest_ms,
-                    grow_only: false,
-                };
-                let mut emit = |a: PairActive, phase: Phase, d: f32| {
-                    let mut e = GestureEvent::new(Kind::Zoom, phase, a.id, user, a.hands, t);
-                    e.direction = Some(a.direction);
-                    e.scale = Some(d / a.anchor.max(1.0));
-                    events.push(e);
-                };
-                match step(&mut u.zoom, hands, d, t, &prm, &mut new_id) {
-                    Step::Begin(a, d) => emit(a, Phase::Begin, d),
-                    Step::Update(a, d) => emit(a, Phase::Update, d),
-                    Step::End(a) => emit(a, Phase::End, a.extreme),
-                    Step::Nothing => {}
-                }
-            }
-            // The pose lapses (a finger count flickers): the zoom waits `pose_grace_ms`
-            // before it ends, with both hands still there.
-            (false, Some(_)) if u.zoom.active.is_some() && t - *u.zoom.lost_since.get_or_insert(t) < cfg.pose.pose_grace_ms => {}
-            _ => {
-                if let Some(a) = u.zoom.active.take() {
-                    let mut e = GestureEvent::new(Kind::Zoom, Phase::End, a.id, user, a.hands, t);
-                    e.direction = Some(a.direction);
-                    e.scale = Some(a.extreme / a.anchor.max(1.0));
-                    events.push(e);
-                }
-                u.zoom = PairState::default();
-            }
-        }
-        // Window.
-        match (window_pose && cfg.window.enabled, inputs) {
-            (true, Some((a, b))) => {
-                u.window.lost_since = None;
-                let d = distance(a, b, true);
-                let prm = Params {
-                    min_change: cfg.window.min_growth_mm,
-                    min_ratio: cfg.window.min_ratio,
-                    rest_speed: cfg.window.rest_speed_mm_s,
-                    end_rest_ms: cfg.window.end_rest_ms,
-                    grow_only: true,
-                };
-                // The rectangle between the index tips (palms where a tip is missing).
-                let corner = |h: &HandInput| {
-                    let s = g.hands.iter().find(|s| s.id == h.id).and_then(|s| s.index_tip).map(|(_, p)| p);
-                    cfg.touch.to_screen_clamped(s.unwrap_or(h.palm_mm))
-                };
-                let (ca, cb) = (corner(a), corner(b));
-                let rect = Rect { x: ca[0].min(cb[0]), y: ca[1].min(cb[1]), w: (ca[0] - cb[0]).abs(), h: (ca[1] - cb[1]).abs() };
-                let mut emit = |a: PairActive, phase: Phase| {
-                    let mut e = GestureEvent::new(Kind::Window, phase, a.id, user, a.hands, t);
-                    e.rect = Some(rect);
-                    events.push(e);
-                };
-                match step(&mut u.window, hands, d, t, &prm, &mut new_id) {
-                    Step::Begin(a, _) => emit(a, Phase::Begin),
-                    Step::Update(a, _) => emit(a, Phase::Update),
-                    Step::End(a) => emit(a, Phase::End),
-                    Step::Nothing => {}
-                }
-            }
-            (false, Some(_)) if u.window.active.is_some() && t - *u.window.lost_since.get_or_insert(t) < cfg.pose.pose_grace_ms => {}
-            _ => {
-                if let Some(a) = u.window.active.take() {
-                    events.push(GestureEvent::new(Kind::Window, Phase::End, a.id, user, a.hands, t));
-                }
-                u.window = PairState::default();
-            }
-        }
+        let pair = Pair { user, t, hands, inputs };
+        zoom(&mut u, &cfg, &pair, zoom_pose, &mut new_id, events);
+        window(&mut u, &cfg, (&pair, &g.hands), window_pose, &mut new_id, events);
         g.next_id = next;
         let busy = u.zoom.active.is_some() || window_pose;
         g.users[ui] = u;
@@ -272,4 +200,112 @@ pub(crate) fn run(g: &mut Gestures, frame: &FrameInput, t: f64, events: &mut Vec
         }
     }
     g.users.retain(|u| u.seen);
+}
+
+/// One user's two hands in one frame, as the two-hand recognisers see them.
+struct Pair<'a> {
+    user: u32,
+    t: f64,
+    hands: Hands,
+    inputs: Option<(&'a HandInput, &'a HandInput)>,
+}
+
+/// Zoom: two hands with one finger each move apart (in) or together (out).
+fn zoom(
+    u: &mut UserState,
+    cfg: &GestureConfig,
+    pair: &Pair<'_>,
+    zoom_pose: bool,
+    new_id: &mut dyn FnMut() -> u32,
+    events: &mut Vec<GestureEvent>,
+) {
+    let Pair { user, t, hands, inputs } = *pair;
+    match (zoom_pose && cfg.zoom.enabled, inputs) {
+        (true, Some((a, b))) => {
+            u.zoom.lost_since = None;
+            let d = distance(a, b, false);
+            let prm = Params {
+                min_change: cfg.zoom.min_change_mm,
+                min_ratio: cfg.zoom.min_ratio,
+                rest_speed: cfg.zoom.rest_speed_mm_s,
+                end_rest_ms: cfg.zoom.end_rest_ms,
+                grow_only: false,
+            };
+            let mut emit = |a: PairActive, phase: Phase, d: f32| {
+                let mut e = GestureEvent::new(Kind::Zoom, phase, a.id, user, a.hands, t);
+                e.direction = Some(a.direction);
+                e.scale = Some(d / a.anchor.max(1.0));
+                events.push(e);
+            };
+            match step(&mut u.zoom, hands, d, t, &prm, new_id) {
+                Step::Begin(a, d) => emit(a, Phase::Begin, d),
+                Step::Update(a, d) => emit(a, Phase::Update, d),
+                Step::End(a) => emit(a, Phase::End, a.extreme),
+                Step::Nothing => {}
+            }
+        }
+        // The pose lapses (a finger count flickers): the zoom waits `pose_grace_ms`
+        // before it ends, with both hands still there.
+        (false, Some(_)) if u.zoom.active.is_some() && t - *u.zoom.lost_since.get_or_insert(t) < cfg.pose.pose_grace_ms => {}
+        _ => {
+            if let Some(a) = u.zoom.active.take() {
+                let mut e = GestureEvent::new(Kind::Zoom, Phase::End, a.id, user, a.hands, t);
+                e.direction = Some(a.direction);
+                e.scale = Some(a.extreme / a.anchor.max(1.0));
+                events.push(e);
+            }
+            u.zoom = PairState::default();
+        }
+    }
+}
+
+/// Window: two cursor hands span a rectangle between their index tips (palms where a tip is
+/// missing; `states` holds the hands' gesture states).
+fn window(
+    u: &mut UserState,
+    cfg: &GestureConfig,
+    (pair, states): (&Pair<'_>, &[HandState]),
+    window_pose: bool,
+    new_id: &mut dyn FnMut() -> u32,
+    events: &mut Vec<GestureEvent>,
+) {
+    let Pair { user, t, hands, inputs } = *pair;
+    match (window_pose && cfg.window.enabled, inputs) {
+        (true, Some((a, b))) => {
+            u.window.lost_since = None;
+            let d = distance(a, b, true);
+            let prm = Params {
+                min_change: cfg.window.min_growth_mm,
+                min_ratio: cfg.window.min_ratio,
+                rest_speed: cfg.window.rest_speed_mm_s,
+                end_rest_ms: cfg.window.end_rest_ms,
+                grow_only: true,
+            };
+            // The rectangle between the index tips (palms where a tip is missing).
+            let corner = |h: &HandInput| {
+                let s = states.iter().find(|s| s.id == h.id).and_then(|s| s.index_tip).map(|(_, p)| p);
+                cfg.touch.to_screen_clamped(s.unwrap_or(h.palm_mm))
+            };
+            let (ca, cb) = (corner(a), corner(b));
+            let rect = Rect { x: ca[0].min(cb[0]), y: ca[1].min(cb[1]), w: (ca[0] - cb[0]).abs(), h: (ca[1] - cb[1]).abs() };
+            let mut emit = |a: PairActive, phase: Phase| {
+                let mut e = GestureEvent::new(Kind::Window, phase, a.id, user, a.hands, t);
+                e.rect = Some(rect);
+                events.push(e);
+            };
+            match step(&mut u.window, hands, d, t, &prm, new_id) {
+                Step::Begin(a, _) => emit(a, Phase::Begin),
+                Step::Update(a, _) => emit(a, Phase::Update),
+                Step::End(a) => emit(a, Phase::End),
+                Step::Nothing => {}
+            }
+        }
+        (false, Some(_)) if u.window.active.is_some() && t - *u.window.lost_since.get_or_insert(t) < cfg.pose.pose_grace_ms => {}
+        _ => {
+            if let Some(a) = u.window.active.take() {
+                events.push(GestureEvent::new(Kind::Window, Phase::End, a.id, user, a.hands, t));
+            }
+            u.window = PairState::default();
+        }
+    }
 }

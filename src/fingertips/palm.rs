@@ -1,6 +1,6 @@
 //! The working grid, the palm centre and the hand/forearm split.
 
-use super::{dist3, Detector, Grid, View};
+use super::{dist3, Detector, FingertipConfig, Grid, View};
 use crate::depth::DepthMm;
 use crate::segment::Blob;
 
@@ -23,6 +23,8 @@ const PROFILE_BIN_MM: f32 = 10.0;
 /// A forearm whose band below the wrist has at least one node in `OFF_IMAGE_FRACTION` on the
 /// image's border runs off the image there (`hand`).
 const OFF_IMAGE_FRACTION: usize = 5;
+/// The band below the wrist whose widths measure the forearm (mm).
+const ARM_BAND_MM: f32 = 60.0;
 
 /// Whether `blob` reaches the image's border (its outermost lattice rows or columns).
 fn touches_border(blob: &Blob, width: u32, height: u32, lattice: u32) -> bool {
@@ -65,7 +67,7 @@ pub struct Split {
 /// Build the grid for `blob`, its distance transform, and the arms: where they leave the
 /// blob, and which nodes belong to which.
 pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u32], exits: &[u32]) -> Option<()> {
-    let View { z, k, width, height } = view;
+    let View { k, width, height, .. } = view;
     let w = width as usize;
     let zmid = 0.5 * (blob.z_min_mm + blob.z_max_mm);
     let fx = k.fx as f32;
@@ -91,7 +93,6 @@ pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u
     if cells == 0 || cells > 4_000_000 {
         return None;
     }
-    let (inv_fx, inv_fy) = (1.0 / k.fx, 1.0 / k.fy);
     // Cells are padded by one empty cell on every side, so neighbours need no bounds tests.
     let pw = g.gw + 2;
     g.cell_node.clear();
@@ -106,8 +107,37 @@ pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u
     if w == 0 {
         return None;
     }
-    let npx = w * height as usize;
-    let (speck_mm, flying_mm) = (det.config.speck_mm, det.config.flying_mm);
+    mark_cells(g, &det.config, view, blob, pixels, lattice);
+    number_nodes(g, view, lattice);
+    let nn = g.node_pos.len();
+    if nn < 4 {
+        return None;
+    }
+    edges(&mut det.grid, det.config.surface_jump_mm, lattice as f32);
+    distance_transform(det, fx, zmid);
+    // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
+    // distance.
+    let node_mm = (det.grid.node_step_px() * pitch).max(1e-3);
+    let min_nodes = (det.config.min_arm_exit_mm / node_mm).ceil().max(1.0) as usize;
+    find_exits(det, view, blob, pixels, exits, min_nodes);
+    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
+    arms(det, gap_cells, min_nodes, node_mm);
+    if det.config.stranded_exits && stranded_exits(det, w, height as usize, min_nodes) {
+        arms(det, gap_cells, min_nodes, node_mm);
+    }
+    second_arm(det, view, blob, exits, gap_cells, (min_nodes, node_mm));
+    fork(det);
+    Some(())
+}
+
+/// Mark each cell of the grid that holds a blob pixel on its diagonal (stray readings and
+/// flying pixels left out) with the lowest such pixel's rank along it.
+fn mark_cells(g: &mut Grid, cfg: &FingertipConfig, view: View<'_>, blob: &Blob, pixels: &[u32], lattice: u32) {
+    let View { z, width, height, .. } = view;
+    let (w, npx) = (width as usize, width as usize * height as usize);
+    let (speck_mm, flying_mm) = (cfg.speck_mm, cfg.flying_mm);
+    let (u0, u1, v0, v1) = blob.bbox;
+    let (stride, pw) = (g.stride, g.gw + 2);
     for &p in pixels {
         let (uu, vv) = (p % width, p / width);
         if p as usize >= npx || uu < u0 || vv < v0 || uu >= u1 || vv >= v1 {
@@ -128,6 +158,14 @@ pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u
             *c = mark;
         }
     }
+}
+
+/// Number the marked cells' nodes row by row, with their 3D and image points.
+fn number_nodes(g: &mut Grid, view: View<'_>, lattice: u32) {
+    let View { z, k, width, .. } = view;
+    let w = width as usize;
+    let (inv_fx, inv_fy) = (1.0 / k.fx, 1.0 / k.fy);
+    let (stride, pw, u0, v0, quincunx) = (g.stride, g.gw + 2, g.u0, g.v0, g.quincunx);
     // On a quincunx, a point whose (absolute) column and row sum to an odd number keeps its
     // mark (-2: in the hand, no node).
     let parity = ((u0 / stride + v0 / stride) & 1) as usize;
@@ -166,28 +204,18 @@ pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u
             g.node_px.push([uu as f32, vv as f32]);
         }
     }
-    let nn = g.node_pos.len();
-    if nn < 4 {
-        return None;
-    }
-    edges(&mut det.grid, det.config.surface_jump_mm, lattice as f32);
-    distance_transform(det, fx, zmid);
-    // The exit an arm needs, in nodes of this grid: the same length in millimetres at every
-    // distance.
-    let node_mm = (det.grid.node_step_px() * pitch).max(1e-3);
-    let min_nodes = (det.config.min_arm_exit_mm / node_mm).ceil().max(1.0) as usize;
-    find_exits(det, view, blob, pixels, exits, min_nodes);
-    let gap_cells = ((det.config.arm_gap_mm * fx / zmid.max(1.0)) / stride as f32).ceil().max(1.0) as i64;
-    arms(det, gap_cells, min_nodes, node_mm);
-    if det.config.stranded_exits && stranded_exits(det, w, height as usize, min_nodes) {
-        arms(det, gap_cells, min_nodes, node_mm);
-    }
-    // Two hands that touch, only one of whose arms has an exit: the other arm's end, which
-    // lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
-    // is then the furthest point from that exit, and would be taken for the hand. It is an
-    // exit of its own.
-    // Near the body (`Blob::near_body`) a hand lies as deep as its own arm's exit: the rule
-    // does not apply.
+}
+
+/// Two hands that touch, only one of whose arms has an exit: the other arm's end, which
+/// lies as deep as the exit (a forearm ends at the body; a hand is held in front of it),
+/// is then the furthest point from that exit, and would be taken for the hand. It is an
+/// exit of its own.
+///
+/// Near the body (`Blob::near_body`) a hand lies as deep as its own arm's exit: the rule
+/// does not apply.
+fn second_arm(det: &mut Detector, view: View<'_>, blob: &Blob, exits: &[u32], gap_cells: i64, (min_nodes, node_mm): (usize, f32)) {
+    let (width, height) = (view.width, view.height);
+    let w = width as usize;
     let (far_min, depth) = (det.config.second_arm_mm, det.config.second_arm_depth_mm);
     if far_min > 0.0 && !det.sources.is_empty() && !blob.near_body {
         let g = &det.grid;
@@ -246,8 +274,6 @@ pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u
             }
         }
     }
-    fork(det);
-    Some(())
 }
 
 /// Where the arm leaves the blob (`Detector::sources`): behind the cut plane, else at the
@@ -846,11 +872,18 @@ pub(super) fn touching(det: &mut Detector, arm: u8, c1: usize) -> bool {
 /// Cluster the exit nodes in `det.sources` into arms (`det.arms`, `det.source_label`) and
 /// label every node with its geodesically nearest arm and the distance to its exit.
 pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm: f32) {
-    let g: &mut Grid = &mut det.grid;
+    thin_exits(det);
+    cluster_exits(det, gap_cells);
+    merge_clusters(det);
+    let (is_arm, largest) = arm_clusters(det, min_nodes, node_mm);
+    keep_arms(det, is_arm, largest);
+}
+
+/// Sort and dedup the exit nodes. The arm clustering is quadratic in them: a frame whose
+/// every node is an exit (noise, a blob filling the image) keeps an even sample of them.
+fn thin_exits(det: &mut Detector) {
     det.sources.sort_unstable();
     det.sources.dedup();
-    // The arm clustering below is quadratic in the exit nodes: a frame whose every node is
-    // an exit (noise, a blob filling the image) keeps an even sample of them.
     if det.sources.len() > MAX_EXITS {
         let step = det.sources.len().div_ceil(MAX_EXITS);
         let mut k = 0;
@@ -859,8 +892,12 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
             (k - 1) % step == 0
         });
     }
-    // Arms: clusters of exit nodes (gaps of up to `arm_gap_mm` join). Hands that touch make
-    // one blob with two arms; each node then belongs to the arm it is geodesically nearest.
+}
+
+/// Arms: clusters of exit nodes (gaps of up to `arm_gap_mm` join). Hands that touch make one
+/// blob with two arms; each node then belongs to the arm it is geodesically nearest.
+fn cluster_exits(det: &mut Detector, gap_cells: i64) {
+    let g: &Grid = &det.grid;
     det.source_label.clear();
     det.source_label.resize(det.sources.len(), u8::MAX);
     let mut arms = 0u8;
@@ -895,8 +932,12 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
             }
         }
     }
-    // Clusters whose centres lie closer than `arm_merge_mm` are one arm whose exit was
-    // broken up by holes: two arms' exits are at least a forearm apart.
+}
+
+/// Clusters whose centres lie closer than `arm_merge_mm` are one arm whose exit was broken
+/// up by holes: two arms' exits are at least a forearm apart.
+fn merge_clusters(det: &mut Detector) {
+    let g: &Grid = &det.grid;
     let mut cent = [[0.0f32; 3]; 8];
     for (i, &l) in det.source_label.iter().enumerate() {
         let p = g.node_pos[det.sources[i] as usize];
@@ -921,8 +962,14 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
     for l in det.source_label.iter_mut() {
         *l = alias[*l as usize];
     }
-    // An arm's exit is a cross-section of the forearm: it has `min_nodes` nodes, and they
-    // span `min_arm_exit_mm` (each node covering `node_mm`). Smaller clusters (a few noisy
+}
+
+/// Which clusters are arms, and the largest cluster. An arm's exit is a cross-section of the
+/// forearm: it has `min_nodes` nodes, and they span `min_arm_exit_mm` (each node covering
+/// `node_mm`).
+fn arm_clusters(det: &Detector, min_nodes: usize, node_mm: f32) -> ([bool; 8], u8) {
+    let g: &Grid = &det.grid;
+    // Smaller clusters (a few noisy
     // exit pixels, or a bent finger's knuckle dipping behind the cut: on a coarse lattice a
     // compact patch of exits has the nodes but not the length) are no arm.
     let mut sizes = [0usize; 8];
@@ -960,6 +1007,13 @@ pub(super) fn arms(det: &mut Detector, gap_cells: i64, min_nodes: usize, node_mm
         }
     }
     let largest = (0..8).max_by_key(|&l| (is_arm[l], sizes[l])).unwrap_or(0) as u8;
+    (is_arm, largest)
+}
+
+/// Keep the arms' exits (with no arm at all, every cluster joins the largest), and label
+/// every node with its nearest arm and its distance.
+fn keep_arms(det: &mut Detector, is_arm: [bool; 8], largest: u8) {
+    let g: &mut Grid = &mut det.grid;
     if is_arm[largest as usize] {
         // Far from every arm (nearer ones were merged into it above), they are no exit
         // either: they are dropped. With no arm at all, every cluster joins the largest.
@@ -1017,215 +1071,290 @@ fn argmax(g: &Grid, keep: impl Fn(usize) -> bool) -> Option<usize> {
 /// every node that is not that hand as forearm.
 pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, height): (u32, u32)) -> Option<Split> {
     let cfg = det.config;
-    let g: &mut Grid = &mut det.grid;
-    let nn = g.node_pos.len();
-    no_forearm(g);
+    no_forearm(&mut det.grid);
     det.arm_widths.clear();
     let (mut far_node, mut front_radius_mm) = (None, 0.0f32);
     let centre = match arm {
         None => {
             // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
             // three quarters of the depth range are hand, and nothing is forearm.
+            let g = &det.grid;
             let wdepth = blob.z_max_mm - 0.25 * (blob.z_max_mm - blob.z_min_mm);
             argmax(g, |i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, |_| true))?
         }
         Some(arm) => {
-            // Geodesic distance from the arm's exit. The hand is the far end: its furthest
-            // point is a fingertip or the knuckles, and the palm centre lies `palm_back_mm`
-            // behind it.
-            let (de, lab) = (&g.node_exit_dist, &g.node_label);
-            let mine = |i: usize| lab[i] == arm && de[i].is_finite();
-            // One pass for the far end, then one for the widest nodes of the windows behind it
-            // (ties go to the last node, as `Iterator::max_by` has them).
-            for i in 0..nn {
-                if mine(i) && far_node.is_none_or(|f| de[i].total_cmp(&de[f]).is_ge()) {
-                    far_node = Some(i);
-                }
-            }
-            let pf = far_node.map_or([0.0; 3], |f| g.node_pos[f]);
-            let reach2 = if cfg.palm_reach_mm > 0.0 { cfg.palm_reach_mm * cfg.palm_reach_mm } else { f32::INFINITY };
-            let near = |i: usize| {
-                let p = g.node_pos[i];
-                (p[0] - pf[0]).powi(2) + (p[1] - pf[1]).powi(2) + (p[2] - pf[2]).powi(2) <= reach2
-            };
-            let far = far_node.map_or(0.0, |f| de[f].max(0.0));
-            let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
-            let (lo_wide, front) = (far - 2.0 * cfg.palm_back_mm[1], far - cfg.fist_front_mm);
-            let r = &g.node_radius;
-            let wider = |best: Option<usize>, i: usize| best.is_none_or(|b| r[i].total_cmp(&r[b]).is_ge());
-            let lo_fist = far - cfg.fist_palm_back_mm;
-            let mut front_area = 0.0f32;
-            // The window's radius profile: the widest node per `PROFILE_BIN_MM` of distance
-            // behind the far end (`palm_first`).
-            let mut profile = [None::<usize>; PROFILE_BINS];
-            let bin = |d: f32| (((far - d - cfg.palm_back_mm[0]) / PROFILE_BIN_MM).max(0.0) as usize).min(PROFILE_BINS - 1);
-            let (mut in_window, mut any, mut in_front, mut in_wide, mut in_fist) = (None, None, None, None, None);
-            for i in 0..nn {
-                if !mine(i) {
-                    continue;
-                }
-                let d = de[i];
-                if wider(any, i) {
-                    any = Some(i);
-                }
-                let close = near(i);
-                if close && d >= lo && d <= hi {
-                    if wider(in_window, i) {
-                        in_window = Some(i);
-                    }
-                    if cfg.palm_first > 0.0 {
-                        let b = bin(d);
-                        if wider(profile[b], i) {
-                            profile[b] = Some(i);
-                        }
-                    }
-                }
-                if d > front {
-                    let side = g.stride as f32 * g.node_pos[i][2] * g.inv_fx;
-                    front_area += side * side * if g.quincunx { 2.0 } else { 1.0 };
-                    if wider(in_front, i) {
-                        in_front = Some(i);
-                    }
-                }
-                if close && d >= lo_wide && d <= hi && wider(in_wide, i) {
-                    in_wide = Some(i);
-                }
-                if d >= lo_fist && wider(in_fist, i) {
-                    in_fist = Some(i);
-                }
-            }
-            // Two maxima of the profile with a narrower stretch between them: the palm, and
-            // further back the wrist seen obliquely or the thumb's base beside it, which can
-            // measure as wide on a coarse grid. The first (from the far end) is the palm when
-            // it is nearly as wide (`palm_first`) and the profile dips between them
-            // (`palm_dip`).
-            let in_window = match in_window {
-                Some(w) if cfg.palm_first > 0.0 => {
-                    let rr = |b: usize| profile[b].map_or(0.0, |i| r[i]);
-                    let wb = bin(de[w]);
-                    let first = (0..wb).find(|&b| rr(b) >= cfg.palm_first * r[w]);
-                    let peak = first.map(|mut b| {
-                        while b + 1 < wb && rr(b + 1) >= rr(b) {
-                            b += 1;
-                        }
-                        b
-                    });
-                    match peak {
-                        Some(b) if (b + 1..wb).any(|v| rr(v) < cfg.palm_dip * rr(b)) => profile[b],
-                        _ => Some(w),
-                    }
-                }
-                w => w,
-            };
-            let c0 = in_window.or(any)?;
-            front_radius_mm = in_front.map_or(0.0, |f| r[f]);
-            // A long digit held out sideways (a thumb, an index) can be the far end itself;
-            // the window behind it then holds only the digit. A palm much wider than what
-            // was found, somewhat further back, is the palm.
-            let (mut lo, mut hi, c0) = match in_wide {
-                Some(w) if r[c0] < cfg.palm_narrow * r[w] => (lo_wide, hi, w),
-                _ => (lo, hi, c0),
-            };
-            // A closed hand's far end is its knuckles, nearly as wide as the palm: the fist
-            // is shorter than the window, which then reaches the forearm behind it (near the
-            // elbow, wider than a small fist). The fist's palm lies close behind its
-            // knuckles. It is taken there when the far end is wide and massive, the widest
-            // node near it lies within a few of its radii of the far end, and the wider node
-            // found further back is a separate disc: the palm under curled fingers that lean
-            // towards the sensor overlaps the fist in the image, the forearm does not.
-            let widest = in_wide.map_or(r[c0], |w| r[w].max(r[c0]));
-            let apart = |a: usize, b: usize| {
-                let (pa, pb) = (g.node_pos[a], g.node_pos[b]);
-                (pa[0] - pb[0]).hypot(pa[1] - pb[1]) > r[a] + r[b]
-            };
-            let c0 = match in_fist {
-                Some(f)
-                    if cfg.fist_palm_back_mm > 0.0
-                        && de[c0] < lo_fist
-                        && front_radius_mm >= cfg.fist_palm_ratio * widest
-                        && far - de[f] <= cfg.fist_palm_reach * r[f]
-                        && front_area >= cfg.fist_front_area_mm2
-                        && apart(f, c0) =>
-                {
-                    (lo, hi) = (lo_fist, far);
-                    f
-                }
-                _ => c0,
-            };
-            // Curled fingers can make a second maximum of the distance transform, nearly as
-            // wide as the palm and further from the wrist; the choice between them would flip
-            // from frame to frame. Of the nodes within `palm_tie` of the widest, take the one
-            // nearest the wrist: the palm proper. (`palm_first` chooses among the maxima
-            // itself, and turns this off.)
-            let rmin = if cfg.palm_first > 0.0 { f32::INFINITY } else { cfg.palm_tie * g.node_radius[c0] };
-            let c = (0..nn)
-                .filter(|&i| mine(i) && de[i] >= lo && de[i] <= hi && g.node_radius[i] >= rmin && near(i))
-                .min_by(|&a, &b| de[a].total_cmp(&de[b]))
-                .unwrap_or(c0);
-            // Forearm: nodes nearer the exit than the palm by more than `split_factor`
-            // radii, and every node of another arm.
-            let limit = de[c] - cfg.split_factor * g.node_radius[c];
-            // With the corridor test, the searched band below the wrist is wider by
-            // `thumb_band_radii` palm radii, so that a thumb growing beside the wrist is reached.
-            let band = cfg.wrist_band_mm + if cfg.corridor_factor > 0.0 { cfg.thumb_band_radii * g.node_radius[c] } else { 0.0 };
-            // A thumb held out sideways grows from the base of the palm, next to the wrist,
-            // and lies nearer the exit than the palm: it is not forearm. Near the wrist,
-            // forearm nodes lie in a corridor along the arm; nodes further from its axis
-            // than `corridor_factor` palm radii are hand. The corridor's axis runs to the
-            // forearm's centroid, summed in the same pass.
-            let (mut ax, mut ay, mut an) = (0.0f32, 0.0f32, 0.0f32);
-            for i in 0..nn {
-                let m = mine(i);
-                g.node_forearm[i] = !m || de[i] < limit;
-                g.node_excluded[i] = !m || de[i] < limit - band;
-                if m && g.node_forearm[i] {
-                    ax += g.node_pos[i][0];
-                    ay += g.node_pos[i][1];
-                    an += 1.0;
-                }
-            }
-            let r = g.node_radius[c];
-            let pc = g.node_pos[c];
-            let (dx, dy) = (ax / an.max(1.0) - pc[0], ay / an.max(1.0) - pc[1]);
-            let len = (dx * dx + dy * dy).sqrt();
-            let corridor = an > 0.0 && len > 1.0 && cfg.corridor_factor > 0.0;
-            let (ux, uy) = if corridor { (dx / len, dy / len) } else { (0.0, 0.0) };
-            // The corridor, and the forearm's widths just below the wrist (read after the
-            // corridor has moved a node to the hand), in one pass.
-            det.arm_widths.clear();
-            let mut off_image = 0usize;
-            let at_border = touches_border(blob, width, height, g.stride);
-            for i in 0..nn {
-                if !(mine(i) && g.node_forearm[i]) {
-                    continue;
-                }
-                if corridor && de[i] >= limit - band {
-                    let (px, py) = (g.node_pos[i][0] - pc[0], g.node_pos[i][1] - pc[1]);
-                    let perp = (px * uy - py * ux).abs();
-                    if perp > cfg.corridor_factor * r {
-                        g.node_forearm[i] = false;
-                        g.node_excluded[i] = false;
-                        continue;
-                    }
-                }
-                if de[i] < limit && de[i] >= limit - 60.0 {
-                    det.arm_widths.push(g.node_radius[i]);
-                    off_image += (at_border && on_image_border(g, i, width, height)) as usize;
-                }
-            }
-            // A forearm that runs off the image just below the wrist (a hand at the image's
-            // side, its arm along the border) shows a slice of its width, not its width: the
-            // hand's size is then the palm's. (Sized by such a slice, 8 mm in half-width, the
-            // fist tests reject the fingers beside it.)
-            if off_image * OFF_IMAGE_FRACTION >= det.arm_widths.len() {
-                det.arm_widths.clear();
-            }
+            let found = palm_centre(&det.grid, &cfg, arm)?;
+            (far_node, front_radius_mm) = (found.far_node, found.front_radius_mm);
+            let c = palm_proper(&det.grid, &cfg, arm, &found);
+            split_forearm(det, arm, c, blob, (width, height));
             c
         }
     };
-    // One pass over the hand's arm: the forearm's centroid (the arm's direction in the image
-    // points to it) and the covariance of all points about the palm centre (the wrist
-    // ellipse, eq. 3.7, centred on that centroid).
+    let g = &det.grid;
+    let (arm_dir, wrist) = wrist_ellipse(g, arm, centre);
+    let radius_mm = g.node_radius[centre];
+    let arm_radius_mm = arm_radius(&cfg, &mut det.arm_widths, arm, radius_mm);
+    Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm, far_node, front_radius_mm, partial: false })
+}
+
+/// Whether node `i` is arm `arm`'s and reached from its exit.
+fn on_arm(g: &Grid, arm: u8, i: usize) -> bool {
+    g.node_label[i] == arm && g.node_exit_dist[i].is_finite()
+}
+
+/// Whether node `i` lies within `palm_reach_mm` of the position `pf` (the far end's).
+fn within_reach(g: &Grid, cfg: &FingertipConfig, pf: [f32; 3], i: usize) -> bool {
+    let reach2 = if cfg.palm_reach_mm > 0.0 { cfg.palm_reach_mm * cfg.palm_reach_mm } else { f32::INFINITY };
+    let p = g.node_pos[i];
+    (p[0] - pf[0]).powi(2) + (p[1] - pf[1]).powi(2) + (p[2] - pf[2]).powi(2) <= reach2
+}
+
+/// The widest nodes of the windows behind an arm's far end (ties go to the last node, as
+/// `Iterator::max_by` has them).
+struct Windows {
+    /// The palm window, `palm_back_mm` behind the far end and within `palm_reach_mm` of it.
+    window: Option<usize>,
+    /// The widest node of the arm.
+    any: Option<usize>,
+    /// Within `fist_front_mm` of the far end, and the area there (mm²).
+    front: Option<usize>,
+    front_area: f32,
+    /// A window reaching twice as far back.
+    wide: Option<usize>,
+    /// Within `fist_palm_back_mm` of the far end.
+    fist: Option<usize>,
+    /// The window's radius profile: the widest node per `PROFILE_BIN_MM` of distance behind
+    /// the far end (`palm_first`).
+    profile: [Option<usize>; PROFILE_BINS],
+}
+
+/// Where the palm search of one arm stands: its far end, and the centre found so far with
+/// the band of distances from the exit it was taken in.
+struct PalmFound {
+    far_node: Option<usize>,
+    /// The far end's position.
+    far_pos: [f32; 3],
+    front_radius_mm: f32,
+    centre: usize,
+    band: (f32, f32),
+}
+
+/// The profile bin of distance `d` from the exit, for a far end at `far`.
+fn profile_bin(cfg: &FingertipConfig, far: f32, d: f32) -> usize {
+    (((far - d - cfg.palm_back_mm[0]) / PROFILE_BIN_MM).max(0.0) as usize).min(PROFILE_BINS - 1)
+}
+
+/// One pass over arm `arm`'s nodes for the windows behind its far end, at distance `far`
+/// from the exit and at `pf`.
+fn scan_windows(g: &Grid, cfg: &FingertipConfig, arm: u8, far: f32, pf: [f32; 3]) -> Windows {
+    let (de, r) = (&g.node_exit_dist, &g.node_radius);
+    let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
+    let (lo_wide, front) = (far - 2.0 * cfg.palm_back_mm[1], far - cfg.fist_front_mm);
+    let wider = |best: Option<usize>, i: usize| best.is_none_or(|b| r[i].total_cmp(&r[b]).is_ge());
+    let lo_fist = far - cfg.fist_palm_back_mm;
+    let mut w = Windows { window: None, any: None, front: None, front_area: 0.0, wide: None, fist: None, profile: [None; PROFILE_BINS] };
+    for i in 0..g.node_pos.len() {
+        if !on_arm(g, arm, i) {
+            continue;
+        }
+        let d = de[i];
+        if wider(w.any, i) {
+            w.any = Some(i);
+        }
+        let close = within_reach(g, cfg, pf, i);
+        if close && d >= lo && d <= hi {
+            if wider(w.window, i) {
+                w.window = Some(i);
+            }
+            if cfg.palm_first > 0.0 {
+                let b = profile_bin(cfg, far, d);
+                if wider(w.profile[b], i) {
+                    w.profile[b] = Some(i);
+                }
+            }
+        }
+        if d > front {
+            let side = g.stride as f32 * g.node_pos[i][2] * g.inv_fx;
+            w.front_area += side * side * if g.quincunx { 2.0 } else { 1.0 };
+            if wider(w.front, i) {
+                w.front = Some(i);
+            }
+        }
+        if close && d >= lo_wide && d <= hi && wider(w.wide, i) {
+            w.wide = Some(i);
+        }
+        if d >= lo_fist && wider(w.fist, i) {
+            w.fist = Some(i);
+        }
+    }
+    w
+}
+
+/// Two maxima of the profile with a narrower stretch between them: the palm, and further
+/// back the wrist seen obliquely or the thumb's base beside it, which can measure as wide on
+/// a coarse grid. The first (from the far end) is the palm when it is nearly as wide
+/// (`palm_first`) and the profile dips between them (`palm_dip`).
+fn first_maximum(g: &Grid, cfg: &FingertipConfig, w: &Windows, far: f32) -> Option<usize> {
+    let r = &g.node_radius;
+    match w.window {
+        Some(c) if cfg.palm_first > 0.0 => {
+            let rr = |b: usize| w.profile[b].map_or(0.0, |i| r[i]);
+            let wb = profile_bin(cfg, far, g.node_exit_dist[c]);
+            let first = (0..wb).find(|&b| rr(b) >= cfg.palm_first * r[c]);
+            let peak = first.map(|mut b| {
+                while b + 1 < wb && rr(b + 1) >= rr(b) {
+                    b += 1;
+                }
+                b
+            });
+            match peak {
+                Some(b) if (b + 1..wb).any(|v| rr(v) < cfg.palm_dip * rr(b)) => w.profile[b],
+                _ => Some(c),
+            }
+        }
+        c => c,
+    }
+}
+
+/// The palm centre of arm `arm` by geodesic distance from its exit. The hand is the far end:
+/// its furthest point is a fingertip or the knuckles, and the palm centre lies
+/// `palm_back_mm` behind it.
+fn palm_centre(g: &Grid, cfg: &FingertipConfig, arm: u8) -> Option<PalmFound> {
+    let (de, r) = (&g.node_exit_dist, &g.node_radius);
+    let mut far_node = None;
+    for i in 0..g.node_pos.len() {
+        if on_arm(g, arm, i) && far_node.is_none_or(|f| de[i].total_cmp(&de[f]).is_ge()) {
+            far_node = Some(i);
+        }
+    }
+    let pf = far_node.map_or([0.0; 3], |f| g.node_pos[f]);
+    let far = far_node.map_or(0.0, |f| de[f].max(0.0));
+    let (lo, hi) = (far - cfg.palm_back_mm[1], far - cfg.palm_back_mm[0]);
+    let lo_wide = far - 2.0 * cfg.palm_back_mm[1];
+    let lo_fist = far - cfg.fist_palm_back_mm;
+    let w = scan_windows(g, cfg, arm, far, pf);
+    let c0 = first_maximum(g, cfg, &w, far).or(w.any)?;
+    let front_radius_mm = w.front.map_or(0.0, |f| r[f]);
+    // A long digit held out sideways (a thumb, an index) can be the far end itself; the
+    // window behind it then holds only the digit. A palm much wider than what was found,
+    // somewhat further back, is the palm.
+    let (mut lo, mut hi, c0) = match w.wide {
+        Some(wi) if r[c0] < cfg.palm_narrow * r[wi] => (lo_wide, hi, wi),
+        _ => (lo, hi, c0),
+    };
+    // A closed hand's far end is its knuckles, nearly as wide as the palm: the fist is
+    // shorter than the window, which then reaches the forearm behind it (near the elbow,
+    // wider than a small fist). The fist's palm lies close behind its knuckles. It is taken
+    // there when the far end is wide and massive, the widest node near it lies within a few
+    // of its radii of the far end, and the wider node found further back is a separate disc:
+    // the palm under curled fingers that lean towards the sensor overlaps the fist in the
+    // image, the forearm does not.
+    let widest = w.wide.map_or(r[c0], |wi| r[wi].max(r[c0]));
+    let apart = |a: usize, b: usize| {
+        let (pa, pb) = (g.node_pos[a], g.node_pos[b]);
+        (pa[0] - pb[0]).hypot(pa[1] - pb[1]) > r[a] + r[b]
+    };
+    let centre = match w.fist {
+        Some(f)
+            if cfg.fist_palm_back_mm > 0.0
+                && de[c0] < lo_fist
+                && front_radius_mm >= cfg.fist_palm_ratio * widest
+                && far - de[f] <= cfg.fist_palm_reach * r[f]
+                && w.front_area >= cfg.fist_front_area_mm2
+                && apart(f, c0) =>
+        {
+            (lo, hi) = (lo_fist, far);
+            f
+        }
+        _ => c0,
+    };
+    Some(PalmFound { far_node, far_pos: pf, front_radius_mm, centre, band: (lo, hi) })
+}
+
+/// Curled fingers can make a second maximum of the distance transform, nearly as wide as
+/// the palm and further from the wrist; the choice between them would flip from frame to
+/// frame. Of the nodes within `palm_tie` of the widest, take the one nearest the wrist: the
+/// palm proper. (`palm_first` chooses among the maxima itself, and turns this off.)
+fn palm_proper(g: &Grid, cfg: &FingertipConfig, arm: u8, found: &PalmFound) -> usize {
+    let (de, c0, (lo, hi)) = (&g.node_exit_dist, found.centre, found.band);
+    let rmin = if cfg.palm_first > 0.0 { f32::INFINITY } else { cfg.palm_tie * g.node_radius[c0] };
+    (0..g.node_pos.len())
+        .filter(|&i| on_arm(g, arm, i) && de[i] >= lo && de[i] <= hi && g.node_radius[i] >= rmin && within_reach(g, cfg, found.far_pos, i))
+        .min_by(|&a, &b| de[a].total_cmp(&de[b]))
+        .unwrap_or(c0)
+}
+
+/// Mark arm `arm`'s forearm for a palm at node `c`: nodes nearer the exit than the palm by
+/// more than `split_factor` radii, and every node of another arm; and keep the forearm's
+/// widths just below the wrist in `det.arm_widths`.
+fn split_forearm(det: &mut Detector, arm: u8, c: usize, blob: &Blob, (width, height): (u32, u32)) {
+    let cfg = det.config;
+    let g: &mut Grid = &mut det.grid;
+    let nn = g.node_pos.len();
+    let limit = g.node_exit_dist[c] - cfg.split_factor * g.node_radius[c];
+    // With the corridor test, the searched band below the wrist is wider by
+    // `thumb_band_radii` palm radii, so that a thumb growing beside the wrist is reached.
+    let band = cfg.wrist_band_mm + if cfg.corridor_factor > 0.0 { cfg.thumb_band_radii * g.node_radius[c] } else { 0.0 };
+    // A thumb held out sideways grows from the base of the palm, next to the wrist, and lies
+    // nearer the exit than the palm: it is not forearm. Near the wrist, forearm nodes lie in
+    // a corridor along the arm; nodes further from its axis than `corridor_factor` palm radii
+    // are hand. The corridor's axis runs to the forearm's centroid, summed in the same pass.
+    let (mut ax, mut ay, mut an) = (0.0f32, 0.0f32, 0.0f32);
+    for i in 0..nn {
+        let m = on_arm(g, arm, i);
+        let de = g.node_exit_dist[i];
+        g.node_forearm[i] = !m || de < limit;
+        g.node_excluded[i] = !m || de < limit - band;
+        if m && g.node_forearm[i] {
+            ax += g.node_pos[i][0];
+            ay += g.node_pos[i][1];
+            an += 1.0;
+        }
+    }
+    let r = g.node_radius[c];
+    let pc = g.node_pos[c];
+    let (dx, dy) = (ax / an.max(1.0) - pc[0], ay / an.max(1.0) - pc[1]);
+    let len = (dx * dx + dy * dy).sqrt();
+    let corridor = an > 0.0 && len > 1.0 && cfg.corridor_factor > 0.0;
+    let (ux, uy) = if corridor { (dx / len, dy / len) } else { (0.0, 0.0) };
+    // The corridor, and the forearm's widths just below the wrist (read after the corridor
+    // has moved a node to the hand), in one pass.
+    det.arm_widths.clear();
+    let mut off_image = 0usize;
+    let at_border = touches_border(blob, width, height, g.stride);
+    for i in 0..nn {
+        if !(on_arm(g, arm, i) && g.node_forearm[i]) {
+            continue;
+        }
+        let de = g.node_exit_dist[i];
+        if corridor && de >= limit - band {
+            let (px, py) = (g.node_pos[i][0] - pc[0], g.node_pos[i][1] - pc[1]);
+            let perp = (px * uy - py * ux).abs();
+            if perp > cfg.corridor_factor * r {
+                g.node_forearm[i] = false;
+                g.node_excluded[i] = false;
+                continue;
+            }
+        }
+        if de < limit && de >= limit - ARM_BAND_MM {
+            det.arm_widths.push(g.node_radius[i]);
+            off_image += (at_border && on_image_border(g, i, width, height)) as usize;
+        }
+    }
+    // A forearm that runs off the image just below the wrist (a hand at the image's side,
+    // its arm along the border) shows a slice of its width, not its width: the hand's size
+    // is then the palm's. (Sized by such a slice, 8 mm in half-width, the fist tests reject
+    // the fingers beside it.)
+    if off_image * OFF_IMAGE_FRACTION >= det.arm_widths.len() {
+        det.arm_widths.clear();
+    }
+}
+
+/// One pass over the hand's arm (every node for `arm` `None`): the forearm's centroid (the
+/// arm's direction in the image points to it) and the covariance of all points about the
+/// palm centre (the wrist ellipse, eq. 3.7, centred on that centroid).
+#[allow(clippy::type_complexity)]
+fn wrist_ellipse(g: &Grid, arm: Option<u8>, centre: usize) -> (Option<[f32; 2]>, Option<([f32; 2], [[f32; 2]; 2])>) {
     let c = g.node_px[centre];
     let (mut sx, mut sy, mut sn) = (0.0f32, 0.0f32, 0.0f32);
     let (mut sxx, mut sxy, mut syy) = (0.0f32, 0.0f32, 0.0f32);
@@ -1253,8 +1382,6 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, hei
             arm_dir = Some([dx / len, dy / len]);
         }
     }
-    let radius_mm = g.node_radius[centre];
-
     let n = n.max(1.0);
     let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     let det2 = sxx * syy - sxy * sxy;
@@ -1262,20 +1389,21 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, hei
         true if det2 > 1e-6 => Some(([sx / sn, sy / sn], [[syy / det2, -sxy / det2], [-sxy / det2, sxx / det2]])),
         _ => None,
     };
-    // The forearm's half-width: the 80th percentile of the distance transform just below
-    // the wrist (the centre line's value, not the edges').
-    // A forearm much wider than the palm is not one forearm (an arm folded against the
-    // body, two arms side by side): the palm is the better measure then.
-    let arm_radius_mm = if arm.is_some() && det.arm_widths.len() >= 5 {
-        let v = &mut det.arm_widths;
-        let k = (v.len() * 4 / 5).min(v.len() - 1);
-        Some(*v.select_nth_unstable_by(k, f32::total_cmp).1)
-            .filter(|&a| cfg.arm_palm_max <= 0.0 || a <= cfg.arm_palm_max * radius_mm)
-            .filter(|&a| a >= cfg.arm_palm_min * radius_mm)
-    } else {
-        None
-    };
-    Some(Split { centre, radius_mm, arm_dir, wrist, arm_radius_mm, far_node, front_radius_mm, partial: false })
+    (arm_dir, wrist)
+}
+
+/// The forearm's half-width: the 80th percentile of the distance transform just below the
+/// wrist (the centre line's value, not the edges'). A forearm much wider than the palm is
+/// not one forearm (an arm folded against the body, two arms side by side): the palm is the
+/// better measure then.
+fn arm_radius(cfg: &FingertipConfig, widths: &mut [f32], arm: Option<u8>, radius_mm: f32) -> Option<f32> {
+    if arm.is_none() || widths.len() < 5 {
+        return None;
+    }
+    let k = (widths.len() * 4 / 5).min(widths.len() - 1);
+    Some(*widths.select_nth_unstable_by(k, f32::total_cmp).1)
+        .filter(|&a| cfg.arm_palm_max <= 0.0 || a <= cfg.arm_palm_max * radius_mm)
+        .filter(|&a| a >= cfg.arm_palm_min * radius_mm)
 }
 
 /// The split of a palm the image's edge cuts (`Detector::cut_by_the_edge`): the palm found

@@ -400,7 +400,7 @@ fn finish_tip(
     let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(m.centre);
     // On a quincunx the finger's end can lie a lattice point beyond its last node: the
     // window reaches one stride further.
-    let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, z, width, height, k);
+    let mut tip = refine(if g.quincunx { 2 * g.stride } else { g.stride }, pos, back, view);
     if m.floor
         .is_some_and(|f| on_rim(z, width, tip.px, cfg.near_tip_px, f + cfg.near_band_mm) || beyond(cfg.near_reach_mm, tip.pos_mm[2], f))
     {
@@ -528,7 +528,8 @@ pub(super) fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32, k: &In
 }
 
 /// Move a grid tip to the full-resolution blob pixel furthest along the finger.
-fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32, height: u32, k: &Intrinsics) -> Tip {
+fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], view: View<'_>) -> Tip {
+    let View { z, k, width, height } = view;
     let mut dir = [tip[0] - back[0], tip[1] - back[1], tip[2] - back[2]];
     let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
     let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0], strength: 0.0, finger: None } };
@@ -540,10 +541,6 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32
     let (w, h) = (width as i32, height as i32);
     let (cu, cv) = (tu.round() as i32, tv.round() as i32);
     let mut best = (tip, [tu, tv]);
-    let mut best_s = 0.0f32;
-    // The window reaches 8 px at most (a grid stride of 6: a hand within about 160 mm of a
-    // 320x240 sensor on the 3-px lattice), so its scratch stays small.
-    const MAX_W: usize = 2 * 8 + 1;
     let reach = reach.min(MAX_W as i32 / 2);
     let ww = 2 * reach + 1;
     // Full-resolution pixels near the tip (blobs list only lattice pixels), and the furthest
@@ -601,38 +598,64 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32
         _ if !ok[c0] => {}
         Some(c) if line_clear(c) => best = (pos[c], at(c)),
         Some(_) => {
-            let mut seen = [false; MAX_W * MAX_W];
-            let mut stack = [0u16; MAX_W * MAX_W];
-            seen[c0] = true;
-            stack[0] = c0 as u16;
-            let mut top = 1;
-            while top > 0 {
-                top -= 1;
-                let c = stack[top] as i32;
-                let s = along(pos[c as usize]);
-                if s > best_s {
-                    best_s = s;
-                    best = (pos[c as usize], at(c as usize));
-                }
-                for o in 0..25 {
-                    let (x, y) = (c % ww + o % 5 - 2, c / ww + o / 5 - 2);
-                    if x < 0 || y < 0 || x >= ww || y >= ww {
-                        continue;
-                    }
-                    let n = (y * ww + x) as usize;
-                    if !seen[n] && ok[n] {
-                        seen[n] = true;
-                        stack[top] = n as u16;
-                        top += 1;
-                    }
-                }
+            if let Some(c) = furthest_connected(&pos, &ok, (c0, ww), along) {
+                best = (pos[c], at(c));
             }
         }
         None => {}
     }
-    // The tip pixel's own reading is the noisiest of the finger (a silhouette pixel; on a
-    // structured-light sensor a thin finger's end is smeared by the correlation window): it
-    // is checked against the median of the finger's readings within `DEPTH_RADIUS_PX`.
+    best.0 = steady_depth(best, view);
+    Tip { pos_mm: best.0, px: best.1, strength: 0.0, finger: None }
+}
+
+/// The window of full-resolution pixels around a tip that `refine` reads: at most 8 px each
+/// way (a grid stride of 6: a hand within about 160 mm of a 320x240 sensor on the 3-px
+/// lattice), so its scratch stays small.
+const MAX_W: usize = 2 * 8 + 1;
+
+/// Of the window's pixels `ok` (points `pos`) that a flood fill from pixel `c0` reaches,
+/// with steps of up to two pixels, the furthest along the finger (`along` > 0). The window
+/// is `ww` pixels wide.
+fn furthest_connected(pos: &[[f32; 3]], ok: &[bool], (c0, ww): (usize, i32), along: impl Fn([f32; 3]) -> f32) -> Option<usize> {
+    let (mut best, mut best_s) = (None, 0.0f32);
+    let mut seen = [false; MAX_W * MAX_W];
+    let mut stack = [0u16; MAX_W * MAX_W];
+    seen[c0] = true;
+    stack[0] = c0 as u16;
+    let mut top = 1;
+    while top > 0 {
+        top -= 1;
+        let c = stack[top] as i32;
+        let s = along(pos[c as usize]);
+        if s > best_s {
+            best_s = s;
+            best = Some(c as usize);
+        }
+        for o in 0..25 {
+            let (x, y) = (c % ww + o % 5 - 2, c / ww + o / 5 - 2);
+            if x < 0 || y < 0 || x >= ww || y >= ww {
+                continue;
+            }
+            let n = (y * ww + x) as usize;
+            if !seen[n] && ok[n] {
+                seen[n] = true;
+                stack[top] = n as u16;
+                top += 1;
+            }
+        }
+    }
+    best
+}
+
+/// The tip's depth, steadied. The tip pixel's own reading is the noisiest of the finger (a
+/// silhouette pixel; on a structured-light sensor a thin finger's end is smeared by the
+/// correlation window): it is checked against the median of the finger's readings within
+/// `DEPTH_RADIUS_PX`, and only a reading that stands out from its neighbours is replaced (on
+/// a low-noise sensor the pixel's own depth is the surface, and the neighbours lie a little
+/// further back on the rounded fingertip).
+fn steady_depth(best: ([f32; 3], [f32; 2]), view: View<'_>) -> [f32; 3] {
+    let View { z, k, width, height } = view;
+    let (w, h) = (width as i32, height as i32);
     const DEPTH_RADIUS_PX: i32 = 1;
     const WINDOW: usize = ((2 * DEPTH_RADIUS_PX + 1) * (2 * DEPTH_RADIUS_PX + 1)) as usize;
     const OUTLIER_MM: f32 = 4.0;
@@ -653,14 +676,11 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], z: DepthMm<'_>, width: u32
         let v = &mut zs[..n];
         v.sort_unstable_by(f32::total_cmp);
         let zm = v[n / 2];
-        // Only a reading that stands out from its neighbours is replaced: on a low-noise
-        // sensor the pixel's own depth is the surface, and the neighbours lie a little
-        // further back on the rounded fingertip.
         if (best.0[2] - zm).abs() > OUTLIER_MM {
-            best.0 = k.camera_from_image(best.1[0], best.1[1], zm);
+            return k.camera_from_image(best.1[0], best.1[1], zm);
         }
     }
-    Tip { pos_mm: best.0, px: best.1, strength: 0.0, finger: None }
+    best.0
 }
 
 #[cfg(test)]

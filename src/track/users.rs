@@ -9,7 +9,7 @@
 
 use touchless_gestures::Side;
 
-use super::{TrackedFrame, MAX_HAND_TRACKS};
+use super::{TrackedFrame, TrackedHand, MAX_HAND_TRACKS};
 
 /// Largest lateral distance between the two hands of one user.
 pub const PAIR_MAX_DX_MM: f32 = 700.0;
@@ -69,66 +69,13 @@ impl Users {
                 assigned[i] = true;
             }
         }
-        // New hands: join the nearest user that shows one hand, else a new user. Failing one
-        // in view, a user none of whose hands is in view, but one of them was lately, counts
-        // with that one hand where it was last seen: the other hand appearing meanwhile is
-        // the user's too (and the remembered hand, back, then finds its partner).
+        // New hands: join the nearest user that shows one hand, else a new user.
         for i in 0..n {
-            if assigned[i] {
-                continue;
-            }
-            let p = hands[i].palm_mm;
-            // A hand appearing where a user's hand was lost a moment ago is that hand back
-            // under a new track id (the tracker dropped it for a few frames), whatever else
-            // the user shows: the user keeps it, unless both its hands are in view already.
-            let back = self.known[..self.len]
-                .iter()
-                .filter(|k| k.unseen < REACQUIRE_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand))
-                .filter(|k| (0..n).filter(|&j| assigned[j] && hands[j].user == k.user).count() < 2)
-                .map(|k| (k.user, ((p[0] - k.palm[0]).powi(2) + (p[1] - k.palm[1]).powi(2) + (p[2] - k.palm[2]).powi(2)).sqrt()))
-                .filter(|&(_, d)| d <= REACQUIRE_MM)
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((u, _)) = back {
-                hands[i].user = u;
+            if !assigned[i] {
+                hands[i].user = self.user_of_new(&hands[..n], &assigned[..n], i);
                 hands[i].side = None;
                 assigned[i] = true;
-                continue;
             }
-            let mut best: Option<(u32, f32)> = None;
-            let consider = |best: &mut Option<(u32, f32)>, u: u32, count: usize, q: [f32; 3]| {
-                let (dx, dz) = ((p[0] - q[0]).abs(), (p[2] - q[2]).abs());
-                if count == 1 && dx <= PAIR_MAX_DX_MM && dz <= PAIR_MAX_DZ_MM && best.is_none_or(|(_, d)| dx < d) {
-                    *best = Some((u, dx));
-                }
-            };
-            for j in 0..n {
-                if j == i || !assigned[j] {
-                    continue;
-                }
-                let u = hands[j].user;
-                let theirs = (0..n).filter(|&k| assigned[k] && hands[k].user == u).map(|k| hands[k].palm_mm);
-                consider(&mut best, u, places(theirs), hands[j].palm_mm);
-            }
-            // (Only when no user in view can take it.)
-            if best.is_none() {
-                for k in &self.known[..self.len] {
-                    let present = (0..n).any(|j| assigned[j] && hands[j].user == k.user);
-                    if !present && k.unseen < MEMORY_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand) {
-                        let theirs = self.known[..self.len].iter().filter(|o| o.user == k.user).map(|o| o.palm);
-                        consider(&mut best, k.user, places(theirs), k.palm);
-                    }
-                }
-            }
-            hands[i].user = match best {
-                Some((u, _)) => u,
-                None => {
-                    let u = self.next_user;
-                    self.next_user = self.next_user.wrapping_add(1);
-                    u
-                }
-            };
-            hands[i].side = None;
-            assigned[i] = true;
         }
         // Sides: a user with two hands.
         for i in 0..n {
@@ -137,8 +84,69 @@ impl Users {
                 hands[i].side = Some(if hands[i].palm_mm[0] > hands[j].palm_mm[0] { Side::Left } else { Side::Right });
             }
         }
-        // Remember: this frame's hands, then the unseen ones not yet forgotten (most
-        // recently seen first, as many as fit).
+        self.remember(&hands[..n]);
+    }
+
+    /// The user of new hand `i`: the user whose hand it is back as, else the nearest user
+    /// that shows one hand. Failing one in view, a user none of whose hands is in view, but
+    /// one of them was lately, counts with that one hand where it was last seen: the other
+    /// hand appearing meanwhile is the user's too (and the remembered hand, back, then finds
+    /// its partner). Else a new user.
+    fn user_of_new(&mut self, hands: &[TrackedHand], assigned: &[bool], i: usize) -> u32 {
+        let n = hands.len();
+        let p = hands[i].palm_mm;
+        // A hand appearing where a user's hand was lost a moment ago is that hand back
+        // under a new track id (the tracker dropped it for a few frames), whatever else
+        // the user shows: the user keeps it, unless both its hands are in view already.
+        let back = self.known[..self.len]
+            .iter()
+            .filter(|k| k.unseen < REACQUIRE_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand))
+            .filter(|k| (0..n).filter(|&j| assigned[j] && hands[j].user == k.user).count() < 2)
+            .map(|k| (k.user, ((p[0] - k.palm[0]).powi(2) + (p[1] - k.palm[1]).powi(2) + (p[2] - k.palm[2]).powi(2)).sqrt()))
+            .filter(|&(_, d)| d <= REACQUIRE_MM)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((u, _)) = back {
+            return u;
+        }
+        let mut best: Option<(u32, f32)> = None;
+        let consider = |best: &mut Option<(u32, f32)>, u: u32, count: usize, q: [f32; 3]| {
+            let (dx, dz) = ((p[0] - q[0]).abs(), (p[2] - q[2]).abs());
+            if count == 1 && dx <= PAIR_MAX_DX_MM && dz <= PAIR_MAX_DZ_MM && best.is_none_or(|(_, d)| dx < d) {
+                *best = Some((u, dx));
+            }
+        };
+        for j in 0..n {
+            if j == i || !assigned[j] {
+                continue;
+            }
+            let u = hands[j].user;
+            let theirs = (0..n).filter(|&k| assigned[k] && hands[k].user == u).map(|k| hands[k].palm_mm);
+            consider(&mut best, u, places(theirs), hands[j].palm_mm);
+        }
+        // (Only when no user in view can take it.)
+        if best.is_none() {
+            for k in &self.known[..self.len] {
+                let present = (0..n).any(|j| assigned[j] && hands[j].user == k.user);
+                if !present && k.unseen < MEMORY_FRAMES && !hands[..n].iter().any(|h| h.id == k.hand) {
+                    let theirs = self.known[..self.len].iter().filter(|o| o.user == k.user).map(|o| o.palm);
+                    consider(&mut best, k.user, places(theirs), k.palm);
+                }
+            }
+        }
+        match best {
+            Some((u, _)) => u,
+            None => {
+                let u = self.next_user;
+                self.next_user = self.next_user.wrapping_add(1);
+                u
+            }
+        }
+    }
+
+    /// Remember this frame's hands, then the unseen ones not yet forgotten (most recently
+    /// seen first, as many as fit).
+    fn remember(&mut self, hands: &[TrackedHand]) {
+        let n = hands.len();
         let mut kept = [NO_ONE; KNOWN];
         let mut len = 0;
         for h in &hands[..n] {
