@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ConfigError;
 use crate::depth::{DepthFrame, Intrinsics};
 use crate::estimate::HandEstimate;
 use crate::fingertips::{reject, Detector, FingertipConfig, HandObservation};
@@ -34,10 +35,10 @@ pub struct EngineConfig {
 }
 
 impl EngineConfig {
-    /// Parse a TOML configuration; unknown keys and bad values are refused with the key's
-    /// name.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        let c: EngineConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+    /// Parse a TOML configuration once into checked settings; unknown keys and bad values
+    /// are refused with the key's name (and the value).
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        let c: EngineConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         c.validate()?;
         Ok(c)
     }
@@ -51,11 +52,11 @@ impl EngineConfig {
         self
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         self.segment.validate()?;
         self.fingertips.validate()?;
         self.track.validate()?;
-        self.gestures.validate()
+        self.gestures.validate().map_err(ConfigError::Gestures)
     }
 }
 

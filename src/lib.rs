@@ -6,6 +6,7 @@
 //! tracker's output, [`eval`] scores it. [`hand`] and [`synth`] make synthetic depth with
 //! exact ground truth to measure all of it.
 
+pub mod config;
 pub mod depth;
 pub mod engine;
 pub mod estimate;

@@ -243,7 +243,7 @@ async fn refuses_to_listen_beyond_loopback_without_a_token() {
     file.server.tuio.clear();
     let e = serve::start(file).await.err().expect("refused");
     assert!(e.to_string().contains("token"), "{e}");
-    assert!(ServeFile::from_toml("[server]\nhttpp = \"x\"").expect_err("unknown key").contains("httpp"));
+    assert!(ServeFile::from_toml("[server]\nhttpp = \"x\"").expect_err("unknown key").to_string().contains("httpp"));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -49,6 +49,7 @@
 pub mod geodesic;
 pub mod palm;
 pub mod reject;
+pub mod settings;
 
 /// Extrema one search can return: `candidates` (at most 16) and the forearm extrema it
 /// does not count.
@@ -62,10 +63,13 @@ use serde::{Deserialize, Serialize};
 use crate::depth::{DepthMm, Intrinsics};
 pub use crate::estimate::{HandEstimate, HandFacts, Tip};
 use crate::segment::{Blob, Segmentation};
+pub use settings::FingertipSettings;
 
-/// Fingertip settings (the `[fingertips]` table of the configuration file).
+/// The detector's parameters. A user sets those of the configuration file's `[fingertips]`
+/// tables ([`FingertipSettings`]); the others are fixed at [`FingertipConfig::DEFAULT`].
+/// Every field stays public so that tests and tools can vary a rule.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(from = "FingertipSettings", into = "FingertipSettings")]
 pub struct FingertipConfig {
     /// Spacing of the working grid (mm).
     pub grid_pitch_mm: f32,
@@ -321,155 +325,97 @@ pub struct FingertipConfig {
 
 impl Default for FingertipConfig {
     fn default() -> Self {
-        FingertipConfig {
-            grid_pitch_mm: 3.0,
-            quincunx_mm: 5.0,
-            candidates: 7,
-            wrist_threshold: 0.3,
-            wrist_arm_side: true,
-            fist_factor: 2.0,
-            fist_arm_factor: 3.4,
-            split_factor: 1.3,
-            prominence_factor: 0.9,
-            depth_rise_mm: 1.5,
-            merge_mm: 14.0,
-            cross_hand_merge_mm: 6.0,
-            fused_ratio: 2.5,
-            fused_min_mm: 40.0,
-            sensor_min_mm: 0.0,
-            near_band_mm: 8.0,
-            near_reach_mm: 200.0,
-            near_tip_px: 3,
-            speck_mm: 20.0,
-            flying_mm: 25.0,
-            surface_jump_mm: 100.0,
-            outline_arms: true,
-            stranded_exits: true,
-            edge_back_mm: 120.0,
-            extremity_mm: 12.0,
-            palm_back_mm: [35.0, 150.0],
-            palm_reach_mm: 150.0,
-            piece_tip_mm: 45.0,
-            piece_neck_mm: 12.0,
-            piece_recede_mm: 60.0,
-            edge_palm_min_mm: 16.0,
-            edge_arm_min_mm: 12.0,
-            min_palm_mm: 10.0,
-            neck_mm: 25.0,
-            neck_factor: 0.6,
-            neck_arm_factor: 0.7,
-            arm_palm_max: 1.5,
-            arm_palm_min: 0.25,
-            knuckle_strength: 1.2,
-            knuckle_neck: 0.4,
-            curl_path_ratio: 1.5,
-            curl_path_ratio_quincunx: 1.4,
-            curl_reach_radii: 2.4,
-            prominence_arm_factor: 4.0,
-            prominence_palm_cap: 4.0,
-            wrist_band_mm: 40.0,
-            corridor_factor: 1.6,
-            palm_tie: 1.0,
-            palm_first: 0.9,
-            palm_dip: 0.9,
-            palm_point_radii: 0.5,
-            palm_narrow: 0.5,
-            fist_front_mm: 50.0,
-            fist_front_ratio: 0.7,
-            fist_palm_back_mm: 80.0,
-            fist_palm_ratio: 0.5,
-            fist_palm_reach: 3.0,
-            fist_front_area_mm2: 700.0,
-            thumb_band_radii: 1.0,
-            deep_exit_mm: 25.0,
-            floating_arm_depth_mm: 150.0,
-            floating_arm_length_mm: 300.0,
-            arm_gap_mm: 30.0,
-            min_arm_exit_mm: 18.0,
-            border_arm_band_mm: 40.0,
-            second_arm_mm: 300.0,
-            second_arm_depth_mm: 90.0,
-            second_arm_width_mm: 15.0,
-            arm_merge_mm: 70.0,
-            tip_depth_mm: 2.0,
-            fork_mm: 250.0,
-            touch_palm_ratio: 0.8,
-            touch_apart_radii: 2.5,
-            touch_level_mm: 50.0,
-            touch_finger_mm: 40.0,
-            touch_arm_mm: 100.0,
-            hole_edge_mm2: 600.0,
-            finger_axis_mm: 50.0,
-        }
+        FingertipConfig::DEFAULT
     }
 }
 
 impl FingertipConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        if !(1..=16).contains(&self.candidates) {
-            return Err(format!("fingertips.candidates {} must be 1..=16", self.candidates));
-        }
-        let v = [
-            ("grid_pitch_mm", self.grid_pitch_mm),
-            ("arm_palm_min", self.arm_palm_min),
-            ("quincunx_mm", self.quincunx_mm),
-            ("wrist_threshold", self.wrist_threshold),
-            ("fist_factor", self.fist_factor),
-            ("split_factor", self.split_factor),
-            ("prominence_factor", self.prominence_factor),
-            ("depth_rise_mm", self.depth_rise_mm),
-            ("merge_mm", self.merge_mm),
-            ("cross_hand_merge_mm", self.cross_hand_merge_mm),
-            ("fused_ratio", self.fused_ratio),
-            ("fused_min_mm", self.fused_min_mm),
-            ("sensor_min_mm", self.sensor_min_mm),
-            ("near_band_mm", self.near_band_mm),
-            ("near_reach_mm", self.near_reach_mm),
-            ("speck_mm", self.speck_mm),
-            ("flying_mm", self.flying_mm),
-            ("surface_jump_mm", self.surface_jump_mm),
-            ("extremity_mm", self.extremity_mm),
-            ("palm_reach_mm", self.palm_reach_mm),
-            ("palm_point_radii", self.palm_point_radii),
-            ("palm_first", self.palm_first),
-            ("palm_dip", self.palm_dip),
-            ("piece_tip_mm", self.piece_tip_mm),
-            ("piece_neck_mm", self.piece_neck_mm),
-            ("piece_recede_mm", self.piece_recede_mm),
-            ("edge_palm_min_mm", self.edge_palm_min_mm),
-            ("edge_arm_min_mm", self.edge_arm_min_mm),
-            ("min_palm_mm", self.min_palm_mm),
-            ("fist_front_mm", self.fist_front_mm),
-            ("fist_front_ratio", self.fist_front_ratio),
-            ("fist_palm_back_mm", self.fist_palm_back_mm),
-            ("fist_palm_ratio", self.fist_palm_ratio),
-            ("fist_palm_reach", self.fist_palm_reach),
-            ("fist_front_area_mm2", self.fist_front_area_mm2),
-            ("tip_depth_mm", self.tip_depth_mm),
-            ("fork_mm", self.fork_mm),
-            ("touch_palm_ratio", self.touch_palm_ratio),
-            ("touch_apart_radii", self.touch_apart_radii),
-            ("touch_level_mm", self.touch_level_mm),
-            ("touch_finger_mm", self.touch_finger_mm),
-            ("touch_arm_mm", self.touch_arm_mm),
-            ("hole_edge_mm2", self.hole_edge_mm2),
-            ("finger_axis_mm", self.finger_axis_mm),
-            ("floating_arm_depth_mm", self.floating_arm_depth_mm),
-            ("floating_arm_length_mm", self.floating_arm_length_mm),
-            ("curl_path_ratio", self.curl_path_ratio),
-            ("curl_path_ratio_quincunx", self.curl_path_ratio_quincunx),
-            ("curl_reach_radii", self.curl_reach_radii),
-        ];
-        if let Some((key, x)) = v.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
-            return Err(format!("fingertips.{key} {x} must be a non-negative number"));
-        }
-        if self.grid_pitch_mm < 0.5 {
-            return Err(format!("fingertips.grid_pitch_mm {} must be at least 0.5", self.grid_pitch_mm));
-        }
-        if self.tip_depth_mm > 20.0 {
-            return Err(format!("fingertips.tip_depth_mm {} must be at most 20 (a fingertip's radius is under 10 mm)", self.tip_depth_mm));
-        }
-        Ok(())
+    /// Every parameter's value: the configuration file's defaults, and the fixed values of
+    /// the rest.
+    pub const DEFAULT: FingertipConfig = FingertipConfig {
+        grid_pitch_mm: 3.0,
+        quincunx_mm: 5.0,
+        candidates: 7,
+        wrist_threshold: 0.3,
+        wrist_arm_side: true,
+        fist_factor: 2.0,
+        fist_arm_factor: 3.4,
+        split_factor: 1.3,
+        prominence_factor: 0.9,
+        depth_rise_mm: 1.5,
+        merge_mm: 14.0,
+        cross_hand_merge_mm: 6.0,
+        fused_ratio: 2.5,
+        fused_min_mm: 40.0,
+        sensor_min_mm: 0.0,
+        near_band_mm: 8.0,
+        near_reach_mm: 200.0,
+        near_tip_px: 3,
+        speck_mm: 20.0,
+        flying_mm: 25.0,
+        surface_jump_mm: 100.0,
+        outline_arms: true,
+        stranded_exits: true,
+        edge_back_mm: 120.0,
+        extremity_mm: 12.0,
+        palm_back_mm: [35.0, 150.0],
+        palm_reach_mm: 150.0,
+        piece_tip_mm: 45.0,
+        piece_neck_mm: 12.0,
+        piece_recede_mm: 60.0,
+        edge_palm_min_mm: 16.0,
+        edge_arm_min_mm: 12.0,
+        min_palm_mm: 10.0,
+        neck_mm: 25.0,
+        neck_factor: 0.6,
+        neck_arm_factor: 0.7,
+        arm_palm_max: 1.5,
+        arm_palm_min: 0.25,
+        knuckle_strength: 1.2,
+        knuckle_neck: 0.4,
+        curl_path_ratio: 1.5,
+        curl_path_ratio_quincunx: 1.4,
+        curl_reach_radii: 2.4,
+        prominence_arm_factor: 4.0,
+        prominence_palm_cap: 4.0,
+        wrist_band_mm: 40.0,
+        corridor_factor: 1.6,
+        palm_tie: 1.0,
+        palm_first: 0.9,
+        palm_dip: 0.9,
+        palm_point_radii: 0.5,
+        palm_narrow: 0.5,
+        fist_front_mm: 50.0,
+        fist_front_ratio: 0.7,
+        fist_palm_back_mm: 80.0,
+        fist_palm_ratio: 0.5,
+        fist_palm_reach: 3.0,
+        fist_front_area_mm2: 700.0,
+        thumb_band_radii: 1.0,
+        deep_exit_mm: 25.0,
+        floating_arm_depth_mm: 150.0,
+        floating_arm_length_mm: 300.0,
+        arm_gap_mm: 30.0,
+        min_arm_exit_mm: 18.0,
+        border_arm_band_mm: 40.0,
+        second_arm_mm: 300.0,
+        second_arm_depth_mm: 90.0,
+        second_arm_width_mm: 15.0,
+        arm_merge_mm: 70.0,
+        tip_depth_mm: 2.0,
+        fork_mm: 250.0,
+        touch_palm_ratio: 0.8,
+        touch_apart_radii: 2.5,
+        touch_level_mm: 50.0,
+        touch_finger_mm: 40.0,
+        touch_arm_mm: 100.0,
+        hole_edge_mm2: 600.0,
+        finger_axis_mm: 50.0,
+    };
+
+    /// Check the values a user sets; the error names the first bad key and its value.
+    pub fn validate(&self) -> Result<(), crate::config::ConfigError> {
+        FingertipSettings::from(*self).validate()
     }
 }
 
@@ -730,30 +676,35 @@ impl Detector {
             if out.len() <= *n {
                 out.push(HandObservation::with_capacity());
             }
-            let o = &mut out[*n];
-            o.clear();
-            o.hand.palm_mm = self.grid.node_pos[split.centre];
-            o.hand.palm_px = self.grid.node_px[split.centre];
-            o.hand.facts.palm_radius_mm = split.radius_mm;
-            o.hand.facts.partial = split.partial;
-            o.arm_dir_px = split.arm_dir;
-            o.arm_radius_mm = split.arm_radius_mm;
-            (o.hand.facts.extent_mm, o.hand.facts.depth_mm) = palm::reach(&self.grid, arm, split.centre);
-            let t2 = std::time::Instant::now();
-            // Extrema only get weaker as sources are added: the search stops at the first
-            // that is too weak to be a finger.
-            let weakest = reject::prominence_mm(&self.config, &split);
-            let on_arm = reject::forearm_test(&self.grid, &split, k);
-            self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema, on_arm);
-            let t3 = std::time::Instant::now();
-            reject::classify(self, &split, view, &mut out[*n]);
-            (out[*n].hand.palm_mm, out[*n].hand.palm_px) = palm::palm_point(&self.grid, arm, &split, self.config.palm_point_radii);
-            let t4 = std::time::Instant::now();
+            self.observe(&split, arm, view, &mut out[*n], t1);
             *n += 1;
-            self.last_ns[0] += (t2 - t1).as_nanos() as u64;
-            self.last_ns[1] += (t3 - t2).as_nanos() as u64;
-            self.last_ns[2] += (t4 - t3).as_nanos() as u64;
         }
+    }
+
+    /// The palm `split` found on `arm`, its geodesic extrema and the tips among them, into
+    /// `o`; the sub-stages' times since `t1` are added to `last_ns`.
+    fn observe(&mut self, split: &palm::Split, arm: Option<u8>, view: View<'_>, o: &mut HandObservation, t1: std::time::Instant) {
+        o.clear();
+        o.hand.palm_mm = self.grid.node_pos[split.centre];
+        o.hand.palm_px = self.grid.node_px[split.centre];
+        o.hand.facts.palm_radius_mm = split.radius_mm;
+        o.hand.facts.partial = split.partial;
+        o.arm_dir_px = split.arm_dir;
+        o.arm_radius_mm = split.arm_radius_mm;
+        (o.hand.facts.extent_mm, o.hand.facts.depth_mm) = palm::reach(&self.grid, arm, split.centre);
+        let t2 = std::time::Instant::now();
+        // Extrema only get weaker as sources are added: the search stops at the first that is
+        // too weak to be a finger.
+        let weakest = reject::prominence_mm(&self.config, split);
+        let on_arm = reject::forearm_test(&self.grid, split, view.k);
+        self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema, on_arm);
+        let t3 = std::time::Instant::now();
+        reject::classify(self, split, view, o);
+        (o.hand.palm_mm, o.hand.palm_px) = palm::palm_point(&self.grid, arm, split, self.config.palm_point_radii);
+        let t4 = std::time::Instant::now();
+        self.last_ns[0] += (t2 - t1).as_nanos() as u64;
+        self.last_ns[1] += (t3 - t2).as_nanos() as u64;
+        self.last_ns[2] += (t4 - t3).as_nanos() as u64;
     }
 
     /// Whether the palm `split` found is a palm cut by the image's edge

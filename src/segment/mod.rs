@@ -32,6 +32,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::{non_negative, ConfigError};
 use crate::depth::{DepthFrame, Intrinsics};
 
 /// How the working volume is found.
@@ -140,39 +141,39 @@ impl Default for SegmentConfig {
 }
 
 impl SegmentConfig {
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check every value; the error names the first bad key and its value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let (near_mm, far_mm) = (self.volume_near_mm, self.volume_far_mm);
         if !(near_mm.is_finite() && far_mm.is_finite() && near_mm >= 0.0 && far_mm > near_mm) {
-            return Err(format!("segment.volume_near_mm and volume_far_mm need 0 <= near < far, got {near_mm}..{far_mm}"));
-        }
-        if self.near_body_margin_mm > self.body_margin_mm {
-            return Err(format!(
-                "segment.near_body_margin_mm ({}) must not exceed body_margin_mm ({})",
-                self.near_body_margin_mm, self.body_margin_mm
+            return Err(ConfigError::invalid(
+                "segment.volume_near_mm..volume_far_mm",
+                format!("{near_mm}..{far_mm}"),
+                "needs 0 <= near < far",
             ));
         }
-        let pos = [
-            self.body_margin_mm,
-            self.near_body_margin_mm,
-            self.arm_depth_mm,
-            self.near_body_reach_mm,
-            self.max_exit_fraction,
-            self.body_area_mm2,
-            self.no_body_reach_mm,
-            self.min_hand_area_mm2,
-            self.max_hand_area_mm2,
-            self.continuity_mm,
-            self.border_piece_min_area_mm2,
-            self.fine_lattice_mm,
-        ];
-        if pos.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err("segment distances and areas must be non-negative numbers".into());
+        if self.near_body_margin_mm > self.body_margin_mm {
+            let reason = format!("must not exceed body_margin_mm ({})", self.body_margin_mm);
+            return Err(ConfigError::invalid("segment.near_body_margin_mm", self.near_body_margin_mm, reason));
         }
+        non_negative(&[
+            ("segment.body_margin_mm", self.body_margin_mm),
+            ("segment.near_body_margin_mm", self.near_body_margin_mm),
+            ("segment.arm_depth_mm", self.arm_depth_mm),
+            ("segment.near_body_reach_mm", self.near_body_reach_mm),
+            ("segment.max_exit_fraction", self.max_exit_fraction),
+            ("segment.body_area_mm2", self.body_area_mm2),
+            ("segment.no_body_reach_mm", self.no_body_reach_mm),
+            ("segment.min_hand_area_mm2", self.min_hand_area_mm2),
+            ("segment.max_hand_area_mm2", self.max_hand_area_mm2),
+            ("segment.continuity_mm", self.continuity_mm),
+            ("segment.border_piece_min_area_mm2", self.border_piece_min_area_mm2),
+            ("segment.fine_lattice_mm", self.fine_lattice_mm),
+        ])?;
         if !(1..=4).contains(&self.lattice_px) {
-            return Err(format!("segment.lattice_px {} must be 1..=4", self.lattice_px));
+            return Err(ConfigError::invalid("segment.lattice_px", self.lattice_px, "must be 1..=4"));
         }
         if self.max_hands == 0 || self.max_hands > 16 {
-            return Err(format!("segment.max_hands {} must be 1..=16", self.max_hands));
+            return Err(ConfigError::invalid("segment.max_hands", self.max_hands, "must be 1..=16"));
         }
         Ok(())
     }
@@ -241,6 +242,12 @@ pub const MAX_COMPONENTS: usize = 4096;
 const HIST_BIN_MM: f32 = 20.0;
 const HIST_BINS: usize = 400; // 0..8 m
 const SLAB_BINS: usize = 5; // 100 mm
+/// The area nearer than the front of the scene may hold (mm²): a fingertip's worth.
+const FRONT_AREA_MM2: f32 = 2000.0;
+/// The body's depth follows each frame's by this fraction (exponential smoothing)...
+const BODY_SMOOTHING: f32 = 0.3;
+/// ...unless the two lie this far apart (mm): then the body seen is taken as it is.
+const BODY_JUMP_MM: f32 = 150.0;
 
 /// Segmentation stage with its scratch memory.
 pub struct Segmenter {
@@ -370,78 +377,10 @@ impl Segmenter {
             return;
         }
         let inv_ff = (1.0 / (k.fx * k.fy)) as f32;
-
-        // Lattice: (lw x lh) points every `LATTICE` pixels, copied once into a padded image
-        // in mm; the histogram and the flood fills read only that copy, so the frame itself is
-        // read once (and only its lattice rows).
-        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
-        let pw = lw + 2;
-        // Every buffer is sized for the finest lattice this segmenter may switch to, so a
-        // switch allocates nothing either.
-        let fine = self.finest();
-        let most = (w.div_ceil(fine) + 2) * (h.div_ceil(fine) + 2);
-        // Every interior point is written below; the padding is never written, so it stays 0
-        // from the first frame of this size (and lattice).
-        if self.lz_dims != (pw, lh) {
-            self.lz.clear();
-            self.lz.reserve(most);
-            self.lz.resize(pw * (lh + 2), 0.0);
-            self.lz_dims = (pw, lh);
-        }
-        for ly in 0..lh {
-            let src = &raw[ly * LATTICE * w..ly * LATTICE * w + w];
-            let dst = &mut self.lz[(ly + 1) * pw + 1..(ly + 1) * pw + 1 + lw];
-            // Indexed, not `step_by`: the compiler keeps the stride constant this way.
-            for (lx, d) in dst.iter_mut().enumerate() {
-                *d = src[lx * LATTICE] as f32 * scale;
-            }
-        }
+        let (lw, lh, pw, most) = self.copy_lattice::<LATTICE>(raw, scale, w, h);
         let (near, cut) = match self.config.mode {
             SegmentMode::Volume => (self.config.volume_near_mm, self.config.volume_far_mm),
-            SegmentMode::Auto => {
-                self.hist.iter_mut().for_each(|b| *b = 0.0);
-                let mut zmin = f32::INFINITY;
-                // Every second lattice point each way (every 6th pixel on the default lattice):
-                // the body's slab is a large-area statistic.
-                let hist_step = 2 * LATTICE;
-                let weight = inv_ff * (hist_step * hist_step) as f32;
-                let inv_bin = 1.0 / HIST_BIN_MM;
-                for ly in (0..lh).step_by(2) {
-                    let row = (ly + 1) * pw + 1;
-                    for &z in self.lz[row..row + lw].iter().step_by(2) {
-                        if z > 0.0 {
-                            let b = ((z * inv_bin) as usize).min(HIST_BINS - 1);
-                            self.hist[b] += z * z * weight;
-                            zmin = zmin.min(z);
-                        }
-                    }
-                }
-                // The nearest depth with some substance (2000 mm², a fingertip's worth), so a
-                // stray near reading does not count as the front of the scene.
-                let mut acc = 0.0;
-                let front = self.hist.iter().position(|&a| {
-                    acc += a;
-                    acc >= 2000.0
-                });
-                let front = front.map_or(zmin, |b| b as f32 * HIST_BIN_MM);
-                let seen = self.find_body(front);
-                // A user does not vanish: when a hand near the camera hides most of the torso,
-                // the body seen within the last `body_memory_frames` stands in.
-                let body = match (seen, self.smoothed_body) {
-                    (Some(b), Some(s)) if (b - s).abs() < 150.0 => Some(s + 0.3 * (b - s)),
-                    (Some(b), _) => Some(b),
-                    (None, Some(s)) if self.body_unseen < self.config.body_memory_frames => Some(s),
-                    (None, _) => None,
-                };
-                self.body_unseen = if seen.is_some() { 0 } else { self.body_unseen.saturating_add(1) };
-                self.smoothed_body = body;
-                out.body_mm = body;
-                match body {
-                    Some(b) => (0.0, b - self.config.near_body_margin_mm.min(self.config.body_margin_mm)),
-                    None if zmin.is_finite() => (0.0, zmin + self.config.no_body_reach_mm),
-                    None => (0.0, 0.0),
-                }
-            }
+            SegmentMode::Auto => self.body_cut::<LATTICE>((lw, lh, pw), inv_ff, out),
         };
         // A hand well in front of the body is cut `body_margin_mm` in front of it; one near
         // the body is followed up to `near_body_margin_mm` (the first pass's cut).
@@ -450,26 +389,7 @@ impl Segmenter {
             _ => cut,
         };
         out.cut_mm = cut;
-        // Every buffer below is bounded by the lattice's size (components by
-        // `MAX_COMPONENTS`): reserve that once, so no frame ever grows them.
-        for v in [&mut self.comp_pixels, &mut self.comp_exits] {
-            v.reserve(most);
-        }
-        self.stack.reserve(most);
-        self.comps.reserve(MAX_COMPONENTS);
-        self.join.reserve(MAX_COMPONENTS);
-        self.order.reserve(MAX_COMPONENTS);
-        for v in [&mut self.comps2, &mut self.comps3] {
-            v.reserve(MAX_COMPONENTS);
-        }
-        self.touched.reserve(MAX_COMPONENTS);
-        self.front.reserve(MAX_COMPONENTS);
-        for v in [&mut self.pixels2, &mut self.exits2, &mut self.pixels3, &mut self.exits3] {
-            v.reserve(most);
-        }
-        out.pixels.reserve(most);
-        out.exits.reserve(most);
-        out.blobs.reserve(16);
+        self.reserve(most, out);
         let cell_area = inv_ff * (LATTICE * LATTICE) as f32;
         // Each component's own cut: `arm_depth_mm` behind its nearest point, between the two
         // margins. A component too large for a hand at the far cut (a hand joined to the
@@ -497,29 +417,143 @@ impl Segmenter {
         // exits) but touches a component that does: a hand pushed close to the sensor, its
         // forearm pointing at it, meets its own forearm only across a steep depth step.
         let (min_a, max_a) = (self.config.min_hand_area_mm2, self.config.max_hand_area_mm2);
-        // A candidate near the body that touches a hand held well in front of it is a piece
-        // of that hand's arm (forearms that cross, seen behind one another), not a hand.
         if cut_near < cut {
-            for ci in 0..self.comps.len() {
-                let c = self.comps[ci];
-                if !c.near_body || c.area_mm2 < min_a {
-                    continue;
-                }
-                let touches = self.comp_pixels[c.range.0 as usize..c.range.1 as usize].iter().any(|&p| {
-                    let q = padded::<LATTICE>(p, w, pw);
-                    [q - pw - 1, q - pw, q - pw + 1, q - 1, q + 1, q + pw - 1, q + pw, q + pw + 1].iter().any(|&n| {
-                        let l = self.label[n];
-                        l != 0 && {
-                            let o = &self.comps[(l - 1) as usize];
-                            !o.near_body && o.area_mm2 >= min_a && o.area_mm2 <= max_a
-                        }
-                    })
-                });
-                if touches {
-                    self.comps[ci].area_mm2 = 0.0;
+            self.drop_arm_pieces::<LATTICE>(w, pw, (min_a, max_a));
+        }
+        self.find_joins::<LATTICE>(w, pw, cut_near, (min_a, max_a));
+        self.merge_joins();
+        self.emit(w, h, (min_a, max_a), out);
+    }
+
+    /// The lattice, (lw x lh) points every `LATTICE` pixels, copied once into a padded image
+    /// in mm; the histogram and the flood fills read only that copy, so the frame itself is
+    /// read once (and only its lattice rows). Returns `(lw, lh, pw, most)`: the lattice's
+    /// size, its padded width, and the padded size of the finest lattice, which every buffer
+    /// is reserved for.
+    fn copy_lattice<const LATTICE: usize>(&mut self, raw: &[u16], scale: f32, w: usize, h: usize) -> (usize, usize, usize, usize) {
+        let (lw, lh) = (w.div_ceil(LATTICE), h.div_ceil(LATTICE));
+        let pw = lw + 2;
+        // Every buffer is sized for the finest lattice this segmenter may switch to, so a
+        // switch allocates nothing either.
+        let fine = self.finest();
+        let most = (w.div_ceil(fine) + 2) * (h.div_ceil(fine) + 2);
+        // Every interior point is written below; the padding is never written, so it stays 0
+        // from the first frame of this size (and lattice).
+        if self.lz_dims != (pw, lh) {
+            self.lz.clear();
+            self.lz.reserve(most);
+            self.lz.resize(pw * (lh + 2), 0.0);
+            self.lz_dims = (pw, lh);
+        }
+        for ly in 0..lh {
+            let src = &raw[ly * LATTICE * w..ly * LATTICE * w + w];
+            let dst = &mut self.lz[(ly + 1) * pw + 1..(ly + 1) * pw + 1 + lw];
+            // Indexed, not `step_by`: the compiler keeps the stride constant this way.
+            for (lx, d) in dst.iter_mut().enumerate() {
+                *d = src[lx * LATTICE] as f32 * scale;
+            }
+        }
+        (lw, lh, pw, most)
+    }
+
+    /// The body's depth from the lattice's depth-area histogram, smoothed over frames, and
+    /// the cut in front of it: `(near, cut)`.
+    fn body_cut<const LATTICE: usize>(&mut self, (lw, lh, pw): (usize, usize, usize), inv_ff: f32, out: &mut Segmentation) -> (f32, f32) {
+        self.hist.iter_mut().for_each(|b| *b = 0.0);
+        let mut zmin = f32::INFINITY;
+        // Every second lattice point each way (every 6th pixel on the default lattice):
+        // the body's slab is a large-area statistic.
+        let hist_step = 2 * LATTICE;
+        let weight = inv_ff * (hist_step * hist_step) as f32;
+        let inv_bin = 1.0 / HIST_BIN_MM;
+        for ly in (0..lh).step_by(2) {
+            let row = (ly + 1) * pw + 1;
+            for &z in self.lz[row..row + lw].iter().step_by(2) {
+                if z > 0.0 {
+                    let b = ((z * inv_bin) as usize).min(HIST_BINS - 1);
+                    self.hist[b] += z * z * weight;
+                    zmin = zmin.min(z);
                 }
             }
         }
+        // The nearest depth with some substance, so a stray near reading does not count
+        // as the front of the scene.
+        let mut acc = 0.0;
+        let front = self.hist.iter().position(|&a| {
+            acc += a;
+            acc >= FRONT_AREA_MM2
+        });
+        let front = front.map_or(zmin, |b| b as f32 * HIST_BIN_MM);
+        let seen = self.find_body(front);
+        // A user does not vanish: when a hand near the camera hides most of the torso,
+        // the body seen within the last `body_memory_frames` stands in.
+        let body = match (seen, self.smoothed_body) {
+            (Some(b), Some(s)) if (b - s).abs() < BODY_JUMP_MM => Some(s + BODY_SMOOTHING * (b - s)),
+            (Some(b), _) => Some(b),
+            (None, Some(s)) if self.body_unseen < self.config.body_memory_frames => Some(s),
+            (None, _) => None,
+        };
+        self.body_unseen = if seen.is_some() { 0 } else { self.body_unseen.saturating_add(1) };
+        self.smoothed_body = body;
+        out.body_mm = body;
+        match body {
+            Some(b) => (0.0, b - self.config.near_body_margin_mm.min(self.config.body_margin_mm)),
+            None if zmin.is_finite() => (0.0, zmin + self.config.no_body_reach_mm),
+            None => (0.0, 0.0),
+        }
+    }
+
+    /// Reserve every buffer to the lattice's size (components to `MAX_COMPONENTS`) once, so
+    /// no frame ever grows them.
+    fn reserve(&mut self, most: usize, out: &mut Segmentation) {
+        for v in [&mut self.comp_pixels, &mut self.comp_exits] {
+            v.reserve(most);
+        }
+        self.stack.reserve(most);
+        self.comps.reserve(MAX_COMPONENTS);
+        self.join.reserve(MAX_COMPONENTS);
+        self.order.reserve(MAX_COMPONENTS);
+        for v in [&mut self.comps2, &mut self.comps3] {
+            v.reserve(MAX_COMPONENTS);
+        }
+        self.touched.reserve(MAX_COMPONENTS);
+        self.front.reserve(MAX_COMPONENTS);
+        for v in [&mut self.pixels2, &mut self.exits2, &mut self.pixels3, &mut self.exits3] {
+            v.reserve(most);
+        }
+        out.pixels.reserve(most);
+        out.exits.reserve(most);
+        out.blobs.reserve(16);
+    }
+
+    /// A candidate near the body that touches a hand held well in front of it is a piece of
+    /// that hand's arm (forearms that cross, seen behind one another), not a hand: its area
+    /// goes to 0.
+    fn drop_arm_pieces<const LATTICE: usize>(&mut self, w: usize, pw: usize, (min_a, max_a): (f32, f32)) {
+        for ci in 0..self.comps.len() {
+            let c = self.comps[ci];
+            if !c.near_body || c.area_mm2 < min_a {
+                continue;
+            }
+            let touches = self.comp_pixels[c.range.0 as usize..c.range.1 as usize].iter().any(|&p| {
+                let q = padded::<LATTICE>(p, w, pw);
+                [q - pw - 1, q - pw, q - pw + 1, q - 1, q + 1, q + pw - 1, q + pw, q + pw + 1].iter().any(|&n| {
+                    let l = self.label[n];
+                    l != 0 && {
+                        let o = &self.comps[(l - 1) as usize];
+                        !o.near_body && o.area_mm2 >= min_a && o.area_mm2 <= max_a
+                    }
+                })
+            });
+            if touches {
+                self.comps[ci].area_mm2 = 0.0;
+            }
+        }
+    }
+
+    /// For each piece too small for a hand (or a hand that reaches no cut), the hand it joins
+    /// across the smallest depth step within the limits (`join`, `u32::MAX` for none).
+    fn find_joins<const LATTICE: usize>(&mut self, w: usize, pw: usize, cut_near: f32, (min_a, max_a): (f32, f32)) {
         self.join.clear();
         self.join.resize(self.comps.len(), u32::MAX);
         for ci in 0..self.comps.len() {
@@ -564,6 +598,11 @@ impl Segmenter {
                 self.join[ci] = to as u32;
             }
         }
+    }
+
+    /// Follow join chains to their ends and merge the joined pieces into their hands' records
+    /// (pixels are gathered by `emit`).
+    fn merge_joins(&mut self) {
         // A piece may join a hand that itself joins its forearm (a finger behind the thumb of
         // a hand pushed in front of its arm): it belongs where that hand goes. Targets are
         // hand-sized, and a hand-sized piece joins only one that reaches the cut, which joins
@@ -577,7 +616,6 @@ impl Segmenter {
             }
             self.join[ci] = to;
         }
-        // Merge the joined pieces into their hands' records (pixels are gathered below).
         for ci in 0..self.comps.len() {
             let to = self.join[ci];
             if to != u32::MAX {
@@ -589,6 +627,11 @@ impl Segmenter {
                 t.bbox = (t.bbox.0.min(c.bbox.0), t.bbox.1.max(c.bbox.1), t.bbox.2.min(c.bbox.2), t.bbox.3.max(c.bbox.3));
             }
         }
+    }
+
+    /// The hands: components of a hand's size (or partial ones), the largest `max_hands`,
+    /// ordered left to right, with the pixels and exits of the pieces that joined them.
+    fn emit(&mut self, w: usize, h: usize, (min_a, max_a): (f32, f32), out: &mut Segmentation) {
         self.order.clear();
         let piece_min = self.config.border_piece_min_area_mm2;
         for ci in 0..self.comps.len() {

@@ -15,6 +15,7 @@ use std::time::Duration;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
+use crate::config::ConfigError;
 use crate::engine::EngineConfig;
 use crate::fingertips::FingertipConfig;
 use crate::protocol::ws_json::SourceDesc;
@@ -92,8 +93,8 @@ pub struct ServeFile {
 }
 
 impl ServeFile {
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        let f: ServeFile = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        let f: ServeFile = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         f.engine().validate()?;
         Ok(f)
     }

@@ -24,6 +24,7 @@ pub mod users;
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::{positive, ConfigError};
 use crate::depth::Intrinsics;
 use crate::estimate::{HandEstimate, HandFacts, Joints, Letter};
 use hands::HandTracker;
@@ -87,15 +88,19 @@ impl Default for TrackConfig {
 }
 
 impl TrackConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        let v =
-            [self.tip_gate_mm, self.hand_gate_mm, self.tip_accel_mm_s2, self.tip_measure_mm, self.palm_accel_mm_s2, self.palm_measure_mm];
-        if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-            return Err("track gates and noise levels must be positive numbers".into());
-        }
+    /// Check every value; the error names the first bad key and its value.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive(&[
+            ("track.tip_gate_mm", self.tip_gate_mm),
+            ("track.hand_gate_mm", self.hand_gate_mm),
+            ("track.tip_accel_mm_s2", self.tip_accel_mm_s2),
+            ("track.tip_measure_mm", self.tip_measure_mm),
+            ("track.palm_accel_mm_s2", self.palm_accel_mm_s2),
+            ("track.palm_measure_mm", self.palm_measure_mm),
+        ])?;
         let s = self.smoothing;
-        if s.enabled && ![s.min_cutoff_hz, s.d_cutoff_hz].iter().all(|x| x.is_finite() && *x > 0.0) {
-            return Err("track.smoothing cutoffs must be positive".into());
+        if s.enabled {
+            positive(&[("track.smoothing.min_cutoff_hz", s.min_cutoff_hz), ("track.smoothing.d_cutoff_hz", s.d_cutoff_hz)])?;
         }
         Ok(())
     }
