@@ -87,6 +87,14 @@ impl Stage {
     pub const ALL: [Stage; Stage::COUNT] =
         [Stage::Segment, Stage::Fingertips, Stage::Split, Stage::Geodesic, Stage::Reject, Stage::Associate, Stage::Smooth];
 
+    /// The stage this one is a part of.
+    pub const fn part_of(self) -> Option<Stage> {
+        match self {
+            Stage::Split | Stage::Geodesic | Stage::Reject => Some(Stage::Fingertips),
+            _ => None,
+        }
+    }
+
     pub const fn name(self) -> &'static str {
         match self {
             Stage::Segment => "segment",

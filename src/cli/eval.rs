@@ -1,6 +1,7 @@
 //! `touchless eval SEQ`: track a sequence, score it against its truth as the spec says,
 //! time every stage, and write the report and plots.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -54,15 +55,9 @@ pub struct Timing {
     pub frame: Option<TimeStat>,
     /// Whole pipeline per frame divided by the hands in it (frames with hands).
     pub per_hand: Option<TimeStat>,
-    pub segment: Option<TimeStat>,
-    pub fingertips: Option<TimeStat>,
-    pub split: Option<TimeStat>,
-    pub geodesic: Option<TimeStat>,
-    pub reject: Option<TimeStat>,
-    /// Hand association and users.
-    pub associate: Option<TimeStat>,
-    /// Tip tracks and smoothing.
-    pub smooth: Option<TimeStat>,
+    /// Each engine stage, by its name (`engine::Stage`).
+    #[serde(flatten)]
+    pub stages: BTreeMap<&'static str, Option<TimeStat>>,
     /// The gesture layer (tracked hands to events and touches).
     pub gestures: Option<TimeStat>,
     pub mean_hands: f64,
@@ -126,13 +121,7 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
         timing: Timing {
             frame: time_stat(&t[0]),
             per_hand: time_stat(&t[per_hand]),
-            segment: time_stat(&t[1 + Stage::Segment as usize]),
-            fingertips: time_stat(&t[1 + Stage::Fingertips as usize]),
-            split: time_stat(&t[1 + Stage::Split as usize]),
-            geodesic: time_stat(&t[1 + Stage::Geodesic as usize]),
-            reject: time_stat(&t[1 + Stage::Reject as usize]),
-            associate: time_stat(&t[1 + Stage::Associate as usize]),
-            smooth: time_stat(&t[1 + Stage::Smooth as usize]),
+            stages: Stage::ALL.iter().map(|&s| (s.name(), time_stat(&t[1 + s as usize]))).collect(),
             gestures: time_stat(&t[gestures]),
             mean_hands: hands_sum as f64 / n.max(1) as f64,
         },
@@ -206,16 +195,11 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         let t = &report.timing;
         outln!("  per frame   {} ({:.2} hands on average)", fmt_t(&t.frame), t.mean_hands);
         outln!("  per hand    {}", fmt_t(&t.per_hand));
-        outln!("  segment     {}", fmt_t(&t.segment));
-        outln!(
-            "  fingertips  {}  [split {}; geodesic {}; reject {}]",
-            fmt_t(&t.fingertips),
-            fmt_t(&t.split),
-            fmt_t(&t.geodesic),
-            fmt_t(&t.reject)
-        );
-        outln!("  associate   {}", fmt_t(&t.associate));
-        outln!("  smooth      {}", fmt_t(&t.smooth));
+        for stage in Stage::ALL {
+            let stat = t.stages.get(stage.name()).and_then(|s| s.as_ref());
+            let indent = if stage.part_of().is_some() { "  " } else { "" };
+            outln!("  {indent}{:<width$} {}", stage.name(), fmt_t(&stat.cloned()), width = 11 - indent.len());
+        }
         outln!("  gestures    {}", fmt_t(&t.gestures));
         if let Some(g) = &report.gestures {
             print_gestures(g);

@@ -402,7 +402,7 @@ mod tests {
 
     fn truth(t: f64) -> FrameTruth {
         let mut joints = vec![None; 21];
-        joints[8] = Some([1.5, -2.0, 400.25]);
+        joints[crate::depth::truth::tip_joint(1)] = Some([1.5, -2.0, 400.25]);
         FrameTruth {
             frame: 99,
             t_ms: t,

@@ -39,9 +39,12 @@ pub struct HandTruth {
     pub letter: Option<String>,
 }
 
+/// The spec's tip joints, thumb first (in the 21-joint order, `hand::Joint` by name).
+pub const TIP_JOINTS: [usize; 5] = [4, 8, 12, 16, 20];
+
 /// Joint index of finger `f`'s tip (thumb = 0) in the 21-joint order.
 pub const fn tip_joint(f: usize) -> usize {
-    4 + 4 * f
+    TIP_JOINTS[f]
 }
 
 impl HandTruth {
@@ -145,8 +148,8 @@ mod tests {
     #[test]
     fn scored_tips_need_extended_and_visible() {
         let mut joints = vec![None; 21];
-        joints[8] = Some([1.0, 2.0, 3.0]);
-        joints[12] = Some([4.0, 5.0, 6.0]);
+        joints[tip_joint(1)] = Some([1.0, 2.0, 3.0]);
+        joints[tip_joint(2)] = Some([4.0, 5.0, 6.0]);
         let h = HandTruth {
             id: 0,
             side: Some(Side::Right),

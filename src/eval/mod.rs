@@ -133,11 +133,12 @@ pub fn time_stat(ns: &[u64]) -> Option<TimeStat> {
 mod tests {
     use super::*;
     use crate::depth::HandTruth;
+    use crate::hand::{FingerJoints, FINGERS};
 
     fn truth(tips: &[[f64; 3]], ext: [bool; 5]) -> FrameTruth {
         let mut joints = vec![None; 21];
         for (f, t) in tips.iter().enumerate() {
-            joints[4 + 4 * f] = Some(*t);
+            joints[FINGERS[f].tip().index()] = Some(*t);
         }
         FrameTruth {
             frame: 0,

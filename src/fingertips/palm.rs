@@ -25,6 +25,19 @@ const PROFILE_BIN_MM: f32 = 10.0;
 const OFF_IMAGE_FRACTION: usize = 5;
 /// The band below the wrist whose widths measure the forearm (mm).
 const ARM_BAND_MM: f32 = 60.0;
+/// A hand's own spacing is judged this far behind the blob's nearest point (mm): at the
+/// hand, not its fingertips.
+const HAND_BEHIND_NEAREST_MM: f32 = 50.0;
+/// A lattice point without a node takes the node beside it on the same surface: within
+/// `SAME_SURFACE_MM` plus `SAME_SURFACE_PER_MM` of the depth.
+const SAME_SURFACE_MM: f32 = 10.0;
+const SAME_SURFACE_PER_MM: f32 = 0.05;
+/// Beyond `surface_jump_mm`, a surface seen obliquely may step by this fraction of its depth
+/// per lattice step.
+const SLOPE_PER_STEP: f32 = 0.03;
+/// With no arm to go by, the deepest quarter of the blob's depth range is forearm (thesis
+/// eq. 3.2).
+const BASELINE_ARM_FRACTION: f32 = 0.25;
 
 /// Whether `blob` reaches the image's border (its outermost lattice rows or columns).
 fn touches_border(blob: &Blob, width: u32, height: u32, lattice: u32) -> bool {
@@ -79,7 +92,7 @@ pub(super) fn build(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u
     // costs about what a hand further away does. Its spacing is judged at the hand, the
     // blob's near end (the forearm runs back to the body).
     let q = det.config.quincunx_mm;
-    let quincunx = stride == lattice && q > 0.0 && stride as f32 * (blob.z_min_mm + 50.0) / fx < q;
+    let quincunx = stride == lattice && q > 0.0 && stride as f32 * (blob.z_min_mm + HAND_BEHIND_NEAREST_MM) / fx < q;
     let (u0, u1, v0, v1) = blob.bbox;
     let g: &mut Grid = &mut det.grid;
     g.stride = stride;
@@ -306,7 +319,7 @@ fn find_exits(det: &mut Detector, view: View<'_>, blob: &Blob, pixels: &[u32], e
         let zp = z.at(p as usize);
         let dz = |m: i32| (m >= 0).then(|| (m as u32, (g.node_pos[m as usize][2] - zp).abs()));
         let best = [c - 1, c + 1, c - pw, c + pw].iter().filter_map(|&q| dz(g.cell_node[q])).min_by(|a, b| a.1.total_cmp(&b.1));
-        best.filter(|&(_, d)| d <= 10.0 + 0.05 * zp).map(|(m, _)| m)
+        best.filter(|&(_, d)| d <= SAME_SURFACE_MM + SAME_SURFACE_PER_MM * zp).map(|(m, _)| m)
     };
     for &p in exits {
         if let Some(n) = cell_of(g, p) {
@@ -539,7 +552,7 @@ fn link<const QUINCUNX: bool>(g: &mut Grid, jump: f32, lattice: f32) {
             return true;
         }
         let steps = ((px[a][0] - px[b][0]).abs().max((px[a][1] - px[b][1]).abs()) / lattice).max(1.0);
-        dz <= jump + steps * 0.03 * za.max(zb)
+        dz <= jump + steps * SLOPE_PER_STEP * za.max(zb)
     };
     let node = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).and_then(|&n| usize::try_from(n).ok());
     let inside = |c: Option<usize>| c.and_then(|c| cell_node.get(c)).is_some_and(|&n| n != -1);
@@ -1079,7 +1092,7 @@ pub(super) fn hand(det: &mut Detector, arm: Option<u8>, blob: &Blob, (width, hei
             // No way to tell where the arm is: the thesis's baseline (eq. 3.2), the nearer
             // three quarters of the depth range are hand, and nothing is forearm.
             let g = &det.grid;
-            let wdepth = blob.z_max_mm - 0.25 * (blob.z_max_mm - blob.z_min_mm);
+            let wdepth = blob.z_max_mm - BASELINE_ARM_FRACTION * (blob.z_max_mm - blob.z_min_mm);
             argmax(g, |i| g.node_pos[i][2] < wdepth).or_else(|| argmax(g, |_| true))?
         }
         Some(arm) => {

@@ -4,13 +4,21 @@ use super::palm::Split;
 use super::{dist3, Candidate, Detector, HandObservation, Tip, Verdict, View};
 use crate::depth::{DepthMm, Intrinsics};
 
+/// Palm radii below this are taken as this (mm): a palm so small is a measuring error.
+const MIN_RADIUS_MM: f32 = 5.0;
+/// The refined tip is a full-resolution pixel within this of the grid's tip, in depth and
+/// in 3D (mm).
+const REFINE_REACH_MM: f32 = 12.0;
+/// Readings within this depth of a tip are its finger's (mm).
+const FINGER_DEPTH_MM: f32 = 15.0;
+
 /// The geodesic distance (to the nearest earlier source) below which an extremum is too
 /// weak to be a finger (mm).
 pub(super) fn prominence_mm(cfg: &super::FingertipConfig, split: &Split) -> f32 {
     if split.partial {
         return cfg.piece_tip_mm;
     }
-    let r = split.radius_mm.max(5.0);
+    let r = split.radius_mm.max(MIN_RADIUS_MM);
     let cap = if cfg.prominence_palm_cap > 0.0 { cfg.prominence_palm_cap * r } else { f32::INFINITY };
     split.arm_radius_mm.map_or(cfg.prominence_factor * r, |a| (cfg.prominence_arm_factor * a).min(cap))
 }
@@ -80,7 +88,7 @@ fn on_forearm(g: &super::Grid, node: usize) -> bool {
 /// against its budget, so a forearm seen in several pieces cannot crowd out a finger.
 pub(super) fn forearm_test<'a>(g: &'a super::Grid, split: &'a Split, k: &Intrinsics) -> impl Fn(usize) -> bool + 'a {
     let cpx = g.node_px[split.centre];
-    let r_px = split.radius_mm.max(5.0) * k.fx as f32 / g.node_pos[split.centre][2].max(1.0);
+    let r_px = split.radius_mm.max(MIN_RADIUS_MM) * k.fx as f32 / g.node_pos[split.centre][2].max(1.0);
     move |node| points_at_arm(split, cpx, r_px, g.node_px[node]) || on_forearm(g, node)
 }
 
@@ -104,7 +112,7 @@ struct Measures {
 impl Measures {
     fn new(cfg: &super::FingertipConfig, g: &super::Grid, split: &Split, z: DepthMm<'_>, width: u32, k: &Intrinsics) -> Self {
         let centre = g.node_pos[split.centre];
-        let r = split.radius_mm.max(5.0);
+        let r = split.radius_mm.max(MIN_RADIUS_MM);
         Measures {
             centre,
             cpx: g.node_px[split.centre],
@@ -494,7 +502,7 @@ pub(super) fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32, k: &In
     let at = |x: i32, y: i32| -> bool {
         (0..w).contains(&x) && (0..h).contains(&y) && {
             let zp = z.at(y as usize * width as usize + x as usize);
-            zp > 0.0 && (zp - zt).abs() < 15.0
+            zp > 0.0 && (zp - zt).abs() < FINGER_DEPTH_MM
         }
     };
     // (steps to the edge, direction) for each edge near the tip.
@@ -562,11 +570,11 @@ fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], view: View<'_>) -> Tip {
                 continue;
             }
             let zp = z.at(v as usize * width as usize + u as usize);
-            if zp <= 0.0 || (zp - tip[2]).abs() > 12.0 {
+            if zp <= 0.0 || (zp - tip[2]).abs() > REFINE_REACH_MM {
                 continue;
             }
             let q = k.camera_from_image(u as f32, v as f32, zp);
-            if dist3(q, tip) <= 12.0 {
+            if dist3(q, tip) <= REFINE_REACH_MM {
                 let c = (y * ww + x) as usize;
                 pos[c] = q;
                 ok[c] = true;
@@ -666,7 +674,7 @@ fn steady_depth(best: ([f32; 3], [f32; 2]), view: View<'_>) -> [f32; 3] {
     for v in (bv - DEPTH_RADIUS_PX).max(0)..=(bv + DEPTH_RADIUS_PX).min(h - 1) {
         for u in (bu - DEPTH_RADIUS_PX).max(0)..=(bu + DEPTH_RADIUS_PX).min(w - 1) {
             let zp = z.at(v as usize * width as usize + u as usize);
-            if zp > 0.0 && (zp - best.0[2]).abs() <= 15.0 && n < zs.len() {
+            if zp > 0.0 && (zp - best.0[2]).abs() <= FINGER_DEPTH_MM && n < zs.len() {
                 zs[n] = zp;
                 n += 1;
             }

@@ -229,14 +229,15 @@ mod tests {
     fn open_hand_facing_camera_points_up_with_thumb_on_image_right() {
         let pose = HandPose::default();
         let g = pose.geometry(&HandShape::default(), Side::Right);
-        let wrist = g.joints[0];
-        let middle_tip = g.joints[12];
+        let wrist = g.joints[Joint::Wrist.index()];
+        let middle_tip = g.joints[Joint::MiddleTip.index()];
         assert!(middle_tip.y < wrist.y - 150.0, "fingers up: {middle_tip:?}");
-        assert!(g.joints[4].x > wrist.x + 40.0, "right thumb on +x: {:?}", g.joints[4]);
+        let thumb = Joint::ThumbTip.index();
+        assert!(g.joints[thumb].x > wrist.x + 40.0, "right thumb on +x: {:?}", g.joints[thumb]);
         assert!(g.palm_centre.z < wrist.z, "palm surface faces the camera");
         assert_eq!(g.extended, [true; 5]);
         let left = pose.geometry(&HandShape::default(), Side::Left);
-        assert!(left.joints[4].x < wrist.x - 40.0, "left thumb on -x");
+        assert!(left.joints[thumb].x < wrist.x - 40.0, "left thumb on -x");
         assert_eq!(g.capsules.len(), 21);
     }
 
@@ -245,7 +246,7 @@ mod tests {
         let mut pose = HandPose::default();
         pose.fingers[1] = [80.0 * DEG, 0.0, 100.0 * DEG, 60.0 * DEG];
         let g = pose.geometry(&HandShape::default(), Side::Right);
-        let tip = g.joints[8];
+        let tip = g.joints[Joint::IndexTip.index()];
         assert!(tip.z < pose.wrist_mm.z, "curled index tip is on the palm side (towards the camera)");
         assert!(!g.extended[1] && g.extended[2]);
         pose.fingers[1] = [3.0, f32::NAN, -1.0, 9.0];
@@ -260,7 +261,7 @@ mod tests {
             let c = g.capsules.iter().find(|c| c.part == part::digit(f, 2)).expect("distal");
             let dir = (c.b - c.a).normalize();
             let extreme = c.b + dir * c.radius;
-            assert!((extreme - g.joints[4 + 4 * f]).norm() < 1e-3);
+            assert!((extreme - g.joints[FINGERS[f].tip().index()]).norm() < 1e-3);
         }
     }
 }

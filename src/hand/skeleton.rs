@@ -342,7 +342,7 @@ mod tests {
         assert_eq!(Joint::Wrist.parent(), None);
         // Every finger's tip is the fourth joint after its base, in five blocks of four.
         let tips: Vec<usize> = FINGERS.iter().map(|f| f.tip().index()).collect();
-        assert_eq!(tips, vec![4, 8, 12, 16, 20]);
+        assert_eq!(tips, crate::depth::truth::TIP_JOINTS.to_vec(), "the truth's tip joints are the skeleton's");
     }
 
     #[test]

@@ -248,6 +248,9 @@ const FRONT_AREA_MM2: f32 = 2000.0;
 const BODY_SMOOTHING: f32 = 0.3;
 /// ...unless the two lie this far apart (mm): then the body seen is taken as it is.
 const BODY_JUMP_MM: f32 = 150.0;
+/// Neighbouring lattice points are depth-continuous within `continuity_mm` plus this
+/// fraction of their depth (a surface seen obliquely steps further at a distance).
+const CONTINUITY_PER_MM: f32 = 0.03;
 
 /// Segmentation stage with its scratch memory.
 pub struct Segmenter {
@@ -905,7 +908,7 @@ impl<const LATTICE: usize> Fill<'_, LATTICE> {
             lu1 = lu1.max(lx);
             lv0 = lv0.min(ly);
             lv1 = lv1.max(ly);
-            let tol = self.cont + 0.03 * zp;
+            let tol = self.cont + CONTINUITY_PER_MM * zp;
             let (mut exit, mut edge) = (false, false);
             for k in 0..8 {
                 let q = c.wrapping_add_signed(offs[k]);

@@ -17,7 +17,7 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 
 use crate::depth::{FrameTruth, HandTruth, SequenceMeta};
-use crate::hand::{HandGeometry, HandPose};
+use crate::hand::{FingerJoints, HandGeometry, HandPose, FINGERS};
 use render::{ray_hit, Prim, Renderer, Scene, Table, NO_HAND};
 use script::{Resolved, Script, HOME_Y_MM, REACH_MM};
 use sensor::SensorModel;
@@ -160,8 +160,8 @@ impl Synth {
             let track = &self.script.script.hands[h];
             let g = &self.geometry[h];
             let mut visible = [false; 5];
-            for f in 0..5 {
-                visible[f] = self.tip_visible(h, f, g.joints[4 + 4 * f]);
+            for f in FINGERS {
+                visible[f.index()] = self.tip_visible(h, f.index(), g.joints[f.tip().index()]);
             }
             hands.push(HandTruth {
                 id: track.id,
