@@ -438,41 +438,14 @@ fn cursor(g: &mut Gestures, turn: &Turn<'_>, events: &mut Vec<GestureEvent>) {
                     }
                     events.push(e);
                 } else {
-                    // The pose is gone. The thumb retracted (one finger left, the index
-                    // still tracked, or the one finger left unseen: an index that ran off
-                    // the image, the thumb having been the tip in view) while the hand was
-                    // steady: a select.
-                    let index_off = input.tips.is_empty() && input.extended == 1;
-                    let index_stays = h.count == 1 && (index_off || input.tips.iter().any(|tp| tp.id == a.tip));
-                    let long = t - a.since_ms >= cfg.cursor.min_cursor_ms;
-                    // Steady: the palm's net motion over the last 150 ms (robust to the
-                    // frame-to-frame jitter a velocity estimate amplifies), measured from
-                    // the window's oldest frame or, if that one glitched (the palm centre
-                    // jumping for a frame), from the next. A history shorter than half of
-                    // that (just restarted by a tracker swap, whose new hand changed the
-                    // pose) shows no steadiness.
-                    let now = h.now();
-                    let slow = |then: crate::hand::Sample| {
-                        let span = now.t_ms - then.t_ms;
-                        let dt = (span / 1000.0).max(1e-3) as f32;
-                        span >= 75.0
-                            && norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]) / dt <= cfg.cursor.max_select_speed_mm_s
-                    };
-                    let then = h.back(150.0);
-                    let steady = slow(then) || slow(h.back(now.t_ms - then.t_ms - 1.0));
-                    // The pose was held: most frames of the cursor's life, before the
-                    // thumb's last 100 ms, showed two tips. A second tip that flickers in
-                    // and out (a resting hand's knuckle) makes a cursor, but no select.
-                    let life = t - a.since_ms;
-                    let (all, twos) = h.raw_counts(life, |c| c == 2);
-                    let (last, last_twos) = h.raw_counts(100.0, |c| c == 2);
-                    let held = 2 * (twos - last_twos) > all - last;
+                    // The pose is gone: a select, if the thumb retracted while the hand was
+                    // steady (`selects`).
                     let mut end = GestureEvent::new(Kind::Cursor, Phase::End, a.id, user, Hands::one(id), t);
                     if let Some(p) = pos_mm {
                         end.position = Some(cfg.touch.to_screen_clamped(p));
                         end.position_mm = Some(p);
                     }
-                    if index_stays && long && steady && held && !h.busy && !partner_pose {
+                    if selects(h, a, input, t, &cfg.cursor) && !h.busy && !partner_pose {
                         let gid = g.new_id();
                         let mut e = GestureEvent::new(Kind::Select, Phase::Instant, gid, user, Hands::one(id), t);
                         e.position = end.position;
@@ -485,6 +458,37 @@ fn cursor(g: &mut Gestures, turn: &Turn<'_>, events: &mut Vec<GestureEvent>) {
             }
         }
     }
+}
+
+/// Whether the end of cursor `a`, its pose gone, is a select: the thumb retracted (one
+/// finger left, the index still tracked, or the one finger left unseen: an index that ran
+/// off the image, the thumb having been the tip in view) while the hand was steady.
+fn selects(h: &HandState, a: Active, input: &HandInput, t: f64, cfg: &crate::config::CursorConfig) -> bool {
+    let index_off = input.tips.is_empty() && input.extended == 1;
+    let index_stays = h.count == 1 && (index_off || input.tips.iter().any(|tp| tp.id == a.tip));
+    let long = t - a.since_ms >= cfg.min_cursor_ms;
+    // Steady: the palm's net motion over the last 150 ms (robust to the
+    // frame-to-frame jitter a velocity estimate amplifies), measured from
+    // the window's oldest frame or, if that one glitched (the palm centre
+    // jumping for a frame), from the next. A history shorter than half of
+    // that (just restarted by a tracker swap, whose new hand changed the
+    // pose) shows no steadiness.
+    let now = h.now();
+    let slow = |then: crate::hand::Sample| {
+        let span = now.t_ms - then.t_ms;
+        let dt = (span / 1000.0).max(1e-3) as f32;
+        span >= 75.0 && norm2(now.palm[0] - then.palm[0], now.palm[1] - then.palm[1]) / dt <= cfg.max_select_speed_mm_s
+    };
+    let then = h.back(150.0);
+    let steady = slow(then) || slow(h.back(now.t_ms - then.t_ms - 1.0));
+    // The pose was held: most frames of the cursor's life, before the
+    // thumb's last 100 ms, showed two tips. A second tip that flickers in
+    // and out (a resting hand's knuckle) makes a cursor, but no select.
+    let life = t - a.since_ms;
+    let (all, twos) = h.raw_counts(life, |c| c == 2);
+    let (last, last_twos) = h.raw_counts(100.0, |c| c == 2);
+    let held = 2 * (twos - last_twos) > all - last;
+    index_stays && long && steady && held
 }
 
 /// Letter: the input letter held with confidence, with hysteresis.

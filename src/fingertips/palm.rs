@@ -603,17 +603,27 @@ fn link<const QUINCUNX: bool>(g: &mut Grid, jump: f32, lattice: f32) {
 /// Chamfer (3-4) distance transform on the grid: each node's distance to the blob's outside
 /// (`Grid::node_radius`, mm).
 fn distance_transform(det: &mut Detector, fx: f32, zmid: f32) {
-    let g: &mut Grid = &mut det.grid;
     // Chamfer (3-4) distance transform on the grid, padded by one background cell on every
     // side so the passes need no bounds tests; the outside of the blob is the boundary.
+    // Only background connected to the border is boundary: holes inside the hand (pixels a
+    // sensor dropped at a grazing angle) must not shrink the palm's inscribed circle.
+    let (gw, gh) = (det.grid.gw, det.grid.gh);
+    det.dt.clear();
+    det.dt.resize((gw + 2) * (gh + 2), DT_FAR);
+    outside_background(det);
+    open_large_holes(det, zmid);
+    chamfer(det, fx);
+}
+
+/// A distance-transform cell not yet reached.
+const DT_FAR: u32 = u32::MAX / 2;
+
+/// Mark the background connected to the grid's border as boundary (0).
+fn outside_background(det: &mut Detector) {
+    let g: &Grid = &det.grid;
     let (gw, gh) = (g.gw, g.gh);
     let pw = gw + 2;
     let dt = &mut det.dt;
-    // Only background connected to the border is boundary: holes inside the hand (pixels
-    // a sensor dropped at a grazing angle) must not shrink the palm's inscribed circle.
-    const FAR: u32 = u32::MAX / 2;
-    dt.clear();
-    dt.resize(pw * (gh + 2), FAR);
     // In each row, the cells before its first node and after its last are outside at once
     // (most of the background); only the background between them (gaps between fingers, and
     // holes) is flooded from its outside neighbours.
@@ -654,9 +664,16 @@ fn distance_transform(det: &mut Detector, fx: f32, zmid: f32) {
             }
         }
     }
-    // A large hole is background seen through the hand's outline, not dropped readings: the
-    // gap between two forearms that touch at both ends (hands held together), a thumb and
-    // finger ring held wide. It bounds the palms beside it.
+}
+
+/// A large hole is background seen through the hand's outline, not dropped readings: the
+/// gap between two forearms that touch at both ends (hands held together), a thumb and
+/// finger ring held wide. It bounds the palms beside it (it becomes boundary too).
+fn open_large_holes(det: &mut Detector, zmid: f32) {
+    let g: &Grid = &det.grid;
+    let (gh, pw) = (g.gh, g.gw + 2);
+    let dt = &mut det.dt;
+    const FAR: u32 = DT_FAR;
     let hole_min = det.config.hole_edge_mm2;
     if hole_min > 0.0 {
         let cell = g.stride as f32 * zmid * g.inv_fx;
@@ -687,7 +704,6 @@ fn distance_transform(det: &mut Detector, fx: f32, zmid: f32) {
             }
         }
     }
-    chamfer(det, fx);
 }
 
 /// The distance transform's two passes over `det.dt` (0 outside the hand, large inside),
