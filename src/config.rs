@@ -23,6 +23,21 @@ impl ConfigError {
     }
 }
 
+impl ConfigError {
+    /// TOML's error as one line: where it stands in `text` and what is wrong (TOML's own
+    /// message names the key).
+    pub fn parse(text: &str, e: &toml::de::Error) -> Self {
+        let message = e.message().lines().next().unwrap_or("").trim().to_string();
+        match e.span() {
+            Some(s) => {
+                let line = 1 + text[..s.start.min(text.len())].matches('\n').count();
+                ConfigError::Parse(format!("line {line}: {message}"))
+            }
+            None => ConfigError::Parse(message),
+        }
+    }
+}
+
 /// Check that each of `values` (key, value) is a finite number of at least 0.
 pub fn non_negative(values: &[(&str, f32)]) -> Result<(), ConfigError> {
     match values.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
@@ -49,5 +64,14 @@ mod tests {
         assert_eq!(e.to_string(), "a.c = -2: must be a non-negative number");
         assert!(positive(&[("a.d", f32::NAN)]).expect_err("nan").to_string().starts_with("a.d = NaN"));
         assert!(positive(&[("a.e", 0.5)]).is_ok());
+    }
+
+    #[test]
+    fn a_parse_error_is_one_line_with_its_line_number() {
+        let text = "[a]\nx = 1\ny = =\n";
+        let e = toml::from_str::<toml::Table>(text).expect_err("bad");
+        let msg = ConfigError::parse(text, &e).to_string();
+        assert!(msg.starts_with("line 3: "), "{msg}");
+        assert_eq!(msg.lines().count(), 1, "{msg}");
     }
 }

@@ -38,7 +38,7 @@ impl EngineConfig {
     /// Parse a TOML configuration once into checked settings; unknown keys and bad values
     /// are refused with the key's name (and the value).
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        let c: EngineConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let c: EngineConfig = toml::from_str(text).map_err(|e| ConfigError::parse(text, &e))?;
         c.validate()?;
         Ok(c)
     }

@@ -191,6 +191,57 @@ fn bad_sequences_fail_with_a_named_problem_and_no_panic() {
     assert!(text(&o).contains("nope"), "{}", text(&o));
 }
 
+#[test]
+fn an_8_bit_depth_frame_is_refused_like_any_other_kind() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let seq = dir.path().join("s");
+    let o = touchless(&["synth", "--script", "swipe", "--out", seq.to_str().expect("utf8"), "--frames", "2", "--no-labels"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (w, h) = (320u32, 240u32);
+    let f = fs::File::create(seq.join("depth/000001.png")).expect("create");
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.write_header().expect("header").write_image_data(&vec![100u8; (w * h) as usize]).expect("data");
+    for cmd in [vec!["info"], vec!["track", "--out", "-"]] {
+        let mut args = vec![cmd[0], seq.to_str().expect("utf8")];
+        args.extend_from_slice(&cmd[1..]);
+        let o = touchless(&args);
+        assert_eq!(o.status.code(), Some(1), "{cmd:?}: {}", text(&o));
+        assert!(text(&o).contains("000001.png") && text(&o).contains("16-bit"), "{cmd:?}: {}", text(&o));
+    }
+}
+
+#[test]
+fn a_missing_path_names_its_error_once() {
+    for cmd in [vec!["info", "/nonexistent/seq"], vec!["track", "/nonexistent/seq", "--out", "-"]] {
+        let o = touchless(&cmd);
+        assert_eq!(o.status.code(), Some(1), "{cmd:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.matches("os error 2").count(), 1, "{cmd:?}: {err}");
+        assert_eq!(err.matches("/nonexistent/seq").count(), 1, "{cmd:?}: {err}");
+    }
+}
+
+#[test]
+fn one_configuration_file_serves_every_command_and_a_bad_one_is_one_line() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let cfg = dir.path().join("c.toml");
+    fs::write(&cfg, "[server]\nhttp = \"127.0.0.1:7001\"\n\n[fingertips.reject]\nfist_factor = 2.2\n").expect("cfg");
+    let o = touchless(&["config", "--config", cfg.to_str().expect("utf8")]);
+    assert!(o.status.success(), "a [server] table is not refused: {}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("fist_factor = 2.2"), "{}", text(&o));
+    fs::write(&cfg, "[track]\ntip_gate_mm = 40.0\n\n[fingertips]\nfist_factr = 2.0\n").expect("cfg");
+    let o = touchless(&["config", "--config", cfg.to_str().expect("utf8")]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("c.toml: line 5") && err.contains("fist_factr"), "{err}");
+    fs::write(&cfg, "[fingertips.palm]\nreach_mm = -1.0\n").expect("cfg");
+    let o = touchless(&["config", "--config", cfg.to_str().expect("utf8")]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fingertips.palm.reach_mm = -1"), "{}", text(&o));
+}
+
 fn copy_dir(from: &Path, to: &Path) {
     fs::create_dir_all(to).expect("mkdir");
     for e in fs::read_dir(from).expect("read_dir") {

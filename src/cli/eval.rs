@@ -73,7 +73,7 @@ pub struct Raw {
 
 pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> {
     let cfg = config.load()?;
-    let mut reader = depth::open(seq).with_context(|| format!("cannot open {seq}"))?;
+    let mut reader = depth::open(seq).context("cannot open the sequence")?;
     let m = reader.meta().clone();
     let mut pipeline = Pipeline::new(cfg.for_sensor(m.min_range_mm()));
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);

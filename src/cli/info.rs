@@ -16,7 +16,7 @@ pub struct InfoArgs {
 }
 
 pub fn run(a: InfoArgs) -> anyhow::Result<()> {
-    let mut reader = depth::open(&a.seq).with_context(|| format!("cannot open {}", a.seq))?;
+    let mut reader = depth::open(&a.seq).context("cannot open the sequence")?;
     let summary = validate_all(reader.as_mut()).with_context(|| format!("{} is not a valid sequence", a.seq))?;
     let m = reader.meta().clone();
     let (mut hands, mut joints, mut letters, mut tips) = (0usize, false, 0usize, 0usize);

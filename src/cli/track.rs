@@ -26,7 +26,9 @@ pub struct TrackArgs {
     pub config: ConfigArg,
 }
 
-/// `--config FILE`: a TOML file with `[segment]`, `[fingertips]` and `[track]` tables.
+/// `--config FILE`: a TOML file with `[segment]`, `[fingertips]`, `[track]` and
+/// `[gestures.*]` tables. One file serves every command: its `[server]` table, for
+/// `touchless serve`, is checked and otherwise left aside.
 #[derive(Debug, Args, Clone)]
 pub struct ConfigArg {
     /// Engine configuration (TOML); see docs/configuration.md.
@@ -40,7 +42,8 @@ impl ConfigArg {
             None => Ok(EngineConfig::default()),
             Some(p) => {
                 let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
-                EngineConfig::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
+                let file = touchless::serve::ServeFile::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+                Ok(file.engine())
             }
         }
     }
@@ -51,7 +54,7 @@ pub fn run(a: TrackArgs) -> anyhow::Result<()> {
     let mut src: Box<dyn Source> = if source::is_live(&a.seq) {
         source::open(&a.seq, false)?
     } else {
-        Box::new(SeqSource::new(&a.seq, false).with_context(|| format!("cannot open {}", a.seq))?)
+        Box::new(SeqSource::new(&a.seq, false).context("cannot open the sequence")?)
     };
     let info = src.info().clone();
     let out: Box<dyn Write> = if a.out.as_os_str() == "-" {

@@ -5,12 +5,10 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SeqError {
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// The I/O error is in the message, not a source: a chain printed whole would give it
+    /// twice.
+    #[error("{path}: {err}")]
+    Io { path: PathBuf, err: std::io::Error },
     #[error("{path}: line {line}: invalid JSON: {msg}")]
     Json { path: PathBuf, line: usize, msg: String },
     #[error("{path}: not a readable PNG: {msg}")]
@@ -33,7 +31,7 @@ pub enum SeqError {
 
 impl SeqError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        SeqError::Io { path: path.into(), source }
+        SeqError::Io { path: path.into(), err: source }
     }
     pub(crate) fn invalid(path: impl Into<PathBuf>, msg: impl Into<String>) -> Self {
         SeqError::Invalid { path: path.into(), msg: msg.into() }

@@ -16,7 +16,8 @@ pub struct Decoded {
     pub height: u32,
 }
 
-/// Decode a greyscale PNG of 16 bits (or 8, widened) into `out`.
+/// Decode a 16-bit greyscale PNG into `out`. Any other kind is refused: an 8-bit image is
+/// no depth (its 255 levels would read as millimetres), whatever its size.
 pub fn read_gray16(path: &Path, out: &mut Vec<u16>, scratch: &mut Vec<u8>) -> Result<Decoded, SeqError> {
     let file = File::open(path).map_err(|e| SeqError::io(path, e))?;
     let mut decoder = png::Decoder::new(BufReader::new(file));
@@ -33,7 +34,6 @@ pub fn read_gray16(path: &Path, out: &mut Vec<u16>, scratch: &mut Vec<u8>) -> Re
         (png::ColorType::Grayscale, png::BitDepth::Sixteen) => {
             out.extend(scratch[..n * 2].chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])));
         }
-        (png::ColorType::Grayscale, png::BitDepth::Eight) => out.extend(scratch[..n].iter().map(|&b| b as u16)),
         (ct, bd) => return Err(png_err(path, format!("expected 16-bit greyscale depth, found {ct:?} at {bd:?} bits"))),
     }
     Ok(Decoded { width: w, height: h })

@@ -94,7 +94,7 @@ pub struct ServeFile {
 
 impl ServeFile {
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        let f: ServeFile = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let f: ServeFile = toml::from_str(text).map_err(|e| ConfigError::parse(text, &e))?;
         f.engine().validate()?;
         Ok(f)
     }

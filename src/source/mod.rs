@@ -36,6 +36,9 @@ pub enum SourceError {
     NoScript { name: String },
     #[error("{spec}: {message}")]
     Open { spec: String, message: String },
+    /// A recorded sequence that cannot be opened (the message names its file).
+    #[error("{0}")]
+    Sequence(String),
     #[error("{spec}: frame {frame}: {message}")]
     Frame { spec: String, frame: usize, message: String },
 }

@@ -15,7 +15,7 @@ pub struct SeqSource {
 
 impl SeqSource {
     pub fn new(spec: &str, looping: bool) -> Result<Self, SourceError> {
-        let reader = depth::open(spec).map_err(|e| SourceError::Open { spec: spec.into(), message: e.to_string() })?;
+        let reader = depth::open(spec).map_err(|e| SourceError::Sequence(e.to_string()))?;
         let info = SourceInfo::from_meta(spec, reader.meta());
         Ok(SeqSource { spec: spec.into(), info, reader, i: 0, lap: 0, looping })
     }
