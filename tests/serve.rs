@@ -249,13 +249,31 @@ async fn refuses_to_listen_beyond_loopback_without_a_token() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_token_is_checked() {
     let mut file = loopback(&["synth:idle"]);
-    file.server.token = Some("s3cret".into());
+    file.server.token = Some("s3cret-s3cret-s3cret".into());
     let running = serve::start(file).await.expect("starts");
     let addr = running.addr;
     assert!(tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.is_err(), "no token: refused");
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws?token=s3cret")).await.expect("with the token");
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws?token=s3cret-s3cret-s3cret")).await.expect("with the token");
     assert_eq!(next_json(&mut ws).await["type"], "hello");
     running.stop().await;
+}
+
+/// An empty or short token (an unset shell variable, `--token ""`) refuses to start, so it
+/// cannot open the server with `?token=`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_empty_or_short_token_is_refused_at_start() {
+    for token in ["", "short"] {
+        let mut file = loopback(&["synth:idle"]);
+        file.server.token = Some(token.into());
+        let e = match serve::start(file).await {
+            Ok(running) => {
+                running.stop().await;
+                panic!("token {token:?} was accepted");
+            }
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains("server.token") && e.contains("16"), "{e}");
+    }
 }
 
 /// A client that stops reading is dropped once its socket stays blocked; another client on

@@ -79,7 +79,10 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     rt.block_on(async move {
         let running = serve::start(file).await?;
         tracing::info!("touchless serve: http://{}/ (WebSocket /ws, TUIO /tuio); Ctrl-C to stop", running.addr);
-        eprintln!("touchless: serving on http://{} (JSON /ws, TUIO /tuio, /health, /metrics, /api/status)", running.addr);
+        eprintln!(
+            "touchless: serving on http://{} (open it for the demo page; JSON /ws, TUIO /tuio, /health, /metrics, /api/status)",
+            running.addr
+        );
         serve::shutdown_signal().await;
         eprintln!("touchless: shutting down");
         running.stop().await;

@@ -103,6 +103,9 @@ impl ServeFile {
     }
 }
 
+/// The shortest token accepted (bytes).
+pub const MIN_TOKEN_BYTES: usize = 16;
+
 /// A running server (for tests and embedding): its address and a handle to stop it.
 pub struct Running {
     pub addr: SocketAddr,
@@ -159,8 +162,15 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         IpAddr::V4(a) => a.is_loopback(),
         IpAddr::V6(a) => a.is_loopback(),
     };
+    if let Some(t) = c.token.as_ref().filter(|t| t.len() < MIN_TOKEN_BYTES) {
+        // An empty `--token "$UNSET"` must not open the server.
+        anyhow::bail!("server.token is {} bytes long: a token needs at least {MIN_TOKEN_BYTES}", t.len());
+    }
     if !loopback && c.token.is_none() && !c.insecure {
         anyhow::bail!("listening on {addr} (not loopback) needs a token (--token or server.token) or an explicit --insecure");
+    }
+    if !loopback && c.token.is_none() {
+        tracing::warn!("--insecure: listening on {addr} beyond loopback with no token; anyone who reaches it can connect");
     }
     anyhow::ensure!(!sources.is_empty(), "no source: give --source or server.sources");
     let (tuio1, tuio2) = (resolve(&c.tuio)?, resolve(&c.tuio2)?);
