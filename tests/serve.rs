@@ -258,6 +258,110 @@ async fn a_token_is_checked() {
     running.stop().await;
 }
 
+/// Setting `allowed_origins` keeps the server's own demo page working: its origin is the
+/// server's, which is always allowed. Other origins not listed are refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_servers_own_origin_is_always_allowed() {
+    use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+    let mut file = loopback(&["synth:idle"]);
+    file.server.allowed_origins = vec!["http://example.com".into()];
+    let running = serve::start(file).await.expect("starts");
+    let addr = running.addr;
+    let with_origin = |origin: String| {
+        let mut req = format!("ws://{addr}/ws").into_client_request().expect("request");
+        req.headers_mut().insert("origin", origin.parse().expect("header"));
+        req
+    };
+    let (mut ws, _) = tokio_tungstenite::connect_async(with_origin(format!("http://{addr}"))).await.expect("the server's own page");
+    assert_eq!(next_json(&mut ws).await["type"], "hello");
+    assert!(tokio_tungstenite::connect_async(with_origin("http://elsewhere.example".into())).await.is_err(), "another origin");
+    let (mut ws, _) = tokio_tungstenite::connect_async(with_origin("http://example.com".into())).await.expect("a listed origin");
+    assert_eq!(next_json(&mut ws).await["type"], "hello");
+    running.stop().await;
+}
+
+/// A client message over the size limit closes the socket with close code 1009 (message
+/// too big), not a dropped connection.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_over_long_message_is_closed_with_code_1009() {
+    let running = serve::start(loopback(&["synth:idle"])).await.expect("starts");
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{}/ws", running.addr)).await.expect("connects");
+    assert_eq!(next_json(&mut ws).await["type"], "hello");
+    let long = format!("{{\"type\":\"ping\",\"pad\":\"{}\"}}", "x".repeat(64 * 1024));
+    ws.send(Message::Text(long.into())).await.expect("sends");
+    let code = tokio::time::timeout(Duration::from_secs(20), async {
+        while let Some(m) = ws.next().await {
+            match m {
+                Ok(Message::Close(f)) => return f.map(|f| u16::from(f.code)),
+                Ok(_) => continue,
+                Err(_) => return None,
+            }
+        }
+        None
+    })
+    .await
+    .expect("closed in time");
+    assert_eq!(code, Some(1009));
+    running.stop().await;
+}
+
+/// One HTTP GET on a fresh connection; the whole response.
+async fn http_get(addr: std::net::SocketAddr, path: &str) -> String {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut s = tokio::net::TcpStream::connect(addr).await.expect("tcp");
+    s.write_all(format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes()).await.expect("w");
+    let mut out = String::new();
+    s.read_to_string(&mut out).await.expect("r");
+    out
+}
+
+/// With a token set, `/api/status` and `/metrics` need it too; `/health` does not.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn status_and_metrics_need_the_token_when_one_is_set() {
+    let mut file = loopback(&["synth:idle"]);
+    file.server.token = Some("0123456789abcdef".into());
+    let running = serve::start(file).await.expect("starts");
+    let addr = running.addr;
+    for path in ["/api/status", "/metrics"] {
+        assert!(http_get(addr, path).await.starts_with("HTTP/1.1 401"), "{path} without the token");
+        let ok = http_get(addr, &format!("{path}?token=0123456789abcdef")).await;
+        assert!(ok.starts_with("HTTP/1.1 200"), "{path} with the token: {ok}");
+    }
+    assert!(http_get(addr, "/health").await.starts_with("HTTP/1.1 200"));
+    running.stop().await;
+}
+
+/// The file server serves the demo's own pages, scripts, styles and `data/`, and nothing
+/// else of its folder (no `package.json`, no `test/`), nor a link out of it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_the_demos_own_files_are_served() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let root = dir.path().join("web");
+    std::fs::create_dir_all(root.join("data")).expect("mkdir");
+    std::fs::create_dir_all(root.join("test")).expect("mkdir");
+    for (f, body) in
+        [("index.html", "<p>demo"), ("app.js", "//app"), ("package.json", "{}"), ("test/e2e.mjs", "//t"), ("data/items.json", "[]")]
+    {
+        std::fs::write(root.join(f), body).expect("write");
+    }
+    let secret = dir.path().join("secret.txt");
+    std::fs::write(&secret, "secret").expect("write");
+    std::os::unix::fs::symlink(&secret, root.join("leak.html")).expect("symlink");
+    let mut file = loopback(&["synth:idle"]);
+    file.server.web_root = Some(root);
+    let running = serve::start(file).await.expect("starts");
+    let addr = running.addr;
+    for ok in ["/", "/index.html", "/app.js", "/data/items.json"] {
+        assert!(http_get(addr, ok).await.starts_with("HTTP/1.1 200"), "{ok}");
+    }
+    for no in ["/package.json", "/test/e2e.mjs", "/leak.html", "/../secret.txt", "/data/../package.json", "/.hidden.js"] {
+        let r = http_get(addr, no).await;
+        assert!(r.starts_with("HTTP/1.1 404") || r.starts_with("HTTP/1.1 400"), "{no}: {r}");
+        assert!(!r.contains("secret") && !r.contains("{}"), "{no}: {r}");
+    }
+    running.stop().await;
+}
+
 /// An empty or short token (an unset shell variable, `--token ""`) refuses to start, so it
 /// cannot open the server with `?token=`.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

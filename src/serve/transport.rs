@@ -12,7 +12,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use axum::body::Bytes;
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{close_code, CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -53,7 +53,10 @@ fn refuse(st: &AppState, q: &AuthQuery, headers: &HeaderMap) -> Option<Response>
         }
     }
     if let Some(origin) = headers.get("origin").and_then(|v| v.to_str().ok()) {
-        if !st.allowed_origins.is_empty() && !st.allowed_origins.iter().any(|o| o == "*" || o == origin) {
+        // The server's own pages (the demo it serves) are always allowed.
+        let host = headers.get("host").and_then(|v| v.to_str().ok());
+        let own = host.is_some_and(|h| origin.strip_prefix("http://").or_else(|| origin.strip_prefix("https://")) == Some(h));
+        if !own && !st.allowed_origins.is_empty() && !st.allowed_origins.iter().any(|o| o == "*" || o == origin) {
             tracing::info!("refused a browser from origin {origin}");
             return Some((StatusCode::FORBIDDEN, "origin not allowed").into_response());
         }
@@ -64,22 +67,61 @@ fn refuse(st: &AppState, q: &AuthQuery, headers: &HeaderMap) -> Option<Response>
 pub fn router(st: AppState, web_root: Option<std::path::PathBuf>) -> Router {
     let r = Router::new()
         .route("/health", get(|| async { "ok\n" }))
-        .route(
-            "/metrics",
-            get(|State(st): State<AppState>| async move { ([("content-type", "text/plain; version=0.0.4")], st.hub.metrics()) }),
-        )
+        .route("/metrics", get(metrics))
         .route("/api/status", get(status))
         .route("/ws", get(ws_json_handler))
         .route("/tuio", get(tuio_ws_handler))
         .with_state(st);
-    match web_root {
-        Some(dir) => r.fallback_service(ServeDir::new(dir)),
+    // Only the demo's own files, resolved inside its folder (a link out of it is not
+    // followed; `package.json`, `node_modules/` and `test/` are not served).
+    match web_root.and_then(|d| d.canonicalize().ok()) {
+        Some(root) => r.fallback(move |req: axum::extract::Request| demo_file(root.clone(), req)),
         None => r,
     }
 }
 
-async fn status(State(st): State<AppState>) -> impl IntoResponse {
+/// Whether a request path names one of the demo's own files: a page, script or style sheet
+/// in the folder itself, or anything under `data/`; no hidden name, no `..`.
+fn demo_path(path: &str) -> bool {
+    let segs: Vec<&str> = path.trim_start_matches('/').split('/').collect();
+    if segs.iter().any(|s| s.is_empty() || s.starts_with('.') || s.contains('\\')) {
+        return path == "/";
+    }
+    match segs.as_slice() {
+        [file] => [".html", ".js", ".css"].iter().any(|e| file.ends_with(e)),
+        ["data", ..] => true,
+        _ => false,
+    }
+}
+
+async fn demo_file(root: std::path::PathBuf, req: axum::extract::Request) -> Response {
+    use tower::ServiceExt;
+    let path = req.uri().path().to_string();
+    let inside = |p: &std::path::Path| p.canonicalize().is_ok_and(|c| c.starts_with(&root));
+    let file = if path == "/" { root.join("index.html") } else { root.join(path.trim_start_matches('/')) };
+    if !demo_path(&path) || !inside(&file) {
+        return (StatusCode::NOT_FOUND, "not found").into_response();
+    }
+    match ServeDir::new(&root).oneshot(req).await {
+        Ok(r) => r.into_response(),
+        Err(e) => match e {},
+    }
+}
+
+/// `/metrics` (Prometheus text); needs the token when one is set.
+async fn metrics(State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
+    if let Some(r) = refuse(&st, &q, &headers) {
+        return r;
+    }
+    ([("content-type", "text/plain; version=0.0.4")], st.hub.metrics()).into_response()
+}
+
+/// `/api/status`; needs the token when one is set.
+async fn status(State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
     use std::sync::atomic::Ordering;
+    if let Some(r) = refuse(&st, &q, &headers) {
+        return r;
+    }
     let c = &st.hub.counters;
     let sources = st.hub.sources.lock().map(|s| s.clone()).unwrap_or_default();
     axum::Json(serde_json::json!({
@@ -91,6 +133,7 @@ async fn status(State(st): State<AppState>) -> impl IntoResponse {
         "frames": c.frames.load(Ordering::Relaxed),
         "dropped_messages": c.dropped_messages.load(Ordering::Relaxed),
     }))
+    .into_response()
 }
 
 async fn ws_json_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
@@ -257,11 +300,15 @@ async fn json_client(socket: WebSocket, st: AppState) {
                 Some(Ok(Message::Close(_))) | None => break,
                 Some(Ok(_)) => {}
                 Some(Err(e)) => {
-                    // Over-long messages end here: the protocol error closes the socket. A
-                    // client that just went away (a tab closed, the network dropped) sent
+                    // Over-long messages end here, with close code 1009 (message too big).
+                    // A client that just went away (a tab closed, the network dropped) sent
                     // nothing bad.
                     if is_protocol_violation(&e) {
                         Hub::inc(&st.hub.counters.bad_client_messages, 1);
+                    }
+                    if is_too_long(&e) {
+                        let frame = CloseFrame { code: close_code::SIZE, reason: "message too long".into() };
+                        let _ = tokio::time::timeout(st.stall_timeout, tx.send(Message::Close(Some(frame)))).await;
                     }
                     tracing::debug!("client read error: {e}");
                     break;
@@ -273,6 +320,19 @@ async fn json_client(socket: WebSocket, st: AppState) {
             }
         }
     }
+}
+
+/// Whether a WebSocket read error is a message or frame over the size limit.
+fn is_too_long(e: &axum::Error) -> bool {
+    use tungstenite::error::{CapacityError, Error as WsError};
+    let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(s) = src {
+        if let Some(WsError::Capacity(c)) = s.downcast_ref::<WsError>() {
+            return matches!(c, CapacityError::MessageTooLong { .. });
+        }
+        src = s.source();
+    }
+    false
 }
 
 /// Whether a WebSocket read error is the client's doing (an over-long message, a malformed
