@@ -4,7 +4,10 @@
 //! else it starts a new user. A hand keeps its user while its track lives, also through the
 //! frames where the tracker holds the track without reporting it (a hand missed for a frame
 //! or two comes back with its user, not as a new user). A user showing both hands faces the
-//! sensor, so the hand at larger camera x is the user's left.
+//! sensor, so the hand at larger camera x is the user's left. A new user takes the lowest id
+//! no user holds: a user's id is free again once none of its hands has been seen for
+//! `MEMORY_FRAMES`, so ids stay small over a long day (a client following user 0 finds the
+//! next user 0).
 //! Cost: O(hands²) per frame, fixed tables, no allocation.
 
 use touchless_gestures::Side;
@@ -43,12 +46,11 @@ pub struct Users {
     /// The hands of the last frames, present or unseen for at most `MEMORY_FRAMES`.
     known: [Known; KNOWN],
     len: usize,
-    next_user: u32,
 }
 
 impl Default for Users {
     fn default() -> Self {
-        Users { known: [NO_ONE; KNOWN], len: 0, next_user: 0 }
+        Users { known: [NO_ONE; KNOWN], len: 0 }
     }
 }
 
@@ -135,12 +137,15 @@ impl Users {
         }
         match best {
             Some((u, _)) => u,
-            None => {
-                let u = self.next_user;
-                self.next_user = self.next_user.wrapping_add(1);
-                u
-            }
+            None => self.free_user(hands, assigned),
         }
+    }
+
+    /// The lowest id neither a hand of this frame already has nor a remembered hand holds.
+    fn free_user(&self, hands: &[TrackedHand], assigned: &[bool]) -> u32 {
+        let taken =
+            |u: u32| self.known[..self.len].iter().any(|k| k.user == u) || hands.iter().zip(assigned).any(|(h, &a)| a && h.user == u);
+        (0..).find(|&u| !taken(u)).unwrap_or(0)
     }
 
     /// Remember this frame's hands, then the unseen ones not yet forgotten (most recently
@@ -221,6 +226,29 @@ mod tests {
         let mut f = frame(&[(2, [300.0, 0.0, 900.0])]);
         u.assign(&mut f);
         assert_ne!(f.hands()[0].user, user);
+    }
+
+    #[test]
+    fn a_users_id_is_given_again_once_the_user_is_long_gone() {
+        let mut u = Users::default();
+        let mut f = frame(&[(0, [-400.0, 0.0, 900.0]), (1, [400.0, 0.0, 900.0])]);
+        u.assign(&mut f);
+        let (a, b) = (f.hands()[0].user, f.hands()[1].user);
+        assert_eq!((a, b), (0, 1), "two users far apart");
+        // User 0 leaves; user 1 stays. While user 0 is remembered, a newcomer elsewhere is a
+        // new user; once it is forgotten, the newcomer takes id 0 again.
+        for i in 0..MEMORY_FRAMES + 2 {
+            let mut f = frame(&[(1, [400.0, 0.0, 900.0])]);
+            u.assign(&mut f);
+            assert_eq!(f.hands()[0].user, 1, "frame {i}");
+        }
+        let mut f = frame(&[(1, [400.0, 0.0, 900.0]), (7, [-1400.0, 0.0, 900.0])]);
+        u.assign(&mut f);
+        assert_eq!(f.hands()[1].user, 0, "the lowest free id");
+        // A newcomer while both ids are held gets the next.
+        let mut f = frame(&[(1, [400.0, 0.0, 900.0]), (7, [-1400.0, 0.0, 900.0]), (9, [1600.0, 0.0, 900.0])]);
+        u.assign(&mut f);
+        assert_eq!(f.hands()[2].user, 2);
     }
 
     #[test]
