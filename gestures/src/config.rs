@@ -352,11 +352,21 @@ pub struct TouchConfig {
     pub box_max_mm: [f32; 3],
     /// Mirror x so that the user's left is the screen's left (the spec's convention).
     pub mirror: bool,
+    /// A touch whose fingertip goes missing lives this long (ms), moving on as it moved,
+    /// before it is lifted: a tip the tracker misses for a frame or a few does not make
+    /// clients see a tap. 0 lifts it at once.
+    pub grace_ms: f64,
 }
 
 impl Default for TouchConfig {
     fn default() -> Self {
-        TouchConfig { enabled: true, box_min_mm: [-350.0, -250.0, 150.0], box_max_mm: [350.0, 250.0, 1800.0], mirror: true }
+        TouchConfig {
+            enabled: true,
+            box_min_mm: [-350.0, -250.0, 150.0],
+            box_max_mm: [350.0, 250.0, 1800.0],
+            mirror: true,
+            grace_ms: 150.0,
+        }
     }
 }
 

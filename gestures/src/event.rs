@@ -263,4 +263,10 @@ pub struct Touch {
     /// Depth inside the box, 0 at its near face, 1 at its far face.
     pub z: f32,
     pub pos_mm: [f32; 3],
+    /// The touch's own velocity in those units per second (x, y, z).
+    pub vx: f32,
+    pub vy: f32,
+    pub vz: f32,
+    /// Its acceleration: how fast that velocity changes (units per second²).
+    pub accel: f32,
 }

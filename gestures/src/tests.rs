@@ -2,6 +2,7 @@
 #![allow(clippy::cloned_ref_to_slice_refs)]
 
 use super::*;
+use crate::config::TouchConfig;
 use proptest::prelude::*;
 
 const DT: f64 = 1000.0 / 30.0;
@@ -966,10 +967,50 @@ fn touches_go_down_move_and_up_mirrored() {
     assert!(r.touches[0].x < 0.5);
     r.step(&[at(h.clone(), 10.0, 0.0, 0.0)]);
     assert_eq!(r.touches[0].phase, TouchPhase::Move);
-    r.step(&[]);
-    assert_eq!(r.touches[0].phase, TouchPhase::Up);
+    // Gone: held within the grace time, then lifted once.
+    let grace = TouchConfig::default().grace_ms;
+    let mut phases = Vec::new();
+    for _ in 0..((grace / DT) as usize + 3) {
+        r.step(&[]);
+        phases.extend(r.touches.iter().map(|t| t.phase));
+    }
+    assert_eq!(phases.iter().filter(|&&p| p == TouchPhase::Up).count(), 1, "{phases:?}");
+    assert_eq!(phases.last(), Some(&TouchPhase::Up), "{phases:?}");
+    assert!(phases.iter().take_while(|&&p| p != TouchPhase::Up).count() >= (grace / DT) as usize - 1, "{phases:?}");
     r.step(&[]);
     assert!(r.touches.is_empty());
+}
+
+/// A fingertip the tracker misses for a frame or a few comes back as the same touch: no up
+/// and down between, which clients would read as a tap. Its touch carries its own velocity.
+#[test]
+fn a_tip_missed_for_a_few_frames_keeps_its_touch_and_its_velocity() {
+    let mut r = Run::new();
+    let mut phases = Vec::new();
+    let mut vx = Vec::new();
+    for i in 0..20 {
+        // The hand moves 6 mm a frame towards camera +x (screen left, mirrored); its tip is
+        // missed in frames 8 and 12-14.
+        let h = at(hand(1, [0.0, 0.0, 600.0], 1), 6.0 * i as f32, 0.0, 0.0);
+        let missed = i == 8 || (12..=14).contains(&i);
+        r.step(&if missed { vec![] } else { vec![h] });
+        phases.extend(r.touches.iter().map(|t| t.phase));
+        vx.extend(r.touches.iter().filter(|t| t.phase == TouchPhase::Move).map(|t| t.vx));
+    }
+    assert_eq!(phases.iter().filter(|&&p| p == TouchPhase::Down).count(), 1, "{phases:?}");
+    assert!(!phases.contains(&TouchPhase::Up), "{phases:?}");
+    // 6 mm per 33 ms frame over a 700 mm wide box, mirrored: about -0.26 screen widths per s.
+    let want = -(6.0 / (DT as f32 / 1000.0)) / 700.0;
+    let steady: Vec<f32> = vx[2..].to_vec();
+    assert!(steady.iter().all(|v| (v - want).abs() < 0.05), "vx {steady:?}, want {want}");
+    // The hand's own velocity is not the touch's: a still hand with a moving tip.
+    let mut r = Run::new();
+    for i in 0..6 {
+        let mut h = hand(1, [0.0, 0.0, 600.0], 1);
+        h.tips[0].0 = -60.0 + 5.0 * i as f32;
+        r.step(&[h]);
+    }
+    assert!(r.touches[0].vx.abs() > 0.01, "the tip turns about a still palm: {:?}", r.touches[0]);
 }
 
 #[test]

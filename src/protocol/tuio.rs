@@ -16,6 +16,7 @@
 
 use rosc::{encoder, OscBundle, OscMessage, OscPacket, OscTime, OscType};
 use touchless_gestures::config::TouchConfig;
+use touchless_gestures::{Touch, TouchPhase};
 
 use crate::track::TrackedFrame;
 
@@ -42,44 +43,20 @@ fn box_vel(cfg: &TouchConfig, v: [f32; 3]) -> [f32; 3] {
     out
 }
 
-/// The three TUIO 1.1 bundles (2Dcur, 3Dcur, 2Dblb) of one frame, encoded.
-pub fn tuio1_bundles(frame: &TrackedFrame, fseq: i32, source: &str, cfg: &TouchConfig) -> Vec<Vec<u8>> {
+/// The three TUIO 1.1 bundles (2Dcur, 3Dcur, 2Dblb) of one frame, encoded. The cursors are
+/// the frame's touches that are down (a touch held through a missed frame stays alive), each
+/// with its own velocity and acceleration; the blobs are its hands.
+pub fn tuio1_bundles(frame: &TrackedFrame, touches: &[Touch], fseq: i32, source: &str, cfg: &TouchConfig) -> Vec<Vec<u8>> {
     let mut cur2 = Vec::new();
     let mut cur3 = Vec::new();
     let mut alive = Vec::new();
-    for h in frame.hands() {
-        let v = box_vel(cfg, h.palm_vel_mm_s);
-        for t in &h.tips {
-            let Some(p) = cfg.to_screen(t.pos_mm) else { continue };
-            let id = OscType::Int(t.id as i32);
-            alive.push(id.clone());
-            cur2.push(msg(
-                "/tuio/2Dcur",
-                vec![
-                    s("set"),
-                    id.clone(),
-                    OscType::Float(p[0]),
-                    OscType::Float(p[1]),
-                    OscType::Float(v[0]),
-                    OscType::Float(v[1]),
-                    OscType::Float(0.0),
-                ],
-            ));
-            cur3.push(msg(
-                "/tuio/3Dcur",
-                vec![
-                    s("set"),
-                    id,
-                    OscType::Float(p[0]),
-                    OscType::Float(p[1]),
-                    OscType::Float(p[2]),
-                    OscType::Float(v[0]),
-                    OscType::Float(v[1]),
-                    OscType::Float(v[2]),
-                    OscType::Float(0.0),
-                ],
-            ));
-        }
+    for t in touches.iter().filter(|t| t.phase != TouchPhase::Up) {
+        let id = OscType::Int(t.id as i32);
+        alive.push(id.clone());
+        let (x, y, z) = (OscType::Float(t.x), OscType::Float(t.y), OscType::Float(t.z));
+        let (vx, vy, vz, m) = (OscType::Float(t.vx), OscType::Float(t.vy), OscType::Float(t.vz), OscType::Float(t.accel));
+        cur2.push(msg("/tuio/2Dcur", vec![s("set"), id.clone(), x.clone(), y.clone(), vx.clone(), vy.clone(), m.clone()]));
+        cur3.push(msg("/tuio/3Dcur", vec![s("set"), id, x, y, z, vx, vy, vz, m]));
     }
     let mut blb = Vec::new();
     let mut blb_alive = Vec::new();
@@ -130,38 +107,36 @@ pub fn tuio1_bundles(frame: &TrackedFrame, fseq: i32, source: &str, cfg: &TouchC
     vec![bundle("/tuio/2Dcur", alive.clone(), cur2), bundle("/tuio/3Dcur", alive, cur3), bundle("/tuio/2Dblb", blb_alive, blb)]
 }
 
-/// The TUIO 2.0 bundle of one frame, encoded.
-pub fn tuio2_bundle(frame: &TrackedFrame, frame_id: i32, time: OscTime, dim: (u32, u32), source: &str, cfg: &TouchConfig) -> Vec<u8> {
+/// The TUIO 2.0 bundle of one frame, encoded: a pointer per touch that is down, with its
+/// own velocity and acceleration.
+pub fn tuio2_bundle(touches: &[Touch], frame_id: i32, time: OscTime, dim: (u32, u32), source: &str, cfg: &TouchConfig) -> Vec<u8> {
     let dim = ((dim.0.min(0xffff) << 16) | dim.1.min(0xffff)) as i32;
     let mut content = vec![msg("/tuio2/frm", vec![OscType::Int(frame_id), OscType::Time(time), OscType::Int(dim), s(source)])];
     let mut alive = Vec::new();
-    for h in frame.hands() {
-        let v = box_vel(cfg, h.palm_vel_mm_s);
+    for t in touches.iter().filter(|t| t.phase != TouchPhase::Up) {
         // User ids on the wire start at 1: 0 means no user.
-        let tu_id = (((h.user + 1) & 0xffff) << 16) as i32;
-        for t in &h.tips {
-            let Some(p) = cfg.to_screen(t.pos_mm) else { continue };
-            alive.push(OscType::Int(t.id as i32));
-            content.push(msg(
-                "/tuio2/ptr",
-                vec![
-                    OscType::Int(t.id as i32),
-                    OscType::Int(tu_id),
-                    OscType::Int(h.id as i32),
-                    OscType::Float(p[0]),
-                    OscType::Float(p[1]),
-                    OscType::Float(0.0),
-                    OscType::Float(0.0),
-                    OscType::Float(8.0 / (cfg.box_max_mm[0] - cfg.box_min_mm[0])),
-                    OscType::Float(1.0 - p[2]),
-                    OscType::Float(v[0]),
-                    OscType::Float(v[1]),
-                    OscType::Float(0.0),
-                    OscType::Float(0.0),
-                    OscType::Float(0.0),
-                ],
-            ));
-        }
+        let tu_id = (((t.user + 1) & 0xffff) << 16) as i32;
+        alive.push(OscType::Int(t.id as i32));
+        // s_id tu_id c_id x y angle shear radius press, then x_vel y_vel press_vel m_acc p_acc.
+        content.push(msg(
+            "/tuio2/ptr",
+            vec![
+                OscType::Int(t.id as i32),
+                OscType::Int(tu_id),
+                OscType::Int(t.hand as i32),
+                OscType::Float(t.x),
+                OscType::Float(t.y),
+                OscType::Float(0.0),
+                OscType::Float(0.0),
+                OscType::Float(8.0 / (cfg.box_max_mm[0] - cfg.box_min_mm[0])),
+                OscType::Float(1.0 - t.z),
+                OscType::Float(t.vx),
+                OscType::Float(t.vy),
+                OscType::Float(-t.vz),
+                OscType::Float(t.accel),
+                OscType::Float(0.0),
+            ],
+        ));
     }
     content.push(msg("/tuio2/alv", alive));
     encoder::encode(&OscPacket::Bundle(OscBundle { timetag: IMMEDIATE, content })).unwrap_or_default()
@@ -185,6 +160,14 @@ mod tests {
         f
     }
 
+    /// The frame's one tip as a touch that is down and moving.
+    fn touches() -> Vec<Touch> {
+        let cfg = TouchConfig::default();
+        let pos_mm = [50.0, -80.0, 590.0];
+        let [x, y, z] = cfg.to_screen(pos_mm).expect("in the box");
+        vec![Touch { id: 9, hand: 4, user: 1, phase: TouchPhase::Move, x, y, z, pos_mm, vx: 0.25, vy: -0.5, vz: 0.1, accel: 2.0 }]
+    }
+
     fn decode(b: &[u8]) -> Vec<OscMessage> {
         let (_, p) = rosc::decoder::decode_udp(b).expect("valid OSC");
         let OscPacket::Bundle(b) = p else { panic!("a bundle") };
@@ -193,7 +176,7 @@ mod tests {
 
     #[test]
     fn tuio1_orders_source_alive_set_fseq() {
-        let b = tuio1_bundles(&frame(), 7, "touchless@localhost", &TouchConfig::default());
+        let b = tuio1_bundles(&frame(), &touches(), 7, "touchless@localhost", &TouchConfig::default());
         assert_eq!(b.len(), 3);
         let m = decode(&b[0]);
         let heads: Vec<String> = m.iter().map(|m| m.args[0].clone().string().expect("s")).collect();
@@ -204,14 +187,28 @@ mod tests {
         // +x is the user's left: mirrored into the screen's left half.
         assert!(m[2].args[2].clone().float().expect("x") < 0.5);
         assert_eq!(m[3].args[1], OscType::Int(7));
+        // The cursor's own velocity and acceleration, not its hand's.
+        let f = |m: &OscMessage, i: usize| m.args[i].clone().float().expect("float");
+        assert_eq!((f(&m[2], 4), f(&m[2], 5), f(&m[2], 6)), (0.25, -0.5, 2.0));
+        // A touch that is lifted is no cursor.
+        let mut up = touches();
+        up[0].phase = TouchPhase::Up;
+        let lifted = decode(&tuio1_bundles(&frame(), &up, 8, "touchless@localhost", &TouchConfig::default())[0]);
+        assert_eq!(lifted[1].args.len(), 1, "alive with no cursor");
         assert_eq!(decode(&b[1])[2].args.len(), 9, "set s x y z X Y Z m");
         assert_eq!(decode(&b[2])[2].args.len(), 13, "set s x y a w h f X Y A m r");
     }
 
     #[test]
     fn tuio2_frames_open_with_frm_and_close_with_alv() {
-        let b =
-            tuio2_bundle(&frame(), 3, OscTime { seconds: 1, fractional: 0 }, (320, 240), "touchless:0@localhost", &TouchConfig::default());
+        let b = tuio2_bundle(
+            &touches(),
+            3,
+            OscTime { seconds: 1, fractional: 0 },
+            (320, 240),
+            "touchless:0@localhost",
+            &TouchConfig::default(),
+        );
         let m = decode(&b);
         assert_eq!(m.first().map(|m| m.addr.as_str()), Some("/tuio2/frm"));
         assert_eq!(m.last().map(|m| m.addr.as_str()), Some("/tuio2/alv"));
@@ -220,5 +217,6 @@ mod tests {
         assert_eq!(ptr.addr, "/tuio2/ptr");
         assert_eq!(ptr.args[1], OscType::Int(2 << 16), "user 1 is sent as 2 in the high bits");
         assert_eq!(ptr.args[2], OscType::Int(4), "c_id is the hand");
+        assert_eq!((ptr.args[9].clone().float(), ptr.args[12].clone().float()), (Some(0.25), Some(2.0)), "its own x_vel and m_acc");
     }
 }

@@ -260,12 +260,12 @@ impl Runner {
         if self.hub.tuio.receiver_count() == 0 {
             return;
         }
-        let (tracked, n, cfg) = (&self.pipeline.tracked, self.n as i32, &self.config.gestures.touch);
+        let (tracked, touches, n, cfg) = (&self.pipeline.tracked, &self.pipeline.touches, self.n as i32, &self.config.gestures.touch);
         let osc_time = OscTime::try_from(std::time::SystemTime::now()).unwrap_or(OscTime { seconds: 0, fractional: 1 });
         let size = (self.frame.width, self.frame.height);
         let _ = self.hub.tuio.send(Arc::new(TuioMsg {
-            tuio1: tuio::tuio1_bundles(tracked, n, &self.source1, cfg).into_iter().map(Bytes::from).collect(),
-            tuio2: Bytes::from(tuio::tuio2_bundle(tracked, n, osc_time, size, &self.source_name, cfg)),
+            tuio1: tuio::tuio1_bundles(tracked, touches, n, &self.source1, cfg).into_iter().map(Bytes::from).collect(),
+            tuio2: Bytes::from(tuio::tuio2_bundle(touches, n, osc_time, size, &self.source_name, cfg)),
         }));
     }
 
