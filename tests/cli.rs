@@ -371,19 +371,28 @@ fn record_writes_a_readable_sequence_and_refuses_to_overwrite() {
     assert!(!o.status.success() && text(&o).contains("webcam:0"), "{}", text(&o));
 }
 
+const OPENNI2: &str = "/usr/lib/x86_64-linux-gnu/libOpenNI2.so.0";
+
+/// On a machine without OpenNI2, the source says which library is missing.
 #[test]
+#[cfg_attr(touchless_openni2, ignore = "for a machine without libopenni2-0, which is installed here")]
+fn openni2_without_its_library_names_it() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let o = touchless(&["record", "--source", "openni2", "--out", dir.path().join("r").to_str().expect("utf8"), "--frames", "2"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("cannot load libOpenNI2") && !text(&o).contains("panicked"), "{}", text(&o));
+}
+
+#[test]
+#[cfg_attr(not(touchless_openni2), ignore = "needs libopenni2-0 (apt-get install libopenni2-0)")]
 fn openni2_without_a_device_says_so_and_exits_cleanly() {
+    assert!(std::path::Path::new(OPENNI2).exists(), "libopenni2-0 is missing: apt-get install libopenni2-0");
     let dir = tempfile::tempdir().expect("tmp");
     let o = touchless(&["record", "--source", "openni2", "--out", dir.path().join("r").to_str().expect("utf8"), "--frames", "2"]);
     assert!(!o.status.success());
     let t = text(&o);
     assert!(!t.contains("panicked"), "{t}");
-    if std::path::Path::new("/usr/lib/x86_64-linux-gnu/libOpenNI2.so.0").exists() {
-        assert!(t.contains("no OpenNI2 device found"), "{t}");
-    } else {
-        assert!(std::env::var_os("CI").is_none(), "libopenni2-0 is missing in CI");
-        assert!(t.contains("cannot load libOpenNI2"), "{t}");
-    }
+    assert!(t.contains("no OpenNI2 device found"), "{t}");
     // Told to require its cameras, the server refuses to start on it and names the source.
     let o = touchless(&["serve", "--source", "openni2", "--http", "127.0.0.1:0", "--no-tuio", "--require-cameras"]);
     assert!(!o.status.success() && text(&o).contains("openni2"), "{}", text(&o));

@@ -2,8 +2,8 @@
 //! Kinect frames are written as a fakenect recording, the `fakenect:DIR` source reads them
 //! back through libfreenect's fakenect library, and the frames must arrive intact (exactly
 //! the depth the 11-bit disparity can carry) and the tracker must find the hands.
-//! Needs Debian's libfreenect0.5 (`.ci/run` installs it); without it the test says so, and
-//! fails under CI.
+//! Needs Debian's libfreenect0.5 (`.ci/run` installs it); without it the test is ignored
+//! (build.rs), and under CI it runs and fails.
 
 use touchless::depth::DepthFrame;
 use touchless::engine::{Engine, EngineConfig};
@@ -16,12 +16,9 @@ use touchless::track::TrackedFrame;
 const FAKENECT: &str = "/usr/lib/x86_64-linux-gnu/fakenect/libfreenect.so.0.5";
 
 #[test]
+#[cfg_attr(not(touchless_fakenect), ignore = "needs libfreenect0.5 (apt-get install libfreenect0.5)")]
 fn fakenect_replay_delivers_the_frames_and_the_tracker_finds_hands() {
-    if !std::path::Path::new(FAKENECT).exists() {
-        assert!(std::env::var_os("CI").is_none(), "libfreenect's fakenect is missing in CI (apt-get install libfreenect0.5)");
-        eprintln!("note: {FAKENECT} not installed; the Kinect path was not tested");
-        return;
-    }
+    assert!(std::path::Path::new(FAKENECT).exists(), "libfreenect's fakenect is missing: apt-get install libfreenect0.5");
     let (frames, _) = touchless::synth::sample_frames("two-hands", SensorKind::Kinect, 5, 24).expect("frames");
     let dir = tempfile::tempdir().expect("tmp");
     let mut w = FakenectWriter::create(dir.path()).expect("writer");

@@ -4,6 +4,7 @@
 //! (`realsense:FILE.bag`, librealsense's playback). Both must give the frames exactly, the
 //! depth unit and the intrinsics, and the tracker must find the hand.
 //! Needs pyrealsense2 2.55 (the last to write ROS1 bags) and numpy; `.ci/run` installs them.
+//! Without them the test is ignored (build.rs), and under CI it runs and fails.
 
 use touchless::depth::{self, DepthFrame};
 use touchless::engine::{Engine, EngineConfig};
@@ -12,16 +13,14 @@ use touchless::synth::sensor::SensorKind;
 use touchless::track::TrackedFrame;
 
 fn have_pyrealsense() -> bool {
-    std::process::Command::new("python3").args(["-c", "import pyrealsense2, numpy"]).status().is_ok_and(|s| s.success())
+    // Output captured: a missing module's traceback is no part of a test run.
+    std::process::Command::new("python3").args(["-c", "import pyrealsense2, numpy"]).output().is_ok_and(|o| o.status.success())
 }
 
 #[test]
+#[cfg_attr(not(touchless_pyrealsense), ignore = "needs pyrealsense2 2.55 and numpy (pip install pyrealsense2==2.55.1.6486 numpy)")]
 fn a_librealsense_bag_reads_natively_and_through_the_bridge() {
-    if !have_pyrealsense() {
-        assert!(std::env::var_os("CI").is_none(), "pyrealsense2 is missing in CI (pip install pyrealsense2==2.55.1.6486 numpy)");
-        eprintln!("note: pyrealsense2 not installed; the RealSense path was not tested");
-        return;
-    }
+    assert!(have_pyrealsense(), "pyrealsense2 is missing: pip install pyrealsense2==2.55.1.6486 numpy");
     let (frames, k) = touchless::synth::sample_frames("counting", SensorKind::Tof, 3, 16).expect("frames");
     let (w, h) = (frames[0].width, frames[0].height);
     let dir = tempfile::tempdir().expect("tmp");

@@ -47,8 +47,9 @@ msgs = [m for m in b]
 for m in msgs:
     print(m.address, m.params[0] if m.params else "")
 "#;
-    let probe = std::process::Command::new("python3").args(["-c", "import pythonosc"]).status();
-    if !probe.is_ok_and(|s| s.success()) {
+    // Output captured: a missing module's traceback is no part of a test run.
+    let probe = std::process::Command::new("python3").args(["-c", "import pythonosc"]).output();
+    if !probe.is_ok_and(|o| o.status.success()) {
         assert!(std::env::var_os("CI").is_none(), "python-osc is missing in CI (pip install python-osc)");
         eprintln!("note: python-osc not installed; {what} checked with rosc only");
         return;
