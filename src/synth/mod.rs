@@ -30,6 +30,7 @@ pub struct Synth {
     scene: Scene,
     geometry: Vec<HandGeometry>,
     rng: rand_pcg::Pcg64Mcg,
+    sensor_scratch: sensor::SensorScratch,
 }
 
 impl Synth {
@@ -43,6 +44,7 @@ impl Synth {
             scene: Scene::default(),
             geometry: Vec::new(),
             rng: rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0xde97),
+            sensor_scratch: Default::default(),
         })
     }
 
@@ -104,6 +106,7 @@ impl Synth {
                 self.scene.prims.push(body([x, -420.0, z + 40.0], [x, -420.0, z + 40.0], 95.0));
             }
         }
+        self.scene.blend_mm = opts.blend_mm;
         if opts.wall_behind_mm > 0.0 {
             self.scene.wall_z_mm = Some(deepest + opts.wall_behind_mm);
         }
@@ -154,7 +157,7 @@ impl Synth {
         let t = self.time_ms(i);
         self.build_scene(t, present);
         self.renderer.render(&self.scene);
-        self.sensor.apply(&self.renderer, &self.scene.prims, &mut self.rng, depth, labels);
+        self.sensor.apply(&self.renderer, &self.scene.prims, &mut self.rng, &mut self.sensor_scratch, depth, labels);
         let mut hands = Vec::with_capacity(present.len());
         for &(h, letter) in present.iter() {
             let track = &self.script.script.hands[h];

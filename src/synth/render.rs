@@ -46,6 +46,9 @@ pub struct Scene {
     /// A wall facing the camera at this depth.
     pub wall_z_mm: Option<f32>,
     pub table: Option<Table>,
+    /// Radius of the smooth union that joins one hand's primitives into one surface (mm),
+    /// as flesh joins fingers held together; 0 renders the hard union of capsules.
+    pub blend_mm: f32,
 }
 
 impl Scene {
@@ -53,6 +56,7 @@ impl Scene {
         self.prims.clear();
         self.wall_z_mm = None;
         self.table = None;
+        self.blend_mm = 0.0;
     }
 }
 
@@ -69,6 +73,7 @@ pub struct Renderer {
     pub labels: Vec<u8>,
     /// Index of the primitive hit per pixel (or `NO_HIT`, `HIT_WALL`, `HIT_TABLE`).
     pub hit: Vec<u16>,
+    blend: Blend,
 }
 
 impl Renderer {
@@ -86,7 +91,16 @@ impl Renderer {
                 rays.push([d.x, d.y, d.z]);
             }
         }
-        Renderer { width, height, intrinsics, rays, depth: vec![f32::INFINITY; n], labels: vec![0; n], hit: vec![NO_HIT; n] }
+        Renderer {
+            width,
+            height,
+            intrinsics,
+            rays,
+            depth: vec![f32::INFINITY; n],
+            labels: vec![0; n],
+            hit: vec![NO_HIT; n],
+            blend: Blend::default(),
+        }
     }
 
     /// Unit direction of pixel `i`'s ray.
@@ -123,6 +137,17 @@ impl Renderer {
         }
         for (pi, p) in scene.prims.iter().enumerate() {
             self.cast_prim(pi as u16, p);
+        }
+        if scene.blend_mm > 0.0 {
+            let mut hands = [false; 256];
+            for p in &scene.prims {
+                if p.hand != NO_HAND {
+                    hands[p.hand as usize] = true;
+                }
+            }
+            for h in (0..NO_HAND).filter(|&h| hands[h as usize]) {
+                self.blend_hand(&scene.prims, h, scene.blend_mm);
+            }
         }
     }
 
@@ -178,6 +203,71 @@ impl Renderer {
         }
     }
 
+    /// Re-cast hand `hand`'s pixels against the smooth union of its primitives, by sphere
+    /// tracing in screen tiles that each know the primitives near them. The blended surface
+    /// lies inside the primitives inflated by k/4 (the polynomial smooth minimum is never
+    /// more than k/4 below the hard one), so rays start where they enter that inflation and
+    /// rays that miss it are skipped.
+    fn blend_hand(&mut self, prims: &[Prim], hand: u8, k: f32) {
+        let mut b = std::mem::take(&mut self.blend);
+        b.caps.clear();
+        let mut rect: Option<(u32, u32, u32, u32)> = None;
+        for (pi, p) in prims.iter().enumerate().filter(|(_, p)| p.hand == hand) {
+            let grown = Prim { radius: p.radius + 0.25 * k, ..*p };
+            let Some(r) = self.bounds(&grown) else { continue };
+            rect = Some(rect.map_or(r, |q| (q.0.min(r.0), q.1.max(r.1), q.2.min(r.2), q.3.max(r.3))));
+            b.caps.push(SdfCap::new(pi as u16, p, 0.25 * k, r));
+        }
+        if let Some((u0, u1, v0, v1)) = rect {
+            for tv in (v0..v1).step_by(TILE as usize) {
+                for tu in (u0..u1).step_by(TILE as usize) {
+                    let tile = (tu, (tu + TILE).min(u1), tv, (tv + TILE).min(v1));
+                    b.near.clear();
+                    b.near.extend(b.caps.iter().filter(|c| c.overlaps(tile)).copied());
+                    if !b.near.is_empty() {
+                        self.blend_tile(&b.near, tile, k);
+                    }
+                }
+            }
+        }
+        self.blend = b;
+    }
+
+    fn blend_tile(&mut self, caps: &[SdfCap], (u0, u1, v0, v1): (u32, u32, u32, u32), k: f32) {
+        let w = self.width as usize;
+        for v in v0..v1 {
+            for u in u0..u1 {
+                let i = v as usize * w + u as usize;
+                let rd = self.rays[i];
+                if self.keeps_hard_surface(caps, i, k) {
+                    continue;
+                }
+                let Some(t0) = caps.iter().filter_map(|c| c.grown.intersect(rd)).min_by(f32::total_cmp) else { continue };
+                let t_end = (self.depth[i] / rd[2]).min(t0 + 4.0 * k + 30.0);
+                if let Some((t, nearest)) = sphere_trace(caps, rd, t0, t_end, k) {
+                    let z = t * rd[2];
+                    if z < self.depth[i] {
+                        self.depth[i] = z;
+                        self.labels[i] = nearest.part;
+                        self.hit[i] = nearest.index;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether pixel `i`'s hard hit on one of `caps` is also its blended hit: every other
+    /// primitive lies over 1.5·k from the hit, so the smooth minimum equals the hard one
+    /// there and no fillet reaches in front of it.
+    #[inline]
+    fn keeps_hard_surface(&self, caps: &[SdfCap], i: usize, k: f32) -> bool {
+        let Some(own) = caps.iter().position(|c| c.index == self.hit[i]) else { return false };
+        let rd = self.rays[i];
+        let t = self.depth[i] / rd[2];
+        let p = [rd[0] * t, rd[1] * t, rd[2] * t];
+        caps.iter().enumerate().all(|(j, c)| j == own || c.distance(p) > 1.5 * k)
+    }
+
     /// Camera-frame surface normal at pixel `i` (which must have hit primitive `p`).
     pub fn normal_at(&self, i: usize, p: &Prim) -> Vector3<f32> {
         let r = self.ray(i);
@@ -196,13 +286,100 @@ impl Renderer {
     }
 }
 
+/// Screen tile of the blended pass (pixels on a side).
+const TILE: u32 = 8;
+
+/// A primitive of the blended pass: its distance field, its inflated ray test and its
+/// screen bounds.
+#[derive(Clone, Copy)]
+struct SdfCap {
+    a: [f32; 3],
+    ba: [f32; 3],
+    inv_baba: f32,
+    radius: f32,
+    part: u8,
+    index: u16,
+    grown: CapsulePre,
+    bounds: (u32, u32, u32, u32),
+}
+
+impl SdfCap {
+    fn new(index: u16, p: &Prim, grow: f32, bounds: (u32, u32, u32, u32)) -> Self {
+        let ba = p.b - p.a;
+        let l2 = ba.norm_squared();
+        SdfCap {
+            a: [p.a.x, p.a.y, p.a.z],
+            ba: [ba.x, ba.y, ba.z],
+            inv_baba: if l2 > 1e-9 { 1.0 / l2 } else { 0.0 },
+            radius: p.radius,
+            part: p.part,
+            index,
+            grown: CapsulePre::new(&Prim { radius: p.radius + grow, ..*p }),
+            bounds,
+        }
+    }
+
+    fn overlaps(&self, (u0, u1, v0, v1): (u32, u32, u32, u32)) -> bool {
+        let (a, b, c, d) = self.bounds;
+        a < u1 && u0 < b && c < v1 && v0 < d
+    }
+
+    #[inline]
+    fn distance(&self, p: [f32; 3]) -> f32 {
+        let pa = [p[0] - self.a[0], p[1] - self.a[1], p[2] - self.a[2]];
+        let h = (dot(pa, self.ba) * self.inv_baba).clamp(0.0, 1.0);
+        let d = [pa[0] - self.ba[0] * h, pa[1] - self.ba[1] * h, pa[2] - self.ba[2] * h];
+        dot(d, d).sqrt() - self.radius
+    }
+}
+
+/// Polynomial smooth minimum (Quilez): equal to `min` when `a` and `b` differ by more than
+/// `k`, and at most k/4 below it where they meet.
+#[inline]
+fn smin(a: f32, b: f32, k: f32) -> f32 {
+    let h = (k - (a - b).abs()).max(0.0) / k;
+    a.min(b) - h * h * k * 0.25
+}
+
+/// March along `rd` from `t` to `t_end` on the smooth union of `caps`: the hit's distance
+/// and the primitive nearest it (whose label it takes).
+fn sphere_trace(caps: &[SdfCap], rd: [f32; 3], mut t: f32, t_end: f32, k: f32) -> Option<(f32, SdfCap)> {
+    for _ in 0..48 {
+        if t > t_end {
+            return None;
+        }
+        let p = [rd[0] * t, rd[1] * t, rd[2] * t];
+        let (mut field, mut best, mut nearest) = (f32::INFINITY, f32::INFINITY, 0);
+        for (j, c) in caps.iter().enumerate() {
+            let d = c.distance(p);
+            field = if field.is_finite() { smin(field, d, k) } else { d };
+            if d < best {
+                (best, nearest) = (d, j);
+            }
+        }
+        if field < 0.2 {
+            return Some((t, caps[nearest]));
+        }
+        t += field;
+    }
+    None
+}
+
 /// Distance along the unit ray from the origin to the first hit of `p`, if any.
 pub fn ray_hit(p: &Prim, dir: Vector3<f32>) -> Option<f32> {
     CapsulePre::new(p).intersect([dir.x, dir.y, dir.z])
 }
 
+/// Scratch of the blended pass, kept between frames.
+#[derive(Default)]
+struct Blend {
+    caps: Vec<SdfCap>,
+    near: Vec<SdfCap>,
+}
+
 /// Per-primitive constants of the ray–capsule test (Quilez's formulation, rays from the
 /// camera centre so `ro = 0`).
+#[derive(Clone, Copy)]
 struct CapsulePre {
     pa: [f32; 3],
     pb: [f32; 3],
@@ -296,6 +473,32 @@ mod tests {
         assert!((ray_hit(&s, Vector3::z()).expect("sphere") - 280.0).abs() < 1e-3);
         let e = prim([0.0, 0.0, 300.0], [0.0, 0.0, 400.0], 20.0);
         assert!((ray_hit(&e, Vector3::z()).expect("end-on") - 280.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn blended_surface_closes_a_narrow_gap_and_leaves_the_rest() {
+        let k = Intrinsics { fx: 400.0, fy: 400.0, cx: 64.0, cy: 48.0 };
+        let mut scene = Scene { wall_z_mm: Some(900.0), ..Default::default() };
+        // Two fingers 18 mm wide with a 3 mm gap between them, 500 mm away.
+        scene.prims.push(prim([-10.5, -60.0, 500.0], [-10.5, 60.0, 500.0], 9.0));
+        scene.prims.push(Prim { part: 8, ..prim([10.5, -60.0, 500.0], [10.5, 60.0, 500.0], 9.0) });
+        let mut hard = Renderer::new(128, 96, k);
+        hard.render(&scene);
+        scene.blend_mm = 8.0;
+        let mut soft = Renderer::new(128, 96, k);
+        soft.render(&scene);
+        let row = 48 * 128;
+        // The gap's middle: the wall through the hard union, flesh through the blended one.
+        assert_eq!(hard.depth[row + 64], 900.0);
+        assert!(soft.depth[row + 64] < 515.0, "gap reads {}", soft.depth[row + 64]);
+        assert!([7, 8].contains(&soft.labels[row + 64]));
+        // Each finger's front, away from the join, is where the capsule puts it.
+        for u in [64 - 9, 64 + 9] {
+            assert!((soft.depth[row + u] - hard.depth[row + u]).abs() < 0.05, "{} vs {}", soft.depth[row + u], hard.depth[row + u]);
+        }
+        // Nothing is added beyond the fingers' outer sides.
+        let outer = 64 - ((20.0 + 1.0) * 400.0 / 500.0) as usize;
+        assert_eq!(soft.depth[row + outer], 900.0);
     }
 
     #[test]

@@ -80,11 +80,14 @@ pub struct SceneOptions {
     pub body: bool,
     /// Added to every user's body depth (mm); randomised variants set it.
     pub body_offset_mm: f32,
+    /// Radius of the smooth union joining each hand's capsules into one surface (mm); 0
+    /// draws separate capsules.
+    pub blend_mm: f32,
 }
 
 impl Default for SceneOptions {
     fn default() -> Self {
-        SceneOptions { wall_behind_mm: 900.0, table_below_mm: 0.0, body: true, body_offset_mm: 0.0 }
+        SceneOptions { wall_behind_mm: 900.0, table_below_mm: 0.0, body: true, body_offset_mm: 0.0, blend_mm: 0.0 }
     }
 }
 
@@ -157,6 +160,8 @@ struct ResolvedKey {
     t_ms: f64,
     pos: Vector3<f32>,
     orientation: UnitQuaternion<f32>,
+    /// The orientation without the letter's own turn: the forearm's reference.
+    base: UnitQuaternion<f32>,
     angles: [[f32; 4]; 5],
     letter: Option<char>,
     hidden: bool,
@@ -219,11 +224,15 @@ impl Script {
                 }
                 let [r, p, y] = k.rot;
                 let e = s.extra_rot_deg;
-                let extra = UnitQuaternion::from_euler_angles(-e[1].to_radians(), e[2].to_radians(), -e[0].to_radians());
+                // The letter's turn is in the hand's own frame, whose x a left hand mirrors: its
+                // roll (about z) and yaw (about y) change sign, its pitch (about x) does not.
+                let m = if h.side == Side::Left { -1.0 } else { 1.0 };
+                let extra = UnitQuaternion::from_euler_angles(-e[1].to_radians(), m * e[2].to_radians(), -m * e[0].to_radians());
                 keys.push(ResolvedKey {
                     t_ms: k.t_ms,
                     pos: Vector3::from(k.pos),
                     orientation: orientation_from_degrees(r, p, y) * extra,
+                    base: orientation_from_degrees(r, p, y),
                     angles: s.angles(),
                     letter: (k.shape.len() == 1).then(|| k.shape.chars().next()).flatten(),
                     hidden: k.hidden,
@@ -337,6 +346,8 @@ impl Resolved {
             }
         }
         pose.forearm_pitch = a.forearm_pitch + (b.forearm_pitch - a.forearm_pitch) * s;
+        let base = a.base.slerp(&b.base, s);
+        (pose.forearm_pitch, pose.forearm_yaw) = forearm_following(base, pose.orientation, pose.forearm_pitch, track.side);
         // Tremor (a few Hz) and slow drift.
         let t = (t_ms / 1000.0) as f32;
         let p = hand.phase;
@@ -355,6 +366,28 @@ impl Resolved {
         };
         Some(HandAt { pose, letter })
     }
+}
+
+/// Of a letter's turn of the hand (`full` against `base`), the forearm follows this share;
+/// the wrist's flexion and deviation take the rest, so a hand turned to point sideways or
+/// down still has its forearm coming from below, as a signer's does.
+const FOREARM_FOLLOWS: f32 = 0.35;
+
+/// The forearm's pitch and yaw in the hand's frame (see `HandPose`) that keep it where the
+/// hand's `base` orientation with `pitch` puts it, turned by `FOREARM_FOLLOWS` of the way
+/// to `full`; within the wrist's range.
+fn forearm_following(base: UnitQuaternion<f32>, full: UnitQuaternion<f32>, pitch: f32, side: Side) -> (f32, f32) {
+    if base.angle_to(&full) < 1e-4 {
+        return (pitch, 0.0);
+    }
+    let m = if side == Side::Left { -1.0 } else { 1.0 };
+    let mirror = |v: Vector3<f32>| Vector3::new(m * v.x, v.y, v.z);
+    let local = Vector3::new(0.0, -pitch.cos(), -pitch.sin());
+    let cam = base.slerp(&full, FOREARM_FOLLOWS) * mirror(local);
+    let d = mirror(full.inverse() * cam);
+    let yaw = (-d.x).clamp(-1.0, 1.0).asin();
+    let p = (-d.z).atan2(-d.y);
+    (p.clamp(-60f32.to_radians(), 120f32.to_radians()), yaw.clamp(-40f32.to_radians(), 40f32.to_radians()))
 }
 
 #[cfg(test)]
@@ -399,6 +432,49 @@ end_ms = 1000
         let bad = TEXT.replace("direction = \"left\"", "direction = \"sideways\"");
         assert!(Script::parse(&bad).expect("parse").resolve().is_err());
         assert!(Script::parse("name = 3").is_err());
+    }
+
+    fn letter_geometry(letter: char, side: Side) -> crate::hand::HandGeometry {
+        let key = |t| Key::new(t, [0.0, 0.0, 0.0], [0.0; 3], &letter.to_string());
+        let track = HandTrack { id: 0, side, user: 0, shape: HandShape::default(), jitter_mm: 0.0, keys: vec![key(0.0), key(100.0)] };
+        let script = Script {
+            name: "t".into(),
+            description: String::new(),
+            duration_ms: 100.0,
+            fps: 30.0,
+            users: Vec::new(),
+            hands: vec![track],
+            gestures: None,
+            scene: SceneOptions::default(),
+        };
+        let mut pose = script.resolve().expect("resolve").hand_at(0, 50.0).expect("present").pose;
+        pose.wrist_mm = Vector3::new(0.0, 0.0, 600.0);
+        pose.geometry(&HandShape::default(), side)
+    }
+
+    /// A left hand's letter is the right hand's seen in a mirror: G and H point the other
+    /// way, and every letter's joints mirror across the wrist.
+    #[test]
+    fn left_hand_letters_mirror_the_right_hands() {
+        for c in crate::hand::LETTERS {
+            let (r, l) = (letter_geometry(c, Side::Right), letter_geometry(c, Side::Left));
+            for (a, b) in r.joints.iter().zip(&l.joints) {
+                assert!((a.x + b.x).abs() < 0.5 && (a.y - b.y).abs() < 0.5 && (a.z - b.z).abs() < 0.5, "{c}: {a:?} vs {b:?}");
+            }
+        }
+    }
+
+    /// Letters that turn the whole hand keep the forearm coming up from below, as a signer's
+    /// does: the elbow lies lower in the image than the wrist.
+    #[test]
+    fn turned_letters_keep_the_forearm_below_the_hand() {
+        for c in ['G', 'H', 'P', 'Q', 'C', 'O'] {
+            for side in [Side::Right, Side::Left] {
+                let g = letter_geometry(c, side);
+                let down = g.elbow.y - g.joints[0].y;
+                assert!(down > 0.4 * HandShape::default().forearm_length_mm(), "{c} {side:?}: elbow {down:.0} mm below the wrist");
+            }
+        }
     }
 
     #[test]
