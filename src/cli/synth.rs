@@ -8,7 +8,7 @@ use clap::Args;
 use touchless::depth::SequenceWriter;
 use touchless::synth::library::{builtin, BUILTIN};
 use touchless::synth::script::Script;
-use touchless::synth::sensor::{SensorKind, SensorModel};
+use touchless::synth::sensor::{Profile, SensorKind, SensorModel};
 use touchless::synth::Synth;
 
 #[derive(Debug, Args)]
@@ -28,6 +28,13 @@ pub struct SynthArgs {
     /// Overall hand scale (1.0 an average adult).
     #[arg(long)]
     pub hand_scale: Option<f32>,
+    /// Join each hand's capsules into one surface with a smooth union of this radius (mm),
+    /// as flesh joins fingers held together; the script's own value when absent.
+    #[arg(long)]
+    pub blend: Option<f32>,
+    /// Sensor error model: `measured` is the Kinect calibrated against real frames.
+    #[arg(long, value_enum, default_value_t = Profile::Basic)]
+    pub profile: Profile,
     /// Render only the first N frames.
     #[arg(long)]
     pub frames: Option<usize>,
@@ -50,8 +57,8 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let (Some(name), Some(out)) = (a.script, a.out) else { bail!("--script and --out are required") };
-    let mut sensor = SensorModel::new(a.sensor);
-    let script = match builtin(&name, &sensor) {
+    let mut sensor = SensorModel { profile: a.profile, ..SensorModel::new(a.sensor) };
+    let mut script = match builtin(&name, &sensor) {
         Some(s) => s,
         None => {
             let text = std::fs::read_to_string(&name)
@@ -59,6 +66,12 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
             Script::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {e}"))?
         }
     };
+    if let Some(k) = a.blend {
+        if !(k.is_finite() && (0.0..=30.0).contains(&k)) {
+            bail!("--blend {k}: must be between 0 and 30 mm");
+        }
+        script.scene.blend_mm = k;
+    }
     /// Overlaps between two hands' surfaces shallower than this (mm) pass: fingertips that
     /// touch.
     const CLASH_MM: f32 = 2.0;

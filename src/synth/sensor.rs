@@ -50,6 +50,31 @@ pub struct SensorModel {
     pub noise_scale: f32,
     /// Depth of the user's body for scripts that do not say (mm).
     pub body_depth_mm: f32,
+    /// Which error model the sensor follows.
+    pub profile: Profile,
+}
+
+/// How faithfully the sensor model follows the real camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Profile {
+    /// Independent per-pixel noise and dropouts, the shadow right of near edges: the model
+    /// the fingertip figures of `docs/measurements.md` were measured on.
+    #[default]
+    Basic,
+    /// The Kinect measured against real frames (`scripts/measure-realism.sh`): depth from
+    /// a correlation window, so fingers held together merge and outlines fatten at depth
+    /// edges; about 1 mm of residual noise; almost no holes inside the hand; the projector's
+    /// shadow left of near edges in the camera's own (unmirrored) image. Other sensors are
+    /// unchanged by it.
+    Measured,
+}
+
+/// Scratch of the sensor models, kept between frames.
+#[derive(Debug, Default)]
+pub struct SensorScratch {
+    z: Vec<f32>,
+    labels: Vec<u8>,
 }
 
 const KINECT_A: f32 = -0.003_071_101_6;
@@ -67,6 +92,7 @@ impl SensorModel {
                 range_mm: (150.0, 1100.0),
                 noise_scale: 1.0,
                 body_depth_mm: 800.0,
+                profile: Profile::Basic,
             },
             SensorKind::Kinect => SensorModel {
                 kind,
@@ -76,6 +102,7 @@ impl SensorModel {
                 range_mm: (400.0, 4000.0),
                 noise_scale: 1.0,
                 body_depth_mm: 1450.0,
+                profile: Profile::Basic,
             },
         }
     }
@@ -90,7 +117,19 @@ impl SensorModel {
     }
 
     /// Turn the clean render into sensor depth (mm, u16) and labels (0 where no reading).
-    pub fn apply(&self, r: &Renderer, prims: &[Prim], rng: &mut impl RngCore, depth: &mut Vec<u16>, labels: &mut Vec<u8>) {
+    pub fn apply(
+        &self,
+        r: &Renderer,
+        prims: &[Prim],
+        rng: &mut impl RngCore,
+        scratch: &mut SensorScratch,
+        depth: &mut Vec<u16>,
+        labels: &mut Vec<u8>,
+    ) {
+        if self.kind == SensorKind::Kinect && self.profile == Profile::Measured {
+            self.kinect_measured(r, rng, scratch, depth, labels);
+            return;
+        }
         let n = r.depth.len();
         depth.clear();
         depth.resize(n, 0);
@@ -165,6 +204,37 @@ impl SensorModel {
         }
     }
 
+    /// The measured Kinect (see [`Profile::Measured`]).
+    fn kinect_measured(&self, r: &Renderer, rng: &mut impl RngCore, sc: &mut SensorScratch, depth: &mut Vec<u16>, labels: &mut Vec<u8>) {
+        let n = r.depth.len();
+        correlation_window(r, ((3 * r.width + 320) / 640).max(1) as usize, sc);
+        depth.clear();
+        depth.resize(n, 0);
+        labels.clear();
+        labels.extend_from_slice(&sc.labels);
+        let (lo, hi) = self.range_mm;
+        let ns = self.noise_scale;
+        for i in 0..n {
+            let z = sc.z[i];
+            if !(z.is_finite() && z >= lo && z <= hi) || rng.random::<f32>() < 0.0005 * ns {
+                continue;
+            }
+            let zm = z / 1000.0;
+            let zz = z + ns * (0.2 + 0.5 * zm * zm) * gauss(rng);
+            let d = ((100.0 / (zz / 10.0) - KINECT_B) / KINECT_A).round();
+            let zz = 1000.0 / (KINECT_A * d + KINECT_B);
+            if zz.is_finite() && zz >= lo && zz <= hi {
+                depth[i] = zz.round() as u16;
+            }
+        }
+        shadow_left_of_near_edges(r.width as usize, self.intrinsics.fx as f32 * KINECT_BASELINE_MM, &sc.z, depth);
+        for i in 0..n {
+            if depth[i] == 0 {
+                labels[i] = 0;
+            }
+        }
+    }
+
     /// Pixels the projector cannot light: scanning a row left to right, a surface whose
     /// projector column falls behind one already seen is in shadow (the band right of a
     /// near edge, f·b·(1/z_near − 1/z_far) pixels wide).
@@ -185,6 +255,91 @@ impl SensorModel {
                 } else {
                     max_up = max_up.max(up);
                 }
+            }
+        }
+    }
+}
+
+/// Depth as a structured-light camera measures it: by matching a window of the projected
+/// pattern, so each reading is the depth of the surface that fills most of the window
+/// round the pixel. Where a nearer surface fills at least a quarter of the window it wins
+/// (outlines fatten, narrow gaps between fingers close); elsewhere the reading is the mean
+/// of the window's readings within 25 mm of the pixel's own. Pixels whose window samples
+/// all lie on one smooth surface keep their depth, so the full window is read only near
+/// depth edges.
+fn correlation_window(r: &Renderer, radius: usize, sc: &mut SensorScratch) {
+    const NEAR_MM: f32 = 25.0;
+    let (w, h) = (r.width as usize, r.height as usize);
+    sc.z.clear();
+    sc.z.extend_from_slice(&r.depth);
+    sc.labels.clear();
+    sc.labels.extend_from_slice(&r.labels);
+    let rr = radius as i64;
+    let at = |u: i64, v: i64| -> Option<usize> { (u >= 0 && v >= 0 && u < w as i64 && v < h as i64).then(|| v as usize * w + u as usize) };
+    for v in 0..h as i64 {
+        for u in 0..w as i64 {
+            let i = v as usize * w + u as usize;
+            let zc = r.depth[i];
+            let smooth = zc.is_finite()
+                && (-1..=1).all(|a| (-1..=1).all(|b| at(u + a * rr, v + b * rr).is_none_or(|j| (r.depth[j] - zc).abs() < NEAR_MM)));
+            if smooth {
+                continue;
+            }
+            let (mut zmin, mut jmin, mut count) = (f32::INFINITY, i, 0usize);
+            for dv in -rr..=rr {
+                for du in -rr..=rr {
+                    if let Some(j) = at(u + du, v + dv) {
+                        count += 1;
+                        if r.depth[j] < zmin {
+                            (zmin, jmin) = (r.depth[j], j);
+                        }
+                    }
+                }
+            }
+            if !zmin.is_finite() {
+                continue;
+            }
+            let (mut near, mut near_sum, mut own, mut own_sum) = (0usize, 0.0f32, 0usize, 0.0f32);
+            for dv in -rr..=rr {
+                for du in -rr..=rr {
+                    let Some(j) = at(u + du, v + dv) else { continue };
+                    let z = r.depth[j];
+                    if z < zmin + NEAR_MM {
+                        near += 1;
+                        near_sum += z;
+                    }
+                    if zc.is_finite() && (z - zc).abs() < NEAR_MM {
+                        own += 1;
+                        own_sum += z;
+                    }
+                }
+            }
+            if zc > zmin + NEAR_MM && 4 * near >= count {
+                sc.z[i] = near_sum / near as f32;
+                sc.labels[i] = r.labels[jmin];
+            } else if own > 0 {
+                sc.z[i] = own_sum / own as f32;
+            }
+        }
+    }
+}
+
+/// The projector (75 mm beside the camera) cannot light what a nearer surface hides from
+/// it: scanning each row right to left, a surface whose projector column falls beyond one
+/// already seen is in shadow, the band left of a near edge in the camera's own image.
+fn shadow_left_of_near_edges(w: usize, fb: f32, z: &[f32], depth: &mut [u16]) {
+    for (row_z, row_d) in z.chunks_exact(w).zip(depth.chunks_exact_mut(w)) {
+        let mut min_up = f32::INFINITY;
+        for u in (0..w).rev() {
+            let zz = row_z[u];
+            if !zz.is_finite() {
+                continue;
+            }
+            let up = u as f32 - fb / zz;
+            if up > min_up + 0.5 {
+                row_d[u] = 0;
+            } else {
+                min_up = min_up.min(up);
             }
         }
     }
@@ -237,6 +392,42 @@ mod tests {
         assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.02, "{mean} {var}");
     }
 
+    /// Two 18 mm fingers with a 3 mm gap, 800 mm away, before a wall at 1500 mm.
+    fn two_fingers(profile: Profile) -> (Vec<u16>, usize) {
+        let s = SensorModel { profile, ..SensorModel::new(SensorKind::Kinect) };
+        let mut r = Renderer::new(s.width, s.height, s.intrinsics);
+        let mut scene = Scene { wall_z_mm: Some(1500.0), ..Default::default() };
+        for x in [-10.5, 10.5] {
+            scene.prims.push(Prim { a: Vector3::new(x, -150.0, 800.0), b: Vector3::new(x, 150.0, 800.0), radius: 9.0, part: 8, hand: 0 });
+        }
+        r.render(&scene);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+        let (mut d, mut l) = (Vec::new(), Vec::new());
+        s.apply(&r, &scene.prims, &mut rng, &mut SensorScratch::default(), &mut d, &mut l);
+        (d, 240 * 640)
+    }
+
+    #[test]
+    fn measured_kinect_closes_narrow_gaps_and_shadows_left_of_near_edges() {
+        let (basic, row) = two_fingers(Profile::Basic);
+        let (measured, _) = two_fingers(Profile::Measured);
+        // The gap (about 2 px) shows the wall to the basic model and the fingers to the
+        // measured one, whose correlation window the fingers fill.
+        let gap = row + 320;
+        assert!(basic[gap] == 0 || basic[gap] > 1400, "basic gap {}", basic[gap]);
+        assert!((780..820).contains(&measured[gap]), "measured gap {}", measured[gap]);
+        // The shadow falls left of the fingers, none right of them.
+        // The outer edges lie 14 px either side of the centre; the band is
+        // f·b·(1/800 − 1/1500) ≈ 26 px wide.
+        let zeros = |a: usize, b: usize| (a..b).filter(|&u| measured[row + u] == 0).count();
+        assert!(zeros(320 - 36, 320 - 18) >= 16, "left band {}", zeros(320 - 36, 320 - 18));
+        assert_eq!(zeros(320 + 18, 320 + 42), 0);
+        // Smooth: the fingers' fronts read within a disparity step or two of each other.
+        let front: Vec<u16> = (row..row + 640 * 40).step_by(640).map(|i| measured[i + 320 - 14]).collect();
+        let (lo, hi) = (front.iter().min().copied().unwrap_or(0), front.iter().max().copied().unwrap_or(0));
+        assert!(lo > 0 && hi - lo <= 5, "finger front reads {lo}..{hi}");
+    }
+
     #[test]
     fn kinect_quantises_and_shadows_right_of_near_edges() {
         let s = SensorModel::new(SensorKind::Kinect);
@@ -247,7 +438,7 @@ mod tests {
         r.render(&scene);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
         let (mut d, mut l) = (Vec::new(), Vec::new());
-        s.apply(&r, &scene.prims, &mut rng, &mut d, &mut l);
+        s.apply(&r, &scene.prims, &mut rng, &mut SensorScratch::default(), &mut d, &mut l);
         let row = 240 * 640;
         // Shadow band ≈ f·b·(1/800 − 1/1500) ≈ 25.7 px right of the bar's right edge (≈ 22 px).
         let right_edge = 320 + (30.0 * 588.03 / 800.0) as usize;
