@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Compare renders with real depth: the 24 letters rendered as one signer would make them
+# (Kinect model, mirrored as OpenNI delivers it) against real Kinect crops of the same
+# letters, by a nearest-neighbour letter matcher trained on the renders only, and by the
+# sensor's statistics (plane residual, holes, shadow band and side, outline complexity).
+# Usage: scripts/measure-realism.sh [REAL_SEQ] [OUT_DIR]
+#   REAL_SEQ defaults to ../shared/data/real/surrey-asl-letters.
+# BASIC=1 renders as the built-in scripts do (capsules, the basic Kinect), for comparison.
+# The look of the measured renders:
+#   --blend 8      smooth union of each hand's capsules (mm);
+#   --measured     the Kinect profile measured against real frames;
+#   --breadth 1.2  the real signer's hand breadth against the default;
+#   --roll 20      the signer's hand leans about 20 degrees (the real crops' mean lean);
+#   --wrist 30     the crop keeps 30 mm of forearm past the wrist, as the real crops do.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+real=${1:-../shared/data/real/surrey-asl-letters}
+out=${2:-target/realism}
+mkdir -p "$out"
+cargo build --release --quiet --example realism
+look=(--blend 8 --measured --breadth 1.2 --roll 20 --wrist 30)
+if [ "${BASIC:-0}" = 1 ]; then look=(); fi
+target/release/examples/realism "$real" "${look[@]}" --variants "${VARIANTS:-20}" --seed "${SEED:-1}" \
+  --montage "$out/montage.png" --sheet "$out/sheet.png" --geometry
