@@ -207,7 +207,8 @@ impl SensorModel {
     /// The measured Kinect (see [`Profile::Measured`]).
     fn kinect_measured(&self, r: &Renderer, rng: &mut impl RngCore, sc: &mut SensorScratch, depth: &mut Vec<u16>, labels: &mut Vec<u8>) {
         let n = r.depth.len();
-        correlation_window(r, ((3 * r.width + 320) / 640).max(1) as usize, sc);
+        let radius = ((3 * r.width + 320) / 640).max(1) as usize;
+        correlation_window(r, radius, sc);
         depth.clear();
         depth.resize(n, 0);
         labels.clear();
@@ -227,7 +228,7 @@ impl SensorModel {
                 depth[i] = zz.round() as u16;
             }
         }
-        shadow_left_of_near_edges(r.width as usize, self.intrinsics.fx as f32 * KINECT_BASELINE_MM, &sc.z, depth);
+        shadow_left_of_near_edges(r.width as usize, self.intrinsics.fx as f32 * KINECT_BASELINE_MM, radius + 1, &sc.z, depth);
         for i in 0..n {
             if depth[i] == 0 {
                 labels[i] = 0;
@@ -326,21 +327,34 @@ fn correlation_window(r: &Renderer, radius: usize, sc: &mut SensorScratch) {
 
 /// The projector (75 mm beside the camera) cannot light what a nearer surface hides from
 /// it: scanning each row right to left, a surface whose projector column falls beyond one
-/// already seen is in shadow, the band left of a near edge in the camera's own image.
-fn shadow_left_of_near_edges(w: usize, fb: f32, z: &[f32], depth: &mut [u16]) {
+/// already seen is in shadow, the band left of a near edge in the camera's own image. A
+/// shadow narrower than `min_run` pixels (a finger's shadow on the palm just behind it)
+/// leaves enough of the pattern in the correlation window to be read through.
+fn shadow_left_of_near_edges(w: usize, fb: f32, min_run: usize, z: &[f32], depth: &mut [u16]) {
     for (row_z, row_d) in z.chunks_exact(w).zip(depth.chunks_exact_mut(w)) {
         let mut min_up = f32::INFINITY;
+        let mut run = 0usize;
         for u in (0..w).rev() {
             let zz = row_z[u];
-            if !zz.is_finite() {
-                continue;
-            }
-            let up = u as f32 - fb / zz;
-            if up > min_up + 0.5 {
-                row_d[u] = 0;
+            let shadowed = zz.is_finite() && {
+                let up = u as f32 - fb / zz;
+                let s = up > min_up + 0.5;
+                if !s {
+                    min_up = min_up.min(up);
+                }
+                s
+            };
+            if shadowed {
+                run += 1;
             } else {
-                min_up = min_up.min(up);
+                if run >= min_run {
+                    row_d[u + 1..u + 1 + run].fill(0);
+                }
+                run = 0;
             }
+        }
+        if run >= min_run {
+            row_d[..run].fill(0);
         }
     }
 }
