@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 
 use rand::{Rng, SeedableRng};
 use touchless::depth::{self, DepthFrame, Side};
-use touchless::hand::LETTERS;
+use touchless::hand::{Joint, LETTERS};
 use touchless::synth::script::{HandTrack, Key, SceneOptions, Script};
 use touchless::synth::sensor::{Profile, SensorKind, SensorModel};
 use touchless::synth::Synth;
@@ -264,14 +264,19 @@ fn render_letter(c: char, seed: u64, look: &Look) -> Option<Crop> {
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
     let sensor = SensorModel { profile: look.profile, ..SensorModel::new(SensorKind::Kinect) };
     let pos = [rng.random_range(-30.0..30.0), rng.random_range(-30.0..30.0), rng.random_range(-320.0..-180.0)];
-    let rot =
-        [look.roll + rng.random_range(-12.0..12.0), look.pitch + rng.random_range(-12.0..12.0), look.yaw + rng.random_range(-12.0..12.0)];
-    let mut shape = touchless::hand::HandShape { scale: rng.random_range(1.0..1.15), ..Default::default() };
+    let extra = look.posture.get(&c).copied().unwrap_or([0.0; 3]);
+    let rot = [
+        look.roll + extra[0] + rng.random_range(-12.0..12.0),
+        look.pitch + extra[1] + rng.random_range(-12.0..12.0),
+        look.yaw + extra[2] + rng.random_range(-12.0..12.0),
+    ];
+    let mut shape = touchless::hand::HandShape { scale: look.scale * rng.random_range(0.94..1.06), ..Default::default() };
     shape.hand_breadth_mm *= look.breadth;
     for f in 0..5 {
         shape.finger_length[f] = rng.random_range(0.95..1.05);
     }
-    let key = |t| Key::new(t, pos, rot, &c.to_string());
+    let forearm = look.forearm + rng.random_range(-10.0..10.0);
+    let key = |t| Key { forearm_pitch: forearm, ..Key::new(t, pos, rot, &c.to_string()) };
     let script = Script {
         name: format!("letter-{c}"),
         description: String::new(),
@@ -286,20 +291,24 @@ fn render_letter(c: char, seed: u64, look: &Look) -> Option<Crop> {
     let mut s = Synth::new(script, sensor, seed).ok()?;
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
     let truth = s.render_frame(1, &mut d, &mut l, &mut p);
-    let wrist = truth.hands.first()?.joints.as_ref()?[0]?;
+    // The crop: every hand or forearm reading within `look.radius_mm` of the palm's middle
+    // (halfway from the wrist to the middle finger's knuckle), as the real crops keep the
+    // hand and as much wrist as the hand leaves room for.
+    let joints = truth.hands.first()?.joints.clone()?;
+    let (wrist, knuckle) = (joints[Joint::Wrist.index()]?, joints[Joint::MiddleMcp.index()]?);
+    let centre: [f64; 3] = std::array::from_fn(|a| 0.5 * (wrist[a] + knuckle[a]));
+    let reach = look.radius_mm * shape.scale as f64;
     let (w, h) = (sensor.width as usize, sensor.height as usize);
-    // The box: the hand's labelled pixels (palm and fingers, not the forearm) and a margin.
     let (mut u0, mut u1, mut v0, mut v1) = (w, 0, h, 0);
     for v in 0..h {
         for u in 0..w {
             let i = v * w + u;
-            let lab = s.renderer.labels[i];
-            let near_wrist = lab == 1 && {
-                let q = sensor.intrinsics.camera_from_image(u as f32, v as f32, s.renderer.depth[i]);
-                let d2: f64 = (0..3).map(|a| (q[a] as f64 - wrist[a]).powi(2)).sum();
-                d2 < look.wrist_mm * look.wrist_mm
-            };
-            if (2..=17).contains(&lab) || near_wrist {
+            if !(1..=17).contains(&s.renderer.labels[i]) {
+                continue;
+            }
+            let q = sensor.intrinsics.camera_from_image(u as f32, v as f32, s.renderer.depth[i]);
+            let d2: f64 = (0..3).map(|a| (q[a] as f64 - centre[a]).powi(2)).sum();
+            if d2 < reach * reach {
                 (u0, u1, v0, v1) = (u0.min(u), u1.max(u), v0.min(v), v1.max(v));
             }
         }
@@ -307,13 +316,14 @@ fn render_letter(c: char, seed: u64, look: &Look) -> Option<Crop> {
     if u0 > u1 {
         return None;
     }
-    let m = 6;
+    let m = 2;
     let (u0, u1, v0, v1) = (u0.saturating_sub(m), (u1 + m).min(w - 1), v0.saturating_sub(m), (v1 + m).min(h - 1));
     let mut f = DepthFrame::new(sensor.width, sensor.height, 1.0);
     for v in v0..=v1 {
         for u in u0..=u1 {
             // Mirrored: column u of the output is column w-1-u of the camera's image.
-            f.raw[v * w + (w - 1 - u)] = d[v * w + u];
+            let out = if look.mirror { w - 1 - u } else { u };
+            f.raw[v * w + out] = d[v * w + u];
         }
     }
     crop_readings(&f)
@@ -327,8 +337,16 @@ struct Look {
     roll: f32,
     pitch: f32,
     yaw: f32,
-    /// How much forearm past the wrist the crop keeps (mm).
-    wrist_mm: f64,
+    /// Mirror the renders, as OpenNI delivers depth and the real crops are.
+    mirror: bool,
+    /// Per letter, a turn (roll, pitch, yaw, degrees) added to the signer's mean.
+    posture: BTreeMap<char, [f32; 3]>,
+    /// The forearm's pitch from the hand (degrees, + towards the back of the hand).
+    forearm: f32,
+    /// The signer's hand length against the default.
+    scale: f32,
+    /// The crop keeps what lies this near the palm's middle (mm, for a default hand).
+    radius_mm: f64,
     profile: Profile,
 }
 
@@ -355,6 +373,51 @@ fn geometry(c: &Crop) -> [f64; 6] {
     let det = suu * svv - suv * suv;
     let (gu, gv) = if det.abs() > 1e-9 { ((suz * svv - svz * suv) / det, (svz * suu - suz * suv) / det) } else { (0.0, 0.0) };
     [n, u1 - u0 + 1.0, v1 - v0 + 1.0, -angle.to_degrees(), gu, gv]
+}
+
+/// Per letter, the turn of the hand whose renders' geometry (lean, box, relief, slopes)
+/// comes nearest the calibrating real crops' mean, from a grid about the signer's mean.
+fn calibrate(real: &[(char, Crop)], calibrating: &[bool], look: &mut Look, seed: u64) {
+    let summary = |crops: &[&Crop]| -> Vec<f64> {
+        let n = crops.len().max(1) as f64;
+        let mut m = vec![0.0; 7];
+        for c in crops {
+            let g = geometry(c);
+            let mk = c.mask();
+            let mut zs: Vec<f32> = (0..mk.len()).filter(|&i| mk[i]).map(|i| c.z[i]).collect();
+            zs.sort_by(f32::total_cmp);
+            let relief = if zs.is_empty() { 0.0 } else { (zs[zs.len() * 9 / 10] - zs[zs.len() / 10]) as f64 };
+            // Scales: 10 px, 10 px, 10 degrees, 0.2 mm/px, 0.2 mm/px, 10 mm; area by its root.
+            let v = [g[0].sqrt() / 5.0, g[1] / 10.0, g[2] / 10.0, g[3] / 10.0, g[4] / 0.2, g[5] / 0.2, relief / 10.0];
+            for (a, b) in m.iter_mut().zip(v) {
+                *a += b / n;
+            }
+        }
+        m
+    };
+    for &c in LETTERS.iter() {
+        let target: Vec<&Crop> = real.iter().zip(calibrating).filter(|((l, _), &k)| *l == c && k).map(|((_, k), _)| k).collect();
+        if target.is_empty() {
+            continue;
+        }
+        let want = summary(&target);
+        let mut best = ([0.0f32; 3], f64::INFINITY);
+        for roll in [-30.0, -15.0, 0.0, 15.0, 30.0] {
+            for pitch in [-45.0, -30.0, -15.0, 0.0, 15.0] {
+                for yaw in [-30.0, 0.0, 30.0] {
+                    look.posture.insert(c, [roll, pitch, yaw]);
+                    let crops: Vec<Crop> = (0..4).filter_map(|k| render_letter(c, seed ^ 0xca1 ^ (k * 7919), look)).collect();
+                    let got = summary(&crops.iter().collect::<Vec<_>>());
+                    let d: f64 = want.iter().zip(&got).map(|(a, b)| (a - b) * (a - b)).sum();
+                    if d < best.1 {
+                        best = ([roll, pitch, yaw], d);
+                    }
+                }
+            }
+        }
+        look.posture.insert(c, best.0);
+        println!("posture {c}: roll {:+.0} pitch {:+.0} yaw {:+.0} (misfit {:.1})", best.0[0], best.0[1], best.0[2], best.1);
+    }
 }
 
 fn distance(a: &[f32], b: &[f32]) -> f32 {
@@ -409,13 +472,17 @@ fn main() -> anyhow::Result<()> {
     let variants: usize = opt("--variants").map_or(Ok(20), |s| s.parse())?;
     let seed: u64 = opt("--seed").map_or(Ok(1), |s| s.parse())?;
     let num = |name: &str, default: f32| opt(name).map_or(Ok(default), |s| s.parse::<f32>());
-    let look = Look {
+    let mut look = Look {
         blend_mm: num("--blend", 0.0)?,
         breadth: num("--breadth", 1.0)?,
         roll: num("--roll", 0.0)?,
+        scale: num("--scale", 1.07)?,
+        forearm: num("--forearm", 40.0)?,
         pitch: num("--pitch", 0.0)?,
         yaw: num("--yaw", 0.0)?,
-        wrist_mm: num("--wrist", 0.0)? as f64,
+        radius_mm: num("--radius", 95.0)? as f64,
+        posture: BTreeMap::new(),
+        mirror: !args.iter().any(|a| a == "--unmirrored"),
         profile: if args.iter().any(|a| a == "--measured") { Profile::Measured } else { Profile::Basic },
     };
     let mut r = depth::open(&args[1])?;
@@ -430,6 +497,20 @@ fn main() -> anyhow::Result<()> {
         }
     }
     anyhow::ensure!(!real.is_empty(), "{}: no frames with a letter", args[1]);
+    // Which real crops calibrate the signer's posture (the first half of each letter's) and
+    // which are held out from it.
+    let mut seen: BTreeMap<char, usize> = BTreeMap::new();
+    let calibrating: Vec<bool> = real
+        .iter()
+        .map(|(c, _)| {
+            let k = seen.entry(*c).or_default();
+            *k += 1;
+            *k <= 3
+        })
+        .collect();
+    if args.iter().any(|a| a == "--calibrate") {
+        calibrate(&real, &calibrating, &mut look, seed);
+    }
     let mut renders: Vec<(char, Crop)> = Vec::new();
     for (li, &c) in LETTERS.iter().enumerate() {
         for k in 0..variants {
@@ -452,8 +533,15 @@ fn main() -> anyhow::Result<()> {
         confusion.push((*c, best.unwrap_or('?')));
     }
     let right: usize = per.values().map(|p| p.0).sum();
+    let held: Vec<usize> = (0..real.len()).filter(|&i| !calibrating[i]).collect();
+    let held_right = held.iter().filter(|&&i| confusion[i].0 == confusion[i].1).count();
     println!("letters: nearest neighbour over {} renders ({} per letter), real crops {}", train.len(), variants, real.len());
     println!("  accuracy {:.1}% ({right}/{})", 100.0 * right as f64 / real.len() as f64, real.len());
+    println!(
+        "  on the crops no posture was calibrated on (the last half of each letter's): {:.1}% ({held_right}/{})",
+        100.0 * held_right as f64 / held.len().max(1) as f64,
+        held.len()
+    );
     let line: Vec<String> = per.iter().map(|(c, (k, n))| format!("{c} {k}/{n}")).collect();
     println!("  per letter: {}", line.join(", "));
     let wrong: Vec<String> = confusion.iter().filter(|(a, b)| a != b).map(|(a, b)| format!("{a}>{b}")).collect();
@@ -478,8 +566,56 @@ fn main() -> anyhow::Result<()> {
             };
             let (a, b) = (mean(&real), mean(&renders));
             let f = |g: &[f64]| format!("{:5.0} {:3.0}x{:3.0} {:+4.0} {:+5.2} {:+5.2}", g[0], g[1], g[2], g[3], g[4], g[5]);
-            println!("  {c}  {} | {}", f(&a), f(&b));
+            let st = |set: &[(char, Crop)]| {
+                let m = mean_stats(&set.iter().filter(|(x, _)| *x == c).map(|(_, k)| stats(k)).collect::<Vec<_>>());
+                let spread: Vec<f64> = set
+                    .iter()
+                    .filter(|(x, _)| *x == c)
+                    .map(|(_, k)| {
+                        let mk = k.mask();
+                        let mut zs: Vec<f32> = (0..mk.len()).filter(|&i| mk[i]).map(|i| k.z[i]).collect();
+                        zs.sort_by(f32::total_cmp);
+                        if zs.is_empty() {
+                            0.0
+                        } else {
+                            (zs[zs.len() * 9 / 10] - zs[zs.len() / 10]) as f64
+                        }
+                    })
+                    .collect();
+                let sp = spread.iter().sum::<f64>() / spread.len().max(1) as f64;
+                format!("holes {:.3} P2/A {:3.0} relief {:3.0}", m.holes, m.complexity, sp)
+            };
+            println!("  {c}  {} {} | {} {}", f(&a), st(&real), f(&b), st(&renders));
         }
+    }
+    if let Some(path) = opt("--features") {
+        // Per letter, the first real crop's features, its nearest render's and the nearest
+        // render of its own letter: depth channel, grey 128 where the mask is empty.
+        let (cell, cols) = (FEAT * 3, 3);
+        let (w, h) = (cols * cell * 2 + 3 * cell, 12 * cell);
+        let mut img = vec![0u8; w * h];
+        let draw = |img: &mut Vec<u8>, f: &[f32], x0: usize, y0: usize| {
+            for y in 0..FEAT * 3 {
+                for x in 0..FEAT * 3 {
+                    let k = (y / 3) * FEAT + x / 3;
+                    img[(y0 + y) * w + x0 + x] = if f[k] > 0.0 { (170.0 - f[FEAT * FEAT + k] * 55.0).clamp(0.0, 255.0) as u8 } else { 20 };
+                }
+            }
+        };
+        for (li, &c) in LETTERS.iter().enumerate() {
+            let Some((_, crop)) = real.iter().find(|(l, _)| *l == c) else { continue };
+            let x = features(crop);
+            let best = train.iter().min_by(|a, b| distance(&a.1, &x).total_cmp(&distance(&b.1, &x)));
+            let own = train.iter().filter(|t| t.0 == c).min_by(|a, b| distance(&a.1, &x).total_cmp(&distance(&b.1, &x)));
+            let (x0, y0) = ((li / 12) * (cols * cell + cell), (li % 12) * cell);
+            draw(&mut img, &x, x0, y0);
+            if let (Some(b), Some(o)) = (best, own) {
+                draw(&mut img, &b.1, x0 + cell, y0);
+                draw(&mut img, &o.1, x0 + 2 * cell, y0);
+                println!("{c}: nearest {} at {:.0}, own at {:.0}", b.0, distance(&b.1, &x), distance(&o.1, &x));
+            }
+        }
+        touchless::depth::png_io::write_gray8(std::path::Path::new(&path), w as u32, h as u32, &img)?;
     }
     if let Some(path) = opt("--sheet") {
         // One large tile per letter: the first real crop above the first render.

@@ -10,15 +10,19 @@
 #   --blend 8      smooth union of each hand's capsules (mm);
 #   --measured     the Kinect profile measured against real frames;
 #   --breadth 1.2  the real signer's hand breadth against the default;
+#   --scale 0.9    and its length (the real crops' hands are 0.9 of the default's size);
 #   --roll 20      the signer's hand leans about 20 degrees (the real crops' mean lean);
-#   --wrist 30     the crop keeps 30 mm of forearm past the wrist, as the real crops do.
+#   --radius 100   the crop keeps what lies within 100 mm of the palm's middle.
+# CALIBRATE=1 also fits a turn per letter to the geometry of half the real crops (the first
+# three of each letter) and reports the matcher on the other half too.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 real=${1:-../shared/data/real/surrey-asl-letters}
 out=${2:-target/realism}
 mkdir -p "$out"
 cargo build --release --quiet --example realism
-look=(--blend 8 --measured --breadth 1.2 --roll 20 --wrist 30)
+look=(--blend 8 --measured --breadth 1.2 --scale 0.9 --roll 20 --radius 100)
 if [ "${BASIC:-0}" = 1 ]; then look=(); fi
+if [ "${CALIBRATE:-0}" = 1 ]; then look+=(--calibrate); fi
 target/release/examples/realism "$real" "${look[@]}" --variants "${VARIANTS:-20}" --seed "${SEED:-1}" \
   --montage "$out/montage.png" --sheet "$out/sheet.png" --geometry
