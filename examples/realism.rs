@@ -287,6 +287,7 @@ fn render_letter(c: char, seed: u64, look: &Look) -> Option<Crop> {
         gestures: None,
         // The real crops' room: a wall about 3.3 m away and no body behind the hand.
         scene: SceneOptions { blend_mm: look.blend_mm, body: false, wall_behind_mm: 1850.0, ..Default::default() },
+        props: Vec::new(),
     };
     let mut s = Synth::new(script, sensor, seed).ok()?;
     let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());

@@ -16,7 +16,7 @@ frames=${FRAMES:-150}
 real=$(dirname "$0")/../../shared/data/real
 mkdir -p "$out"
 seqs=()
-for sc in $("$old" synth --list | awk '{print $1}'); do
+for sc in $("$old" synth --list | grep -v ' family: ' | awk '{print $1}'); do
   for sensor in tof kinect; do
     for seed in none 7; do
       d="$out/seq/$sc-$sensor-$seed"

@@ -22,6 +22,36 @@ fn synth_list_prints_every_builtin_name_first() {
     for n in ["swipe", "zoom", "push", "select", "grasp", "window", "rotate", "letters", "counting", "two-users", "fast", "edge", "idle"] {
         assert!(names.contains(&n), "{n} missing from {names:?}");
     }
+    let families: Vec<&str> = out.lines().filter(|l| l.contains(" family: ")).filter_map(|l| l.split_whitespace().next()).collect();
+    for n in ["arm-bottom", "arm-side", "arm-top", "seated", "no-torso", "second-person", "clutter", "children", "letters"] {
+        assert!(families.contains(&n), "family {n} missing from {families:?}");
+    }
+}
+
+#[test]
+fn synth_renders_a_family_mirrored_and_refuses_an_unknown_one() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("f");
+    let o = touchless(&[
+        "synth",
+        "--family",
+        "clutter",
+        "--seed",
+        "5",
+        "--sensor",
+        "kinect",
+        "--mirror",
+        "--frames",
+        "3",
+        "--out",
+        out.to_str().expect("utf8"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.join("depth/000002.png").exists() && out.join("labels/000002.png").exists());
+    let o = touchless(&["synth", "--family", "garden", "--out", dir.path().join("g").to_str().expect("utf8")]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("garden") && t.contains("not a scene family"), "{t}");
 }
 
 #[test]

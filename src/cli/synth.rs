@@ -6,6 +6,7 @@ use anyhow::{bail, Context};
 use clap::Args;
 
 use touchless::depth::SequenceWriter;
+use touchless::synth::family::{family, FAMILIES};
 use touchless::synth::library::{builtin, BUILTIN};
 use touchless::synth::script::Script;
 use touchless::synth::sensor::{Profile, SensorKind, SensorModel};
@@ -14,8 +15,12 @@ use touchless::synth::Synth;
 #[derive(Debug, Args)]
 pub struct SynthArgs {
     /// A built-in script name (see --list) or a script file (.toml or .json).
-    #[arg(long, required_unless_present = "list")]
+    #[arg(long, required_unless_present_any = ["list", "family"], conflicts_with = "family")]
     pub script: Option<String>,
+    /// A scene family (see --list): a whole randomised scene drawn from --seed (0 when
+    /// absent), with the blended surface and the measured Kinect.
+    #[arg(long)]
+    pub family: Option<String>,
     /// Output folder (created; must not hold a sequence already unless --force).
     #[arg(long, required_unless_present = "list")]
     pub out: Option<PathBuf>,
@@ -32,9 +37,13 @@ pub struct SynthArgs {
     /// as flesh joins fingers held together; the script's own value when absent.
     #[arg(long)]
     pub blend: Option<f32>,
-    /// Sensor error model: `measured` is the Kinect calibrated against real frames.
-    #[arg(long, value_enum, default_value_t = Profile::Basic)]
-    pub profile: Profile,
+    /// Sensor error model: `measured` is the Kinect calibrated against real frames (the
+    /// default for families), `basic` the one the built-in scripts default to.
+    #[arg(long, value_enum)]
+    pub profile: Option<Profile>,
+    /// Mirror the output left to right, as OpenNI delivers depth by default.
+    #[arg(long)]
+    pub mirror: bool,
     /// Render only the first N frames.
     #[arg(long)]
     pub frames: Option<usize>,
@@ -44,7 +53,8 @@ pub struct SynthArgs {
     /// Replace an existing sequence in the output folder.
     #[arg(long)]
     pub force: bool,
-    /// List the built-in scripts, one per line, name first.
+    /// List the built-in scripts, then the scene families (`family:` before their
+    /// description), one per line, name first.
     #[arg(long)]
     pub list: bool,
 }
@@ -54,11 +64,22 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
         for (name, desc) in BUILTIN {
             outln!("{name:<16} {desc}");
         }
+        for (name, desc) in FAMILIES {
+            outln!("{name:<16} family: {desc}");
+        }
         return Ok(());
     }
-    let (Some(name), Some(out)) = (a.script, a.out) else { bail!("--script and --out are required") };
-    let mut sensor = SensorModel { profile: a.profile, ..SensorModel::new(a.sensor) };
-    let mut script = match builtin(&name, &sensor) {
+    let Some(out) = a.out.clone() else { bail!("--out is required") };
+    let profile = a.profile.unwrap_or(if a.family.is_some() { Profile::Measured } else { Profile::Basic });
+    let mut sensor = SensorModel { profile, ..SensorModel::new(a.sensor) };
+    if let Some(f) = &a.family {
+        let Some(script) = family(f, &sensor, a.seed.unwrap_or(0)) else {
+            bail!("{f}: not a scene family (see --list)");
+        };
+        return write(&a, f, script, sensor, out);
+    }
+    let Some(name) = a.script.clone() else { bail!("--script or --family is required") };
+    let script = match builtin(&name, &sensor) {
         Some(s) => s,
         None => {
             let text = std::fs::read_to_string(&name)
@@ -66,15 +87,6 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
             Script::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {e}"))?
         }
     };
-    if let Some(k) = a.blend {
-        if !(k.is_finite() && (0.0..=30.0).contains(&k)) {
-            bail!("--blend {k}: must be between 0 and 30 mm");
-        }
-        script.scene.blend_mm = k;
-    }
-    /// Overlaps between two hands' surfaces shallower than this (mm) pass: fingertips that
-    /// touch.
-    const CLASH_MM: f32 = 2.0;
     let script = match a.seed {
         Some(seed) => {
             let (s, v) = script.randomised(seed, a.hand_scale);
@@ -92,6 +104,26 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
             s
         }
     };
+    write(&a, &name, script, sensor, out)
+}
+
+/// Overlaps between two hands' surfaces shallower than this (mm) pass: fingertips that
+/// touch.
+const CLASH_MM: f32 = 2.0;
+
+/// Render `script` into the sequence folder `out`.
+fn write(a: &SynthArgs, name: &str, mut script: Script, sensor: SensorModel, out: PathBuf) -> anyhow::Result<()> {
+    if let Some(scale) = a.hand_scale.filter(|_| a.family.is_some()) {
+        for h in &mut script.hands {
+            h.shape.scale = scale;
+        }
+    }
+    if let Some(k) = a.blend {
+        if !(k.is_finite() && (0.0..=30.0).contains(&k)) {
+            bail!("--blend {k}: must be between 0 and 30 mm");
+        }
+        script.scene.blend_mm = k;
+    }
     if out.join("sequence.json").exists() && !a.force {
         bail!("{}: already holds a sequence (use --force to replace it)", out.display());
     }
@@ -105,6 +137,7 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
     }
     let gestures = script.gestures.clone();
     let mut synth = Synth::new(script, sensor, a.seed.unwrap_or(0)).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    synth.mirror = a.mirror;
     let frames = a.frames.map_or(synth.frames(), |n| n.min(synth.frames()));
     let mut writer = SequenceWriter::create(&out, synth.meta(), true)?;
     if let Some(g) = &gestures {

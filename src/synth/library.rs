@@ -194,6 +194,7 @@ impl Builder {
             hands,
             gestures: gestures.map(|labelled| if labelled { self.gestures } else { Vec::new() }),
             scene: SceneOptions::default(),
+            props: Vec::new(),
         }
     }
 }

@@ -8,6 +8,7 @@
 //! Cost: dominated by ray tests over the primitives' screen bounds; a 320x240 frame with one
 //! hand renders in well under 5 ms on one core (`cargo bench --bench synth`).
 
+pub mod family;
 pub mod library;
 pub mod render;
 pub mod script;
@@ -31,6 +32,9 @@ pub struct Synth {
     geometry: Vec<HandGeometry>,
     rng: rand_pcg::Pcg64Mcg,
     sensor_scratch: sensor::SensorScratch,
+    /// Mirror every frame left to right, as OpenNI delivers depth by default: the image's
+    /// columns reversed and the truth's joints moved with them.
+    pub mirror: bool,
 }
 
 impl Synth {
@@ -45,6 +49,7 @@ impl Synth {
             geometry: Vec::new(),
             rng: rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0xde97),
             sensor_scratch: Default::default(),
+            mirror: false,
         })
     }
 
@@ -107,6 +112,9 @@ impl Synth {
             }
         }
         self.scene.blend_mm = opts.blend_mm;
+        for p in &s.props {
+            self.scene.prims.push(Prim { a: Vector3::from(p.a), b: Vector3::from(p.b), radius: p.radius, part: 0, hand: NO_HAND });
+        }
         if opts.wall_behind_mm > 0.0 {
             self.scene.wall_z_mm = Some(deepest + opts.wall_behind_mm);
         }
@@ -158,6 +166,11 @@ impl Synth {
         self.build_scene(t, present);
         self.renderer.render(&self.scene);
         self.sensor.apply(&self.renderer, &self.scene.prims, &mut self.rng, &mut self.sensor_scratch, depth, labels);
+        if self.mirror {
+            let w = self.sensor.width as usize;
+            depth.chunks_exact_mut(w).for_each(|row| row.reverse());
+            labels.chunks_exact_mut(w).for_each(|row| row.reverse());
+        }
         let mut hands = Vec::with_capacity(present.len());
         for &(h, letter) in present.iter() {
             let track = &self.script.script.hands[h];
@@ -166,10 +179,17 @@ impl Synth {
             for f in FINGERS {
                 visible[f.index()] = self.tip_visible(h, f.index(), g.joints[f.tip().index()]);
             }
+            let k = self.sensor.intrinsics;
+            // Mirrored, pixel u shows what was at w - 1 - u: x' = (w - 1 - 2·cx)·z/fx - x.
+            let flip = |p: &Vector3<f32>| {
+                let x =
+                    if self.mirror { (self.sensor.width as f64 - 1.0 - 2.0 * k.cx) * p.z as f64 / k.fx - p.x as f64 } else { p.x as f64 };
+                Some([x, p.y as f64, p.z as f64])
+            };
             hands.push(HandTruth {
                 id: track.id,
                 side: Some(track.side),
-                joints: Some(g.joints.iter().map(|p| Some([p.x as f64, p.y as f64, p.z as f64])).collect()),
+                joints: Some(g.joints.iter().map(flip).collect()),
                 extended: Some(g.extended),
                 visible_tips: Some(visible),
                 letter: letter.map(|c| c.to_string()),
@@ -412,6 +432,29 @@ mod tests {
             }
             assert!(checked > 20, "{name}: only {checked} tips checked");
             eprintln!("{name}: {checked} tips, worst {worst:.2} mm");
+        }
+    }
+
+    /// Mirrored output is the camera's image reversed left to right, and the truth's joints
+    /// land on the mirrored pixels.
+    #[test]
+    fn mirrored_frames_reverse_the_image_and_move_the_truth_with_it() {
+        let (mut a, mut b) = (synth("counting", SensorKind::Clean), synth("counting", SensorKind::Clean));
+        b.mirror = true;
+        let (mut d1, mut l1, mut p1, mut d2, mut l2, mut p2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let t1 = a.render_frame(20, &mut d1, &mut l1, &mut p1);
+        let t2 = b.render_frame(20, &mut d2, &mut l2, &mut p2);
+        let w = a.sensor.width as usize;
+        for (r1, r2) in d1.chunks_exact(w).zip(d2.chunks_exact(w)) {
+            assert!(r1.iter().rev().eq(r2.iter()));
+        }
+        let k = a.sensor.intrinsics;
+        let j1 = t1.hands[0].joints.as_ref().expect("joints");
+        let j2 = t2.hands[0].joints.as_ref().expect("joints");
+        for (p, q) in j1.iter().flatten().zip(j2.iter().flatten()) {
+            let u = k.image_from_camera([p[0] as f32, p[1] as f32, p[2] as f32]).expect("in front")[0];
+            let um = k.image_from_camera([q[0] as f32, q[1] as f32, q[2] as f32]).expect("in front")[0];
+            assert!((um - (w as f32 - 1.0 - u)).abs() < 1e-2, "{u} mirrored to {um}");
         }
     }
 

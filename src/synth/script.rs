@@ -63,6 +63,17 @@ pub struct Script {
     pub gestures: Option<Vec<GestureLabel>>,
     #[serde(default)]
     pub scene: SceneOptions,
+    /// Objects in the room: capsules (spheres where `a` = `b`) in the camera frame.
+    #[serde(default)]
+    pub props: Vec<Prop>,
+}
+
+/// A prop: a capsule in the camera frame (mm), drawn as background (label 0).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Prop {
+    pub a: [f32; 3],
+    pub b: [f32; 3],
+    pub radius: f32,
 }
 
 fn default_fps() -> f64 {
@@ -245,6 +256,11 @@ impl Script {
         }
         for g in self.gestures.iter().flatten() {
             g.validate()?;
+        }
+        for (i, p) in self.props.iter().enumerate() {
+            if !(p.radius.is_finite() && p.radius > 0.0 && p.a.iter().chain(&p.b).all(|x| x.is_finite())) {
+                return Err(format!("prop {i}: needs finite ends and a positive radius"));
+            }
         }
         Ok(Resolved { script: self, hands })
     }
@@ -446,6 +462,7 @@ end_ms = 1000
             hands: vec![track],
             gestures: None,
             scene: SceneOptions::default(),
+            props: Vec::new(),
         };
         let mut pose = script.resolve().expect("resolve").hand_at(0, 50.0).expect("present").pose;
         pose.wrist_mm = Vector3::new(0.0, 0.0, 600.0);

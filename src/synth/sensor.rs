@@ -111,6 +111,9 @@ impl SensorModel {
     pub fn description(&self) -> String {
         match self.kind {
             SensorKind::Tof => "synthetic-tof (320x240 time-of-flight model)".into(),
+            SensorKind::Kinect if self.profile == Profile::Measured => {
+                "synthetic-kinect (Kinect v1 structured-light model, measured against real frames)".into()
+            }
             SensorKind::Kinect => "synthetic-kinect (Kinect v1 structured-light model)".into(),
             SensorKind::Clean => "synthetic-clean (exact depth)".into(),
         }
