@@ -54,7 +54,9 @@ struct Plan {
 /// Build family `name`'s scene for `sensor` from `seed`; `None` for an unknown name.
 pub fn family(name: &str, sensor: &SensorModel, seed: u64) -> Option<Script> {
     let (name, desc) = FAMILIES.iter().find(|(n, _)| *n == name)?;
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 0xfa31);
+    // The name is part of the seed, so no two families share a hand's motion.
+    let salt = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ salt);
     let side_sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
     let mut plan = Plan {
         rot: [rng.random_range(-25.0..25.0), rng.random_range(-15.0..15.0), rng.random_range(-20.0..20.0)],
