@@ -376,40 +376,27 @@ fn geometry(c: &Crop) -> [f64; 6] {
     [n, u1 - u0 + 1.0, v1 - v0 + 1.0, -angle.to_degrees(), gu, gv]
 }
 
-/// Per letter, the turn of the hand whose renders' geometry (lean, box, relief, slopes)
-/// comes nearest the calibrating real crops' mean, from a grid about the signer's mean.
+/// Per letter, the turn of the hand (from a grid about the signer's mean) whose renders lie
+/// nearest, in the matcher's features, to the calibrating real crops of that letter.
 fn calibrate(real: &[(char, Crop)], calibrating: &[bool], look: &mut Look, seed: u64) {
-    let summary = |crops: &[&Crop]| -> Vec<f64> {
-        let n = crops.len().max(1) as f64;
-        let mut m = vec![0.0; 7];
-        for c in crops {
-            let g = geometry(c);
-            let mk = c.mask();
-            let mut zs: Vec<f32> = (0..mk.len()).filter(|&i| mk[i]).map(|i| c.z[i]).collect();
-            zs.sort_by(f32::total_cmp);
-            let relief = if zs.is_empty() { 0.0 } else { (zs[zs.len() * 9 / 10] - zs[zs.len() / 10]) as f64 };
-            // Scales: 10 px, 10 px, 10 degrees, 0.2 mm/px, 0.2 mm/px, 10 mm; area by its root.
-            let v = [g[0].sqrt() / 5.0, g[1] / 10.0, g[2] / 10.0, g[3] / 10.0, g[4] / 0.2, g[5] / 0.2, relief / 10.0];
-            for (a, b) in m.iter_mut().zip(v) {
-                *a += b / n;
-            }
-        }
-        m
-    };
     for &c in LETTERS.iter() {
-        let target: Vec<&Crop> = real.iter().zip(calibrating).filter(|((l, _), &k)| *l == c && k).map(|((_, k), _)| k).collect();
+        let target: Vec<Vec<f32>> =
+            real.iter().zip(calibrating).filter(|((l, _), &k)| *l == c && k).map(|((_, k), _)| features(k)).collect();
         if target.is_empty() {
             continue;
         }
-        let want = summary(&target);
-        let mut best = ([0.0f32; 3], f64::INFINITY);
+        let mut best = ([0.0f32; 3], f32::INFINITY);
         for roll in [-30.0, -15.0, 0.0, 15.0, 30.0] {
             for pitch in [-45.0, -30.0, -15.0, 0.0, 15.0] {
-                for yaw in [-30.0, 0.0, 30.0] {
+                for yaw in [-40.0, -20.0, 0.0, 20.0, 40.0] {
                     look.posture.insert(c, [roll, pitch, yaw]);
-                    let crops: Vec<Crop> = (0..4).filter_map(|k| render_letter(c, seed ^ 0xca1 ^ (k * 7919), look)).collect();
-                    let got = summary(&crops.iter().collect::<Vec<_>>());
-                    let d: f64 = want.iter().zip(&got).map(|(a, b)| (a - b) * (a - b)).sum();
+                    let feats: Vec<Vec<f32>> =
+                        (0..3).filter_map(|k| render_letter(c, seed ^ 0xca1 ^ (k * 7919), look)).map(|k| features(&k)).collect();
+                    let d: f32 = target
+                        .iter()
+                        .map(|t| feats.iter().map(|f| distance(f, t)).fold(f32::INFINITY, f32::min))
+                        .sum::<f32>()
+                        / target.len() as f32;
                     if d < best.1 {
                         best = ([roll, pitch, yaw], d);
                     }
@@ -417,7 +404,7 @@ fn calibrate(real: &[(char, Crop)], calibrating: &[bool], look: &mut Look, seed:
             }
         }
         look.posture.insert(c, best.0);
-        println!("posture {c}: roll {:+.0} pitch {:+.0} yaw {:+.0} (misfit {:.1})", best.0[0], best.0[1], best.0[2], best.1);
+        println!("posture {c}: roll {:+.0} pitch {:+.0} yaw {:+.0} (distance {:.0})", best.0[0], best.0[1], best.0[2], best.1);
     }
 }
 
