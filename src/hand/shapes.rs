@@ -54,10 +54,18 @@ const T_ALONG: [f32; 4] = [15.0, -28.0, 5.0, 5.0];
 const T_ACROSS: [f32; 4] = [45.0, -15.0, 40.0, 30.0];
 const T_FRONT: [f32; 4] = [40.0, -10.0, 35.0, 25.0];
 const T_TUCK: [f32; 4] = [45.0, -20.0, 55.0, 45.0];
-const T_BETWEEN: [f32; 4] = [35.0, -5.0, 40.0, 10.0];
+const T_BETWEEN: [f32; 4] = [25.0, 0.0, 30.0, 40.0];
 const T_OPPOSE: [f32; 4] = [20.0, 10.0, 20.0, 20.0];
 const T_TOUCH: [f32; 4] = [30.0, 0.0, 30.0, 30.0];
 const T_RELAX: [f32; 4] = [10.0, 5.0, 15.0, 15.0];
+// Tip beside the index, pointing along it (G, H, Q).
+const T_PARALLEL: [f32; 4] = [25.0, -15.0, 0.0, 0.0];
+// Tip on the folded ring finger (U, V).
+const T_RING: [f32; 4] = [35.0, -5.0, 50.0, 20.0];
+// Tip poking up between the folded index and middle fingers (T).
+const T_POKE: [f32; 4] = [15.0, -5.0, 60.0, 0.0];
+// Tip between the ring and little fingers, under the three draped ones (M).
+const T_UNDER_THREE: [f32; 4] = [45.0, -30.0, 15.0, 50.0];
 
 fn spread(mut f: [f32; 4], abd: f32) -> [f32; 4] {
     f[1] = abd;
@@ -117,21 +125,21 @@ pub fn letter_shape(c: char) -> Option<Shape> {
         'D' => shape(T_TOUCH, E, C, C, C),
         'E' => shape(T_TUCK, [60.0, 0.0, 95.0, 70.0], [60.0, 0.0, 95.0, 70.0], [60.0, 0.0, 95.0, 70.0], [60.0, 0.0, 95.0, 70.0]),
         'F' => shape(T_TOUCH, [40.0, 0.0, 55.0, 35.0], spread(E, 0.0), spread(E, -6.0), spread(E, -16.0)),
-        'G' => shape(T_SIDE, E, F, F, F),
-        'H' => shape(T_SIDE, E, E, F, F),
+        'G' => shape(T_PARALLEL, E, F, F, F),
+        'H' => shape(T_PARALLEL, E, E, F, F),
         'I' => shape(T_FRONT, F, F, F, E),
         'K' => shape(T_BETWEEN, spread(E, 8.0), [40.0, -4.0, 5.0, 2.0], F, F),
         'L' => shape(T_SIDE, E, F, F, F),
-        'M' => shape([35.0, -25.0, 40.0, 10.0], DRAPE, DRAPE, DRAPE, F),
+        'M' => shape(T_UNDER_THREE, DRAPE, DRAPE, DRAPE, F),
         'N' => shape([35.0, -15.0, 40.0, 10.0], DRAPE, DRAPE, F, F),
         'O' => shape(T_TOUCH, [45.0, 0.0, 60.0, 40.0], [45.0, 0.0, 60.0, 40.0], [45.0, 0.0, 60.0, 40.0], [45.0, 0.0, 60.0, 40.0]),
         'P' => shape(T_BETWEEN, spread(E, 8.0), [40.0, -4.0, 5.0, 2.0], F, F),
-        'Q' => shape(T_SIDE, E, F, F, F),
+        'Q' => shape(T_PARALLEL, E, F, F, F),
         'R' => shape(T_ACROSS, spread(E, -6.0), spread(E, 8.0), F, F),
         'S' => shape(T_FRONT, F, F, F, F),
-        'T' => shape(T_BETWEEN, [75.0, 0.0, 85.0, 45.0], F, F, F),
-        'U' => shape(T_ACROSS, spread(E, -2.0), spread(E, 3.0), F, F),
-        'V' => shape(T_ACROSS, spread(E, 12.0), spread(E, -6.0), F, F),
+        'T' => shape(T_POKE, [75.0, 0.0, 85.0, 45.0], F, F, F),
+        'U' => shape(T_RING, spread(E, -2.0), spread(E, 3.0), F, F),
+        'V' => shape(T_RING, spread(E, 12.0), spread(E, -6.0), F, F),
         'W' => shape(T_ACROSS, spread(E, 12.0), spread(E, 0.0), spread(E, -10.0), F),
         'X' => shape(T_FRONT, H, F, F, F),
         'Y' => shape([-5.0, 40.0, 0.0, 0.0], F, F, F, spread(E, -25.0)),
@@ -180,5 +188,86 @@ mod tests {
         assert_eq!(ext("cursor"), [true, true, false, false, false]);
         assert_eq!(ext("three"), [false, true, true, true, false]);
         assert_eq!(ext("Y"), [true, false, false, false, true]);
+    }
+
+    /// Where a letter's thumb tip lies (hand-model-facts.md §4), in the hand frame.
+    #[derive(Debug, Clone, Copy)]
+    enum Thumb {
+        /// Beside the index, not in front of the fingers (A).
+        BesideIndex,
+        /// Pointing along the index (G, H, Q).
+        AlongIndex,
+        /// Out sideways, extended (L, Y).
+        Out,
+        /// In front of the folded fingers, between the MCPs of two neighbours (1 = index
+        /// and middle, 2 = middle and ring, 3 = ring and little).
+        Between(usize),
+        /// In front of the folded fingers, anywhere across them (S, I, X, E, K, P, D, F, O).
+        InFront,
+        /// Folded across the palm, behind the extended fingers' plane (B, R, U, V, W).
+        AcrossPalm,
+        /// Opposite the curved fingers (C).
+        Opposite,
+    }
+
+    /// Each letter keeps what defines it: which fingers are extended (the chart's E codes) and
+    /// where the thumb is.
+    #[test]
+    fn every_letter_keeps_its_extended_fingers_and_its_thumb() {
+        use crate::hand::Joint;
+        use Thumb::*;
+        let table: [(char, [bool; 4], Thumb); 24] = [
+            ('A', [false; 4], BesideIndex),
+            ('B', [true; 4], AcrossPalm),
+            ('C', [false; 4], Opposite),
+            ('D', [true, false, false, false], InFront),
+            ('E', [false; 4], InFront),
+            ('F', [false, true, true, true], InFront),
+            ('G', [true, false, false, false], AlongIndex),
+            ('H', [true, true, false, false], AlongIndex),
+            ('I', [false, false, false, true], InFront),
+            ('K', [true, true, false, false], Between(1)),
+            ('L', [true, false, false, false], Out),
+            ('M', [false; 4], Between(3)),
+            ('N', [false; 4], Between(2)),
+            ('O', [false; 4], InFront),
+            ('P', [true, true, false, false], Between(1)),
+            ('Q', [true, false, false, false], AlongIndex),
+            ('R', [true, true, false, false], AcrossPalm),
+            ('S', [false; 4], InFront),
+            ('T', [false; 4], Between(1)),
+            ('U', [true, true, false, false], AcrossPalm),
+            ('V', [true, true, false, false], AcrossPalm),
+            ('W', [true, true, true, false], AcrossPalm),
+            ('X', [false; 4], InFront),
+            ('Y', [false, false, false, true], Out),
+        ];
+        for (c, fingers, thumb) in table {
+            let mut p = HandPose { orientation: nalgebra::UnitQuaternion::identity(), ..Default::default() };
+            p.wrist_mm = nalgebra::Vector3::zeros();
+            letter_shape(c).expect("letter").apply(&mut p);
+            let g = p.geometry(&HandShape::default(), Side::Right);
+            assert_eq!(&g.extended[1..], &fingers[..], "{c}: extended fingers");
+            let at = |j: Joint| g.joints[j.index()];
+            let tip = at(Joint::ThumbTip);
+            let mcp = [Joint::IndexMcp, Joint::MiddleMcp, Joint::RingMcp, Joint::LittleMcp].map(|j| at(j).x);
+            // The folded fingers' front: their PIP knuckles, or the palm where they stand.
+            let front =
+                [Joint::IndexPip, Joint::MiddlePip, Joint::RingPip, Joint::LittlePip].map(|j| at(j).z).into_iter().fold(0.0, f32::max);
+            let ok = match thumb {
+                BesideIndex => tip.x > mcp[0] && tip.z < 20.0 && !g.extended[0],
+                AlongIndex => tip.x > mcp[0] && tip.x < mcp[0] + 30.0 && tip.y > 100.0 && tip.z < 25.0,
+                Out => g.extended[0] && tip.x > mcp[0] + 40.0,
+                Between(k) => tip.x < mcp[k - 1] && tip.x > mcp[k] && tip.z > 0.6 * front,
+                InFront => tip.x < mcp[0] + 10.0 && tip.x > mcp[3] - 10.0 && tip.z > 20.0,
+                AcrossPalm => tip.x < mcp[0] && tip.z > 20.0 && !g.extended[0],
+                Opposite => tip.x > mcp[1] && tip.z > 20.0,
+            };
+            assert!(
+                ok,
+                "{c}: thumb {thumb:?} expected, tip at ({:.0}, {:.0}, {:.0}), MCPs x {mcp:?}, front z {front:.0}",
+                tip.x, tip.y, tip.z
+            );
+        }
     }
 }
