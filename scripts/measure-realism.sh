@@ -10,9 +10,10 @@
 #   --blend 8      smooth union of each hand's capsules (mm);
 #   --measured     the Kinect profile measured against real frames;
 #   --breadth 1.2  the real signer's hand breadth against the default;
-#   --scale 0.9    and its length (the real crops' hands are 0.9 of the default's size);
-#   --roll 20      the signer's hand leans about 20 degrees (the real crops' mean lean);
 #   --radius 100   the crop keeps what lies within 100 mm of the palm's middle.
+# (--scale, --roll, --pitch, --yaw and --forearm set the signer's size and mean posture;
+# none of them moved the matcher beyond its noise, so the look leaves them at their
+# defaults.)
 # CALIBRATE=1 also fits a turn per letter to the geometry of half the real crops (the first
 # three of each letter) and reports the matcher on the other half too.
 set -euo pipefail
@@ -21,7 +22,7 @@ real=${1:-../shared/data/real/surrey-asl-letters}
 out=${2:-target/realism}
 mkdir -p "$out"
 cargo build --release --quiet --example realism
-look=(--blend 8 --measured --breadth 1.2 --scale 0.9 --roll 20 --radius 100)
+look=(--blend 8 --measured --breadth 1.2 --radius 100)
 if [ "${BASIC:-0}" = 1 ]; then look=(); fi
 if [ "${CALIBRATE:-0}" = 1 ]; then look+=(--calibrate); fi
 target/release/examples/realism "$real" "${look[@]}" --variants "${VARIANTS:-20}" --seed "${SEED:-1}" \
