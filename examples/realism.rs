@@ -283,7 +283,17 @@ fn render_letter(c: char, seed: u64, look: &Look) -> Option<Crop> {
         duration_ms: 100.0,
         fps: 30.0,
         users: Vec::new(),
-        hands: vec![HandTrack { id: 0, side: Side::Right, user: 0, shape, jitter_mm: 0.0, keys: vec![key(0.0), key(100.0)] }],
+        hands: vec![HandTrack {
+            id: 0,
+            side: Side::Right,
+            user: 0,
+            shape,
+            jitter_mm: 0.0,
+            style_deg: std::array::from_fn(|_| {
+                std::array::from_fn(|_| if look.style > 0.0 { rng.random_range(-look.style..look.style) } else { 0.0 })
+            }),
+            keys: vec![key(0.0), key(100.0)],
+        }],
         gestures: None,
         // The real crops' room: a wall about 3.3 m away and no body behind the hand.
         scene: SceneOptions { blend_mm: look.blend_mm, body: false, wall_behind_mm: 1850.0, ..Default::default() },
@@ -338,6 +348,8 @@ struct Look {
     roll: f32,
     pitch: f32,
     yaw: f32,
+    /// Each variant's joints turned up to this many degrees (a signer's own way).
+    style: f32,
     /// Mirror the renders, as OpenNI delivers depth and the real crops are.
     mirror: bool,
     /// Per letter, a turn (roll, pitch, yaw, degrees) added to the signer's mean.
@@ -392,10 +404,7 @@ fn calibrate(real: &[(char, Crop)], calibrating: &[bool], look: &mut Look, seed:
                     look.posture.insert(c, [roll, pitch, yaw]);
                     let feats: Vec<Vec<f32>> =
                         (0..3).filter_map(|k| render_letter(c, seed ^ 0xca1 ^ (k * 7919), look)).map(|k| features(&k)).collect();
-                    let d: f32 = target
-                        .iter()
-                        .map(|t| feats.iter().map(|f| distance(f, t)).fold(f32::INFINITY, f32::min))
-                        .sum::<f32>()
+                    let d: f32 = target.iter().map(|t| feats.iter().map(|f| distance(f, t)).fold(f32::INFINITY, f32::min)).sum::<f32>()
                         / target.len() as f32;
                     if d < best.1 {
                         best = ([roll, pitch, yaw], d);
@@ -471,6 +480,7 @@ fn main() -> anyhow::Result<()> {
         radius_mm: num("--radius", 95.0)? as f64,
         posture: BTreeMap::new(),
         mirror: !args.iter().any(|a| a == "--unmirrored"),
+        style: num("--style", 0.0)?,
         profile: if args.iter().any(|a| a == "--measured") { Profile::Measured } else { Profile::Basic },
     };
     let mut r = depth::open(&args[1])?;

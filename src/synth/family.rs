@@ -3,7 +3,8 @@
 //!
 //! Every family draws hands with the blended surface, scales 0.7-1.3 with each finger's own
 //! length and width (children 0.65-0.85), breadths 0.9-1.2 of the default against their
-//! length, hand distances across the sensor's working range (0.4-1.0 m time-of-flight,
+//! length, each hand's own way of making every shape (joint angles turned a few degrees),
+//! hand distances across the sensor's working range (0.4-1.0 m time-of-flight,
 //! 0.5-1.5 m Kinect), and a hand moving through named shapes and letters with turns about
 //! the family's base orientation. They differ in where the arm comes from and what else is
 //! in the scene. Families are named so that a learner can train on some and be measured on
@@ -169,7 +170,7 @@ fn base_script(name: &str, desc: &str, rng: &mut impl Rng, plan: &Plan, depth: f
         duration_ms: t,
         fps: 30.0,
         users: vec![user],
-        hands: vec![HandTrack { id: 0, side, user: 0, shape, jitter_mm: 1.0, keys }],
+        hands: vec![HandTrack { id: 0, side, user: 0, shape, jitter_mm: 1.0, style_deg: style(rng), keys }],
         gestures: None,
         scene: SceneOptions {
             body: plan.torso_gap.is_some(),
@@ -179,6 +180,17 @@ fn base_script(name: &str, desc: &str, rng: &mut impl Rng, plan: &Plan, depth: f
         },
         props: Vec::new(),
     }
+}
+
+/// A signer's own way of making every shape: each finger spread up to 6 degrees either way
+/// and flexed up to 8 at each joint, the thumb's joints up to 8.
+fn style(rng: &mut impl Rng) -> [[f32; 4]; 5] {
+    std::array::from_fn(|f| {
+        std::array::from_fn(|k| {
+            let range = if f > 0 && k == 1 { 6.0 } else { 8.0 };
+            rng.random_range(-range..range)
+        })
+    })
 }
 
 /// A cup beside the hand, a chair back below it and a monitor's edge at the image's side.

@@ -183,7 +183,15 @@ impl Builder {
         let hands = self
             .hands
             .into_iter()
-            .map(|h| HandTrack { id: h.id, side: h.side, user: h.user, shape: HandShape::default(), jitter_mm: 1.0, keys: h.keys })
+            .map(|h| HandTrack {
+                id: h.id,
+                side: h.side,
+                user: h.user,
+                shape: HandShape::default(),
+                jitter_mm: 1.0,
+                style_deg: Default::default(),
+                keys: h.keys,
+            })
             .collect();
         Script {
             name: self.name.into(),

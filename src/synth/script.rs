@@ -122,6 +122,10 @@ pub struct HandTrack {
     /// Amplitude of natural tremor and drift added to the wrist (mm).
     #[serde(default = "default_jitter")]
     pub jitter_mm: f32,
+    /// This hand's own way of making every shape: degrees added to each joint angle of
+    /// every key (as `HandPose::fingers`), within the joints' limits.
+    #[serde(default)]
+    pub style_deg: [[f32; 4]; 5],
     pub keys: Vec<Key>,
 }
 
@@ -244,7 +248,7 @@ impl Script {
                     pos: Vector3::from(k.pos),
                     orientation: orientation_from_degrees(r, p, y) * extra,
                     base: orientation_from_degrees(r, p, y),
-                    angles: s.angles(),
+                    angles: styled(s.angles(), &h.style_deg),
                     letter: (k.shape.len() == 1).then(|| k.shape.chars().next()).flatten(),
                     hidden: k.hidden,
                     forearm_pitch: k.forearm_pitch.to_radians(),
@@ -384,6 +388,16 @@ impl Resolved {
     }
 }
 
+/// `angles` with a hand's style added (`hand_at` keeps the pose within the joints' limits).
+fn styled(mut angles: [[f32; 4]; 5], style_deg: &[[f32; 4]; 5]) -> [[f32; 4]; 5] {
+    for (row, style) in angles.iter_mut().zip(style_deg) {
+        for (a, d) in row.iter_mut().zip(style) {
+            *a += d.to_radians();
+        }
+    }
+    angles
+}
+
 /// Of a letter's turn of the hand (`full` against `base`), the forearm follows this share;
 /// the wrist's flexion and deviation take the rest, so a hand turned to point sideways or
 /// down still has its forearm coming from below, as a signer's does.
@@ -452,7 +466,15 @@ end_ms = 1000
 
     fn letter_geometry(letter: char, side: Side) -> crate::hand::HandGeometry {
         let key = |t| Key::new(t, [0.0, 0.0, 0.0], [0.0; 3], &letter.to_string());
-        let track = HandTrack { id: 0, side, user: 0, shape: HandShape::default(), jitter_mm: 0.0, keys: vec![key(0.0), key(100.0)] };
+        let track = HandTrack {
+            id: 0,
+            side,
+            user: 0,
+            shape: HandShape::default(),
+            jitter_mm: 0.0,
+            style_deg: Default::default(),
+            keys: vec![key(0.0), key(100.0)],
+        };
         let script = Script {
             name: "t".into(),
             description: String::new(),
@@ -491,6 +513,21 @@ end_ms = 1000
                 let down = g.elbow.y - g.joints[0].y;
                 assert!(down > 0.4 * HandShape::default().forearm_length_mm(), "{c} {side:?}: elbow {down:.0} mm below the wrist");
             }
+        }
+    }
+
+    /// A hand's style turns every key's joints by its degrees.
+    #[test]
+    fn a_hands_style_turns_every_shape() {
+        let s = Script::parse(TEXT).expect("parse");
+        let mut styled = s.clone();
+        styled.hands[0].style_deg[1] = [5.0, 3.0, -2.0, 0.0];
+        let (a, b) = (s.resolve().expect("resolve"), styled.resolve().expect("resolve"));
+        for t in [0.0, 1000.0] {
+            let (p, q) = (a.hand_at(0, t).expect("present").pose, b.hand_at(0, t).expect("present").pose);
+            let d: Vec<f32> = (0..4).map(|k| (q.fingers[1][k] - p.fingers[1][k]).to_degrees()).collect();
+            assert!((d[0] - 5.0).abs() < 1e-3 && (d[1] - 3.0).abs() < 1e-3, "{d:?}");
+            assert_eq!(p.fingers[2], q.fingers[2]);
         }
     }
 
