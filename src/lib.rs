@@ -12,6 +12,7 @@ pub mod engine;
 pub mod estimate;
 pub mod eval;
 pub mod fingertips;
+pub mod forest;
 pub mod hand;
 pub mod pipeline;
 pub mod protocol;
