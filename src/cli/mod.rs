@@ -25,10 +25,12 @@ pub mod config;
 pub mod eval;
 pub mod info;
 pub mod record;
+pub mod segment;
 pub mod sensors;
 pub mod serve;
 pub mod synth;
 pub mod track;
+pub mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -58,6 +60,10 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Print the engine configuration as TOML (the defaults, or a checked --config file).
     Config(config::ConfigArgs),
+    /// Label every hand pixel of a sequence with the hand-part forest; write label PNGs.
+    Segment(segment::SegmentArgs),
+    /// Train a model: `train forest` (the hand-part forest) on rendered scene families.
+    Train(train::TrainArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -70,5 +76,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Serve(a) => serve::run(a),
         Command::Record(a) => record::run(a),
         Command::Sensors(a) => sensors::run(a),
+        Command::Train(a) => train::run(a),
+        Command::Segment(a) => segment::run(a),
     }
 }
