@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
     let f = frames.iter().min_by_key(|f| (f.depth.iter().filter(|&&z| z != 0).count() as i64 - 3000).abs()).expect("a frame");
     let pixels: Vec<u32> = (0..f.depth.len() as u32).filter(|&i| f.depth[i as usize] != 0).collect();
     let n = pixels.len();
-    let img = Image { depth: &f.depth, width: f.width, height: f.height, scale_mm: 1.0, fx: f.fx, fy: f.fy };
+    let img = Image { depth: &f.depth, width: f.width, height: f.height, scale_mm: 1.0, fx: f.fx, fy: f.fy, far_mm: f32::INFINITY };
     let mut out = vec![0u8; n];
     let mut g = c.benchmark_group("forest");
     g.throughput(Throughput::Elements(n as u64));

@@ -29,6 +29,7 @@ fn main() -> anyhow::Result<()> {
             scale_mm: f.scale_mm,
             fx: m.intrinsics.fx as f32,
             fy: m.intrinsics.fy as f32,
+            far_mm: f32::INFINITY,
         };
         let got = forest.letter(&img).map(|(k, _)| LETTERS[k].to_string());
         n += 1;

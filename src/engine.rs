@@ -1,8 +1,8 @@
 //! The engine: one depth frame in, tracked hands out. Runs the stages in frame order —
 //! [`crate::segment`] → [`crate::fingertips`] (per hand, into [`HandEstimate`]s) → hand
-//! association ([`crate::track::hands`], and users) → tip smoothing
+//! parts and letters ([`crate::forest::stage`]) → hand association ([`crate::track::hands`], and users) → tip smoothing
 //! ([`crate::track::tips`]) — and times each one ([`Stage`]). A new stage reads and fills
-//! the estimates between association and smoothing, and adds its [`Stage`].
+//! the estimates before association, and adds its [`Stage`].
 //!
 //! Cost budget: ≤ 0.25 ms per hand per frame at 320x240 on one core, four hands at 640x480
 //! within 2 ms. Allocates nothing after warm-up: every stage writes into buffers it or the
@@ -16,6 +16,8 @@ use crate::config::ConfigError;
 use crate::depth::{DepthFrame, Intrinsics};
 use crate::estimate::HandEstimate;
 use crate::fingertips::{reject, Detector, FingertipConfig, HandObservation};
+use crate::forest::stage::{ForestConfig, PartStage};
+use crate::forest::Forest;
 use crate::segment::{SegmentConfig, Segmentation, Segmenter};
 use crate::track::hands::HandTracker;
 use crate::track::tips::TipTracker;
@@ -23,12 +25,13 @@ use crate::track::users::Users;
 use crate::track::{TrackConfig, TrackedFrame};
 
 /// Everything the engine can be told (the configuration file's `[segment]`,
-/// `[fingertips]` and `[track]` tables).
+/// `[fingertips]`, `[forest]` and `[track]` tables).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EngineConfig {
     pub segment: SegmentConfig,
     pub fingertips: FingertipConfig,
+    pub forest: ForestConfig,
     pub track: TrackConfig,
     /// The gesture layer's thresholds (`[gestures.swipe]`, ...), read by [`crate::pipeline`].
     pub gestures: touchless_gestures::GestureConfig,
@@ -55,13 +58,13 @@ impl EngineConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.segment.validate()?;
         self.fingertips.validate()?;
+        self.forest.validate()?;
         self.track.validate()?;
         self.gestures.validate().map_err(ConfigError::Gestures)
     }
 }
 
-/// Hand observations per frame the engine reserves room for (blobs × arms).
-pub const MAX_OBSERVATIONS: usize = 32;
+pub use crate::estimate::MAX_OBSERVATIONS;
 
 /// A stage of the engine, as its times are reported. `Split`, `Geodesic` and `Reject` are
 /// parts of `Fingertips`.
@@ -76,6 +79,8 @@ pub enum Stage {
     Geodesic,
     /// The fingertip stage's rejection and refinement.
     Reject,
+    /// Hand-part labels and letter votes (the forest).
+    Parts,
     /// Hand association and users.
     Associate,
     /// Tip tracks and smoothing.
@@ -83,9 +88,9 @@ pub enum Stage {
 }
 
 impl Stage {
-    pub const COUNT: usize = 7;
+    pub const COUNT: usize = 8;
     pub const ALL: [Stage; Stage::COUNT] =
-        [Stage::Segment, Stage::Fingertips, Stage::Split, Stage::Geodesic, Stage::Reject, Stage::Associate, Stage::Smooth];
+        [Stage::Segment, Stage::Fingertips, Stage::Split, Stage::Geodesic, Stage::Reject, Stage::Parts, Stage::Associate, Stage::Smooth];
 
     /// The stage this one is a part of.
     pub const fn part_of(self) -> Option<Stage> {
@@ -102,6 +107,7 @@ impl Stage {
             Stage::Split => "split",
             Stage::Geodesic => "geodesic",
             Stage::Reject => "reject",
+            Stage::Parts => "parts",
             Stage::Associate => "associate",
             Stage::Smooth => "smooth",
         }
@@ -137,12 +143,15 @@ pub struct Engine {
     pub config: EngineConfig,
     segmenter: Segmenter,
     detector: Detector,
+    parts: PartStage,
     hands: HandTracker,
     users: Users,
     tips: TipTracker,
     segmentation: Segmentation,
     observations: Vec<HandObservation>,
     n_obs: usize,
+    /// The blob each observation came from.
+    blob_of: [u16; MAX_OBSERVATIONS],
     pub times: StageTimes,
 }
 
@@ -152,12 +161,20 @@ impl Engine {
             config,
             segmenter: Segmenter::new(config.segment),
             detector: Detector::new(config.fingertips),
+            parts: PartStage::new(config.forest),
             hands: HandTracker::new(config.track),
             users: Users::default(),
             tips: TipTracker::new(config.track),
             segmentation: Segmentation::default(),
-            observations: (0..MAX_OBSERVATIONS).map(|_| HandObservation::with_capacity()).collect(),
+            observations: (0..MAX_OBSERVATIONS)
+                .map(|_| {
+                    let mut o = HandObservation::with_capacity();
+                    o.hand.parts.reserve(PartStage::capacity(&config.forest));
+                    o
+                })
+                .collect(),
             n_obs: 0,
+            blob_of: [0; MAX_OBSERVATIONS],
             times: StageTimes::default(),
         }
     }
@@ -187,15 +204,19 @@ impl Engine {
         self.detect(frame, k, &mut times);
         let t2 = Instant::now();
         times.add(Stage::Fingertips, ns(t1, t2));
+        let obs = &mut self.observations[..self.n_obs];
+        self.parts.run(&self.segmentation, frame, k, obs, &self.blob_of[..self.n_obs]);
+        let t3 = Instant::now();
+        times.add(Stage::Parts, ns(t2, t3));
         let obs = &self.observations[..self.n_obs];
         self.hands.update(t_ms, obs, k, out);
         self.users.assign(out);
-        let t3 = Instant::now();
-        times.add(Stage::Associate, ns(t2, t3));
-        self.tips.update(self.hands.dt(), self.hands.live(), obs, k, out);
         let t4 = Instant::now();
-        times.add(Stage::Smooth, ns(t3, t4));
-        times.total_ns = ns(t0, t4);
+        times.add(Stage::Associate, ns(t3, t4));
+        self.tips.update(self.hands.dt(), self.hands.live(), obs, k, out);
+        let t5 = Instant::now();
+        times.add(Stage::Smooth, ns(t4, t5));
+        times.total_ns = ns(t0, t5);
         self.times = times;
     }
 
@@ -204,13 +225,25 @@ impl Engine {
         self.n_obs = 0;
         for b in 0..self.segmentation.blobs.len() {
             let blob = self.segmentation.blobs[b];
+            let first = self.n_obs;
             self.detector.run(&self.segmentation, frame.depth_mm(), k, &blob, &mut self.observations, &mut self.n_obs);
+            self.blob_of[first..self.n_obs].fill(b as u16);
             for (stage, ns) in [Stage::Split, Stage::Geodesic, Stage::Reject].into_iter().zip(self.detector.last_ns) {
                 times.add(stage, ns);
             }
         }
         reject::one_tip_per_point(&mut self.observations[..self.n_obs], self.config.fingertips.cross_hand_merge_mm);
         times.hands = self.n_obs as u32;
+    }
+
+    /// Label hands with `forest` instead of the shipped model (when `[forest]` is enabled).
+    pub fn set_forest(&mut self, forest: std::sync::Arc<Forest>) {
+        self.parts.set_forest(forest);
+    }
+
+    /// The forest labelling hands, if any.
+    pub fn forest(&self) -> Option<&Forest> {
+        self.parts.forest()
     }
 
     /// This frame's per-hand observations (before tracking).

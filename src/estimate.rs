@@ -9,6 +9,9 @@ use serde::Serialize;
 
 use crate::hand::{Finger, JOINT_COUNT};
 
+/// Hand observations per frame the engine reserves room for (blobs × arms).
+pub const MAX_OBSERVATIONS: usize = 32;
+
 /// A detected fingertip.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Tip {

@@ -54,6 +54,7 @@ pub fn run(a: SegmentArgs) -> anyhow::Result<()> {
             scale_mm: meta.depth_scale_mm as f32,
             fx: meta.intrinsics.fx as f32,
             fy: meta.intrinsics.fy as f32,
+            far_mm: f32::INFINITY,
         };
         out.clear();
         out.resize(hand.len(), 0);

@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use touchless::forest::data::{self, HELD_OUT};
-use touchless::forest::train::{evaluate, train, TrainConfig};
+use touchless::forest::train::{evaluate, evaluate_letters, train, TrainConfig};
 use touchless::forest::PARTS;
 use touchless::synth::family::FAMILIES;
 
@@ -114,6 +114,10 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
             test.len(),
             per.join(" ")
         );
+        let (letters, n, _) = evaluate_letters(&forest, &test);
+        if n > 0 {
+            outln!("letters, {what}: {:.1}% of {n} frames showing a letter", 100.0 * letters);
+        }
     }
     Ok(())
 }

@@ -9,16 +9,18 @@
 //! Kinect's 575 px focal length is about 100 mm. A probe outside the image or off the hand
 //! reads as background, `BACKGROUND_MM`.
 //!
-//! Layout: every tree's nodes in one flat array, depth first, so a node's left child is the
-//! next node and only the right child's index is stored; leaves index a flat table of part
-//! probabilities (and of letter votes). Classifying a pixel reads `2·depth` probes per tree
-//! and allocates nothing.
+//! Layout: every tree's nodes in one flat array of 16-byte nodes, depth first, so a node's
+//! left child is the next node and only the right child's index is stored; a leaf's index
+//! word points into flat tables of part probabilities and letter votes, one byte each
+//! (probability × 255). Classifying a pixel reads `2·depth` probes per tree and allocates
+//! nothing.
 //!
 //! Files: [`Forest::to_bytes`] and [`Forest::from_bytes`] round-trip bit for bit; a file with
 //! a wrong magic, an unknown version, a truncated body or a failed checksum is refused with
 //! an error naming what is wrong.
 
 pub mod data;
+pub mod stage;
 pub mod train;
 
 use thiserror::Error;
@@ -29,23 +31,38 @@ pub const PARTS: usize = 18;
 pub const LETTERS: usize = 24;
 /// What a probe off the hand reads (mm): far behind anything a hand can be.
 pub const BACKGROUND_MM: f32 = 10_000.0;
-/// No leaf: the node splits.
-const INTERNAL: u32 = u32::MAX;
+/// A node's `next` with this bit set is a leaf; the other bits index the leaf tables.
+const LEAF: u32 = 1 << 31;
+/// A leaf's tables in memory: its parts, then its letters.
+pub const LEAF_BYTES: usize = PARTS + LETTERS;
+/// A node's size in a file.
+const NODE_BYTES: usize = 16;
 
 const MAGIC: &[u8; 8] = b"TLFOREST";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
-/// One split node or leaf.
+/// One split node or leaf: 16 bytes, four to a cache line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Node {
-    /// Probe offsets (mm at the pixel's depth): `[u_x, u_y, v_x, v_y]`.
-    pub offsets: [f32; 4],
+    /// Probe offsets, whole millimetres at the pixel's depth: `[u_x, u_y, v_x, v_y]`.
+    pub offsets: [i16; 4],
     /// Go left when the response is below this (mm).
     pub threshold: f32,
-    /// Index of the right child (the left child is the next node).
-    pub right: u32,
-    /// Index into the leaf tables, or `INTERNAL`.
-    pub leaf: u32,
+    /// A split: the index of its right child (the left child is the next node). A leaf:
+    /// `LEAF` and its index into the leaf tables.
+    pub next: u32,
+}
+
+impl Node {
+    pub fn leaf(index: u32) -> Node {
+        Node { offsets: [0; 4], threshold: 0.0, next: LEAF | index }
+    }
+
+    /// The leaf's index into the tables, or `None` for a split.
+    #[inline]
+    pub fn leaf_index(&self) -> Option<usize> {
+        (self.next & LEAF != 0).then_some((self.next & !LEAF) as usize)
+    }
 }
 
 /// A trained forest.
@@ -54,11 +71,11 @@ pub struct Forest {
     /// Where each tree's root lies in `nodes`.
     pub roots: Vec<u32>,
     pub nodes: Vec<Node>,
-    /// `PARTS` probabilities per leaf (index 0, background, stays 0).
-    pub parts: Vec<f32>,
-    /// `LETTERS` votes per leaf: how often a training pixel that reached the leaf came from a
-    /// hand showing each letter, normalised over the leaf's pixels (letter or none).
-    pub letters: Vec<f32>,
+    /// Per leaf, `LEAF_BYTES` bytes: `PARTS` part probabilities × 255 (index 0, background,
+    /// stays 0), then `LETTERS` letter votes × 255 (how often a training pixel that reached
+    /// the leaf came from a hand showing each letter, over all the leaf's pixels, letter or
+    /// none). One leaf's tables are adjacent, so a pixel's walk ends in one cache line or two.
+    pub leaves: Vec<u8>,
 }
 
 #[derive(Debug, Error)]
@@ -88,29 +105,87 @@ pub struct Image<'a> {
     /// Focal lengths (px).
     pub fx: f32,
     pub fy: f32,
+    /// Readings deeper than this (mm) are not the hand: a probe there reads background. The
+    /// engine sets the hand's segmentation cut; images holding only the hand, infinity.
+    pub far_mm: f32,
 }
 
-impl Image<'_> {
+/// A pixel's offset scale, `f / d` pixels per millimetre across and down at its depth `d`,
+/// in 16.16 fixed point: an offset becomes pixels with one integer multiply, rounded half up.
+pub type Scale = (i64, i64);
+
+/// `mm` millimetres in pixels at scale `s`.
+#[inline]
+fn px(mm: i16, s: i64) -> i32 {
+    ((mm as i64 * s + 0x8000) >> 16) as i32
+}
+
+impl<'a> Image<'a> {
+    /// The image in raw units, as the walks read it.
     #[inline]
-    fn probe(&self, u: i32, v: i32) -> f32 {
-        if u < 0 || v < 0 || u as usize >= self.width || v as usize >= self.height {
-            return BACKGROUND_MM;
-        }
-        let z = self.depth[v as usize * self.width + u as usize];
-        if z == 0 {
-            BACKGROUND_MM
-        } else {
-            z as f32 * self.scale_mm
+    fn raw(&self) -> Raw<'a> {
+        let scale = if self.scale_mm > 0.0 { self.scale_mm } else { 1.0 };
+        Raw {
+            depth: self.depth,
+            width: self.width,
+            height: self.height,
+            scale,
+            far: (self.far_mm / scale).clamp(0.0, u16::MAX as f32) as u32,
+            background: (BACKGROUND_MM / scale).round() as i32,
         }
     }
 
-    /// Equation 4.1 at pixel (`u`, `v`) of depth `d_mm`.
+    /// Equation 4.1 at pixel (`u`, `v`), with the offsets' scale at the pixel's depth (mm).
     #[inline]
-    pub fn response(&self, u: i32, v: i32, d_mm: f32, offsets: &[f32; 4]) -> f32 {
-        let (sx, sy) = (self.fx / d_mm, self.fy / d_mm);
-        let a = self.probe(u + (offsets[0] * sx).round() as i32, v + (offsets[1] * sy).round() as i32);
-        let b = self.probe(u + (offsets[2] * sx).round() as i32, v + (offsets[3] * sy).round() as i32);
-        a - b
+    pub fn response(&self, u: i32, v: i32, s: Scale, offsets: &[i16; 4]) -> f32 {
+        self.raw().response(u, v, s, offsets)
+    }
+
+    /// Pixel `i`'s coordinates and offset scale, or `None` where it has no reading on the hand.
+    #[inline]
+    pub fn at(&self, i: usize) -> Option<(i32, i32, Scale)> {
+        let d = *self.depth.get(i)? as f32 * self.scale_mm;
+        if d <= 0.0 || d > self.far_mm || self.width == 0 {
+            return None;
+        }
+        // At most 2^16 px per mm (a focal length in pixels over a depth of a micrometre).
+        let fixed = |f: f32| (f / d * 65_536.0).clamp(-4.3e9, 4.3e9) as i64;
+        Some(((i % self.width) as i32, (i / self.width) as i32, (fixed(self.fx), fixed(self.fy))))
+    }
+}
+
+/// An [`Image`] as the walks read it: raw units, the far cut and the background in them.
+struct Raw<'a> {
+    depth: &'a [u16],
+    width: usize,
+    height: usize,
+    scale: f32,
+    /// Readings above this are not the hand.
+    far: u32,
+    background: i32,
+}
+
+impl Raw<'_> {
+    #[inline]
+    fn probe(&self, u: i32, v: i32) -> i32 {
+        // Negative coordinates wrap to large ones: one comparison per axis.
+        if u as u32 as usize >= self.width || v as u32 as usize >= self.height {
+            return self.background;
+        }
+        let r = self.depth.get(v as usize * self.width + u as usize).map_or(0, |&r| r as i32);
+        // No reading (0, which wraps) or beyond the far cut: background.
+        if (r.wrapping_sub(1) as u32) >= self.far {
+            self.background
+        } else {
+            r
+        }
+    }
+
+    #[inline]
+    fn response(&self, u: i32, v: i32, (sx, sy): Scale, offsets: &[i16; 4]) -> f32 {
+        let a = self.probe(u.wrapping_add(px(offsets[0], sx)), v.wrapping_add(px(offsets[1], sy)));
+        let b = self.probe(u.wrapping_add(px(offsets[2], sx)), v.wrapping_add(px(offsets[3], sy)));
+        (a - b) as f32 * self.scale
     }
 }
 
@@ -119,87 +194,120 @@ impl Forest {
         self.roots.len()
     }
 
+    pub fn leaves(&self) -> usize {
+        self.leaves.len() / LEAF_BYTES
+    }
+
+    /// Leaf `l`'s part probabilities (× 255).
+    #[inline]
+    pub fn leaf_parts(&self, l: usize) -> &[u8] {
+        &self.leaves[l * LEAF_BYTES..l * LEAF_BYTES + PARTS]
+    }
+
+    /// Leaf `l`'s letter votes (× 255).
+    #[inline]
+    pub fn leaf_letters(&self, l: usize) -> &[u8] {
+        &self.leaves[l * LEAF_BYTES + PARTS..(l + 1) * LEAF_BYTES]
+    }
+
     /// The leaf tree `t` sends pixel (`u`, `v`) to.
     #[inline]
-    fn leaf(&self, t: usize, img: &Image, u: i32, v: i32, d_mm: f32) -> usize {
+    fn leaf(&self, t: usize, img: &Image, u: i32, v: i32, s: Scale) -> usize {
+        let raw = img.raw();
         let mut i = self.roots[t] as usize;
         loop {
             let n = &self.nodes[i];
-            if n.leaf != INTERNAL {
-                return n.leaf as usize;
+            if let Some(l) = n.leaf_index() {
+                return l;
             }
-            i = if img.response(u, v, d_mm, &n.offsets) < n.threshold { i + 1 } else { n.right as usize };
+            i = if raw.response(u, v, s, &n.offsets) < n.threshold { i + 1 } else { n.next as usize };
         }
     }
 
-    /// The part probabilities of pixel `i`, averaged over the trees, into `out`; `false` for a
-    /// pixel without depth.
-    pub fn probabilities(&self, img: &Image, i: usize, out: &mut [f32; PARTS]) -> bool {
-        *out = [0.0; PARTS];
-        let z = img.depth[i];
-        if z == 0 || self.roots.is_empty() {
-            return false;
-        }
-        let (u, v, d) = ((i % img.width) as i32, (i / img.width) as i32, z as f32 * img.scale_mm);
-        let w = 1.0 / self.trees() as f32;
+    /// Pixel `i`'s part scores summed over the trees (probability × 255 per tree) into `out`;
+    /// `false` for a pixel without a reading on the hand.
+    pub fn scores(&self, img: &Image, i: usize, out: &mut [u16; PARTS]) -> bool {
+        *out = [0; PARTS];
+        let Some((u, v, s)) = img.at(i) else { return false };
         for t in 0..self.trees() {
-            let l = self.leaf(t, img, u, v, d);
-            for (o, p) in out.iter_mut().zip(&self.parts[l * PARTS..(l + 1) * PARTS]) {
-                *o += p * w;
+            let l = self.leaf(t, img, u, v, s);
+            for (o, &p) in out.iter_mut().zip(self.leaf_parts(l)) {
+                *o += p as u16;
             }
         }
-        true
+        !self.roots.is_empty()
     }
 
-    /// Label every pixel with depth (equation 4.5); 0 where there is none.
+    /// Pixel `i`'s part (equation 4.5), 0 where it has no reading on the hand.
+    #[inline]
+    pub fn part(&self, img: &Image, i: usize) -> u8 {
+        let mut p = [0; PARTS];
+        if self.scores(img, i, &mut p) {
+            argmax(&p) as u8
+        } else {
+            0
+        }
+    }
+
+    /// Label every pixel; 0 where there is no reading on the hand.
     pub fn label(&self, img: &Image, out: &mut [u8]) {
-        let mut p = [0.0; PARTS];
         for (i, o) in out.iter_mut().enumerate().take(img.depth.len()) {
-            *o = if self.probabilities(img, i, &mut p) { argmax(&p) as u8 } else { 0 };
+            *o = self.part(img, i);
         }
     }
 
     /// Label only `pixels` (indices into the image), writing `out[k]` for `pixels[k]`.
     pub fn label_pixels(&self, img: &Image, pixels: &[u32], out: &mut [u8]) {
-        let mut p = [0.0; PARTS];
         for (o, &i) in out.iter_mut().zip(pixels) {
-            *o = if self.probabilities(img, i as usize, &mut p) { argmax(&p) as u8 } else { 0 };
+            *o = self.part(img, i as usize);
         }
+    }
+
+    /// [`Forest::label_pixels`], and every pixel's leaves' letter votes added to `votes`.
+    pub fn label_and_vote(&self, img: &Image, pixels: &[u32], out: &mut [u8], votes: &mut [u32; LETTERS]) {
+        for (o, &i) in out.iter_mut().zip(pixels) {
+            *o = self.part_and_votes(img, i as usize, votes);
+        }
+    }
+
+    /// Pixel `i`'s part, and its leaves' letter votes added to `votes`.
+    #[inline]
+    pub fn part_and_votes(&self, img: &Image, i: usize, votes: &mut [u32; LETTERS]) -> u8 {
+        let Some((u, v, s)) = img.at(i) else { return 0 };
+        // Both tables summed over the trees in 16 bits (at most 255 per tree), the letters
+        // then added to `votes` once.
+        let mut sum = [0u16; LEAF_BYTES];
+        for t in 0..self.trees() {
+            let l = self.leaf(t, img, u, v, s);
+            for (o, &x) in sum.iter_mut().zip(&self.leaves[l * LEAF_BYTES..(l + 1) * LEAF_BYTES]) {
+                *o = o.saturating_add(x as u16);
+            }
+        }
+        for (o, &x) in votes.iter_mut().zip(&sum[PARTS..]) {
+            *o += x as u32;
+        }
+        argmax(&sum[..PARTS]) as u8
     }
 
     /// Every hand pixel votes with its leaves' letter histograms (section 4.4.1): the letter
     /// with the most votes and its share of all the votes, or `None` for a hand without
     /// depth or whose leaves hold no letter.
     pub fn letter(&self, img: &Image) -> Option<(usize, f32)> {
-        let mut votes = [0.0f32; LETTERS];
-        for (i, &z) in img.depth.iter().enumerate() {
-            if z == 0 {
-                continue;
-            }
-            let (u, v, d) = ((i % img.width) as i32, (i / img.width) as i32, z as f32 * img.scale_mm);
-            for t in 0..self.trees() {
-                let l = self.leaf(t, img, u, v, d);
-                for (o, p) in votes.iter_mut().zip(&self.letters[l * LETTERS..(l + 1) * LETTERS]) {
-                    *o += p;
-                }
-            }
+        let mut votes = [0u32; LETTERS];
+        for i in 0..img.depth.len() {
+            self.part_and_votes(img, i, &mut votes);
         }
-        let total: f32 = votes.iter().sum();
-        (total > 0.0).then(|| {
-            let best = argmax(&votes);
-            (best, votes[best] / total)
-        })
+        winner(&votes)
     }
 
     /// The file's bytes: magic, version, counts, then the nodes and the leaf tables, all
     /// little-endian, then an FNV-1a checksum of everything before it.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut b = Vec::with_capacity(32 + self.nodes.len() * 28 + (self.parts.len() + self.letters.len()) * 4);
+        let mut b = Vec::with_capacity(40 + self.roots.len() * 4 + self.nodes.len() * NODE_BYTES + self.leaves.len());
         b.extend_from_slice(MAGIC);
-        for x in [VERSION, PARTS as u32, LETTERS as u32, self.roots.len() as u32, self.nodes.len() as u32] {
+        for x in [VERSION, PARTS as u32, LETTERS as u32, self.roots.len() as u32, self.nodes.len() as u32, self.leaves() as u32] {
             b.extend_from_slice(&x.to_le_bytes());
         }
-        b.extend_from_slice(&((self.parts.len() / PARTS) as u32).to_le_bytes());
         for r in &self.roots {
             b.extend_from_slice(&r.to_le_bytes());
         }
@@ -208,11 +316,14 @@ impl Forest {
                 b.extend_from_slice(&o.to_le_bytes());
             }
             b.extend_from_slice(&n.threshold.to_le_bytes());
-            b.extend_from_slice(&n.right.to_le_bytes());
-            b.extend_from_slice(&n.leaf.to_le_bytes());
+            b.extend_from_slice(&n.next.to_le_bytes());
         }
-        for x in self.parts.iter().chain(&self.letters) {
-            b.extend_from_slice(&x.to_le_bytes());
+        // The file keeps the part tables of every leaf, then their letter tables.
+        for l in 0..self.leaves() {
+            b.extend_from_slice(self.leaf_parts(l));
+        }
+        for l in 0..self.leaves() {
+            b.extend_from_slice(self.leaf_letters(l));
         }
         let sum = fnv1a(&b);
         b.extend_from_slice(&sum.to_le_bytes());
@@ -234,8 +345,8 @@ impl Forest {
         if parts as usize != PARTS || letters as usize != LETTERS {
             return Err(ForestError::Invalid(n, format!("{parts} parts and {letters} letters, not {PARTS} and {LETTERS}")));
         }
-        let body = trees * 4 + nodes * 28 + leaves * (PARTS + LETTERS) * 4;
-        if b.len() != r.at + body + 8 {
+        let body = (trees as u64) * 4 + (nodes as u64) * NODE_BYTES as u64 + (leaves as u64) * (PARTS + LETTERS) as u64;
+        if b.len() as u64 != r.at as u64 + body + 8 {
             return Err(ForestError::Truncated(n, b.len()));
         }
         let stored = u64::from_le_bytes(b[b.len() - 8..].try_into().map_err(|_| ForestError::Truncated(n.clone(), b.len()))?);
@@ -245,12 +356,17 @@ impl Forest {
         let roots = (0..trees).map(|_| r.u32()).collect::<Result<Vec<_>, _>>()?;
         let mut ns = Vec::with_capacity(nodes);
         for _ in 0..nodes {
-            let offsets = [r.f32()?, r.f32()?, r.f32()?, r.f32()?];
-            ns.push(Node { offsets, threshold: r.f32()?, right: r.u32()?, leaf: r.u32()? });
+            let offsets = [r.i16()?, r.i16()?, r.i16()?, r.i16()?];
+            ns.push(Node { offsets, threshold: r.f32()?, next: r.u32()? });
         }
-        let parts = (0..leaves * PARTS).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
-        let letters = (0..leaves * LETTERS).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
-        let f = Forest { roots, nodes: ns, parts, letters };
+        let parts = r.bytes(leaves * PARTS)?.to_vec();
+        let letters = r.bytes(leaves * LETTERS)?;
+        let mut tables = Vec::with_capacity(leaves * LEAF_BYTES);
+        for (p, l) in parts.chunks_exact(PARTS).zip(letters.chunks_exact(LETTERS)) {
+            tables.extend_from_slice(p);
+            tables.extend_from_slice(l);
+        }
+        let f = Forest { roots, nodes: ns, leaves: tables };
         f.check().map_err(|e| ForestError::Invalid(n, e))?;
         Ok(f)
     }
@@ -262,31 +378,42 @@ impl Forest {
     }
 
     /// Every tree reaches only leaves: indices in range, children after their parents (so no
-    /// walk can loop), offsets and thresholds finite.
+    /// walk can loop), thresholds finite.
     fn check(&self) -> Result<(), String> {
-        let leaves = self.parts.len() / PARTS;
+        let leaves = self.leaves();
         for &r in &self.roots {
             if r as usize >= self.nodes.len() {
                 return Err(format!("a root at node {r} of {}", self.nodes.len()));
             }
         }
         for (i, n) in self.nodes.iter().enumerate() {
-            if !(n.offsets.iter().all(|x| x.is_finite()) && n.threshold.is_finite()) {
-                return Err(format!("node {i} is not finite"));
-            }
-            if n.leaf == INTERNAL {
-                if i + 1 >= self.nodes.len() || n.right as usize <= i + 1 || n.right as usize >= self.nodes.len() {
-                    return Err(format!("node {i} has children out of order"));
+            match n.leaf_index() {
+                Some(l) if l >= leaves => return Err(format!("node {i} names leaf {l} of {leaves}")),
+                Some(_) => {}
+                None => {
+                    if !n.threshold.is_finite() {
+                        return Err(format!("node {i} has a threshold that is not finite"));
+                    }
+                    if i + 1 >= self.nodes.len() || n.next as usize <= i + 1 || n.next as usize >= self.nodes.len() {
+                        return Err(format!("node {i} has children out of order"));
+                    }
                 }
-            } else if n.leaf as usize >= leaves {
-                return Err(format!("node {i} names leaf {} of {leaves}", n.leaf));
             }
         }
         Ok(())
     }
 }
 
-fn argmax(p: &[f32]) -> usize {
+/// The letter with the most votes and its share of them; `None` without votes.
+pub fn winner(votes: &[u32; LETTERS]) -> Option<(usize, f32)> {
+    let total: u64 = votes.iter().map(|&v| v as u64).sum();
+    (total > 0).then(|| {
+        let best = argmax(votes);
+        (best, (votes[best] as f64 / total as f64) as f32)
+    })
+}
+
+fn argmax<T: PartialOrd + Copy>(p: &[T]) -> usize {
     let mut best = 0;
     for (i, &x) in p.iter().enumerate() {
         if x > p[best] {
@@ -314,6 +441,15 @@ impl Reader<'_> {
     }
     fn f32(&mut self) -> Result<f32, ForestError> {
         self.u32().map(f32::from_bits)
+    }
+    fn i16(&mut self) -> Result<i16, ForestError> {
+        let s = self.bytes(2)?;
+        Ok(i16::from_le_bytes([s[0], s[1]]))
+    }
+    fn bytes(&mut self, n: usize) -> Result<&[u8], ForestError> {
+        let s = self.b.get(self.at..self.at + n).ok_or_else(|| ForestError::Truncated(self.name.to_string(), self.b.len()))?;
+        self.at += n;
+        Ok(s)
     }
 }
 
@@ -344,6 +480,24 @@ mod tests {
         let balanced = recalls.iter().sum::<f64>() / recalls.len().max(1) as f64;
         eprintln!("pixel accuracy {acc:.3} (commonest part {commonest:.3}), mean part recall {balanced:.3}, {} nodes", forest.nodes.len());
         assert!(acc > commonest, "accuracy {acc:.3} against always answering the commonest part, {commonest:.3}");
+        assert!(balanced > 3.0 / 17.0, "mean part recall {balanced:.3} against chance, {:.3}", 1.0 / 17.0);
+    }
+
+    /// The model that ships parses, and labels scenes of the families held out of its
+    /// training far better than chance: its mean recall over the parts is over three times
+    /// chance's 1 in 17. (Plain pixel accuracy is no test here: the forearm alone covers
+    /// about 60% of these scenes' hand pixels.)
+    #[test]
+    fn the_shipped_forest_beats_chance_on_families_it_never_saw() {
+        let forest = stage::shipped().expect("the shipped forest parses");
+        assert_eq!(forest.trees(), 3);
+        let test = data::render(&["arm-top", "second-person", "clutter", "children"], 24, 77).expect("render");
+        let (acc, confusion) = evaluate(&forest, &test);
+        let totals: Vec<u64> = confusion.iter().map(|r| r.iter().sum()).collect();
+        let recalls: Vec<f64> = (1..PARTS).filter(|&c| totals[c] > 0).map(|c| confusion[c][c] as f64 / totals[c] as f64).collect();
+        let balanced = recalls.iter().sum::<f64>() / recalls.len().max(1) as f64;
+        eprintln!("shipped forest: pixel accuracy {acc:.3}, mean part recall {balanced:.3} over {} parts", recalls.len());
+        assert!(recalls.len() >= 15, "the scenes show most parts ({})", recalls.len());
         assert!(balanced > 3.0 / 17.0, "mean part recall {balanced:.3} against chance, {:.3}", 1.0 / 17.0);
     }
 

@@ -17,7 +17,7 @@
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-use super::{Forest, Image, Node, INTERNAL, LETTERS, PARTS};
+use super::{Forest, Image, Node, LEAF_BYTES, LETTERS, PARTS};
 
 /// One training image: depth on the hand only (zero elsewhere), its part labels and the
 /// letter the hand shows.
@@ -35,7 +35,7 @@ pub struct TrainFrame {
 
 impl TrainFrame {
     fn image(&self) -> Image<'_> {
-        Image { depth: &self.depth, width: self.width, height: self.height, scale_mm: 1.0, fx: self.fx, fy: self.fy }
+        Image { depth: &self.depth, width: self.width, height: self.height, scale_mm: 1.0, fx: self.fx, fy: self.fy, far_mm: f32::INFINITY }
     }
 }
 
@@ -83,7 +83,7 @@ const NO_LETTER: u8 = u8::MAX;
 
 /// Train a forest on `frames`; `progress` is told of each finished tree.
 pub fn train(frames: &[TrainFrame], cfg: &TrainConfig, progress: &(dyn Fn(usize) + Sync)) -> Forest {
-    let mut forest = Forest { roots: Vec::new(), nodes: Vec::new(), parts: Vec::new(), letters: Vec::new() };
+    let mut forest = Forest { roots: Vec::new(), nodes: Vec::new(), leaves: Vec::new() };
     for t in 0..cfg.trees {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(cfg.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (t as u64 + 1));
         let n = frames.len();
@@ -140,7 +140,7 @@ struct Grower<'a> {
 /// A split being tried.
 #[derive(Clone, Copy)]
 struct Split {
-    offsets: [f32; 4],
+    offsets: [i16; 4],
     threshold: f32,
     gain: f64,
     /// The candidate's draw order: of equal gains the first drawn wins, whatever thread
@@ -159,10 +159,12 @@ impl Split {
 }
 
 impl Grower<'_> {
-    fn response(&self, s: &Sample, offsets: &[f32; 4]) -> f32 {
-        let fr = &self.frames[s.frame as usize];
-        let (u, v) = ((s.pixel as usize % fr.width) as i32, (s.pixel as usize / fr.width) as i32);
-        fr.image().response(u, v, fr.depth[s.pixel as usize] as f32, offsets)
+    fn response(&self, s: &Sample, offsets: &[i16; 4]) -> f32 {
+        let img = self.frames[s.frame as usize].image();
+        match img.at(s.pixel as usize) {
+            Some((u, v, scale)) => img.response(u, v, scale, offsets),
+            None => 0.0,
+        }
     }
 
     /// Grow the subtree over `samples` (reordered in place); returns its root's index.
@@ -191,21 +193,22 @@ impl Grower<'_> {
             self.make_leaf(samples);
             return index;
         }
-        self.forest.nodes.push(Node { offsets: split.offsets, threshold: split.threshold, right: 0, leaf: INTERNAL });
+        self.forest.nodes.push(Node { offsets: split.offsets, threshold: split.threshold, next: 0 });
         let (left, right) = samples.split_at_mut(k);
         self.grow(left, depth + 1);
         let r = self.grow(right, depth + 1);
-        self.forest.nodes[index as usize].right = r;
+        self.forest.nodes[index as usize].next = r;
         index
     }
 
     fn best_split(&mut self, samples: &[Sample], counts: &[u32; PARTS]) -> Option<Split> {
         let r = self.cfg.radius_mm;
+        // Uniform over the disc of radius `r`, in whole millimetres.
         let mut offset = || {
             let (a, d) = (self.rng.random_range(0.0..std::f32::consts::TAU), r * self.rng.random::<f32>().sqrt());
-            [d * a.cos(), d * a.sin()]
+            [(d * a.cos()).round() as i16, (d * a.sin()).round() as i16]
         };
-        let cands: Vec<[f32; 4]> = (0..self.cfg.candidates)
+        let cands: Vec<[i16; 4]> = (0..self.cfg.candidates)
             .map(|_| {
                 let (u, v) = (offset(), offset());
                 [u[0], u[1], v[0], v[1]]
@@ -243,11 +246,7 @@ impl Grower<'_> {
                     if nl == 0 || nr == 0 {
                         continue;
                     }
-                    let mut right = *counts;
-                    for (r, l) in right.iter_mut().zip(&left) {
-                        *r -= l;
-                    }
-                    let gain = parent - (nl as f64 / n) * entropy(&left, nl) - (nr as f64 / n) * entropy(&right, nr);
+                    let gain = parent - split_entropy(counts, &left, n);
                     if best.is_none_or(|b| gain > b.gain) {
                         best = Some(Split { offsets: *offsets, threshold, gain, candidate: c });
                     }
@@ -264,16 +263,16 @@ impl Grower<'_> {
     }
 
     fn make_leaf(&mut self, samples: &[Sample]) {
-        let leaf = (self.forest.parts.len() / PARTS) as u32;
-        self.forest.nodes.push(Node { offsets: [0.0; 4], threshold: 0.0, right: 0, leaf });
+        let leaf = self.forest.leaves() as u32;
+        self.forest.nodes.push(Node::leaf(leaf));
         let (parts, letters) = leaf_tables(samples.iter().map(|s| (s.part, s.letter)));
-        self.forest.parts.extend_from_slice(&parts);
-        self.forest.letters.extend_from_slice(&letters);
+        self.forest.leaves.extend_from_slice(&parts);
+        self.forest.leaves.extend_from_slice(&letters);
     }
 }
 
-/// Normalised part and letter histograms of the (part, letter) pairs.
-fn leaf_tables(pairs: impl Iterator<Item = (u8, u8)>) -> ([f32; PARTS], [f32; LETTERS]) {
+/// Normalised part and letter histograms of the (part, letter) pairs, × 255 and rounded.
+fn leaf_tables(pairs: impl Iterator<Item = (u8, u8)>) -> ([u8; PARTS], [u8; LETTERS]) {
     let (mut p, mut l, mut n) = ([0.0f32; PARTS], [0.0f32; LETTERS], 0.0f32);
     for (part, letter) in pairs {
         p[part as usize] += 1.0;
@@ -282,10 +281,22 @@ fn leaf_tables(pairs: impl Iterator<Item = (u8, u8)>) -> ([f32; PARTS], [f32; LE
         }
         n += 1.0;
     }
-    if n > 0.0 {
-        p.iter_mut().chain(l.iter_mut()).for_each(|x| *x /= n);
+    let q = |x: f32| if n > 0.0 { (255.0 * x / n).round() as u8 } else { 0 };
+    (p.map(q), l.map(q))
+}
+
+/// The weighted entropy of the two sides of a split of `all` (of `n` samples) whose left side
+/// holds `left`: `Σ |S_p|/|S| H(S_p)` of equation 4.3.
+fn split_entropy<const K: usize>(all: &[u32; K], left: &[u32; K], n: f64) -> f64 {
+    let mut right = *all;
+    for (r, l) in right.iter_mut().zip(left) {
+        *r -= l;
     }
-    (p, l)
+    let (nl, nr) = (left.iter().sum::<u32>(), right.iter().sum::<u32>());
+    if n <= 0.0 {
+        return 0.0;
+    }
+    (nl as f64 / n) * entropy(left, nl) + (nr as f64 / n) * entropy(&right, nr)
 }
 
 fn histogram(samples: &[Sample]) -> [u32; PARTS] {
@@ -296,7 +307,7 @@ fn histogram(samples: &[Sample]) -> [u32; PARTS] {
     h
 }
 
-fn entropy(counts: &[u32; PARTS], n: u32) -> f64 {
+fn entropy<const K: usize>(counts: &[u32; K], n: u32) -> f64 {
     if n == 0 {
         return 0.0;
     }
@@ -325,21 +336,22 @@ fn re_estimate(frames: &[TrainFrame], oob: &[usize], t: usize, forest: &mut Fore
         }));
     }
     let mut reached: Vec<Vec<(u8, u8)>> = Vec::new();
-    let first_leaf =
-        forest.nodes[forest.roots[t] as usize..].iter().filter(|n| n.leaf != INTERNAL).map(|n| n.leaf as usize).min().unwrap_or(0);
-    let leaves = forest.parts.len() / PARTS - first_leaf;
+    let first_leaf = forest.nodes[forest.roots[t] as usize..].iter().filter_map(Node::leaf_index).min().unwrap_or(0);
+    let leaves = forest.leaves() - first_leaf;
     reached.resize(leaves, Vec::new());
     for s in &samples {
-        let fr = &frames[s.frame as usize];
-        let (u, v) = ((s.pixel as usize % fr.width) as i32, (s.pixel as usize / fr.width) as i32);
-        let l = forest.leaf(t, &fr.image(), u, v, fr.depth[s.pixel as usize] as f32);
-        reached[l - first_leaf].push((s.part, s.letter));
+        let img = frames[s.frame as usize].image();
+        if let Some((u, v, scale)) = img.at(s.pixel as usize) {
+            let l = forest.leaf(t, &img, u, v, scale);
+            reached[l - first_leaf].push((s.part, s.letter));
+        }
     }
     for (k, pairs) in reached.iter().enumerate().filter(|(_, p)| p.len() >= 5) {
         let (p, l) = leaf_tables(pairs.iter().copied());
         let at = first_leaf + k;
-        forest.parts[at * PARTS..(at + 1) * PARTS].copy_from_slice(&p);
-        forest.letters[at * LETTERS..(at + 1) * LETTERS].copy_from_slice(&l);
+        let leaf = &mut forest.leaves[at * LEAF_BYTES..(at + 1) * LEAF_BYTES];
+        leaf[..PARTS].copy_from_slice(&p);
+        leaf[PARTS..].copy_from_slice(&l);
     }
 }
 
@@ -361,4 +373,21 @@ pub fn evaluate(forest: &Forest, frames: &[TrainFrame]) -> (f64, Vec<[u64; PARTS
     let right: u64 = (0..PARTS).map(|i| confusion[i][i]).sum();
     let all: u64 = confusion.iter().flatten().sum();
     (right as f64 / all.max(1) as f64, confusion)
+}
+
+/// Letter accuracy of `forest` over the `frames` that show a letter (each hand's pixels vote
+/// once), and the confusion counts `[truth][voted]` (a frame without a vote counts nowhere
+/// but in the total).
+pub fn evaluate_letters(forest: &Forest, frames: &[TrainFrame]) -> (f64, usize, Vec<[u64; LETTERS]>) {
+    let mut confusion = vec![[0u64; LETTERS]; LETTERS];
+    let mut n = 0;
+    for fr in frames {
+        let Some(truth) = fr.letter else { continue };
+        n += 1;
+        if let Some((got, _)) = forest.letter(&fr.image()) {
+            confusion[truth as usize][got] += 1;
+        }
+    }
+    let right: u64 = (0..LETTERS).map(|i| confusion[i][i]).sum();
+    (right as f64 / n.max(1) as f64, n, confusion)
 }

@@ -87,6 +87,7 @@ impl Default for ServerConfig {
 pub struct ServeFile {
     pub segment: SegmentConfig,
     pub fingertips: FingertipConfig,
+    pub forest: crate::forest::stage::ForestConfig,
     pub track: TrackConfig,
     pub gestures: touchless_gestures::GestureConfig,
     pub server: ServerConfig,
@@ -99,7 +100,7 @@ impl ServeFile {
         Ok(f)
     }
     pub fn engine(&self) -> EngineConfig {
-        EngineConfig { segment: self.segment, fingertips: self.fingertips, track: self.track, gestures: self.gestures }
+        EngineConfig { segment: self.segment, fingertips: self.fingertips, forest: self.forest, track: self.track, gestures: self.gestures }
     }
 }
 
