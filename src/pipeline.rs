@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use touchless_gestures::{FrameInput, GestureEvent, Gestures, HandInput, TipInput, Touch};
+use touchless_gestures::{FrameInput, GestureEvent, Gestures, HandInput, LetterInput, TipInput, Touch};
 
 use crate::depth::{DepthFrame, Intrinsics};
 use crate::engine::{Engine, EngineConfig};
@@ -79,7 +79,7 @@ pub fn to_gesture_input(tracked: &TrackedFrame, t_ms: f64, input: &mut FrameInpu
             depth_mm: (h.facts.depth_mm > 0.0).then_some(h.facts.depth_mm),
             tips,
             joints: None,
-            letter: None,
+            letter: h.letter.map(|l| LetterInput { letter: l.letter, confidence: l.confidence }),
         });
     }
 }

@@ -46,14 +46,17 @@ impl<I: Iterator<Item = T> + Clone, T: Serialize> Serialize for Seq<I> {
 impl Serialize for Hand<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let h = self.0;
-        let mut m = s.serialize_map(Some(7))?;
+        let mut m = s.serialize_map(None)?;
         m.serialize_entry("id", &h.id)?;
         m.serialize_entry("side", &h.side)?;
         m.serialize_entry("user", &h.user)?;
         m.serialize_entry("palm", &h.palm_mm.map(round2))?;
         m.serialize_entry("tips", &Seq(h.tips.iter().map(Tip)))?;
         m.serialize_entry("joints", &None::<()>)?;
-        m.serialize_entry("letter", &None::<&str>)?;
+        m.serialize_entry("letter", &h.letter.map(|l| l.letter))?;
+        if let Some(l) = h.letter {
+            m.serialize_entry("letter_confidence", &round2(l.confidence))?;
+        }
         m.end()
     }
 }

@@ -11,7 +11,7 @@ use super::assign::Assigner;
 use super::kalman::{Kalman3, KalmanNoise};
 use super::{d2, TrackConfig, TrackedFrame, MAX_HAND_TRACKS};
 use crate::depth::Intrinsics;
-use crate::estimate::{HandEstimate, HandFacts};
+use crate::estimate::{HandEstimate, HandFacts, Letter};
 
 /// A hand the association held this frame, in id order.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,6 +32,8 @@ struct HandTrack {
     palm: Kalman3,
     misses: u32,
     facts: HandFacts,
+    /// The letter the hand showed at its last observation, as its estimate voted it.
+    letter: Option<Letter>,
     palm_px: [f32; 2],
     /// The palm as last observed, and how far it moved at this frame's observation.
     palm_obs: [f32; 3],
@@ -149,6 +151,7 @@ impl HandTracker {
             h.misses = 0;
             h.obs = Some(c);
             h.facts = o.facts;
+            h.letter = o.letter;
             h.palm_px = o.palm_px;
         }
     }
@@ -166,6 +169,7 @@ impl HandTracker {
                 palm: Kalman3::new(o.palm_mm, &np),
                 misses: 0,
                 facts: o.facts,
+                letter: o.letter,
                 palm_px: o.palm_px,
                 palm_obs: o.palm_mm,
                 shift: [0.0; 3],
@@ -203,7 +207,7 @@ impl HandTracker {
             oh.palm_px = k.image_from_camera(oh.palm_mm).unwrap_or(h.palm_px);
             oh.facts = h.facts;
             oh.joints = None;
-            oh.letter = None;
+            oh.letter = h.letter;
         }
     }
 }
