@@ -11,8 +11,10 @@ use serde::Serialize;
 use touchless::depth::{self, DepthFrame, GestureLabel};
 use touchless::engine::Stage;
 use touchless::eval::gestures::{self as gscore, GestureReport, Onset};
+use touchless::eval::parts::{LetterReport, LetterScorer, PartReport, PartScorer};
 use touchless::eval::{plot, time_stat, TimeStat, TipReport, TipScorer};
-use touchless::pipeline::Pipeline;
+use touchless::forest::PARTS;
+use touchless::hand::{part, LETTERS};
 
 use super::track::ConfigArg;
 
@@ -45,6 +47,10 @@ pub struct Report {
     pub fingertips: Option<TipReport>,
     /// Present when the sequence has `gestures.json`.
     pub gestures: Option<GestureReport>,
+    /// The forest's labels on the pixels it labelled, when the sequence has label images.
+    pub parts: Option<PartReport>,
+    /// Letter accuracy, when the sequence's truth has letters.
+    pub letters: Option<LetterReport>,
     pub timing: Timing,
     pub filter_resets: u64,
 }
@@ -69,13 +75,16 @@ pub struct Raw {
     pub labels: Option<Vec<GestureLabel>>,
     pub onsets: Vec<Onset>,
     pub duration_ms: f64,
+    pub parts: PartScorer,
+    pub letters: LetterScorer,
 }
 
 pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> {
-    let cfg = config.load()?;
     let mut reader = depth::open(seq).context("cannot open the sequence")?;
     let m = reader.meta().clone();
-    let mut pipeline = Pipeline::new(cfg.for_sensor(m.min_range_mm()));
+    let mut pipeline = config.pipeline(m.min_range_mm())?;
+    let (mut parts, mut letters, mut labels) = (PartScorer::default(), LetterScorer::default(), Vec::new());
+    let mut labelled = false;
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
     let mut scorer = TipScorer::default();
     let mut onsets = Vec::new();
@@ -105,11 +114,19 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
                 tips.extend(h.tips.iter().map(|p| p.pos_mm.map(|v| v as f64)));
             }
             scorer.add(truth, &tips);
+            if truth.hands.iter().any(|h| h.letter.is_some()) {
+                letters.add(truth, tracked.hands());
+            }
+        }
+        if reader.read_labels(i, &mut labels).with_context(|| format!("frame {i}: labels"))? {
+            labelled = true;
+            parts.add(&labels, pipeline.engine.estimates().flat_map(|h| h.parts.iter()));
         }
     }
     let n = reader.len();
     let duration_ms = if n > 0 { reader.time_ms(n - 1) - reader.time_ms(0) + 1000.0 / m.fps.max(1.0) } else { 0.0 };
     let labels = reader.gestures().map(|g| g.to_vec());
+    let forest = pipeline.engine.forest().is_some();
     let report = Report {
         sequence: seq.to_string(),
         format: reader.format_name(),
@@ -118,6 +135,8 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
         height: m.height,
         fingertips: (scorer.truth_tips > 0 || reader.has_truth()).then(|| scorer.report()),
         gestures: labels.as_ref().map(|l| gscore::score(l, &onsets, duration_ms)),
+        parts: (forest && labelled).then(|| parts.report()),
+        letters: (forest && letters.report().hands > 0).then(|| letters.report()),
         timing: Timing {
             frame: time_stat(&t[0]),
             per_hand: time_stat(&t[per_hand]),
@@ -127,7 +146,7 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
         },
         filter_resets: pipeline.engine.filter_resets(),
     };
-    Ok((report, Raw { tips: scorer, labels, onsets, duration_ms }))
+    Ok((report, Raw { tips: scorer, labels, onsets, duration_ms, parts, letters }))
 }
 
 fn fmt(v: Option<f64>, scale: f64, unit: &str) -> String {
@@ -167,6 +186,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
                 notes.push("no TrueType font found: plots have no labels".to_string());
             }
         }
+        write_confusions(&dir, &report)?;
     }
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
@@ -204,6 +224,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         if let Some(g) = &report.gestures {
             print_gestures(g);
         }
+        print_parts(report.parts.as_ref(), report.letters.as_ref());
         if !a.no_files {
             outln!("  wrote       {}/report.json and plots", dir.display());
         }
@@ -212,6 +233,41 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         eprintln!("note: {n}");
     }
     Ok(())
+}
+
+/// The pixel and letter confusion matrices as PNGs, where the report has them.
+fn write_confusions(dir: &std::path::Path, report: &Report) -> anyhow::Result<()> {
+    let title = format!("{} ({} frames)", report.sequence, report.frames);
+    if let Some(p) = &report.parts {
+        let names: Vec<String> = (0..PARTS).map(|c| part::name(c as u8)).collect();
+        plot::confusion(&dir.join("parts_confusion.png"), &p.confusion[1..], &names[1..], &names, &title)
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    }
+    if let Some(l) = &report.letters {
+        let rows: Vec<String> = LETTERS.iter().map(|c| c.to_string()).collect();
+        let mut cols = rows.clone();
+        cols.push("none".into());
+        plot::confusion(&dir.join("letters_confusion.png"), &l.confusion, &rows, &cols, &title)
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    }
+    Ok(())
+}
+
+fn print_parts(parts: Option<&PartReport>, letters: Option<&LetterReport>) {
+    if let Some(p) = parts {
+        let recall: Vec<String> =
+            p.recall.iter().enumerate().filter_map(|(i, r)| r.map(|r| format!("{}:{:.0}", i + 1, 100.0 * r))).collect();
+        outln!("  parts       pixel accuracy {} over {} labelled hand pixels", fmt(p.accuracy, 100.0, "%"), p.pixels);
+        outln!("              recall per part % {}", recall.join(" "));
+    }
+    if let Some(l) = letters {
+        outln!(
+            "  letters     accuracy {} over {} hands showing a letter ({} unanswered)",
+            fmt(l.accuracy, 100.0, "%"),
+            l.hands,
+            l.unanswered
+        );
+    }
 }
 
 fn print_gestures(g: &GestureReport) {
@@ -257,6 +313,7 @@ fn print_gestures(g: &GestureReport) {
 /// laid end to end in time, each label and event shifted with its sequence).
 fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
     let mut pooled = TipScorer::default();
+    let (mut parts, mut letters, mut any_parts, mut any_letters) = (PartScorer::default(), LetterScorer::default(), false, false);
     let mut rows = Vec::new();
     let (mut labels, mut onsets, mut offset, mut any_labels) = (Vec::new(), Vec::new(), 0.0, false);
     for seq in &a.seqs {
@@ -275,6 +332,10 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
             }));
             offset += raw.duration_ms + 10_000.0;
         }
+        any_parts |= report.parts.is_some();
+        any_letters |= report.letters.is_some();
+        parts.merge(&raw.parts);
+        letters.merge(&raw.letters);
         pooled.truth_tips += scorer.truth_tips;
         pooled.output_tips += scorer.output_tips;
         pooled.true_positives += scorer.true_positives;
@@ -315,7 +376,13 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
     if a.json {
         outln!(
             "{}",
-            serde_json::to_string_pretty(&serde_json::json!({ "sequences": rows, "pooled_fingertips": total, "pooled_gestures": gtotal }))?
+            serde_json::to_string_pretty(&serde_json::json!({
+                "sequences": rows,
+                "pooled_fingertips": total,
+                "pooled_gestures": gtotal,
+                "pooled_parts": any_parts.then(|| parts.report()),
+                "pooled_letters": any_letters.then(|| letters.report()),
+            }))?
         );
     } else {
         outln!(
@@ -331,6 +398,10 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
         if let Some(g) = &gtotal {
             outln!("POOLED gestures:");
             print_gestures(g);
+        }
+        if any_parts || any_letters {
+            outln!("POOLED parts and letters:");
+            print_parts(any_parts.then(|| parts.report()).as_ref(), any_letters.then(|| letters.report()).as_ref());
         }
     }
     Ok(())

@@ -34,6 +34,10 @@ pub struct ConfigArg {
     /// Engine configuration (TOML); see docs/configuration.md.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Hand-part forest to label hands with instead of the shipped one
+    /// (`touchless train forest`).
+    #[arg(long)]
+    pub forest: Option<PathBuf>,
 }
 
 impl ConfigArg {
@@ -47,10 +51,19 @@ impl ConfigArg {
             }
         }
     }
+
+    /// A pipeline with this configuration for a sensor whose nearest reading is
+    /// `min_range_mm`, labelling hands with `--forest` when given.
+    pub fn pipeline(&self, min_range_mm: Option<f32>) -> anyhow::Result<Pipeline> {
+        let mut p = Pipeline::new(self.load()?.for_sensor(min_range_mm));
+        if let Some(path) = &self.forest {
+            p.engine.set_forest(std::sync::Arc::new(touchless::forest::Forest::load(path)?));
+        }
+        Ok(p)
+    }
 }
 
 pub fn run(a: TrackArgs) -> anyhow::Result<()> {
-    let config = a.config.load()?;
     let mut src: Box<dyn Source> = if source::is_live(&a.seq) {
         source::open(&a.seq, false)?
     } else {
@@ -63,7 +76,7 @@ pub fn run(a: TrackArgs) -> anyhow::Result<()> {
         Box::new(std::fs::File::create(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?)
     };
     let mut out = BufWriter::new(out);
-    let mut pipeline = Pipeline::new(config.for_sensor(info.min_range_mm));
+    let mut pipeline = a.config.pipeline(info.min_range_mm)?;
     let mut frame = DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32);
     let mut i = 0;
     loop {

@@ -7,6 +7,7 @@
 //! precision = TP / output tips; the error statistics use every pair within 50 mm.
 
 pub mod gestures;
+pub mod parts;
 pub mod plot;
 
 use serde::Serialize;

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 const FONTS: [&str; 5] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
@@ -88,6 +89,75 @@ pub fn recall_curve(path: &Path, thresholds_mm: &[f64], recall: &[f64], title: &
         .draw_series(LineSeries::new(thresholds_mm.iter().copied().zip(recall.iter().copied()), BLUE.stroke_width(3)))
         .map_err(|e| e.to_string())?;
     chart.draw_series(LineSeries::new([(10.0, 0.0), (10.0, 1.0)], RED.mix(0.5))).map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(text)
+}
+
+/// A confusion matrix as a heat map: `rows[t][p]` counts truth `t` given as `p`, each row
+/// shaded by its share (so rare classes read as clearly as common ones), with the share in
+/// percent written in each cell when a font was found.
+pub fn confusion(path: &Path, rows: &[Vec<u64>], row_names: &[String], col_names: &[String], title: &str) -> PlotResult {
+    let text = font();
+    let cols = col_names.len().max(1) as u32;
+    let n = rows.len().max(1) as u32;
+    let cell = (720 / cols.max(n)).clamp(16, 48);
+    let root = BitMapBackend::new(path, (cols * cell + 120, n * cell + 140)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut b = ChartBuilder::on(&root);
+    b.margin(15).x_label_area_size(if text { 40 } else { 5 }).y_label_area_size(if text { 70 } else { 5 });
+    if text {
+        b.caption(title, ("sans-serif", 18));
+    }
+    let mut chart = b.build_cartesian_2d((0u32..cols).into_segmented(), (0u32..n).into_segmented()).map_err(|e| e.to_string())?;
+    let name = |names: &[String], v: &SegmentValue<u32>| match v {
+        SegmentValue::CenterOf(i) => names.get(*i as usize).cloned().unwrap_or_default(),
+        _ => String::new(),
+    };
+    let x_name = |v: &SegmentValue<u32>| name(col_names, v);
+    let y_name = |v: &SegmentValue<u32>| match v {
+        SegmentValue::CenterOf(i) if *i < n => name(row_names, &SegmentValue::CenterOf(n - 1 - i)),
+        _ => String::new(),
+    };
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh();
+    if text {
+        mesh.x_desc("labelled as")
+            .y_desc("truth")
+            .x_labels(cols as usize)
+            .y_labels(n as usize)
+            .x_label_formatter(&x_name)
+            .y_label_formatter(&y_name);
+        mesh.draw().map_err(|e| e.to_string())?;
+    } else {
+        mesh.x_labels(0).y_labels(0).draw().map_err(|e| e.to_string())?;
+    }
+    let mut cells = Vec::new();
+    for (t, row) in rows.iter().enumerate() {
+        let total: u64 = row.iter().sum();
+        for (p, &c) in row.iter().enumerate() {
+            let share = if total > 0 { c as f64 / total as f64 } else { 0.0 };
+            cells.push((p as u32, n - 1 - t as u32, share));
+        }
+    }
+    chart
+        .draw_series(cells.iter().map(|&(x, y, s)| {
+            let (a, b) = ((SegmentValue::Exact(x), SegmentValue::Exact(y)), (SegmentValue::Exact(x + 1), SegmentValue::Exact(y + 1)));
+            Rectangle::new([a, b], BLUE.mix(s.clamp(0.0, 1.0)).filled())
+        }))
+        .map_err(|e| e.to_string())?;
+    if text && cell >= 24 {
+        chart
+            .draw_series(cells.iter().filter(|c| c.2 >= 0.005).map(|&(x, y, s)| {
+                let colour = if s > 0.5 { WHITE } else { BLACK };
+                let at = (SegmentValue::CenterOf(x), SegmentValue::CenterOf(y));
+                Text::new(
+                    format!("{:.0}", 100.0 * s),
+                    at,
+                    ("sans-serif", 11).into_font().color(&colour).pos(Pos::new(HPos::Center, VPos::Center)),
+                )
+            }))
+            .map_err(|e| e.to_string())?;
+    }
     root.present().map_err(|e| e.to_string())?;
     Ok(text)
 }

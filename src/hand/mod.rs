@@ -36,4 +36,16 @@ pub mod part {
         (3 + 3 * f + s) as u8
     }
     pub const UNKNOWN: u8 = 255;
+
+    /// A short name of label `l`: "bg", "arm", "palm", then finger and segment ("T1" is the
+    /// thumb's proximal segment, "L3" the little finger's distal one).
+    pub fn name(l: u8) -> String {
+        match l {
+            BACKGROUND => "bg".into(),
+            FOREARM => "arm".into(),
+            PALM => "palm".into(),
+            3..=17 => format!("{}{}", ["T", "I", "M", "R", "L"][(l as usize - 3) / 3], (l - 3) % 3 + 1),
+            _ => "?".into(),
+        }
+    }
 }
