@@ -224,6 +224,13 @@ impl Forest {
         }
     }
 
+    /// The leaf tree `t` sends pixel `i` to, or `None` for a pixel without a reading on the
+    /// hand.
+    pub fn leaf_of(&self, t: usize, img: &Image, i: usize) -> Option<usize> {
+        let (u, v, s) = img.at(i)?;
+        Some(self.leaf(t, img, u, v, s))
+    }
+
     /// Pixel `i`'s part scores summed over the trees (probability × 255 per tree) into `out`;
     /// `false` for a pixel without a reading on the hand.
     pub fn scores(&self, img: &Image, i: usize, out: &mut [u16; PARTS]) -> bool {

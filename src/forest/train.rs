@@ -34,7 +34,7 @@ pub struct TrainFrame {
 }
 
 impl TrainFrame {
-    fn image(&self) -> Image<'_> {
+    pub fn image(&self) -> Image<'_> {
         Image { depth: &self.depth, width: self.width, height: self.height, scale_mm: 1.0, fx: self.fx, fy: self.fy, far_mm: f32::INFINITY }
     }
 }
