@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # Rebuild the hand-part forest that ships in src/forest/shipped.tlf: three trees of depth 20
-# trained on 2000 rendered scenes of every family but the four held out (arm-top,
-# second-person, clutter, children), seed 1. Training renders its own frames, so the same
-# build and seed give the same file. About 15 minutes on two cores.
+# trained on 5000 rendered scenes of every family but the four held out (arm-top,
+# second-person, clutter, children), seed 1. The letters family is named seven times, so
+# half the scenes show a letter: the letter votes need many frames of each letter. Training
+# renders its own frames, so the same build and seed give the same file. About 14 minutes
+# on two cores.
 # Usage: scripts/train-shipped-forest.sh [OUT]   (default src/forest/shipped.tlf)
 set -euo pipefail
 out=${1:-$(dirname "$0")/../src/forest/shipped.tlf}
-cargo run --release --quiet -- train forest --frames 2000 --pixels 500 --candidates 400 --depth 20 --seed 1 --out "$out"
+families=arm-bottom,arm-side,forearm-in-view,seated,torso-near,torso-far,no-torso
+families=$families,letters,letters,letters,letters,letters,letters,letters
+cargo run --release --quiet -- train forest --families "$families" --frames 5000 --pixels 250 \
+  --candidates 250 --depth 20 --seed 1 --out "$out"
