@@ -30,6 +30,10 @@ fn bench(c: &mut Criterion) {
         b.iter(|| forest.label_pixels(black_box(&img), &pixels, &mut out))
     });
     g.bench_function(format!("letter/{n}px/{}trees", forest.trees()), |b| b.iter(|| black_box(forest.letter(black_box(&img)))));
+    let mut votes = [0u32; touchless::forest::LETTERS];
+    g.bench_function(format!("label_and_vote/{n}px/{}trees", forest.trees()), |b| {
+        b.iter(|| forest.label_and_vote(black_box(&img), &pixels, &mut out, &mut votes))
+    });
     g.finish();
 }
 
