@@ -83,7 +83,7 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
     let mut reader = depth::open(seq).context("cannot open the sequence")?;
     let m = reader.meta().clone();
     let mut pipeline = config.pipeline(m.min_range_mm())?;
-    let (mut parts, mut letters, mut labels) = (PartScorer::default(), LetterScorer::default(), Vec::new());
+    let (mut parts, mut letters, mut label_image) = (PartScorer::default(), LetterScorer::default(), Vec::new());
     let mut labelled = false;
     let mut frame = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
     let mut scorer = TipScorer::default();
@@ -118,9 +118,9 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
                 letters.add(truth, tracked.hands());
             }
         }
-        if reader.read_labels(i, &mut labels).with_context(|| format!("frame {i}: labels"))? {
+        if reader.read_labels(i, &mut label_image).with_context(|| format!("frame {i}: labels"))? {
             labelled = true;
-            parts.add(&labels, pipeline.engine.estimates().flat_map(|h| h.parts.iter()));
+            parts.add(&label_image, pipeline.engine.estimates().flat_map(|h| h.parts.iter()));
         }
     }
     let n = reader.len();

@@ -212,8 +212,7 @@ impl Forest {
 
     /// The leaf tree `t` sends pixel (`u`, `v`) to.
     #[inline]
-    fn leaf(&self, t: usize, img: &Image, u: i32, v: i32, s: Scale) -> usize {
-        let raw = img.raw();
+    fn leaf(&self, t: usize, raw: &Raw, u: i32, v: i32, s: Scale) -> usize {
         let mut i = self.roots[t] as usize;
         loop {
             let n = &self.nodes[i];
@@ -228,7 +227,7 @@ impl Forest {
     /// hand.
     pub fn leaf_of(&self, t: usize, img: &Image, i: usize) -> Option<usize> {
         let (u, v, s) = img.at(i)?;
-        Some(self.leaf(t, img, u, v, s))
+        Some(self.leaf(t, &img.raw(), u, v, s))
     }
 
     /// Pixel `i`'s part scores summed over the trees (probability × 255 per tree) into `out`;
@@ -236,8 +235,9 @@ impl Forest {
     pub fn scores(&self, img: &Image, i: usize, out: &mut [u16; PARTS]) -> bool {
         *out = [0; PARTS];
         let Some((u, v, s)) = img.at(i) else { return false };
+        let raw = img.raw();
         for t in 0..self.trees() {
-            let l = self.leaf(t, img, u, v, s);
+            let l = self.leaf(t, &raw, u, v, s);
             for (o, &p) in out.iter_mut().zip(self.leaf_parts(l)) {
                 *o += p as u16;
             }
@@ -272,20 +272,26 @@ impl Forest {
 
     /// [`Forest::label_pixels`], and every pixel's leaves' letter votes added to `votes`.
     pub fn label_and_vote(&self, img: &Image, pixels: &[u32], out: &mut [u8], votes: &mut [u32; LETTERS]) {
+        let raw = img.raw();
         for (o, &i) in out.iter_mut().zip(pixels) {
-            *o = self.part_and_votes(img, i as usize, votes);
+            *o = self.votes_at(img, &raw, i as usize, votes);
         }
     }
 
     /// Pixel `i`'s part, and its leaves' letter votes added to `votes`.
-    #[inline]
     pub fn part_and_votes(&self, img: &Image, i: usize, votes: &mut [u32; LETTERS]) -> u8 {
+        self.votes_at(img, &img.raw(), i, votes)
+    }
+
+    /// [`Forest::part_and_votes`] with the image's raw view made once by the caller.
+    #[inline]
+    fn votes_at(&self, img: &Image, raw: &Raw, i: usize, votes: &mut [u32; LETTERS]) -> u8 {
         let Some((u, v, s)) = img.at(i) else { return 0 };
         // Both tables summed over the trees in 16 bits (at most 255 per tree), the letters
         // then added to `votes` once.
         let mut sum = [0u16; LEAF_BYTES];
         for t in 0..self.trees() {
-            let l = self.leaf(t, img, u, v, s);
+            let l = self.leaf(t, raw, u, v, s);
             for (o, &x) in sum.iter_mut().zip(&self.leaves[l * LEAF_BYTES..(l + 1) * LEAF_BYTES]) {
                 *o = o.saturating_add(x as u16);
             }
@@ -301,8 +307,9 @@ impl Forest {
     /// depth or whose leaves hold no letter.
     pub fn letter(&self, img: &Image) -> Option<(usize, f32)> {
         let mut votes = [0u32; LETTERS];
+        let raw = img.raw();
         for i in 0..img.depth.len() {
-            self.part_and_votes(img, i, &mut votes);
+            self.votes_at(img, &raw, i, &mut votes);
         }
         winner(&votes)
     }

@@ -69,7 +69,11 @@ pub fn shipped() -> Option<Arc<Forest>> {
 pub struct PartStage {
     pub config: ForestConfig,
     forest: Option<Arc<Forest>>,
-    /// One hand's sampled pixels and their labels (room for `capacity`).
+    scratch: Scratch,
+}
+
+/// One hand's sampled pixels and their labels (room for `PartStage::capacity`).
+struct Scratch {
     pixels: Vec<u32>,
     labels: Vec<u8>,
 }
@@ -79,7 +83,7 @@ impl PartStage {
     pub fn new(config: ForestConfig) -> Self {
         let cap = Self::capacity(&config);
         let forest = if config.enabled { shipped() } else { None };
-        PartStage { config, forest, pixels: Vec::with_capacity(cap), labels: vec![0; cap] }
+        PartStage { config, forest, scratch: Scratch { pixels: Vec::with_capacity(cap), labels: vec![0; cap] } }
     }
 
     /// Labelled pixels a hand can hold (`HandEstimate::parts`' room, reserved up front).
@@ -98,7 +102,7 @@ impl PartStage {
 
     /// Label and vote every observation; `blob_of[k]` is the blob observation `k` came from.
     pub fn run(&mut self, seg: &Segmentation, frame: &DepthFrame, k: &Intrinsics, obs: &mut [HandObservation], blob_of: &[u16]) {
-        let Some(forest) = self.forest.clone() else { return };
+        let Some(forest) = self.forest.as_deref() else { return };
         let img = Image {
             depth: &frame.raw,
             width: frame.width as usize,
@@ -118,15 +122,17 @@ impl PartStage {
             let pixels = seg.pixels.get(blob.range.0 as usize..blob.range.1 as usize).unwrap_or(&[]);
             let img = Image { far_mm: blob.cut_mm, ..img };
             let owner = Owner { me: i, palms: &palms[..n], blob_of: &blob_of[..n], width: frame.width.max(1) };
-            self.label_hand(&forest, &img, pixels, &owner, &mut obs[i]);
+            self.scratch.label(&self.config, forest, &img, pixels, &owner, &mut obs[i]);
         }
     }
+}
 
+impl Scratch {
     /// One hand: its share of the blob's points, labelled, and its letter.
-    fn label_hand(&mut self, forest: &Forest, img: &Image, pixels: &[u32], owner: &Owner, o: &mut HandObservation) {
+    fn label(&mut self, config: &ForestConfig, forest: &Forest, img: &Image, pixels: &[u32], owner: &Owner, o: &mut HandObservation) {
         let shared = owner.blob_of.iter().filter(|&&b| b == owner.blob_of[owner.me]).count();
-        let cap = Self::capacity(&self.config);
-        let stride = pixels.len().div_ceil(self.config.max_pixels as usize * shared).max(1);
+        let cap = PartStage::capacity(config);
+        let stride = pixels.len().div_ceil(config.max_pixels as usize * shared).max(1);
         self.pixels.clear();
         for &p in pixels.iter().step_by(stride) {
             if self.pixels.len() < cap && (shared == 1 || owner.owns(p)) {

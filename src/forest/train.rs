@@ -342,7 +342,7 @@ fn re_estimate(frames: &[TrainFrame], oob: &[usize], t: usize, forest: &mut Fore
     for s in &samples {
         let img = frames[s.frame as usize].image();
         if let Some((u, v, scale)) = img.at(s.pixel as usize) {
-            let l = forest.leaf(t, &img, u, v, scale);
+            let l = forest.leaf(t, &img.raw(), u, v, scale);
             reached[l - first_leaf].push((s.part, s.letter));
         }
     }
