@@ -278,12 +278,8 @@ impl Forest {
         }
     }
 
-    /// Pixel `i`'s part, and its leaves' letter votes added to `votes`.
-    pub fn part_and_votes(&self, img: &Image, i: usize, votes: &mut [u32; LETTERS]) -> u8 {
-        self.votes_at(img, &img.raw(), i, votes)
-    }
-
-    /// [`Forest::part_and_votes`] with the image's raw view made once by the caller.
+    /// Pixel `i`'s part, and its leaves' letter votes added to `votes` (`raw`: the image's
+    /// raw view, made once by the caller).
     #[inline]
     fn votes_at(&self, img: &Image, raw: &Raw, i: usize, votes: &mut [u32; LETTERS]) -> u8 {
         let Some((u, v, s)) = img.at(i) else { return 0 };
