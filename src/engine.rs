@@ -1,12 +1,14 @@
 //! The engine: one depth frame in, tracked hands out. Runs the stages in frame order —
 //! [`crate::segment`] → [`crate::fingertips`] (per hand, into [`HandEstimate`]s) → hand
-//! parts and letters ([`crate::forest::stage`]) → hand association ([`crate::track::hands`], and users) → tip smoothing
-//! ([`crate::track::tips`]) — and times each one ([`Stage`]). A new stage reads and fills
-//! the estimates before association, and adds its [`Stage`].
+//! parts and letters ([`crate::forest::stage`]) → hand association
+//! ([`crate::track::hands`], and users) → tip smoothing ([`crate::track::tips`]) — and
+//! times each one ([`Stage`]). A new stage reads and fills the estimates before
+//! association, and adds its [`Stage`].
 //!
 //! Cost budget: ≤ 0.25 ms per hand per frame at 320x240 on one core, four hands at 640x480
-//! within 2 ms. Allocates nothing after warm-up: every stage writes into buffers it or the
-//! caller keeps.
+//! within 2 ms. The forest stage does not fit the per-hand budget yet (it about doubles a
+//! hand's cost; README); the four-hand budget holds. Allocates nothing after warm-up:
+//! every stage writes into buffers it or the caller keeps.
 
 use std::time::Instant;
 
