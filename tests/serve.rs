@@ -422,6 +422,70 @@ async fn a_stalled_client_is_dropped_and_others_keep_their_stream() {
     running.stop().await;
 }
 
+/// A client that reads slowly (about 20 KB/s, below the stream's rate) gets a thinned stream
+/// that stays fresh: no frame reaches it more than 0.5 s after it reached a healthy client
+/// beside it, and it is still served at the end. The healthy client keeps every frame.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_slow_reader_gets_a_fresh_stream_and_others_keep_theirs() {
+    let running = serve::start(loopback(&["synth:demo"])).await.expect("starts");
+    let addr = running.addr;
+    let run = Duration::from_secs(12);
+    let healthy = tokio::spawn(async move {
+        let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("connect");
+        let mut seen = std::collections::HashMap::new();
+        let t0 = Instant::now();
+        while t0.elapsed() < run + Duration::from_secs(2) {
+            let v = next_json(&mut ws).await;
+            if v["type"] == "hands" {
+                seen.insert(v["frame"].as_u64().expect("frame"), Instant::now());
+            }
+        }
+        seen
+    });
+    let (mut slow, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("connect");
+    let (mut got, mut bytes) = (Vec::new(), 0usize);
+    let t0 = Instant::now();
+    while t0.elapsed() < run {
+        let m = tokio::time::timeout(Duration::from_secs(5), slow.next()).await.expect("served throughout").expect("open").expect("ok");
+        if let Message::Text(t) = m {
+            let v: serde_json::Value = serde_json::from_str(t.as_str()).expect("JSON");
+            if v["type"] == "hands" {
+                got.push((v["frame"].as_u64().expect("frame"), Instant::now()));
+            }
+            bytes += t.len();
+            tokio::time::sleep(Duration::from_secs_f64(t.len() as f64 / 20_000.0)).await;
+        }
+    }
+    let seen = healthy.await.expect("healthy client");
+    let mut frames: Vec<u64> = seen.keys().copied().collect();
+    frames.sort_unstable();
+    assert!(
+        frames.windows(2).all(|w| w[1] == w[0] + 1),
+        "the healthy client lost no frame: {:?}",
+        frames.windows(2).find(|w| w[1] != w[0] + 1)
+    );
+    let late: Vec<f64> = got.iter().filter_map(|(f, t)| seen.get(f).map(|h| t.saturating_duration_since(*h).as_secs_f64())).collect();
+    let worst = late.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "slow reader: {} frames of the healthy client's {}, {} bytes in {:?}, worst {worst:.3} s behind",
+        got.len(),
+        frames.len(),
+        bytes,
+        run
+    );
+    assert!(
+        late.len() > 20 && late.len() + 5 >= got.len(),
+        "the slow reader's frames were also the healthy client's ({} of {})",
+        late.len(),
+        got.len()
+    );
+    assert!(got.len() < frames.len() * 9 / 10, "the stream was thinned ({} of {} frames)", got.len(), frames.len());
+    assert!(worst <= 0.5, "the slow reader fell {worst:.3} s behind");
+    let last = got.last().map(|(_, t)| t.duration_since(t0)).unwrap_or_default();
+    assert!(last + Duration::from_secs(1) >= run, "the slow reader was served to the end (last frame at {last:?})");
+    running.stop().await;
+}
+
 /// Two sources at once, each on its own engine thread: both stream, tagged with their id.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn several_sources_stream_tagged() {

@@ -3,6 +3,7 @@
 //! hub's bounded channels, so no client can slow the engine or another client.
 
 pub mod hub;
+pub mod pace;
 pub mod runner;
 pub mod transport;
 
@@ -51,8 +52,12 @@ pub struct ServerConfig {
     pub client_queue_frames: usize,
     /// Gesture messages a client may fall behind.
     pub client_queue_gestures: usize,
-    /// A client whose send stays blocked this long is disconnected.
+    /// A client whose send stays blocked this long, or that has read nothing sent this long
+    /// ago, is disconnected.
     pub stall_timeout_ms: u64,
+    /// How far behind a client may read: past half of it, the client gets one frame at a
+    /// time and the rest are dropped, so what it reads stays fresh.
+    pub client_max_lag_ms: u64,
     /// Rate of the depth preview channel.
     pub preview_fps: f64,
     /// Start even when a camera is missing, and open it when it appears (else refuse to start).
@@ -75,6 +80,7 @@ impl Default for ServerConfig {
             client_queue_frames: 8,
             client_queue_gestures: 256,
             stall_timeout_ms: 3000,
+            client_max_lag_ms: 250,
             preview_fps: 5.0,
             wait_for_cameras: true,
         }
@@ -222,6 +228,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         allowed_origins: c.allowed_origins.clone(),
         max_message_bytes: c.max_message_bytes,
         stall_timeout: Duration::from_millis(c.stall_timeout_ms),
+        max_lag: Duration::from_millis(c.client_max_lag_ms),
         shutdown: shutdown_rx.clone(),
     };
     let listener = tokio::net::TcpListener::bind(addr).await.with_context(|| format!("cannot listen on {addr}"))?;

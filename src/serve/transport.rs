@@ -3,13 +3,14 @@
 //!
 //! Each WebSocket client reads the shared broadcast channels: its queue is the channel's
 //! bound, and when it falls behind the oldest frames are dropped (counted); gesture events
-//! have a longer queue. A send that stays blocked past `stall_timeout` disconnects the
-//! client. Client messages are size-limited; a malformed or unknown one gets an `error`
+//! have a longer queue. Frames are paced by the client's own reading (`pace`): one that
+//! reads slowly gets fewer frames, each fresh, and one that has read nothing, or whose send
+//! stays blocked, for `stall_timeout` is disconnected. Client messages are size-limited; a malformed or unknown one gets an `error`
 //! message and the connection stays.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use axum::body::Bytes;
 use axum::extract::ws::{close_code, CloseFrame, Message, WebSocket, WebSocketUpgrade};
@@ -23,6 +24,7 @@ use tokio::sync::{broadcast, watch};
 use tower_http::services::ServeDir;
 
 use super::hub::Hub;
+use super::pace::Pacer;
 use crate::protocol::ws_json::{self, Channel, ClientMsg, Hello, Subscription};
 
 #[derive(Clone)]
@@ -32,6 +34,8 @@ pub struct AppState {
     pub allowed_origins: Vec<String>,
     pub max_message_bytes: usize,
     pub stall_timeout: Duration,
+    /// How far behind its reading a client may fall before its frames thin out.
+    pub max_lag: Duration,
     pub shutdown: watch::Receiver<bool>,
 }
 
@@ -164,16 +168,17 @@ const READ_BUFFER: usize = 4096;
 
 /// Send one message with the stall timeout; `false` when the client must go.
 async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: Message, st: &AppState) -> bool {
-    send_all(tx, [Some(m), None, None], st).await
+    send_all(tx, [Some(m), None, None, None], st).await
 }
 
 /// Send several messages with one flush (one write for the lot), under the stall timeout.
-async fn send_all(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, msgs: [Option<Message>; 3], st: &AppState) -> bool {
+/// Pings are not counted as messages sent.
+async fn send_all(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, msgs: [Option<Message>; 4], st: &AppState) -> bool {
     let work = async {
         let mut n = 0;
         for m in msgs.into_iter().flatten() {
+            n += u64::from(!matches!(m, Message::Ping(_)));
             tx.feed(m).await?;
-            n += 1;
         }
         tx.flush().await.map(|_| n)
     };
@@ -211,6 +216,23 @@ impl Drop for Gauge {
     }
 }
 
+/// A frame for a client paced by its reading: `Some(Some(ping))` sends it with that Ping
+/// after it, `Some(None)` drops it (counted), `None` ends a client that has read nothing for
+/// the stall timeout (counted).
+fn pace(p: &mut Pacer, st: &AppState) -> Option<Option<Message>> {
+    let now = Instant::now();
+    if p.may_send(now) {
+        return Some(Some(Message::Ping(Bytes::from_static(p.sent(now)))));
+    }
+    if p.stalled(now, st.stall_timeout) {
+        Hub::inc(&st.hub.counters.slow_disconnects, 1);
+        tracing::info!("disconnected a client that read nothing for {:?}", st.stall_timeout);
+        return None;
+    }
+    Hub::inc(&st.hub.counters.dropped_messages, 1);
+    Some(None)
+}
+
 async fn json_client(socket: WebSocket, st: AppState) {
     let _g = Gauge::new("ws", st.hub.clone());
     let mut frames = st.hub.frames.subscribe();
@@ -223,6 +245,7 @@ async fn json_client(socket: WebSocket, st: AppState) {
         return;
     }
     let mut sub = Subscription::default();
+    let mut pacer = Pacer::new(st.max_lag);
     // Made once, not per wake-up: each client task wakes every frame.
     let mut stop = std::pin::pin!(shutdown.changed());
     loop {
@@ -233,8 +256,17 @@ async fn json_client(socket: WebSocket, st: AppState) {
                     if !sub.source_ok(m.source) {
                         continue;
                     }
+                    if !(sub.wants(Channel::Hands) || sub.wants(Channel::Touches) || sub.wants(Channel::Preview)) {
+                        continue;
+                    }
+                    let Some(ping) = pace(&mut pacer, &st) else {
+                        return;
+                    };
+                    if ping.is_none() {
+                        continue;
+                    }
                     let f = sub.filters_users();
-                    let mut out: [Option<Message>; 3] = [None, None, None];
+                    let mut out: [Option<Message>; 4] = [None, None, None, ping];
                     if sub.wants(Channel::Hands) {
                         out[0] = Some(Message::Text(if f { ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u)).into() } else { m.hands_json.clone() }));
                     }
@@ -297,6 +329,7 @@ async fn json_client(socket: WebSocket, st: AppState) {
                         return;
                     }
                 }
+                Some(Ok(Message::Pong(p))) => pacer.pong(&p, Instant::now()),
                 Some(Ok(Message::Close(_))) | None => break,
                 Some(Ok(_)) => {}
                 Some(Err(e)) => {
@@ -361,12 +394,18 @@ async fn tuio_client(socket: WebSocket, st: AppState) {
     let mut frames = st.hub.tuio.subscribe();
     let mut shutdown = st.shutdown.clone();
     let (mut tx, mut rx) = socket.split();
+    let mut pacer = Pacer::new(st.max_lag);
     loop {
         tokio::select! {
             r = frames.recv() => match r {
                 Ok(m) => {
+                    let ping = match pace(&mut pacer, &st) {
+                        Some(Some(ping)) => ping,
+                        Some(None) => continue,
+                        None => return,
+                    };
                     let b = |i: usize| m.tuio1.get(i).map(|b| Message::Binary(b.clone()));
-                    if !send_all(&mut tx, [b(0), b(1), b(2)], &st).await {
+                    if !send_all(&mut tx, [b(0), b(1), b(2), Some(ping)], &st).await {
                         return;
                     }
                 }
@@ -374,6 +413,7 @@ async fn tuio_client(socket: WebSocket, st: AppState) {
                 Err(broadcast::error::RecvError::Closed) => break,
             },
             m = rx.next() => match m {
+                Some(Ok(Message::Pong(p))) => pacer.pong(&p, Instant::now()),
                 Some(Ok(Message::Close(_))) | None | Some(Err(_)) => break,
                 _ => {}
             },
