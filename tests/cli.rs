@@ -427,3 +427,32 @@ fn openni2_without_a_device_says_so_and_exits_cleanly() {
     let o = touchless(&["serve", "--source", "openni2", "--http", "127.0.0.1:0", "--no-tuio", "--require-cameras"]);
     assert!(!o.status.success() && text(&o).contains("openni2"), "{}", text(&o));
 }
+
+/// `serve --insecure` beyond loopback logs a warning at start, and the startup line gives the
+/// demo page's address first thing.
+#[test]
+fn serve_insecure_warns_and_names_the_demo_page() {
+    use std::io::BufRead;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_touchless"))
+        .args(["serve", "--http", "0.0.0.0:0", "--insecure", "--no-tuio", "--source", "synth:idle"])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("run touchless serve");
+    let stderr = child.stderr.take().expect("stderr");
+    let mut lines = Vec::new();
+    for line in std::io::BufReader::new(stderr).lines() {
+        let line = line.expect("utf-8");
+        let done = line.contains("serving on");
+        lines.push(line);
+        if done || lines.len() > 50 {
+            break;
+        }
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let all = lines.join("\n");
+    assert!(lines.iter().any(|l| l.contains("WARN") && l.contains("--insecure") && l.contains("no token")), "{all}");
+    let serving = lines.last().expect("a line");
+    assert!(serving.starts_with("touchless: serving on http://0.0.0.0:") && serving.contains("demo page"), "{all}");
+}
