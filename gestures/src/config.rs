@@ -356,6 +356,13 @@ pub struct TouchConfig {
     /// before it is lifted: a tip the tracker misses for a frame or a few does not make
     /// clients see a tap. 0 lifts it at once.
     pub grace_ms: f64,
+    /// A new fingertip this close (mm) to where a held touch was carries that touch on: the
+    /// tracker lost the finger and found it again under a new id. 0 turns it off.
+    pub takeover_mm: f32,
+    /// A touch that has begun lives on while its tip is within the box grown by this
+    /// fraction of each side (its position clamped to the screen), so that a tip at the
+    /// box's edge does not go up and down; new touches begin inside the box.
+    pub edge_margin: f32,
 }
 
 impl Default for TouchConfig {
@@ -366,6 +373,8 @@ impl Default for TouchConfig {
             box_max_mm: [350.0, 250.0, 1800.0],
             mirror: true,
             grace_ms: 150.0,
+            takeover_mm: 40.0,
+            edge_margin: 0.05,
         }
     }
 }
@@ -373,14 +382,20 @@ impl Default for TouchConfig {
 impl TouchConfig {
     /// Camera millimetres to normalised screen coordinates and box depth; `None` outside the box.
     pub fn to_screen(&self, p: [f32; 3]) -> Option<[f32; 3]> {
+        self.to_screen_within(p, 0.0)
+    }
+
+    /// As `to_screen`, with the box grown by `margin` of each side; what lies in the margin
+    /// is clamped to the screen's edge.
+    pub fn to_screen_within(&self, p: [f32; 3], margin: f32) -> Option<[f32; 3]> {
         let mut out = [0.0; 3];
         for i in 0..3 {
             let (lo, hi) = (self.box_min_mm[i], self.box_max_mm[i]);
             let f = (p[i] - lo) / (hi - lo);
-            if !(0.0..=1.0).contains(&f) {
+            if !(-margin..=1.0 + margin).contains(&f) {
                 return None;
             }
-            out[i] = f;
+            out[i] = f.clamp(0.0, 1.0);
         }
         if self.mirror {
             out[0] = 1.0 - out[0];
@@ -444,6 +459,12 @@ impl GestureConfig {
         }
         if !((0.0..=1500.0).contains(&self.grasp.weak_closed_ms) && self.grasp.weak_open_fingers.is_finite()) {
             return Err("grasp.weak_closed_ms must be between 0 and 1500 (the history kept) and grasp.weak_open_fingers a number".into());
+        }
+        if !(t.grace_ms.is_finite() && t.grace_ms >= 0.0 && t.takeover_mm.is_finite() && t.takeover_mm >= 0.0) {
+            return Err("touch.grace_ms and touch.takeover_mm must be 0 or more".into());
+        }
+        if !(0.0..=0.5).contains(&t.edge_margin) {
+            return Err("touch.edge_margin must be between 0 and 0.5".into());
         }
         if self.letter.off_confidence > self.letter.on_confidence {
             return Err("letter.off_confidence must not exceed letter.on_confidence".into());

@@ -1013,6 +1013,62 @@ fn a_tip_missed_for_a_few_frames_keeps_its_touch_and_its_velocity() {
     assert!(r.touches[0].vx.abs() > 0.01, "the tip turns about a still palm: {:?}", r.touches[0]);
 }
 
+/// A finger the tracker loses and finds again under a new id, where its held touch was,
+/// carries that touch on: one down, no up, the same touch id throughout.
+#[test]
+fn a_tip_found_again_under_a_new_id_carries_its_touch_on() {
+    let mut r = Run::new();
+    let mut seen = Vec::new();
+    for i in 0..20 {
+        // Hand 1 (tip ids 100...) until frame 9, nothing for three frames, then the same hand
+        // under a new id (tip ids 200...), moving on 3 mm a frame.
+        let h = at(hand(if i < 10 { 1 } else { 2 }, [0.0, 0.0, 600.0], 1), 3.0 * i as f32, 0.0, 0.0);
+        r.step(&if (10..13).contains(&i) { vec![] } else { vec![h] });
+        seen.extend(r.touches.iter().map(|t| (t.id, t.phase)));
+    }
+    assert_eq!(seen.iter().filter(|s| s.1 == TouchPhase::Down).count(), 1, "{seen:?}");
+    assert!(seen.iter().all(|s| s.1 != TouchPhase::Up && s.0 == seen[0].0), "{seen:?}");
+    // A new tip farther than takeover_mm from the held touch is a touch of its own.
+    let mut r = Run::new();
+    let mut downs = 0;
+    for i in 0..8 {
+        let h = if i < 3 { hand(1, [0.0, 0.0, 600.0], 1) } else { hand(2, [120.0, 0.0, 600.0], 1) };
+        r.step(&[h]);
+        downs += r.touches.iter().filter(|t| t.phase == TouchPhase::Down).count();
+    }
+    assert_eq!(downs, 2);
+}
+
+/// A touch that has begun lives on while its tip is within the edge margin outside the box,
+/// at the screen's edge; beyond it, it is lifted. A new tip in the margin is no touch.
+#[test]
+fn a_touch_at_the_box_edge_does_not_go_up_and_down() {
+    let cfg = TouchConfig::default();
+    let width = cfg.box_max_mm[0] - cfg.box_min_mm[0];
+    // Palm x that puts the one tip `dx` mm beyond the box's +x side (the screen's left).
+    let palm_x = |dx: f32| cfg.box_max_mm[0] + dx - tip_pos([0.0; 3], -60.0, 90.0)[0];
+    let mut r = Run::new();
+    let mut seen = Vec::new();
+    for dx in [-30.0, -10.0, 5.0, 0.5 * cfg.edge_margin * width, -5.0, 5.0, -5.0] {
+        r.step(&[hand(1, [palm_x(dx), 0.0, 600.0], 1)]);
+        seen.extend(r.touches.iter().map(|t| (t.phase, t.x)));
+    }
+    assert_eq!(seen.iter().filter(|s| s.0 == TouchPhase::Down).count(), 1, "{seen:?}");
+    assert!(seen.iter().all(|s| s.0 != TouchPhase::Up && (0.0..=1.0).contains(&s.1)), "{seen:?}");
+    assert_eq!(seen[3].1, 0.0, "clamped to the screen's edge: {seen:?}");
+    // Beyond the margin: held for the grace time, then lifted.
+    let mut up = false;
+    for _ in 0..((cfg.grace_ms / DT) as usize + 2) {
+        r.step(&[hand(1, [palm_x(2.0 * cfg.edge_margin * width), 0.0, 600.0], 1)]);
+        up |= r.touches.iter().any(|t| t.phase == TouchPhase::Up);
+    }
+    assert!(up);
+    // A tip first seen in the margin starts no touch.
+    let mut r = Run::new();
+    r.step(&[hand(3, [palm_x(5.0), 0.0, 600.0], 1)]);
+    assert!(r.touches.is_empty(), "{:?}", r.touches);
+}
+
 #[test]
 fn a_hand_that_vanishes_ends_its_gestures() {
     let mut r = Run::new();

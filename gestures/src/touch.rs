@@ -2,17 +2,22 @@
 //! move and up, in normalised screen coordinates, so multi-touch applications work unchanged.
 //! A touch whose fingertip goes missing is held for `TouchConfig::grace_ms`, moving on at its
 //! last velocity, before it is lifted: the same tip back within that time moves on, with no
-//! up and down between. Each touch carries its own velocity and acceleration.
+//! up and down between, and so does a new tip where the held touch was (within
+//! `takeover_mm`: the tracker lost the finger and found it again under a new id). A touch
+//! that has begun lives on while its tip stays within the box grown by `edge_margin`, so a
+//! tip at the box's edge does not go up and down. Each touch carries its own velocity and
+//! acceleration.
 
 use crate::config::TouchConfig;
 use crate::event::{Touch, TouchPhase};
 use crate::input::FrameInput;
 use crate::MAX_TOUCHES;
 
-/// A touch down now, and when its tip was last seen.
+/// A touch down now: the tip track it follows, and when that was last seen.
 #[derive(Debug, Clone, Copy)]
 struct Live {
     touch: Touch,
+    tip: u32,
     seen: bool,
     last_ms: f64,
 }
@@ -45,7 +50,9 @@ impl Touches {
         let t_ms = frame.t_ms;
         for h in frame.hands.iter().filter(|h| h.is_finite()) {
             for tip in &h.tips {
-                let Some(s) = cfg.to_screen(tip.pos_mm) else { continue };
+                let i = self.live.iter().position(|l| l.tip == tip.id).or_else(|| self.taken_over(cfg, frame, tip.pos_mm));
+                let screen = if i.is_some() { cfg.to_screen_within(tip.pos_mm, cfg.edge_margin) } else { cfg.to_screen(tip.pos_mm) };
+                let Some(s) = screen else { continue };
                 let t = Touch {
                     id: tip.id,
                     hand: h.id,
@@ -61,9 +68,10 @@ impl Touches {
                     accel: 0.0,
                 };
                 let full = self.live.len() >= MAX_TOUCHES;
-                match self.live.iter_mut().find(|l| l.touch.id == tip.id) {
+                match i.map(|i| &mut self.live[i]) {
                     Some(l) if !l.seen => {
-                        l.touch = moved(&l.touch, t, ((t_ms - l.last_ms) / 1000.0) as f32);
+                        l.touch = moved(&l.touch, Touch { id: l.touch.id, ..t }, ((t_ms - l.last_ms) / 1000.0) as f32);
+                        l.tip = tip.id;
                         l.seen = true;
                         l.last_ms = t_ms;
                         out.push(l.touch);
@@ -71,13 +79,23 @@ impl Touches {
                     Some(_) => {} // the same id twice in one frame: the first counts
                     None if !full => {
                         let t = Touch { phase: TouchPhase::Down, ..t };
-                        self.live.push(Live { touch: t, seen: true, last_ms: t_ms });
+                        self.live.push(Live { touch: t, tip: tip.id, seen: true, last_ms: t_ms });
                         out.push(t);
                     }
                     None => {}
                 }
             }
         }
+    }
+
+    /// A held touch (its tip not in this frame) nearest to a new tip at `pos_mm`, within
+    /// `takeover_mm` of where the touch was last.
+    fn taken_over(&self, cfg: &TouchConfig, frame: &FrameInput, pos_mm: [f32; 3]) -> Option<usize> {
+        let d2 = |a: [f32; 3], b: [f32; 3]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2);
+        let r2 = cfg.takeover_mm * cfg.takeover_mm;
+        let in_frame = |id: u32| frame.hands.iter().any(|h| h.tips.iter().any(|t| t.id == id));
+        let held = self.live.iter().enumerate().filter(|(_, l)| !l.seen && !in_frame(l.tip));
+        held.map(|(i, l)| (i, d2(l.touch.pos_mm, pos_mm))).filter(|&(_, d)| d <= r2).min_by(|a, b| a.1.total_cmp(&b.1)).map(|(i, _)| i)
     }
 
     /// Touches whose tip this frame did not show: held, moving on at their velocity, within
