@@ -4,7 +4,8 @@
 //! touch-downs and those flickers: the same id back at the same place (within 5%), the same
 //! id elsewhere, a new id at the same place; and for the same ids, whether the tracker still
 //! reported the tip when its touch was lifted (so the touch left the interaction box).
-//! `VERBOSE=1` prints each flicker; `GRACE_MS` and `TAKEOVER_MM` set the touch keys.
+//! `VERBOSE=1` prints each flicker; `GRACE_MS`, `TAKEOVER_MM` and `EDGE_MARGIN`
+//! set the touch keys.
 use touchless::depth::{self, DepthFrame};
 use touchless::engine::EngineConfig;
 use touchless::pipeline::Pipeline;
@@ -20,6 +21,9 @@ fn main() -> anyhow::Result<()> {
         }
         if let Some(r) = std::env::var("TAKEOVER_MM").ok().and_then(|v| v.parse().ok()) {
             config.gestures.touch.takeover_mm = r;
+        }
+        if let Some(m) = std::env::var("EDGE_MARGIN").ok().and_then(|v| v.parse().ok()) {
+            config.gestures.touch.edge_margin = m;
         }
         let mut p = Pipeline::new(config);
         let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
