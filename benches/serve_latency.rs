@@ -181,6 +181,7 @@ fn main() {
         let clients = clients_handle.clone();
         rt.block_on(async move {
             let mut file = ServeFile::default();
+            file.server.leap = None;
             file.server.sources = vec![SPEC.into()];
             file.server.http = "127.0.0.1:0".into();
             file.server.tuio.clear();

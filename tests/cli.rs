@@ -434,7 +434,7 @@ fn openni2_without_a_device_says_so_and_exits_cleanly() {
 fn serve_insecure_warns_and_names_the_demo_page() {
     use std::io::BufRead;
     let mut child = Command::new(env!("CARGO_BIN_EXE_touchless"))
-        .args(["serve", "--http", "0.0.0.0:0", "--insecure", "--no-tuio", "--source", "synth:idle"])
+        .args(["serve", "--http", "0.0.0.0:0", "--insecure", "--no-tuio", "--no-leap", "--source", "synth:idle"])
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::null())
         .spawn()

@@ -13,6 +13,7 @@ use touchless::serve::{self, ServeFile};
 /// A server on a free loopback port playing `sources`, with no TUIO targets.
 fn loopback(sources: &[&str]) -> ServeFile {
     let mut file = ServeFile::default();
+    file.server.leap = None;
     file.server.sources = sources.iter().map(|s| s.to_string()).collect();
     file.server.http = "127.0.0.1:0".into();
     file.server.tuio.clear();
@@ -107,6 +108,7 @@ async fn websocket_tuio_and_http_end_to_end() {
     udp1.set_read_timeout(Some(Duration::from_secs(10))).expect("timeout");
     udp2.set_read_timeout(Some(Duration::from_secs(10))).expect("timeout");
     let mut file = ServeFile::default();
+    file.server.leap = None;
     file.server.sources = vec!["synth:swipe".into()];
     file.server.http = "127.0.0.1:0".into();
     file.server.tuio = vec![udp1.local_addr().expect("a").to_string()];
@@ -483,6 +485,69 @@ async fn a_slow_reader_gets_a_fresh_stream_and_others_keep_theirs() {
     assert!(worst <= 0.5, "the slow reader fell {worst:.3} s behind");
     let last = got.last().map(|(_, t)| t.duration_since(t0)).unwrap_or_default();
     assert!(last + Duration::from_secs(1) >= run, "the slow reader was served to the end (last frame at {last:?})");
+    running.stop().await;
+}
+
+/// The LeapJS endpoint: the version header and the device event, then Leap frames with
+/// hands and pointables in Leap's space (mm, y up); swipes as Leap gestures once the client
+/// enables them; an unsupported version is closed with 1001.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn leapjs_clients_get_leap_frames_and_gestures() {
+    let mut file = loopback(&["synth:swipe"]);
+    file.server.leap = Some("127.0.0.1:0".into());
+    let running = serve::start(file).await.expect("starts");
+    let leap = running.leap_addr.expect("the LeapJS endpoint runs");
+    let (mut bad, _) = tokio_tungstenite::connect_async(format!("ws://{leap}/v9.json")).await.expect("connect");
+    match tokio::time::timeout(Duration::from_secs(5), bad.next()).await.expect("an answer") {
+        Some(Ok(Message::Close(Some(f)))) => assert_eq!(u16::from(f.code), 1001),
+        other => panic!("expected a close with 1001, got {other:?}"),
+    }
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{leap}/v6.json")).await.expect("connect");
+    let header = next_json(&mut ws).await;
+    assert_eq!(header["version"], 6, "{header}");
+    assert!(header["serviceVersion"].as_str().is_some_and(|s| s.starts_with("touchless")), "{header}");
+    let event = next_json(&mut ws).await;
+    assert_eq!(event["event"]["type"], "deviceConnect", "{event}");
+    ws.send(Message::Text(r#"{"enableGestures": true}"#.into())).await.expect("send");
+    ws.send(Message::Text(r#"{"background": true}"#.into())).await.expect("send");
+    let (mut hands_seen, mut swipes, mut last_id) = (0, 0, -1i64);
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(40) && (hands_seen < 30 || swipes == 0) {
+        let f = next_json(&mut ws).await;
+        let id = f["id"].as_i64().expect("id");
+        assert!(id > last_id, "frame ids increase");
+        last_id = id;
+        assert!(f["timestamp"].as_i64().is_some() && f["currentFrameRate"].as_f64().is_some_and(|r| r > 0.0), "{f}");
+        assert!(f["interactionBox"]["size"][0].as_f64().is_some_and(|s| s > 100.0), "{f}");
+        for h in f["hands"].as_array().expect("hands") {
+            hands_seen += 1;
+            // The swipe script's hand is held in front of the camera: above the device, near it.
+            let y = h["palmPosition"][1].as_f64().expect("palm y");
+            assert!((0.0..600.0).contains(&y), "palm {} mm above the device", y);
+            assert!(["left", "right"].contains(&h["type"].as_str().expect("type")), "{h}");
+            for k in ["palmVelocity", "palmNormal", "direction", "sphereCenter"] {
+                assert_eq!(h[k].as_array().map(|a| a.len()), Some(3), "{k}: {h}");
+            }
+        }
+        for p in f["pointables"].as_array().expect("pointables") {
+            assert!(
+                f["hands"].as_array().expect("hands").iter().any(|h| h["id"] == p["handId"]),
+                "a pointable's hand is in the frame: {p}"
+            );
+            assert!(p["type"].as_u64().is_some_and(|t| t <= 4), "{p}");
+            assert_eq!(p["tipPosition"].as_array().map(|a| a.len()), Some(3), "{p}");
+        }
+        for g in f["gestures"].as_array().expect("gestures") {
+            if g["type"] == "swipe" {
+                swipes += 1;
+                let d = g["direction"].as_array().expect("direction");
+                assert!(d[0].as_f64().expect("x").abs() == 1.0 || d[1].as_f64().expect("y").abs() == 1.0, "{g}");
+                assert!(["start", "update", "stop"].contains(&g["state"].as_str().expect("state")), "{g}");
+            }
+        }
+    }
+    assert!(hands_seen >= 30, "hands in the Leap frames ({hands_seen})");
+    assert!(swipes >= 1, "a swipe arrived as a Leap gesture");
     running.stop().await;
 }
 

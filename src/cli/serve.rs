@@ -32,6 +32,12 @@ pub struct ServeArgs {
     /// Listen beyond loopback without a token.
     #[arg(long)]
     pub insecure: bool,
+    /// Address of the LeapJS endpoint (the Leap service's /v6.json) [default: 127.0.0.1:6437].
+    #[arg(long, value_name = "ADDR")]
+    pub leap: Option<String>,
+    /// Serve no LeapJS endpoint.
+    #[arg(long, conflicts_with = "leap")]
+    pub no_leap: bool,
     /// Play recorded sequences once instead of looping.
     #[arg(long)]
     pub once: bool,
@@ -73,6 +79,12 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         s.token = a.token.clone();
     }
     s.insecure |= a.insecure;
+    if a.leap.is_some() {
+        s.leap = a.leap.clone();
+    }
+    if a.no_leap {
+        s.leap = None;
+    }
     s.loop_sequences &= !a.once;
     s.wait_for_cameras &= !a.require_cameras;
     let rt = tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("touchless-io").build()?;
@@ -83,6 +95,9 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
             "touchless: serving on http://{} (open it for the demo page; JSON /ws, TUIO /tuio, /health, /metrics, /api/status)",
             running.addr
         );
+        if let Some(l) = running.leap_addr {
+            eprintln!("touchless: LeapJS apps connect to ws://{l}/v6.json");
+        }
         serve::shutdown_signal().await;
         eprintln!("touchless: shutting down");
         running.stop().await;

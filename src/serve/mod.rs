@@ -3,6 +3,7 @@
 //! hub's bounded channels, so no client can slow the engine or another client.
 
 pub mod hub;
+pub mod leap;
 pub mod pace;
 pub mod runner;
 pub mod transport;
@@ -58,6 +59,10 @@ pub struct ServerConfig {
     /// How far behind a client may read: past half of it, the client gets one frame at a
     /// time and the rest are dropped, so what it reads stays fresh.
     pub client_max_lag_ms: u64,
+    /// The LeapJS endpoint's address (the Leap service's `/v6.json`); none turns it off.
+    pub leap: Option<String>,
+    /// Where the Leap device would sit in the camera frame.
+    pub leap_space: crate::protocol::leap_json::LeapSpace,
     /// Rate of the depth preview channel.
     pub preview_fps: f64,
     /// Start even when a camera is missing, and open it when it appears (else refuse to start).
@@ -81,6 +86,8 @@ impl Default for ServerConfig {
             client_queue_gestures: 256,
             stall_timeout_ms: 3000,
             client_max_lag_ms: 250,
+            leap: Some("127.0.0.1:6437".into()),
+            leap_space: crate::protocol::leap_json::LeapSpace::default(),
             preview_fps: 5.0,
             wait_for_cameras: true,
         }
@@ -116,11 +123,14 @@ pub const MIN_TOKEN_BYTES: usize = 16;
 /// A running server (for tests and embedding): its address and a handle to stop it.
 pub struct Running {
     pub addr: SocketAddr,
+    /// The LeapJS endpoint's address, when it runs.
+    pub leap_addr: Option<SocketAddr>,
     stop: Arc<AtomicBool>,
     shutdown: tokio::sync::watch::Sender<bool>,
     pub hub: Arc<hub::Hub>,
     threads: Vec<std::thread::JoinHandle<()>>,
     server: tokio::task::JoinHandle<()>,
+    leap_server: Option<tokio::task::JoinHandle<()>>,
 }
 
 impl Running {
@@ -128,6 +138,9 @@ impl Running {
         self.stop.store(true, Ordering::Relaxed);
         let _ = self.shutdown.send(true);
         let _ = self.server.await;
+        if let Some(l) = self.leap_server {
+            let _ = l.await;
+        }
         for t in self.threads {
             let _ = tokio::task::spawn_blocking(move || t.join()).await;
         }
@@ -229,12 +242,14 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         max_message_bytes: c.max_message_bytes,
         stall_timeout: Duration::from_millis(c.stall_timeout_ms),
         max_lag: Duration::from_millis(c.client_max_lag_ms),
+        leap_space: c.leap_space,
+        gestures: Arc::new(file.gestures.clone()),
         shutdown: shutdown_rx.clone(),
     };
     let listener = tokio::net::TcpListener::bind(addr).await.with_context(|| format!("cannot listen on {addr}"))?;
     let addr = listener.local_addr()?;
     tokio::spawn(transport::udp_sender(hub.clone(), tuio1, tuio2, shutdown_rx.clone()));
-    let app = transport::router(st, web_root);
+    let app = transport::router(st.clone(), web_root);
     // Small messages must leave at once: no Nagle delay.
     use axum::serve::ListenerExt;
     let listener = listener.tap_io(|tcp| {
@@ -242,6 +257,13 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
             tracing::debug!("TCP_NODELAY: {e}");
         }
     });
+    let (leap_addr, leap_server) = match c.leap.as_deref().filter(|a| !a.is_empty()) {
+        Some(a) => {
+            let (addr, task) = start_leap(a, c.insecure, st.clone(), shutdown_rx.clone()).await?;
+            (Some(addr), Some(task))
+        }
+        None => (None, None),
+    };
     let mut rx = shutdown_rx;
     let server = tokio::spawn(async move {
         let r = axum::serve(listener, app)
@@ -253,7 +275,37 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
             tracing::error!("HTTP server: {e}");
         }
     });
-    Ok(Running { addr, stop, shutdown, hub, threads, server })
+    Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server })
+}
+
+/// The LeapJS endpoint on its own listener. LeapJS sends no token, so beyond loopback it
+/// needs `--insecure`.
+async fn start_leap(
+    addr: &str,
+    insecure: bool,
+    st: transport::AppState,
+    mut shutdown: tokio::sync::watch::Receiver<bool>,
+) -> anyhow::Result<(SocketAddr, tokio::task::JoinHandle<()>)> {
+    let addr: SocketAddr = addr.parse().with_context(|| format!("server.leap: {addr:?} is not an address like 127.0.0.1:6437"))?;
+    if !addr.ip().is_loopback() && !insecure {
+        anyhow::bail!("server.leap: {addr} is not loopback; LeapJS sends no token, so that needs --insecure (or --no-leap)");
+    }
+    let listener = tokio::net::TcpListener::bind(addr)
+        .await
+        .with_context(|| format!("cannot listen for LeapJS on {addr} (another Leap service or touchless? --leap ADDR or --no-leap)"))?;
+    let addr = listener.local_addr()?;
+    let app = leap::router(st);
+    let task = tokio::spawn(async move {
+        let r = axum::serve(listener, app)
+            .with_graceful_shutdown(async move {
+                let _ = shutdown.wait_for(|v| *v).await;
+            })
+            .await;
+        if let Err(e) = r {
+            tracing::error!("LeapJS server: {e}");
+        }
+    });
+    Ok((addr, task))
 }
 
 /// Wait for Ctrl-C or SIGTERM.

@@ -36,6 +36,10 @@ pub struct AppState {
     pub stall_timeout: Duration,
     /// How far behind its reading a client may fall before its frames thin out.
     pub max_lag: Duration,
+    /// Where the Leap device sits in the camera frame, for the LeapJS endpoint.
+    pub leap_space: crate::protocol::leap_json::LeapSpace,
+    /// The gesture configuration (its interaction box is LeapJS's).
+    pub gestures: Arc<touchless_gestures::GestureConfig>,
     pub shutdown: watch::Receiver<bool>,
 }
 
@@ -159,7 +163,7 @@ async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query
 /// The message limit, and a read buffer sized for client messages: tungstenite zeroes the
 /// whole buffer on every poll of the read half, which each client task does on every frame it
 /// sends, and the default 128 KiB made that the server's largest per-client cost.
-fn ws_config(ws: WebSocketUpgrade, max: usize) -> WebSocketUpgrade {
+pub(super) fn ws_config(ws: WebSocketUpgrade, max: usize) -> WebSocketUpgrade {
     ws.max_message_size(max).max_frame_size(max).read_buffer_size(READ_BUFFER)
 }
 
@@ -167,13 +171,17 @@ fn ws_config(ws: WebSocketUpgrade, max: usize) -> WebSocketUpgrade {
 const READ_BUFFER: usize = 4096;
 
 /// Send one message with the stall timeout; `false` when the client must go.
-async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: Message, st: &AppState) -> bool {
+pub(super) async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: Message, st: &AppState) -> bool {
     send_all(tx, [Some(m), None, None, None], st).await
 }
 
 /// Send several messages with one flush (one write for the lot), under the stall timeout.
 /// Pings are not counted as messages sent.
-async fn send_all(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, msgs: [Option<Message>; 4], st: &AppState) -> bool {
+pub(super) async fn send_all(
+    tx: &mut futures_util::stream::SplitSink<WebSocket, Message>,
+    msgs: [Option<Message>; 4],
+    st: &AppState,
+) -> bool {
     let work = async {
         let mut n = 0;
         for m in msgs.into_iter().flatten() {
@@ -219,7 +227,7 @@ impl Drop for Gauge {
 /// A frame for a client paced by its reading: `Some(Some(ping))` sends it with that Ping
 /// after it, `Some(None)` drops it (counted), `None` ends a client that has read nothing for
 /// the stall timeout (counted).
-fn pace(p: &mut Pacer, st: &AppState) -> Option<Option<Message>> {
+pub(super) fn pace(p: &mut Pacer, st: &AppState) -> Option<Option<Message>> {
     let now = Instant::now();
     if p.may_send(now) {
         return Some(Some(Message::Ping(Bytes::from_static(p.sent(now)))));
@@ -356,7 +364,7 @@ async fn json_client(socket: WebSocket, st: AppState) {
 }
 
 /// Whether a WebSocket read error is a message or frame over the size limit.
-fn is_too_long(e: &axum::Error) -> bool {
+pub(super) fn is_too_long(e: &axum::Error) -> bool {
     use tungstenite::error::{CapacityError, Error as WsError};
     let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
     while let Some(s) = src {
@@ -370,7 +378,7 @@ fn is_too_long(e: &axum::Error) -> bool {
 
 /// Whether a WebSocket read error is the client's doing (an over-long message, a malformed
 /// frame, invalid UTF-8), not its connection going away (reset, closed without a handshake).
-fn is_protocol_violation(e: &axum::Error) -> bool {
+pub(super) fn is_protocol_violation(e: &axum::Error) -> bool {
     use tungstenite::error::{Error as WsError, ProtocolError};
     let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
     while let Some(s) = src {

@@ -27,7 +27,7 @@ if (!existsSync(CHROMIUM)) {
 
 function serve(script) {
   return new Promise((resolve, reject) => {
-    const p = spawn(BIN, ["serve", "--source", `synth:${script}`, "--http", "127.0.0.1:0", "--no-tuio"], { stdio: ["ignore", "ignore", "pipe"] });
+    const p = spawn(BIN, ["serve", "--source", `synth:${script}`, "--http", "127.0.0.1:0", "--no-tuio", "--no-leap"], { stdio: ["ignore", "ignore", "pipe"] });
     let err = "";
     const timer = setTimeout(() => reject(new Error(`serve ${script} did not start: ${err}`)), 30000);
     p.stderr.on("data", (d) => {
