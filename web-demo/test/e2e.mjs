@@ -1,7 +1,8 @@
 // End-to-end: real `touchless serve` processes on synthetic scripts, the demo page in Debian's
 // headless Chromium driven by playwright-core. Asserts that a swipe scrolls the timeline, a
 // zoom changes its scale, a selection window selects items, a push opens the menu, and that
-// pointer events reach a plain multi-touch page through the client. Screenshots go to
+// pointer events reach a plain multi-touch page through the client, and that one of LeapJS's own
+// example pages (its CSS visualizer, unchanged) draws the hands from touchless's LeapJS endpoint. Screenshots go to
 // target/e2e/ (test artefacts).
 //   node web-demo/test/e2e.mjs   (from the repository root, after `cargo build`)
 import { spawn } from "node:child_process";
@@ -25,9 +26,9 @@ if (!existsSync(CHROMIUM)) {
   process.exit(0);
 }
 
-function serve(script) {
+function serve(script, leap = ["--no-leap"]) {
   return new Promise((resolve, reject) => {
-    const p = spawn(BIN, ["serve", "--source", `synth:${script}`, "--http", "127.0.0.1:0", "--no-tuio", "--no-leap"], { stdio: ["ignore", "ignore", "pipe"] });
+    const p = spawn(BIN, ["serve", "--source", `synth:${script}`, "--http", "127.0.0.1:0", "--no-tuio", ...leap], { stdio: ["ignore", "ignore", "pipe"] });
     let err = "";
     const timer = setTimeout(() => reject(new Error(`serve ${script} did not start: ${err}`)), 30000);
     p.stderr.on("data", (d) => {
@@ -122,6 +123,20 @@ try {
     const log = await pg.evaluate(() => window.pointerLog);
     if (!log.every((e) => e.pointerType === "touch")) throw new Error("pointerType is not touch");
     await pg.screenshot({ path: `${OUT}/pointer-test.png` });
+  });
+  await check("a LeapJS example page draws the hands", async () => {
+    // The page connects where LeapJS always did, the Leap service's 127.0.0.1:6437.
+    await closeAll();
+    open.push(await serve("counting", ["--leap", "127.0.0.1:6437"]));
+    const ctx = await browser.newContext({ viewport: { width: 1200, height: 800 } });
+    open.push({ ctx });
+    const pg = await ctx.newPage();
+    pg.on("pageerror", (e) => console.error(`[leapjs] page error: ${e.message}`));
+    await pg.goto(new URL("node_modules/leapjs/examples/css-visualizer.html", new URL("../", import.meta.url)).href);
+    // One div per finger part (id "POINTABLE_PART") and one per hand (its id).
+    await pg.waitForFunction(() => document.querySelectorAll('#scene [id*="_"]').length >= 8, null, { timeout: 40000, polling: 100 });
+    await pg.waitForTimeout(500);
+    await pg.screenshot({ path: `${OUT}/leapjs-css-visualizer.png` });
   });
 } finally {
   await closeAll();
