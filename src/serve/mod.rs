@@ -243,7 +243,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         stall_timeout: Duration::from_millis(c.stall_timeout_ms),
         max_lag: Duration::from_millis(c.client_max_lag_ms),
         leap_space: c.leap_space,
-        gestures: Arc::new(file.gestures.clone()),
+        gestures: file.gestures,
         shutdown: shutdown_rx.clone(),
     };
     let listener = tokio::net::TcpListener::bind(addr).await.with_context(|| format!("cannot listen on {addr}"))?;

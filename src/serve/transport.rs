@@ -39,7 +39,7 @@ pub struct AppState {
     /// Where the Leap device sits in the camera frame, for the LeapJS endpoint.
     pub leap_space: crate::protocol::leap_json::LeapSpace,
     /// The gesture configuration (its interaction box is LeapJS's).
-    pub gestures: Arc<touchless_gestures::GestureConfig>,
+    pub gestures: touchless_gestures::GestureConfig,
     pub shutdown: watch::Receiver<bool>,
 }
 
