@@ -3,8 +3,9 @@
 # trained on 5000 rendered scenes of every family but the four held out (arm-top,
 # second-person, clutter, children), seed 1. The letters family is named seven times, so
 # half the scenes show a letter: the letter votes need many frames of each letter. Training
-# renders its own frames, so the same build and seed give the same file. About 14 minutes
-# on two cores.
+# renders its own frames, so the same build and seed give the same file. Then the letter
+# confidence is calibrated through the engine (`touchless train calibrate`, its default
+# scenes, seeds from 1000). About 15 minutes on two cores.
 # Usage: scripts/train-shipped-forest.sh [OUT]   (default src/forest/shipped.tlf)
 set -euo pipefail
 out=${1:-$(dirname "$0")/../src/forest/shipped.tlf}
@@ -12,3 +13,4 @@ families=arm-bottom,arm-side,forearm-in-view,seated,torso-near,torso-far,no-tors
 families=$families,letters,letters,letters,letters,letters,letters,letters
 cargo run --release --quiet -- train forest --families "$families" --frames 5000 --pixels 250 \
   --candidates 250 --depth 20 --seed 1 --out "$out"
+cargo run --release --quiet -- train calibrate --forest "$out" --out "$out"

@@ -1,5 +1,6 @@
 //! `touchless train forest`: train the hand-part forest on rendered scene families and report
-//! its pixel accuracy on families it never saw.
+//! its pixel accuracy on families it never saw. `touchless train calibrate`: map a forest's
+//! letter vote shares to how often its letters are right, through the whole engine.
 
 use std::path::PathBuf;
 
@@ -21,6 +22,89 @@ pub struct TrainArgs {
 pub enum TrainWhat {
     /// The hand-part forest (thesis chapter 4).
     Forest(ForestArgs),
+    /// A calibrated letter confidence for a forest, written into a copy of it.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// The forest to calibrate [default: the shipped one].
+    #[arg(long)]
+    pub forest: Option<PathBuf>,
+    /// Where to write the calibrated forest.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Scenes of the letters family per sensor; the families trained on (hands showing no
+    /// letter) get a quarter as many each, at least one.
+    #[arg(long, default_value_t = 8)]
+    pub scenes: u64,
+    /// Frames tracked per scene.
+    #[arg(long, default_value_t = 150)]
+    pub frames: usize,
+    /// Seed of the first scene (the scenes use this seed and those after it).
+    #[arg(long, default_value_t = 1000)]
+    pub seed: u64,
+}
+
+fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
+    use rayon::prelude::*;
+    use touchless::forest::calibrate::{measure, Tally, BANDS};
+    use touchless::synth::sensor::SensorKind;
+    let forest = match &a.forest {
+        Some(p) => touchless::forest::Forest::load(p)?,
+        None => (*touchless::forest::stage::shipped().context("this build ships no forest")?).clone(),
+    };
+    let mut scenes = Vec::new();
+    for kind in [SensorKind::Tof, SensorKind::Kinect] {
+        for s in 0..a.scenes {
+            scenes.push(("letters", kind, a.seed + s));
+        }
+        for (i, f) in FAMILIES.iter().map(|f| f.0).filter(|f| *f != "letters" && !HELD_OUT.contains(f)).enumerate() {
+            for s in 0..(a.scenes / 4).max(1) {
+                scenes.push((f, kind, a.seed + 100 * (i as u64 + 1) + s));
+            }
+        }
+    }
+    let started = std::time::Instant::now();
+    let bar = indicatif::ProgressBar::new(scenes.len() as u64);
+    let tallies: Vec<Tally> = scenes
+        .par_iter()
+        .map(|s| {
+            let t = measure(&forest, &[*s], a.frames);
+            bar.inc(1);
+            t
+        })
+        .collect::<anyhow::Result<_>>()?;
+    bar.finish_and_clear();
+    let mut tally = Tally::default();
+    for t in &tallies {
+        for b in 0..BANDS {
+            tally.seen[b] += t.seen[b];
+            tally.right[b] += t.right[b];
+        }
+    }
+    let table = tally.table();
+    let calibrated = touchless::forest::Forest { calibration: Some(table), ..forest };
+    std::fs::write(&a.out, calibrated.to_bytes()).with_context(|| format!("{}: cannot write the forest", a.out.display()))?;
+    let letters: u64 = tally.seen.iter().sum();
+    outln!(
+        "calibrated on {} scenes ({} letters) in {:.1} s; wrote {}",
+        scenes.len(),
+        letters,
+        started.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    for b in (0..BANDS).filter(|&b| tally.seen[b] > 0) {
+        outln!(
+            "share {:.3}-{:.3}: {} letters, {:.1}% right, confidence {:.2}",
+            b as f64 / 64.0,
+            (b + 1) as f64 / 64.0,
+            tally.seen[b],
+            100.0 * tally.right[b] as f64 / tally.seen[b] as f64,
+            table[b] as f64 / 255.0
+        );
+    }
+    Ok(())
 }
 
 #[derive(Debug, Args)]
@@ -55,7 +139,10 @@ pub struct ForestArgs {
 }
 
 pub fn run(a: TrainArgs) -> anyhow::Result<()> {
-    let TrainWhat::Forest(a) = a.what;
+    let a = match a.what {
+        TrainWhat::Forest(a) => a,
+        TrainWhat::Calibrate(c) => return calibrate(c),
+    };
     let names: Vec<&str> = FAMILIES.iter().map(|f| f.0).collect();
     let train_fams: Vec<&str> = if a.families.is_empty() {
         names.iter().copied().filter(|n| !HELD_OUT.contains(n)).collect()

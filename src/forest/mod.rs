@@ -17,8 +17,10 @@
 //!
 //! Files: [`Forest::to_bytes`] and [`Forest::from_bytes`] round-trip bit for bit; a file with
 //! a wrong magic, an unknown version, a truncated body or a failed checksum is refused with
-//! an error naming what is wrong.
+//! an error naming what is wrong. Version 3 adds the letter calibration (`calibrate`);
+//! version 2 files, without it, still load.
 
+pub mod calibrate;
 pub mod data;
 pub mod stage;
 pub mod train;
@@ -39,7 +41,9 @@ pub const LEAF_BYTES: usize = PARTS + LETTERS;
 const NODE_BYTES: usize = 16;
 
 const MAGIC: &[u8; 8] = b"TLFOREST";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+/// The oldest version this build reads (no letter calibration).
+const OLDEST_VERSION: u32 = 2;
 
 /// One split node or leaf: 16 bytes, four to a cache line.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,13 +80,16 @@ pub struct Forest {
     /// the leaf came from a hand showing each letter, over all the leaf's pixels, letter or
     /// none). One leaf's tables are adjacent, so a pixel's walk ends in one cache line or two.
     pub leaves: Vec<u8>,
+    /// How often a letter whose vote has a given share is right, × 255, per band of the
+    /// share (`calibrate::band`), when the forest has been calibrated.
+    pub calibration: Option<[u8; calibrate::BANDS]>,
 }
 
 #[derive(Debug, Error)]
 pub enum ForestError {
     #[error("{0}: not a touchless forest (bad magic)")]
     Magic(String),
-    #[error("{0}: forest file version {1}, this build reads version {VERSION}")]
+    #[error("{0}: forest file version {1}, this build reads versions {OLDEST_VERSION} to {VERSION}")]
     Version(String, u32),
     #[error("{0}: truncated forest file ({1} bytes)")]
     Truncated(String, usize),
@@ -310,8 +317,18 @@ impl Forest {
         winner(&votes)
     }
 
+    /// The letter's confidence for a vote with `share`: how often such a letter was right
+    /// on the calibration scenes, or the share itself for a forest not calibrated.
+    pub fn letter_confidence(&self, share: f32) -> f32 {
+        match &self.calibration {
+            Some(c) => f32::from(c[calibrate::band(share)]) / 255.0,
+            None => share,
+        }
+    }
+
     /// The file's bytes: magic, version, counts, then the nodes and the leaf tables, all
-    /// little-endian, then an FNV-1a checksum of everything before it.
+    /// little-endian, then the calibration (a flag byte, and its bands when set), then an
+    /// FNV-1a checksum of everything before it.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut b = Vec::with_capacity(40 + self.roots.len() * 4 + self.nodes.len() * NODE_BYTES + self.leaves.len());
         b.extend_from_slice(MAGIC);
@@ -335,6 +352,14 @@ impl Forest {
         for l in 0..self.leaves() {
             b.extend_from_slice(self.leaf_letters(l));
         }
+        // The calibration: a flag, then its bands when set.
+        match &self.calibration {
+            Some(c) => {
+                b.push(1);
+                b.extend_from_slice(c);
+            }
+            None => b.push(0),
+        }
         let sum = fnv1a(&b);
         b.extend_from_slice(&sum.to_le_bytes());
         b
@@ -348,7 +373,7 @@ impl Forest {
         }
         let mut r = Reader { b, at: MAGIC.len(), name: &n };
         let version = r.u32()?;
-        if version != VERSION {
+        if !(OLDEST_VERSION..=VERSION).contains(&version) {
             return Err(ForestError::Version(n, version));
         }
         let (parts, letters, trees, nodes, leaves) = (r.u32()?, r.u32()?, r.u32()? as usize, r.u32()? as usize, r.u32()? as usize);
@@ -356,7 +381,16 @@ impl Forest {
             return Err(ForestError::Invalid(n, format!("{parts} parts and {letters} letters, not {PARTS} and {LETTERS}")));
         }
         let body = (trees as u64) * 4 + (nodes as u64) * NODE_BYTES as u64 + (leaves as u64) * (PARTS + LETTERS) as u64;
-        if b.len() as u64 != r.at as u64 + body + 8 {
+        // Version 3's calibration block: its flag, and the bands when the flag is set.
+        let calibrated = version >= 3 && b.len() as u64 > r.at as u64 + body + 8 && b[(r.at as u64 + body) as usize] == 1;
+        let cal = if version < 3 {
+            0
+        } else if calibrated {
+            1 + calibrate::BANDS as u64
+        } else {
+            1
+        };
+        if b.len() as u64 != r.at as u64 + body + cal + 8 {
             return Err(ForestError::Truncated(n, b.len()));
         }
         let stored = u64::from_le_bytes(b[b.len() - 8..].try_into().map_err(|_| ForestError::Truncated(n.clone(), b.len()))?);
@@ -376,7 +410,13 @@ impl Forest {
             tables.extend_from_slice(p);
             tables.extend_from_slice(l);
         }
-        let f = Forest { roots, nodes: ns, leaves: tables };
+        let calibration = if calibrated {
+            r.bytes(1)?;
+            Some(r.bytes(calibrate::BANDS)?.try_into().map_err(|_| ForestError::Truncated(n.clone(), b.len()))?)
+        } else {
+            None
+        };
+        let f = Forest { roots, nodes: ns, leaves: tables, calibration };
         f.check().map_err(|e| ForestError::Invalid(n, e))?;
         Ok(f)
     }

@@ -150,7 +150,8 @@ impl Scratch {
                 parts.push(PartPixel { pixel, part });
             }
         }
-        o.hand.letter = winner(&votes).map(|(l, share)| Letter { letter: crate::hand::LETTERS[l], confidence: share });
+        o.hand.letter =
+            winner(&votes).map(|(l, share)| Letter { letter: crate::hand::LETTERS[l], confidence: forest.letter_confidence(share) });
     }
 }
 

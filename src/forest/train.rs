@@ -83,7 +83,7 @@ const NO_LETTER: u8 = u8::MAX;
 
 /// Train a forest on `frames`; `progress` is told of each finished tree.
 pub fn train(frames: &[TrainFrame], cfg: &TrainConfig, progress: &(dyn Fn(usize) + Sync)) -> Forest {
-    let mut forest = Forest { roots: Vec::new(), nodes: Vec::new(), leaves: Vec::new() };
+    let mut forest = Forest { roots: Vec::new(), nodes: Vec::new(), leaves: Vec::new(), calibration: None };
     for t in 0..cfg.trees {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(cfg.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (t as u64 + 1));
         let n = frames.len();

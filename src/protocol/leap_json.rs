@@ -116,7 +116,7 @@ impl LeapEncoder {
             let palm = space.point(h.palm_mm);
             let tips: Vec<[f32; 3]> = h.tips.iter().map(|t| space.point(t.pos_mm)).collect();
             let direction = hand_direction(palm, &tips);
-            let types = finger_types(palm, direction, &tips, h.side);
+            let (types, side) = finger_types(palm, direction, &tips, h.side);
             for (k, t) in h.tips.iter().enumerate() {
                 let vel = match self.last_tips.iter().find(|(id, _, _)| *id == t.id) {
                     Some(&(_, p, tp)) if t_ms > tp => {
@@ -139,7 +139,7 @@ impl LeapEncoder {
                     "timeVisible": (t_ms - since) / 1000.0,
                 }));
             }
-            jh.push(hand_json(h, palm, direction, space, (t_ms - since) / 1000.0));
+            jh.push(hand_json(h, side, palm, direction, space, (t_ms - since) / 1000.0));
         }
         self.last_tips = tips_now;
         let center = [0, 1, 2].map(|i| 0.5 * (gcfg.touch.box_min_mm[i] + gcfg.touch.box_max_mm[i]));
@@ -172,13 +172,13 @@ fn bone_basis(d: [f32; 3], space: &LeapSpace) -> [[f32; 3]; 3] {
     [x, y, z]
 }
 
-fn hand_json(h: &TrackedHand, palm: [f32; 3], direction: [f32; 3], space: &LeapSpace, visible_s: f64) -> Value {
+fn hand_json(h: &TrackedHand, side: Side, palm: [f32; 3], direction: [f32; 3], space: &LeapSpace, visible_s: f64) -> Value {
     let extended = h.tips.len().min(5) as f32;
     let grab = if h.facts.closed { 1.0 } else { (5.0 - extended) / 5.0 };
     let normal = palm_normal(space);
     let radius = (h.facts.extent_mm * 0.5).clamp(40.0, 120.0);
     json!({
-        "id": h.id, "type": if h.side == Some(Side::Left) { "left" } else { "right" },
+        "id": h.id, "type": if side == Side::Left { "left" } else { "right" },
         "palmPosition": palm, "stabilizedPalmPosition": palm, "palmVelocity": space.dir(h.palm_vel_mm_s),
         "palmNormal": normal, "direction": direction,
         "sphereCenter": [palm[0], palm[1], palm[2] - 20.0], "sphereRadius": radius,
@@ -211,10 +211,26 @@ fn hand_direction(palm: [f32; 3], tips: &[[f32; 3]]) -> [f32; 3] {
 
 /// Each tip's finger type (0 thumb ... 4 little): the tips in order of their angle about the
 /// palm, thumb side first, matched in that order to the fan of usual finger angles with the
-/// least squared difference.
-fn finger_types(palm: [f32; 3], direction: [f32; 3], tips: &[[f32; 3]], side: Option<Side>) -> Vec<u8> {
+/// least squared difference. A hand whose side is not known takes the side that fits better.
+/// Returns the types and the side taken.
+fn finger_types(palm: [f32; 3], direction: [f32; 3], tips: &[[f32; 3]], side: Option<Side>) -> (Vec<u8>, Side) {
     // A right hand seen from behind (palm to the screen) has its thumb on the user's left.
-    let thumb_sign = if side == Some(Side::Left) { 1.0 } else { -1.0 };
+    match side {
+        Some(Side::Left) => (fit_fan(palm, direction, tips, 1.0).1, Side::Left),
+        Some(Side::Right) => (fit_fan(palm, direction, tips, -1.0).1, Side::Right),
+        None => {
+            let (r, l) = (fit_fan(palm, direction, tips, -1.0), fit_fan(palm, direction, tips, 1.0));
+            if l.0 < r.0 {
+                (l.1, Side::Left)
+            } else {
+                (r.1, Side::Right)
+            }
+        }
+    }
+}
+
+/// The fan fitted with the thumb on the side `thumb_sign` gives: its cost and the types.
+fn fit_fan(palm: [f32; 3], direction: [f32; 3], tips: &[[f32; 3]], thumb_sign: f32) -> (f32, Vec<u8>) {
     let across = [direction[1], -direction[0], 0.0];
     let angle = |t: &[f32; 3]| {
         let d = sub(*t, palm);
@@ -241,7 +257,7 @@ fn finger_types(palm: [f32; 3], direction: [f32; 3], tips: &[[f32; 3]], side: Op
     for (&i, f) in order.iter().zip(types) {
         out[i] = f;
     }
-    out
+    (best.0, out)
 }
 
 /// A touchless gesture as a Leap gesture, for those Leap had: a swipe is a `swipe`, a push a
