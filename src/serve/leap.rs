@@ -19,7 +19,7 @@ use tokio::sync::broadcast;
 
 use super::hub::{FrameMsg, Hub};
 use super::pace::Pacer;
-use super::transport::{is_protocol_violation, is_too_long, pace, send, send_all, ws_config, AppState};
+use super::transport::{pace, read_failed, send_all, ws_config, AppState};
 use crate::protocol::leap_json::{self, LeapEncoder};
 
 pub fn router(st: AppState) -> Router {
@@ -93,13 +93,7 @@ async fn client(socket: WebSocket, st: AppState, version: Option<u32>) {
                 Some(Ok(Message::Close(_))) | None => break,
                 Some(Ok(_)) => {}
                 Some(Err(e)) => {
-                    if is_protocol_violation(&e) {
-                        Hub::inc(&st.hub.counters.bad_client_messages, 1);
-                    }
-                    if is_too_long(&e) {
-                        let frame = CloseFrame { code: close_code::SIZE, reason: "message too long".into() };
-                        let _ = send(&mut tx, Message::Close(Some(frame)), &st).await;
-                    }
+                    read_failed(&e, &mut tx, &mut rx, &st).await;
                     break;
                 }
             },

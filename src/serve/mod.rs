@@ -264,17 +264,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         }
         None => (None, None),
     };
-    let mut rx = shutdown_rx;
-    let server = tokio::spawn(async move {
-        let r = axum::serve(listener, app)
-            .with_graceful_shutdown(async move {
-                let _ = rx.wait_for(|v| *v).await;
-            })
-            .await;
-        if let Err(e) = r {
-            tracing::error!("HTTP server: {e}");
-        }
-    });
+    let server = spawn_http(listener, app, shutdown_rx, "HTTP server");
     Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server })
 }
 
@@ -284,7 +274,7 @@ async fn start_leap(
     addr: &str,
     insecure: bool,
     st: transport::AppState,
-    mut shutdown: tokio::sync::watch::Receiver<bool>,
+    shutdown: tokio::sync::watch::Receiver<bool>,
 ) -> anyhow::Result<(SocketAddr, tokio::task::JoinHandle<()>)> {
     let addr: SocketAddr = addr.parse().with_context(|| format!("server.leap: {addr:?} is not an address like 127.0.0.1:6437"))?;
     if !addr.ip().is_loopback() && !insecure {
@@ -294,18 +284,30 @@ async fn start_leap(
         .await
         .with_context(|| format!("cannot listen for LeapJS on {addr} (another Leap service or touchless? --leap ADDR or --no-leap)"))?;
     let addr = listener.local_addr()?;
-    let app = leap::router(st);
-    let task = tokio::spawn(async move {
+    Ok((addr, spawn_http(listener, leap::router(st), shutdown, "LeapJS server")))
+}
+
+/// Serve `app` on `listener` until `shutdown` turns true; errors are logged as `what`'s.
+fn spawn_http<L>(
+    listener: L,
+    app: axum::Router,
+    mut shutdown: tokio::sync::watch::Receiver<bool>,
+    what: &'static str,
+) -> tokio::task::JoinHandle<()>
+where
+    L: axum::serve::Listener,
+    L::Addr: std::fmt::Debug,
+{
+    tokio::spawn(async move {
         let r = axum::serve(listener, app)
             .with_graceful_shutdown(async move {
                 let _ = shutdown.wait_for(|v| *v).await;
             })
             .await;
         if let Err(e) = r {
-            tracing::error!("LeapJS server: {e}");
+            tracing::error!("{what}: {e}");
         }
-    });
-    Ok((addr, task))
+    })
 }
 
 /// Wait for Ctrl-C or SIGTERM.

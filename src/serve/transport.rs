@@ -341,17 +341,7 @@ async fn json_client(socket: WebSocket, st: AppState) {
                 Some(Ok(Message::Close(_))) | None => break,
                 Some(Ok(_)) => {}
                 Some(Err(e)) => {
-                    // Over-long messages end here, with close code 1009 (message too big).
-                    // A client that just went away (a tab closed, the network dropped) sent
-                    // nothing bad.
-                    if is_protocol_violation(&e) {
-                        Hub::inc(&st.hub.counters.bad_client_messages, 1);
-                    }
-                    if is_too_long(&e) {
-                        let frame = CloseFrame { code: close_code::SIZE, reason: "message too long".into() };
-                        let _ = tokio::time::timeout(st.stall_timeout, tx.send(Message::Close(Some(frame)))).await;
-                    }
-                    tracing::debug!("client read error: {e}");
+                    read_failed(&e, &mut tx, &mut rx, &st).await;
                     break;
                 }
             },
@@ -363,8 +353,43 @@ async fn json_client(socket: WebSocket, st: AppState) {
     }
 }
 
+/// A client's read failed: a protocol violation is counted, and an over-long message is
+/// answered with close code 1009 (message too big). A client that just went away (a tab
+/// closed, the network dropped) sent nothing bad.
+pub(super) async fn read_failed(
+    e: &axum::Error,
+    tx: &mut futures_util::stream::SplitSink<WebSocket, Message>,
+    rx: &mut futures_util::stream::SplitStream<WebSocket>,
+    st: &AppState,
+) {
+    if is_protocol_violation(e) {
+        Hub::inc(&st.hub.counters.bad_client_messages, 1);
+    }
+    if is_too_long(e) {
+        let frame = CloseFrame { code: close_code::SIZE, reason: "message too long".into() };
+        let _ = tokio::time::timeout(st.stall_timeout, tx.send(Message::Close(Some(frame)))).await;
+        // Linger until the client answers the close (or half a second): a socket closed at
+        // once, with the rest of the long message unread, is reset, and the client, busy
+        // writing its Pong, may see the reset before the close frame.
+        let _ = tokio::time::timeout(CLOSE_LINGER, async {
+            while let Some(m) = rx.next().await {
+                match m {
+                    Ok(Message::Close(_)) => break,
+                    Ok(_) => {}
+                    Err(_) => tokio::time::sleep(CLOSE_LINGER).await,
+                }
+            }
+        })
+        .await;
+    }
+    tracing::debug!("client read error: {e}");
+}
+
+/// How long a socket closed for an over-long message waits for the client's close.
+const CLOSE_LINGER: Duration = Duration::from_millis(500);
+
 /// Whether a WebSocket read error is a message or frame over the size limit.
-pub(super) fn is_too_long(e: &axum::Error) -> bool {
+fn is_too_long(e: &axum::Error) -> bool {
     use tungstenite::error::{CapacityError, Error as WsError};
     let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
     while let Some(s) = src {
@@ -378,7 +403,7 @@ pub(super) fn is_too_long(e: &axum::Error) -> bool {
 
 /// Whether a WebSocket read error is the client's doing (an over-long message, a malformed
 /// frame, invalid UTF-8), not its connection going away (reset, closed without a handshake).
-pub(super) fn is_protocol_violation(e: &axum::Error) -> bool {
+fn is_protocol_violation(e: &axum::Error) -> bool {
     use tungstenite::error::{Error as WsError, ProtocolError};
     let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
     while let Some(s) = src {
