@@ -334,17 +334,25 @@ async fn status_and_metrics_need_the_token_when_one_is_set() {
     running.stop().await;
 }
 
-/// The file server serves the demo's own pages, scripts, styles and `data/`, and nothing
-/// else of its folder (no `package.json`, no `test/`), nor a link out of it.
+/// The file server serves the demo's own pages, scripts, styles, `vendor/` scripts and `data/`,
+/// and nothing else of its folder (no `package.json`, no `test/`), nor a link out of it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn only_the_demos_own_files_are_served() {
     let dir = tempfile::tempdir().expect("tmp");
     let root = dir.path().join("web");
     std::fs::create_dir_all(root.join("data")).expect("mkdir");
     std::fs::create_dir_all(root.join("test")).expect("mkdir");
-    for (f, body) in
-        [("index.html", "<p>demo"), ("app.js", "//app"), ("package.json", "{}"), ("test/e2e.mjs", "//t"), ("data/items.json", "[]")]
-    {
+    std::fs::create_dir_all(root.join("vendor")).expect("mkdir");
+    let files = [
+        ("index.html", "<p>demo"),
+        ("app.js", "//app"),
+        ("package.json", "{}"),
+        ("test/e2e.mjs", "//t"),
+        ("data/items.json", "[]"),
+        ("vendor/d3.min.js", "//d3"),
+        ("vendor/package.json", "{}"),
+    ];
+    for (f, body) in files {
         std::fs::write(root.join(f), body).expect("write");
     }
     let secret = dir.path().join("secret.txt");
@@ -354,10 +362,12 @@ async fn only_the_demos_own_files_are_served() {
     file.server.web_root = Some(root);
     let running = serve::start(file).await.expect("starts");
     let addr = running.addr;
-    for ok in ["/", "/index.html", "/app.js", "/data/items.json"] {
+    for ok in ["/", "/index.html", "/app.js", "/data/items.json", "/vendor/d3.min.js"] {
         assert!(http_get(addr, ok).await.starts_with("HTTP/1.1 200"), "{ok}");
     }
-    for no in ["/package.json", "/test/e2e.mjs", "/leak.html", "/../secret.txt", "/data/../package.json", "/.hidden.js"] {
+    let refused =
+        ["/package.json", "/test/e2e.mjs", "/leak.html", "/../secret.txt", "/data/../package.json", "/.hidden.js", "/vendor/package.json"];
+    for no in refused {
         let r = http_get(addr, no).await;
         assert!(r.starts_with("HTTP/1.1 404") || r.starts_with("HTTP/1.1 400"), "{no}: {r}");
         assert!(!r.contains("secret") && !r.contains("{}"), "{no}: {r}");

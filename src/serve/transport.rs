@@ -89,7 +89,8 @@ pub fn router(st: AppState, web_root: Option<std::path::PathBuf>) -> Router {
 }
 
 /// Whether a request path names one of the demo's own files: a page, script or style sheet
-/// in the folder itself, or anything under `data/`; no hidden name, no `..`.
+/// in the folder itself, a script under `vendor/` (d3), or anything under `data/`; no hidden
+/// name, no `..`.
 fn demo_path(path: &str) -> bool {
     let segs: Vec<&str> = path.trim_start_matches('/').split('/').collect();
     if segs.iter().any(|s| s.is_empty() || s.starts_with('.') || s.contains('\\')) {
@@ -97,6 +98,7 @@ fn demo_path(path: &str) -> bool {
     }
     match segs.as_slice() {
         [file] => [".html", ".js", ".css"].iter().any(|e| file.ends_with(e)),
+        ["vendor", file] => file.ends_with(".js"),
         ["data", ..] => true,
         _ => false,
     }
