@@ -55,10 +55,14 @@ impl Ring {
     }
 }
 
-/// Downsample the depth to about 80 columns, one byte per pixel (255 near, 1 far, 0 none).
-/// The range is that of the sampled pixels, so the whole frame is never scanned.
+/// The preview's width at most (pixels): every second pixel of a 320-wide frame, every
+/// fourth of a 640-wide one; sharp enough to see fingers, small enough for many clients.
+const PREVIEW_WIDTH: u32 = 160;
+
+/// Downsample the depth to about `PREVIEW_WIDTH` columns, one byte per pixel (255 near, 1
+/// far, 0 none). The range is that of the sampled pixels, so the whole frame is never scanned.
 fn preview(frame: &DepthFrame, out: &mut Vec<u8>) -> (u32, u32, f32, f32) {
-    let step = (frame.width / 80).max(1);
+    let step = (frame.width / PREVIEW_WIDTH).max(1);
     let (w, h) = (frame.width / step, frame.height / step);
     let samples = || (0..h).flat_map(move |y| (0..w).map(move |x| frame.mm(x * step, y * step)));
     let (near, far) = samples().filter(|&z| z > 0.0).fold((f32::MAX, 0.0f32), |(lo, hi), z| (lo.min(z), hi.max(z)));
