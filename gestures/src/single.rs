@@ -487,8 +487,16 @@ fn selects(h: &HandState, a: Active, input: &HandInput, t: f64, cfg: &crate::con
     let life = t - a.since_ms;
     let (all, twos) = h.raw_counts(life, |c| c == 2);
     let (last, last_twos) = h.raw_counts(100.0, |c| c == 2);
-    let held = 2 * (twos - last_twos) > all - last;
-    index_stays && long && steady && held
+    index_stays && long && steady && held_before((all, twos), (last, last_twos))
+}
+
+/// Whether most frames of a window, before its last part, showed the pose: `(frames, hits)`
+/// over the whole window and over its last part. A window shorter than its last part (a
+/// cursor younger than 100 ms) has no frames before it, so the pose was not held.
+fn held_before(whole: (usize, usize), last: (usize, usize)) -> bool {
+    let frames = whole.0.saturating_sub(last.0);
+    let hits = whole.1.saturating_sub(last.1);
+    2 * hits > frames
 }
 
 /// Letter: the input letter held with confidence, with hysteresis.
@@ -540,4 +548,20 @@ fn letter(g: &mut Gestures, turn: &Turn<'_>, events: &mut Vec<GestureEvent>) {
         }
     }
     g.next_id = new_id;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::held_before;
+
+    #[test]
+    fn a_pose_held_before_the_last_part_of_its_window() {
+        // 30 frames, 3 in the last part; 20 of the 27 before it showed the pose.
+        assert!(held_before((30, 22), (3, 2)));
+        assert!(!held_before((30, 12), (3, 2)));
+        // A cursor younger than the last part: more frames in the part than in the whole
+        // life (no underflow, and no held pose).
+        assert!(!held_before((2, 2), (3, 3)));
+        assert!(!held_before((0, 0), (0, 0)));
+    }
 }
