@@ -151,7 +151,13 @@ impl Runner {
                 self.source_range = self.src.info().min_range_mm;
                 self.pipeline.engine.set_sensor_min_mm(self.config.for_sensor(self.source_range).fingertips.sensor_min_mm);
             }
-            self.pipeline.process(&self.frame, &k, t_ms);
+            // A bug in a stage must not end the source for the rest of the day: the frame is
+            // counted as failed and the engine starts afresh.
+            let (pipeline, frame) = (&mut self.pipeline, &self.frame);
+            if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pipeline.process(frame, &k, t_ms))).is_err() {
+                self.engine_failed();
+                continue;
+            }
             let done = Instant::now();
             self.keep_times();
             self.publish(t_ms, done);
@@ -162,6 +168,16 @@ impl Runner {
                 self.report_status();
             }
         }
+    }
+
+    /// The engine panicked on a frame (a bug): counted, reported in the status, and the
+    /// pipeline reset so the next frame starts afresh.
+    fn engine_failed(&mut self) {
+        Hub::inc(&self.hub.counters.frame_errors, 1);
+        let msg = "the engine failed on a frame and was reset (a bug; the log has the panic)".to_string();
+        tracing::error!(source = self.id, "{msg}");
+        self.hub.with_source(self.id, |s| s.last_error = Some(msg));
+        self.pipeline.reset();
     }
 
     /// The next frame; a failed read is reported, counted and logged (once per distinct
