@@ -38,6 +38,15 @@ pub struct ServeArgs {
     /// Serve no LeapJS endpoint.
     #[arg(long, conflicts_with = "leap")]
     pub no_leap: bool,
+    /// Publish to an MQTT broker, mqtt://HOST[:PORT], and serve the nodes --mqtt-subscribe names.
+    #[arg(long, value_name = "URL")]
+    pub mqtt: Option<String>,
+    /// This node's name in the MQTT topics [default: node].
+    #[arg(long, value_name = "NAME", requires = "mqtt")]
+    pub mqtt_node: Option<String>,
+    /// Another node whose hands and gestures to serve here; * for all; repeat for several.
+    #[arg(long, value_name = "NODE", requires = "mqtt")]
+    pub mqtt_subscribe: Vec<String>,
     /// Play recorded sequences once instead of looping.
     #[arg(long)]
     pub once: bool,
@@ -85,9 +94,22 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     if a.no_leap {
         s.leap = None;
     }
+    if let Some(url) = &a.mqtt {
+        let m = s.mqtt.get_or_insert_with(Default::default);
+        m.url = url.clone();
+    }
+    if let Some(m) = s.mqtt.as_mut() {
+        if let Some(n) = &a.mqtt_node {
+            m.node = n.clone();
+        }
+        if !a.mqtt_subscribe.is_empty() {
+            m.subscribe = a.mqtt_subscribe.clone();
+        }
+    }
     s.loop_sequences &= !a.once;
     s.wait_for_cameras &= !a.require_cameras;
     let rt = tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("touchless-io").build()?;
+    let file_mqtt = file.server.mqtt.clone().filter(|m| !m.url.is_empty());
     rt.block_on(async move {
         let running = serve::start(file).await?;
         tracing::info!("touchless serve: http://{}/ (WebSocket /ws, TUIO /tuio); Ctrl-C to stop", running.addr);
@@ -95,6 +117,9 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
             "touchless: serving on http://{} (open it for the demo page; JSON /ws, TUIO /tuio, /health, /metrics, /api/status)",
             running.addr
         );
+        if let Some(m) = file_mqtt.as_ref() {
+            eprintln!("touchless: publishing to {} as node {}", m.url, m.node);
+        }
         if let Some(l) = running.leap_addr {
             eprintln!("touchless: LeapJS apps connect to ws://{l}/v6.json");
         }

@@ -4,6 +4,7 @@
 
 pub mod hub;
 pub mod leap;
+pub mod mqtt;
 pub mod pace;
 pub mod runner;
 pub mod transport;
@@ -67,6 +68,8 @@ pub struct ServerConfig {
     pub preview_fps: f64,
     /// Start even when a camera is missing, and open it when it appears (else refuse to start).
     pub wait_for_cameras: bool,
+    /// Publish to, and serve other nodes from, an MQTT broker; none: no MQTT.
+    pub mqtt: Option<mqtt::MqttConfig>,
 }
 
 impl Default for ServerConfig {
@@ -90,6 +93,7 @@ impl Default for ServerConfig {
             leap_space: crate::protocol::leap_json::LeapSpace::default(),
             preview_fps: 5.0,
             wait_for_cameras: true,
+            mqtt: None,
         }
     }
 }
@@ -131,6 +135,7 @@ pub struct Running {
     threads: Vec<std::thread::JoinHandle<()>>,
     server: tokio::task::JoinHandle<()>,
     leap_server: Option<tokio::task::JoinHandle<()>>,
+    mqtt: Option<tokio::task::JoinHandle<()>>,
 }
 
 impl Running {
@@ -140,6 +145,9 @@ impl Running {
         let _ = self.server.await;
         if let Some(l) = self.leap_server {
             let _ = l.await;
+        }
+        if let Some(m) = self.mqtt {
+            let _ = m.await;
         }
         for t in self.threads {
             let _ = tokio::task::spawn_blocking(move || t.join()).await;
@@ -264,8 +272,12 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         }
         None => (None, None),
     };
+    let mqtt = match c.mqtt.as_ref().filter(|m| !m.url.is_empty()) {
+        Some(m) => Some(mqtt::start(m, hub.clone(), shutdown_rx.clone())?),
+        None => None,
+    };
     let server = spawn_http(listener, app, shutdown_rx, "HTTP server");
-    Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server })
+    Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server, mqtt })
 }
 
 /// The LeapJS endpoint on its own listener. LeapJS sends no token, so beyond loopback it

@@ -1,0 +1,357 @@
+//! MQTT: many nodes meet on a standard broker (Mosquitto, EMQX, HiveMQ). Each node publishes
+//! its frames, touches and gestures as the WebSocket protocol's JSON under
+//! `touchless/<node>/<source>/{hands,touches,gestures}`, and a retained
+//! `touchless/<node>/status` with a last will, so a node that dies is seen offline at once.
+//! A node may subscribe to other nodes and serve their hands and gestures to its own
+//! WebSocket clients, each message and hand marked with its `node`.
+//!
+//! The client ([`rumqttc`]) reconnects by itself; the engines never wait for the broker:
+//! messages go through a bounded queue and are dropped (counted) when it is full.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use axum::extract::ws::Utf8Bytes;
+use rumqttc::{AsyncClient, Event, EventLoop, LastWill, MqttOptions, Packet, QoS};
+use serde::{Deserialize, Serialize};
+use tokio::sync::{broadcast, watch};
+
+use super::hub::{FrameMsg, GestureMsg, Hub};
+
+/// The `[server.mqtt]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MqttConfig {
+    /// The broker, `mqtt://HOST[:PORT]` (port 1883 by default).
+    pub url: String,
+    /// This node's name in the topics: letters, digits, `-` and `_`.
+    pub node: String,
+    /// Broker credentials; `TOUCHLESS_MQTT_USERNAME` and `TOUCHLESS_MQTT_PASSWORD` override them.
+    pub username: Option<String>,
+    pub password: Option<String>,
+    /// Other nodes whose hands and gestures this node serves to its clients; `*` for all.
+    pub subscribe: Vec<String>,
+}
+
+impl Default for MqttConfig {
+    fn default() -> Self {
+        MqttConfig { url: String::new(), node: "node".into(), username: None, password: None, subscribe: Vec::new() }
+    }
+}
+
+/// Source ids of other nodes' frames in this node's hub start here (this node's own sources
+/// are numbered from 0), so they are never published again.
+pub const REMOTE_SOURCE_BASE: u32 = 1 << 16;
+/// The most remote sources one node serves.
+const MAX_REMOTE_SOURCES: usize = 256;
+/// Requests queued for the broker before new ones are dropped.
+const QUEUE: usize = 256;
+
+/// The broker's host and port from `mqtt://HOST[:PORT]`.
+pub fn parse_url(url: &str) -> anyhow::Result<(String, u16)> {
+    let rest = if let Some(r) = url.strip_prefix("mqtt://") {
+        r
+    } else if url.starts_with("mqtts://") {
+        anyhow::bail!("server.mqtt.url: {url:?}: TLS (mqtts://) is not supported yet; use mqtt:// on a trusted network or a TLS tunnel");
+    } else {
+        anyhow::bail!("server.mqtt.url: {url:?} is not an MQTT URL like mqtt://127.0.0.1:1883");
+    };
+    let rest = rest.trim_end_matches('/');
+    let (host, port) = match rest.rsplit_once(':') {
+        Some((h, p)) if !h.ends_with(']') || h.starts_with('[') => {
+            (h, p.parse::<u16>().with_context(|| format!("server.mqtt.url: {url:?}: bad port {p:?}"))?)
+        }
+        _ => (rest, 1883),
+    };
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    anyhow::ensure!(!host.is_empty(), "server.mqtt.url: {url:?} names no host");
+    Ok((host.to_string(), port))
+}
+
+fn check_node(node: &str) -> anyhow::Result<()> {
+    let ok = !node.is_empty() && node.len() <= 64 && node.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+    anyhow::ensure!(ok, "server.mqtt.node: {node:?} must be 1-64 letters, digits, '-' or '_' (it is part of the topics)");
+    Ok(())
+}
+
+/// Connect to the broker (in the background: a broker that is down is retried) and start
+/// publishing, and serving the subscribed nodes. Returns the task, which ends on shutdown
+/// after publishing the node offline.
+pub fn start(cfg: &MqttConfig, hub: Arc<Hub>, shutdown: watch::Receiver<bool>) -> anyhow::Result<tokio::task::JoinHandle<()>> {
+    let (host, port) = parse_url(&cfg.url)?;
+    check_node(&cfg.node)?;
+    let status_topic = format!("touchless/{}/status", cfg.node);
+    let mut opts = MqttOptions::new(format!("touchless-{}", cfg.node), host, port);
+    opts.set_keep_alive(Duration::from_secs(5));
+    opts.set_max_packet_size(1 << 20, 1 << 20);
+    opts.set_last_will(LastWill::new(&status_topic, status_json(&cfg.node, false, &hub), QoS::AtLeastOnce, true));
+    let user = std::env::var("TOUCHLESS_MQTT_USERNAME").ok().or_else(|| cfg.username.clone());
+    let pass = std::env::var("TOUCHLESS_MQTT_PASSWORD").ok().or_else(|| cfg.password.clone());
+    if let Some(u) = user {
+        opts.set_credentials(u, pass.unwrap_or_default());
+    }
+    let (client, eventloop) = AsyncClient::new(opts, QUEUE);
+    let node = Node { name: cfg.node.clone(), status_topic, subscribe: cfg.subscribe.clone(), client, hub };
+    Ok(tokio::spawn(node.run(eventloop, shutdown)))
+}
+
+/// `{"type":"status","node":..,"online":..,"server":..,"sources":[..]}`.
+fn status_json(node: &str, online: bool, hub: &Hub) -> Vec<u8> {
+    let sources = hub.descs.lock().map(|d| d.clone()).unwrap_or_default();
+    serde_json::json!({
+        "type": "status",
+        "node": node,
+        "online": online,
+        "server": concat!("touchless ", env!("CARGO_PKG_VERSION")),
+        "sources": sources,
+    })
+    .to_string()
+    .into_bytes()
+}
+
+struct Node {
+    name: String,
+    status_topic: String,
+    subscribe: Vec<String>,
+    client: AsyncClient,
+    hub: Arc<Hub>,
+}
+
+impl Node {
+    async fn run(self, mut eventloop: EventLoop, mut shutdown: watch::Receiver<bool>) {
+        let mut frames = self.hub.frames.subscribe();
+        let mut gestures = self.hub.gestures.subscribe();
+        let mut remote = Remote::new(&self.name, self.hub.clone());
+        let mut down_since: Option<Instant> = None;
+        loop {
+            tokio::select! {
+                ev = eventloop.poll() => match ev {
+                    Ok(Event::Incoming(Packet::ConnAck(_))) => {
+                        if let Some(t) = down_since.take() {
+                            tracing::info!("MQTT: connected again after {:.1} s", t.elapsed().as_secs_f64());
+                        }
+                        self.on_connect();
+                    }
+                    Ok(Event::Incoming(Packet::Publish(p))) => remote.handle(&p.topic, &p.payload),
+                    Ok(_) => {}
+                    Err(e) => {
+                        if down_since.is_none() {
+                            tracing::warn!("MQTT: broker unreachable ({e}); retrying every second");
+                            down_since = Some(Instant::now());
+                        }
+                        // The next poll reconnects; wait a little first, but keep up with shutdown.
+                        tokio::select! {
+                            _ = tokio::time::sleep(Duration::from_secs(1)) => {}
+                            _ = shutdown.changed() => break,
+                        }
+                    }
+                },
+                r = frames.recv() => match r {
+                    Ok(m) => self.publish_frame(&m),
+                    Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&self.hub.counters.dropped_messages, n),
+                    Err(broadcast::error::RecvError::Closed) => break,
+                },
+                r = gestures.recv() => match r {
+                    Ok(m) => self.publish_gestures(&m),
+                    Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&self.hub.counters.dropped_messages, n),
+                    Err(broadcast::error::RecvError::Closed) => break,
+                },
+                _ = shutdown.changed() => break,
+            }
+        }
+        self.go_offline(eventloop).await;
+    }
+
+    /// (Re)connected: the status, retained, and the subscriptions (the session is clean).
+    fn on_connect(&self) {
+        let status = status_json(&self.name, true, &self.hub);
+        let _ = self.client.try_publish(&self.status_topic, QoS::AtLeastOnce, true, status);
+        for n in &self.subscribe {
+            let topic = if n == "*" { "touchless/+/+/+".to_string() } else { format!("touchless/{n}/+/+") };
+            if let Err(e) = self.client.try_subscribe(topic, QoS::AtLeastOnce) {
+                tracing::warn!("MQTT: cannot subscribe to node {n}: {e}");
+            }
+        }
+    }
+
+    fn publish_frame(&self, m: &FrameMsg) {
+        if m.source >= REMOTE_SOURCE_BASE {
+            return; // another node's, passed on to our clients only
+        }
+        // The newest frame wins: QoS 0, and dropped when the queue is full.
+        for (kind, json) in [("hands", &m.hands_json), ("touches", &m.touches_json)] {
+            self.try_publish(kind, m.source, QoS::AtMostOnce, json);
+        }
+    }
+
+    fn publish_gestures(&self, m: &GestureMsg) {
+        if m.source < REMOTE_SOURCE_BASE {
+            self.try_publish("gestures", m.source, QoS::AtLeastOnce, &m.json);
+        }
+    }
+
+    fn try_publish(&self, kind: &str, source: u32, qos: QoS, json: &Utf8Bytes) {
+        let topic = format!("touchless/{}/{source}/{kind}", self.name);
+        match self.client.try_publish(topic, qos, false, json.as_bytes()) {
+            Ok(()) => Hub::inc(&self.hub.counters.mqtt_published, 1),
+            Err(_) => Hub::inc(&self.hub.counters.mqtt_dropped, 1),
+        }
+    }
+
+    /// Say this node is going, as the last will would, and disconnect cleanly.
+    async fn go_offline(self, mut eventloop: EventLoop) {
+        let _ = self.client.try_publish(&self.status_topic, QoS::AtLeastOnce, true, status_json(&self.name, false, &self.hub));
+        let _ = self.client.try_disconnect();
+        let _ = tokio::time::timeout(Duration::from_secs(2), async {
+            while let Ok(ev) = eventloop.poll().await {
+                if matches!(ev, Event::Outgoing(rumqttc::Outgoing::Disconnect)) {
+                    break;
+                }
+            }
+        })
+        .await;
+    }
+}
+
+/// Other nodes' messages, passed on to this node's clients.
+struct Remote {
+    own: String,
+    hub: Arc<Hub>,
+    /// (node, source) → the local source id its frames carry.
+    ids: HashMap<(String, u32), u32>,
+    /// A remote source's hands waiting for the same frame's touches.
+    pending: HashMap<u32, (u64, f64, Utf8Bytes)>,
+}
+
+impl Remote {
+    fn new(own: &str, hub: Arc<Hub>) -> Self {
+        Remote { own: own.to_string(), hub, ids: HashMap::new(), pending: HashMap::new() }
+    }
+
+    fn handle(&mut self, topic: &str, payload: &[u8]) {
+        let parts: Vec<&str> = topic.split('/').collect();
+        let ["touchless", node, source, kind] = parts.as_slice() else { return };
+        let Ok(source) = source.parse::<u32>() else { return };
+        if *node == self.own || !matches!(*kind, "hands" | "touches" | "gestures") {
+            return;
+        }
+        let Some(msg) = mark(payload, kind, node) else {
+            Hub::inc(&self.hub.counters.bad_client_messages, 1);
+            return;
+        };
+        let Some(id) = self.local_id(node, source) else { return };
+        let frame = msg.get("frame").and_then(|v| v.as_u64()).unwrap_or(0);
+        let t_ms = msg.get("t_ms").and_then(|v| v.as_f64()).unwrap_or(0.0);
+        let json: Utf8Bytes = msg.to_string().into();
+        match *kind {
+            "hands" => {
+                // A frame whose touches never came (QoS 0) goes out with none.
+                if let Some((f, t, h)) = self.pending.remove(&id) {
+                    self.send_frame(id, f, t, h, empty_touches(node, source, f, t));
+                }
+                self.pending.insert(id, (frame, t_ms, json));
+            }
+            "touches" => {
+                if let Some((f, t, h)) = self.pending.remove(&id) {
+                    if f == frame {
+                        self.send_frame(id, f, t, h, json);
+                    } else {
+                        self.send_frame(id, f, t, h, empty_touches(node, source, f, t));
+                    }
+                }
+            }
+            _ => {
+                let _ = self.hub.gestures.send(Arc::new(GestureMsg { source: id, frame, t_ms, json, events: Vec::new() }));
+            }
+        }
+    }
+
+    fn local_id(&mut self, node: &str, source: u32) -> Option<u32> {
+        if let Some(&id) = self.ids.get(&(node.to_string(), source)) {
+            return Some(id);
+        }
+        if self.ids.len() >= MAX_REMOTE_SOURCES {
+            return None;
+        }
+        let id = REMOTE_SOURCE_BASE + self.ids.len() as u32;
+        tracing::info!("MQTT: serving node {node}'s source {source}");
+        self.ids.insert((node.to_string(), source), id);
+        Some(id)
+    }
+
+    fn send_frame(&self, id: u32, frame: u64, t_ms: f64, hands_json: Utf8Bytes, touches_json: Utf8Bytes) {
+        let m = FrameMsg {
+            source: id,
+            frame,
+            t_ms,
+            done: Instant::now(),
+            hands_json,
+            touches_json,
+            preview_json: None,
+            hands: Vec::new(),
+            touches: Vec::new(),
+        };
+        let _ = self.hub.frames.send(Arc::new(m));
+    }
+}
+
+/// A remote message, checked to be a `kind` message, with `node` set on it and on each of
+/// its hands, touches or events.
+fn mark(payload: &[u8], kind: &str, node: &str) -> Option<serde_json::Value> {
+    let mut v: serde_json::Value = serde_json::from_slice(payload).ok()?;
+    let obj = v.as_object_mut()?;
+    if obj.get("type")?.as_str()? != kind {
+        return None;
+    }
+    obj.insert("node".into(), node.into());
+    let list = match kind {
+        "hands" => "hands",
+        "touches" => "touches",
+        _ => "events",
+    };
+    for item in obj.get_mut(list)?.as_array_mut()? {
+        item.as_object_mut()?.insert("node".into(), node.into());
+    }
+    Some(v)
+}
+
+fn empty_touches(node: &str, source: u32, frame: u64, t_ms: f64) -> Utf8Bytes {
+    serde_json::json!({"type": "touches", "node": node, "source": source, "frame": frame, "t_ms": t_ms, "touches": []}).to_string().into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn urls_name_host_and_port_or_say_what_is_wrong() {
+        assert_eq!(parse_url("mqtt://127.0.0.1:1884").expect("valid"), ("127.0.0.1".into(), 1884));
+        assert_eq!(parse_url("mqtt://broker.local").expect("valid"), ("broker.local".into(), 1883));
+        assert_eq!(parse_url("mqtt://[::1]:1885").expect("valid"), ("::1".into(), 1885));
+        assert!(parse_url("mqtts://x:8883").expect_err("refused").to_string().contains("TLS"));
+        assert!(parse_url("http://x").expect_err("refused").to_string().contains("not an MQTT URL"));
+        assert!(parse_url("mqtt://x:port").expect_err("refused").to_string().contains("bad port"));
+        assert!(parse_url("mqtt://").is_err());
+    }
+
+    #[test]
+    fn node_names_are_one_topic_level() {
+        assert!(check_node("hall-2_a").is_ok());
+        for bad in ["", "a/b", "a+", "#", "a b"] {
+            assert!(check_node(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn remote_messages_carry_their_node_and_wrong_ones_are_refused() {
+        let m = mark(br#"{"type":"hands","source":0,"frame":3,"hands":[{"id":1,"user":0}]}"#, "hands", "a").expect("valid");
+        assert_eq!(m["node"], "a");
+        assert_eq!(m["hands"][0]["node"], "a");
+        assert_eq!(m["hands"][0]["user"], 0);
+        assert!(mark(br#"{"type":"touches","touches":[]}"#, "hands", "a").is_none(), "wrong type");
+        assert!(mark(b"not json", "hands", "a").is_none());
+        assert!(mark(br#"{"type":"gestures","events":[1]}"#, "gestures", "a").is_none(), "an event that is no object");
+    }
+}
