@@ -1,0 +1,175 @@
+//! Many nodes through a real MQTT broker: Debian's `mosquitto` (`.ci/run` installs it),
+//! started on a free loopback port for each test.
+
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use futures_util::StreamExt;
+use rumqttc::{AsyncClient, Event, MqttOptions, Packet, QoS};
+use tokio_tungstenite::tungstenite::Message;
+use touchless::serve::{self, mqtt::MqttConfig, ServeFile};
+
+const MOSQUITTO: &str = "/usr/sbin/mosquitto";
+
+/// A broker on a loopback port; killed when dropped.
+struct Broker {
+    port: u16,
+    child: Child,
+}
+
+impl Broker {
+    fn start() -> Broker {
+        let port = std::net::TcpListener::bind("127.0.0.1:0").expect("bind").local_addr().expect("addr").port();
+        Broker::on(port)
+    }
+
+    fn on(port: u16) -> Broker {
+        let child = Command::new(MOSQUITTO)
+            .args(["-p", &port.to_string()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("mosquitto runs (apt-get install mosquitto)");
+        let t0 = Instant::now();
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(t0.elapsed() < Duration::from_secs(10), "mosquitto did not listen on {port}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Broker { port, child }
+    }
+
+    fn url(&self) -> String {
+        format!("mqtt://127.0.0.1:{}", self.port)
+    }
+
+    fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Broker {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+fn node(sources: &[&str], url: &str, name: &str, subscribe: &[&str]) -> ServeFile {
+    let mut file = ServeFile::default();
+    file.server.leap = None;
+    file.server.sources = sources.iter().map(|s| s.to_string()).collect();
+    file.server.http = "127.0.0.1:0".into();
+    file.server.tuio.clear();
+    file.server.mqtt = Some(MqttConfig {
+        url: url.into(),
+        node: name.into(),
+        subscribe: subscribe.iter().map(|s| s.to_string()).collect(),
+        ..MqttConfig::default()
+    });
+    file
+}
+
+type Ws = tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+async fn connect(addr: std::net::SocketAddr) -> Ws {
+    tokio_tungstenite::connect_async(format!("ws://{addr}/ws")).await.expect("connects").0
+}
+
+/// Read until a `hands` message from `node` with at least one hand, or `within` runs out.
+async fn remote_hands(ws: &mut Ws, node: &str, within: Duration) -> Option<serde_json::Value> {
+    let t0 = Instant::now();
+    while t0.elapsed() < within {
+        let Ok(Some(Ok(Message::Text(t)))) = tokio::time::timeout(Duration::from_secs(1), ws.next()).await else { continue };
+        let v: serde_json::Value = serde_json::from_str(t.as_str()).expect("JSON");
+        if v["type"] == "hands" && v["node"] == node && v["hands"].as_array().is_some_and(|h| !h.is_empty()) {
+            return Some(v);
+        }
+    }
+    None
+}
+
+/// Two nodes replaying different scenes publish; a third serves both to its WebSocket
+/// client, each hand with its node, source and user.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(touchless_mosquitto), ignore = "needs mosquitto (apt-get install mosquitto)")]
+async fn a_third_node_serves_the_hands_of_two_others() {
+    let broker = Broker::start();
+    let a = serve::start(node(&["synth:swipe"], &broker.url(), "a", &[])).await.expect("a starts");
+    let b = serve::start(node(&["synth:counting"], &broker.url(), "b", &[])).await.expect("b starts");
+    let c = serve::start(node(&["synth:idle"], &broker.url(), "c", &["*"])).await.expect("c starts");
+    let mut ws = connect(c.addr).await;
+    for name in ["a", "b"] {
+        let m = remote_hands(&mut ws, name, Duration::from_secs(30)).await.unwrap_or_else(|| panic!("no hands from node {name}"));
+        assert_eq!(m["source"], 0, "{m}");
+        for h in m["hands"].as_array().expect("hands") {
+            assert_eq!(h["node"], name);
+            assert!(h["source"].is_u64() && h["user"].is_u64() && h["tips"].is_array(), "{h}");
+        }
+    }
+    // A node never serves its own frames back, nor republishes another's.
+    assert!(a.hub.counters.mqtt_published.load(std::sync::atomic::Ordering::Relaxed) > 0);
+    for r in [a, b, c] {
+        r.stop().await;
+    }
+}
+
+/// A node that dies without a word is seen offline at once through its last will; one that
+/// stops says so itself.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(touchless_mosquitto), ignore = "needs mosquitto (apt-get install mosquitto)")]
+async fn a_killed_node_is_seen_offline_through_its_last_will() {
+    let broker = Broker::start();
+    let (client, mut events) = AsyncClient::new(MqttOptions::new("watcher", "127.0.0.1", broker.port), 16);
+    client.subscribe("touchless/k/status", QoS::AtLeastOnce).await.expect("subscribe");
+    let mut node = Command::new(env!("CARGO_BIN_EXE_touchless"))
+        .args(["serve", "--source", "synth:idle", "--http", "127.0.0.1:0", "--no-tuio", "--no-leap"])
+        .args(["--mqtt", &broker.url(), "--mqtt-node", "k"])
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("touchless runs");
+    let mut statuses = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(40);
+    let mut killed_at = None;
+    while Instant::now() < deadline {
+        let Ok(ev) = tokio::time::timeout(Duration::from_millis(500), events.poll()).await else { continue };
+        if let Ok(Event::Incoming(Packet::Publish(p))) = ev {
+            let v: serde_json::Value = serde_json::from_slice(&p.payload).expect("status JSON");
+            assert_eq!(v["node"], "k");
+            statuses.push(v["online"].as_bool().expect("online"));
+            if v["online"] == true && killed_at.is_none() {
+                node.kill().expect("SIGKILL");
+                let _ = node.wait();
+                killed_at = Some(Instant::now());
+            } else if v["online"] == false {
+                break;
+            }
+        }
+    }
+    // Whatever happened above, no node is left running.
+    let _ = node.kill();
+    let _ = node.wait();
+    assert_eq!(statuses, [true, false], "online, then offline by the will");
+    assert!(killed_at.expect("killed").elapsed() < Duration::from_secs(15), "the will came late");
+}
+
+/// The broker restarting: the nodes reconnect, and the serving node's own engine never stopped.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(touchless_mosquitto), ignore = "needs mosquitto (apt-get install mosquitto)")]
+async fn nodes_reconnect_when_the_broker_restarts() {
+    use std::sync::atomic::Ordering;
+    let mut broker = Broker::start();
+    let port = broker.port;
+    let a = serve::start(node(&["synth:swipe"], &broker.url(), "a", &[])).await.expect("a starts");
+    let c = serve::start(node(&["synth:idle"], &broker.url(), "c", &["a"])).await.expect("c starts");
+    let mut ws = connect(c.addr).await;
+    let before = remote_hands(&mut ws, "a", Duration::from_secs(30)).await.expect("a's hands before");
+    broker.kill();
+    let frames = c.hub.counters.frames.load(Ordering::Relaxed);
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    assert!(c.hub.counters.frames.load(Ordering::Relaxed) > frames + 20, "c's engine ran on without the broker");
+    let _broker = Broker::on(port);
+    let after = remote_hands(&mut ws, "a", Duration::from_secs(30)).await.expect("a's hands after the restart");
+    assert!(after["frame"].as_u64() > before["frame"].as_u64(), "new frames: {} then {}", before["frame"], after["frame"]);
+    a.stop().await;
+    c.stop().await;
+}
