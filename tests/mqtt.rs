@@ -17,15 +17,22 @@ struct Broker {
     child: Child,
 }
 
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").expect("bind").local_addr().expect("addr").port()
+}
+
 impl Broker {
     fn start() -> Broker {
-        let port = std::net::TcpListener::bind("127.0.0.1:0").expect("bind").local_addr().expect("addr").port();
-        Broker::on(port)
+        Broker::on(free_port())
     }
 
     fn on(port: u16) -> Broker {
+        Broker::run(port, &["-p", &port.to_string()])
+    }
+
+    fn run(port: u16, args: &[&str]) -> Broker {
         let child = Command::new(MOSQUITTO)
-            .args(["-p", &port.to_string()])
+            .args(args)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -170,6 +177,81 @@ async fn nodes_reconnect_when_the_broker_restarts() {
     let _broker = Broker::on(port);
     let after = remote_hands(&mut ws, "a", Duration::from_secs(30)).await.expect("a's hands after the restart");
     assert!(after["frame"].as_u64() > before["frame"].as_u64(), "new frames: {} then {}", before["frame"], after["frame"]);
+    a.stop().await;
+    c.stop().await;
+}
+
+/// `mqtts://`: two nodes reach a TLS-only broker, trusting the CA file that signed its
+/// certificate (made here with openssl), and one serves the other's hands.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(touchless_mosquitto), ignore = "needs mosquitto (apt-get install mosquitto)")]
+async fn nodes_meet_on_a_tls_broker_trusting_its_ca() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let sh = |args: &[&str]| {
+        let out = Command::new("openssl").args(args).current_dir(d).output().expect("openssl runs");
+        assert!(out.status.success(), "openssl {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    };
+    sh(&[
+        "req",
+        "-x509",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-keyout",
+        "ca.key",
+        "-out",
+        "ca.pem",
+        "-days",
+        "2",
+        "-subj",
+        "/CN=touchless test CA",
+    ]);
+    sh(&["req", "-newkey", "rsa:2048", "-nodes", "-keyout", "server.key", "-out", "server.csr", "-subj", "/CN=127.0.0.1"]);
+    std::fs::write(d.join("san.ext"), "subjectAltName=IP:127.0.0.1\n").expect("write");
+    sh(&[
+        "x509",
+        "-req",
+        "-in",
+        "server.csr",
+        "-CA",
+        "ca.pem",
+        "-CAkey",
+        "ca.key",
+        "-CAcreateserial",
+        "-out",
+        "server.pem",
+        "-days",
+        "2",
+        "-extfile",
+        "san.ext",
+    ]);
+    let port = free_port();
+    let conf = d.join("mosquitto.conf");
+    let p = |f: &str| d.join(f).display().to_string();
+    // Run as root (CI), mosquitto would switch to its own user, who cannot read the temporary
+    // folder; `user` has no effect otherwise.
+    let me = std::env::var("USER").unwrap_or_else(|_| "root".into());
+    let text = format!(
+        "user {me}\nlistener {port} 127.0.0.1\ncafile {}\ncertfile {}\nkeyfile {}\nallow_anonymous true\n",
+        p("ca.pem"),
+        p("server.pem"),
+        p("server.key")
+    );
+    std::fs::write(&conf, text).expect("write");
+    let _broker = Broker::run(port, &["-c", &conf.display().to_string()]);
+    let url = format!("mqtts://127.0.0.1:{port}");
+    let mut fa = node(&["synth:swipe"], &url, "a", &[]);
+    let mut fc = node(&["synth:idle"], &url, "c", &["a"]);
+    for f in [&mut fa, &mut fc] {
+        if let Some(m) = f.server.mqtt.as_mut() {
+            m.ca_file = Some(d.join("ca.pem"));
+        }
+    }
+    let a = serve::start(fa).await.expect("a starts");
+    let c = serve::start(fc).await.expect("c starts");
+    let mut ws = connect(c.addr).await;
+    assert!(remote_hands(&mut ws, "a", Duration::from_secs(30)).await.is_some(), "no hands from node a over TLS");
     a.stop().await;
     c.stop().await;
 }

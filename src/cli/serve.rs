@@ -38,9 +38,13 @@ pub struct ServeArgs {
     /// Serve no LeapJS endpoint.
     #[arg(long, conflicts_with = "leap")]
     pub no_leap: bool,
-    /// Publish to an MQTT broker, mqtt://HOST[:PORT], and serve the nodes --mqtt-subscribe names.
+    /// Publish to an MQTT broker, mqtt://HOST[:PORT] or mqtts:// for TLS, and serve the nodes --mqtt-subscribe names.
     #[arg(long, value_name = "URL")]
     pub mqtt: Option<String>,
+    /// With mqtts://, a PEM file of the CA that signed the broker's certificate [default: the
+    /// system's roots].
+    #[arg(long, value_name = "FILE", requires = "mqtt")]
+    pub mqtt_ca: Option<PathBuf>,
     /// This node's name in the MQTT topics [default: node].
     #[arg(long, value_name = "NAME", requires = "mqtt")]
     pub mqtt_node: Option<String>,
@@ -99,6 +103,9 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         m.url = url.clone();
     }
     if let Some(m) = s.mqtt.as_mut() {
+        if a.mqtt_ca.is_some() {
+            m.ca_file = a.mqtt_ca.clone();
+        }
         if let Some(n) = &a.mqtt_node {
             m.node = n.clone();
         }

@@ -5,7 +5,8 @@
 //! A node may subscribe to other nodes and serve their hands and gestures to its own
 //! WebSocket clients, each message and hand marked with its `node`.
 //!
-//! The client ([`rumqttc`]) reconnects by itself; the engines never wait for the broker:
+//! `mqtts://` speaks TLS (rustls), trusting `ca_file` or the system's roots. The client
+//! ([`rumqttc`]) reconnects by itself; the engines never wait for the broker:
 //! messages go through a bounded queue and are dropped (counted) when it is full.
 
 use std::collections::HashMap;
@@ -24,8 +25,12 @@ use super::hub::{FrameMsg, GestureMsg, Hub};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MqttConfig {
-    /// The broker, `mqtt://HOST[:PORT]` (port 1883 by default).
+    /// The broker, `mqtt://HOST[:PORT]` (port 1883 by default) or `mqtts://HOST[:PORT]` for
+    /// TLS (port 8883).
     pub url: String,
+    /// With `mqtts://`: a PEM file of the certificate authority that signed the broker's
+    /// certificate; none: the system's root certificates.
+    pub ca_file: Option<std::path::PathBuf>,
     /// This node's name in the topics: letters, digits, `-` and `_`.
     pub node: String,
     /// Broker credentials; `TOUCHLESS_MQTT_USERNAME` and `TOUCHLESS_MQTT_PASSWORD` override them.
@@ -37,7 +42,7 @@ pub struct MqttConfig {
 
 impl Default for MqttConfig {
     fn default() -> Self {
-        MqttConfig { url: String::new(), node: "node".into(), username: None, password: None, subscribe: Vec::new() }
+        MqttConfig { url: String::new(), ca_file: None, node: "node".into(), username: None, password: None, subscribe: Vec::new() }
     }
 }
 
@@ -49,25 +54,56 @@ const MAX_REMOTE_SOURCES: usize = 256;
 /// Requests queued for the broker before new ones are dropped.
 const QUEUE: usize = 256;
 
-/// The broker's host and port from `mqtt://HOST[:PORT]`.
-pub fn parse_url(url: &str) -> anyhow::Result<(String, u16)> {
-    let rest = if let Some(r) = url.strip_prefix("mqtt://") {
-        r
-    } else if url.starts_with("mqtts://") {
-        anyhow::bail!("server.mqtt.url: {url:?}: TLS (mqtts://) is not supported yet; use mqtt:// on a trusted network or a TLS tunnel");
+/// The broker's host, port and whether it speaks TLS, from `mqtt://HOST[:PORT]` or
+/// `mqtts://HOST[:PORT]`.
+pub fn parse_url(url: &str) -> anyhow::Result<(String, u16, bool)> {
+    let (rest, tls) = if let Some(r) = url.strip_prefix("mqtt://") {
+        (r, false)
+    } else if let Some(r) = url.strip_prefix("mqtts://") {
+        (r, true)
     } else {
-        anyhow::bail!("server.mqtt.url: {url:?} is not an MQTT URL like mqtt://127.0.0.1:1883");
+        anyhow::bail!("server.mqtt.url: {url:?} is not an MQTT URL like mqtt://127.0.0.1:1883 or mqtts://broker:8883");
     };
     let rest = rest.trim_end_matches('/');
+    let default_port = if tls { 8883 } else { 1883 };
     let (host, port) = match rest.rsplit_once(':') {
         Some((h, p)) if !h.ends_with(']') || h.starts_with('[') => {
             (h, p.parse::<u16>().with_context(|| format!("server.mqtt.url: {url:?}: bad port {p:?}"))?)
         }
-        _ => (rest, 1883),
+        _ => (rest, default_port),
     };
     let host = host.trim_start_matches('[').trim_end_matches(']');
     anyhow::ensure!(!host.is_empty(), "server.mqtt.url: {url:?} names no host");
-    Ok((host.to_string(), port))
+    Ok((host.to_string(), port, tls))
+}
+
+/// TLS by rustls (the ring provider), trusting `ca_file`'s certificates or the system's.
+fn tls_config(ca_file: Option<&std::path::Path>) -> anyhow::Result<rumqttc::TlsConfiguration> {
+    use rustls::pki_types::{pem::PemObject, CertificateDer};
+    let mut roots = rustls::RootCertStore::empty();
+    match ca_file {
+        Some(p) => {
+            let pem = std::fs::read(p).with_context(|| format!("server.mqtt.ca_file: cannot read {}", p.display()))?;
+            for cert in CertificateDer::pem_slice_iter(&pem) {
+                let cert = cert.with_context(|| format!("server.mqtt.ca_file: {} is not PEM certificates", p.display()))?;
+                roots.add(cert).with_context(|| format!("server.mqtt.ca_file: a certificate in {} is not usable", p.display()))?;
+            }
+            anyhow::ensure!(!roots.is_empty(), "server.mqtt.ca_file: {} holds no certificate", p.display());
+        }
+        None => {
+            roots.add_parsable_certificates(rustls_native_certs::load_native_certs().certs);
+            anyhow::ensure!(!roots.is_empty(), "server.mqtt: no system root certificates for mqtts://; set server.mqtt.ca_file");
+        }
+    }
+    // ring rather than aws-lc-rs (rustls's default, with post-quantum key exchange): it
+    // builds with the C compiler alone, and brokers negotiate classical key exchange anyway.
+    #[allow(deprecated)]
+    let provider = rustls::crypto::ring::default_provider();
+    let config = rustls::ClientConfig::builder_with_provider(Arc::new(provider))
+        .with_safe_default_protocol_versions()?
+        .with_root_certificates(roots)
+        .with_no_client_auth();
+    Ok(rumqttc::TlsConfiguration::Rustls(Arc::new(config)))
 }
 
 fn check_node(node: &str) -> anyhow::Result<()> {
@@ -80,12 +116,15 @@ fn check_node(node: &str) -> anyhow::Result<()> {
 /// publishing, and serving the subscribed nodes. Returns the task, which ends on shutdown
 /// after publishing the node offline.
 pub fn start(cfg: &MqttConfig, hub: Arc<Hub>, shutdown: watch::Receiver<bool>) -> anyhow::Result<tokio::task::JoinHandle<()>> {
-    let (host, port) = parse_url(&cfg.url)?;
+    let (host, port, tls) = parse_url(&cfg.url)?;
     check_node(&cfg.node)?;
     let status_topic = format!("touchless/{}/status", cfg.node);
     let mut opts = MqttOptions::new(format!("touchless-{}", cfg.node), host, port);
     opts.set_keep_alive(Duration::from_secs(5));
     opts.set_max_packet_size(1 << 20, 1 << 20);
+    if tls {
+        opts.set_transport(rumqttc::Transport::tls_with_config(tls_config(cfg.ca_file.as_deref())?));
+    }
     opts.set_last_will(LastWill::new(&status_topic, status_json(&cfg.node, false, &hub), QoS::AtLeastOnce, true));
     let user = std::env::var("TOUCHLESS_MQTT_USERNAME").ok().or_else(|| cfg.username.clone());
     let pass = std::env::var("TOUCHLESS_MQTT_PASSWORD").ok().or_else(|| cfg.password.clone());
@@ -327,10 +366,10 @@ mod tests {
 
     #[test]
     fn urls_name_host_and_port_or_say_what_is_wrong() {
-        assert_eq!(parse_url("mqtt://127.0.0.1:1884").expect("valid"), ("127.0.0.1".into(), 1884));
-        assert_eq!(parse_url("mqtt://broker.local").expect("valid"), ("broker.local".into(), 1883));
-        assert_eq!(parse_url("mqtt://[::1]:1885").expect("valid"), ("::1".into(), 1885));
-        assert!(parse_url("mqtts://x:8883").expect_err("refused").to_string().contains("TLS"));
+        assert_eq!(parse_url("mqtt://127.0.0.1:1884").expect("valid"), ("127.0.0.1".into(), 1884, false));
+        assert_eq!(parse_url("mqtt://broker.local").expect("valid"), ("broker.local".into(), 1883, false));
+        assert_eq!(parse_url("mqtt://[::1]:1885").expect("valid"), ("::1".into(), 1885, false));
+        assert_eq!(parse_url("mqtts://broker").expect("valid"), ("broker".into(), 8883, true));
         assert!(parse_url("http://x").expect_err("refused").to_string().contains("not an MQTT URL"));
         assert!(parse_url("mqtt://x:port").expect_err("refused").to_string().contains("bad port"));
         assert!(parse_url("mqtt://").is_err());
