@@ -665,3 +665,56 @@ async fn a_camera_missing_at_start_is_waited_for() {
     assert!(s[1].frames > 10, "the other source streams: {:?}", s[1]);
     running.stop().await;
 }
+
+/// Room messages over `seconds` of a server whose two sources play the same scene, the
+/// second posed at `shift` (mm) in the room: (messages with hands, hands seen by both
+/// sources, hands in all), and the shift seen between the two sources' own room palms.
+async fn room_with_two_sensors(shift: [f32; 3]) -> (usize, usize, usize, Option<f64>) {
+    use touchless::serve::room::SourcePose;
+    let mut file = loopback(&["synth:swipe", "synth:swipe"]);
+    file.server.room.sources = vec![
+        SourcePose { source: 0, translation_mm: [0.0; 3], rotation_deg: [0.0; 3] },
+        SourcePose { source: 1, translation_mm: shift, rotation_deg: [0.0; 3] },
+    ];
+    let running = serve::start(file).await.expect("starts");
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{}/ws", running.addr)).await.expect("connects");
+    assert_eq!(next_json(&mut ws).await["type"], "hello");
+    ws.send(Message::Text(r#"{"type":"subscribe","channels":["room","hands"]}"#.into())).await.expect("send");
+    let (mut with_hands, mut both, mut all, mut offset) = (0, 0, 0, None);
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < Duration::from_secs(6) {
+        let m = next_json(&mut ws).await;
+        if m["type"] == "hands" && m["source"] == 1 {
+            // A posed source's hands carry room coordinates: the camera palm moved by the pose.
+            if let Some(h) = m["hands"].as_array().and_then(|h| h.first()) {
+                let (p, r) = (&h["palm"], &h["room"]["palm"]);
+                offset = Some(r[0].as_f64().expect("room x") - p[0].as_f64().expect("x"));
+            }
+        }
+        if m["type"] != "room" {
+            continue;
+        }
+        let hands = m["hands"].as_array().expect("room hands");
+        with_hands += !hands.is_empty() as usize;
+        all += hands.len();
+        both += hands.iter().filter(|h| h["seen_by"].as_array().is_some_and(|s| s.len() == 2)).count();
+    }
+    running.stop().await;
+    eprintln!("room, second sensor at {shift:?}: {with_hands} messages with hands, {both} of {all} hands seen by both");
+    (with_hands, both, all, offset)
+}
+
+/// Two sensors posed to see one hand give one room hand, seen by both; posed a metre apart
+/// they give two.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_hand_two_sensors_see_is_one_hand_in_the_room() {
+    let (msgs, both, all, offset) = room_with_two_sensors([0.0; 3]).await;
+    assert!(msgs > 60, "{msgs} room messages with hands in 6 s");
+    assert!(both * 10 >= all * 8, "{both} of {all} room hands seen by both sensors");
+    assert_eq!(offset, Some(0.0));
+    let (msgs, both, all, offset) = room_with_two_sensors([1000.0, 0.0, 0.0]).await;
+    assert!(msgs > 60, "{msgs} room messages with hands in 6 s");
+    assert_eq!(both, 0, "hands a metre apart merged");
+    assert!(all >= msgs * 2 - msgs / 5, "{all} room hands in {msgs} messages: two hands most of the time");
+    assert!(offset.is_some_and(|o| (o - 1000.0).abs() < 0.05), "room palm offset {offset:?}");
+}

@@ -19,9 +19,11 @@ pub enum Channel {
     Hands,
     Gestures,
     Preview,
+    /// Every hand in the room frame, merged across sensors (when sources have poses).
+    Room,
 }
 
-pub const ALL_CHANNELS: [Channel; 4] = [Channel::Touches, Channel::Hands, Channel::Gestures, Channel::Preview];
+pub const ALL_CHANNELS: [Channel; 5] = [Channel::Touches, Channel::Hands, Channel::Gestures, Channel::Preview, Channel::Room];
 /// What a client that asks for nothing receives.
 pub const DEFAULT_CHANNELS: [Channel; 3] = [Channel::Touches, Channel::Hands, Channel::Gestures];
 
@@ -46,7 +48,7 @@ pub struct Hello<'a> {
     pub protocol: &'static str,
     pub server: &'static str,
     pub sources: &'a [SourceDesc],
-    pub channels: [Channel; 4],
+    pub channels: [Channel; 5],
     pub default_channels: [Channel; 3],
     pub max_message_bytes: usize,
 }
@@ -137,7 +139,19 @@ struct HandOut {
     tips: Vec<TipOut>,
     joints: Option<Vec<[f64; 3]>>,
     letter: Option<char>,
+    /// The palm and tips in the room frame, for a source with a pose.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    room: Option<RoomOut>,
 }
+
+#[derive(Serialize)]
+struct RoomOut {
+    palm: [f64; 3],
+    tips: Vec<[f64; 3]>,
+}
+
+/// A camera-frame point (mm) in the room frame (mm), for a source with a pose.
+pub type ToRoom<'a> = Option<&'a dyn Fn([f32; 3]) -> [f32; 3]>;
 
 #[derive(Serialize)]
 struct Frame<'a, T: Serialize> {
@@ -166,8 +180,9 @@ struct Events<'a> {
     events: Vec<&'a GestureEvent>,
 }
 
-/// `hands`: every hand (of the users `keep` accepts) with its tips.
-pub fn hands_msg(source: u32, frame: u64, t_ms: f64, hands: &[TrackedHand], keep: impl Fn(u32) -> bool) -> String {
+/// `hands`: every hand (of the users `keep` accepts) with its tips, and their room
+/// coordinates when `room` is given.
+pub fn hands_msg(source: u32, frame: u64, t_ms: f64, hands: &[TrackedHand], keep: impl Fn(u32) -> bool, room: ToRoom) -> String {
     let hands = hands
         .iter()
         .filter(|h| keep(h.user))
@@ -182,6 +197,7 @@ pub fn hands_msg(source: u32, frame: u64, t_ms: f64, hands: &[TrackedHand], keep
             tips: h.tips.iter().map(|t| TipOut { id: t.id, finger: None, pos: t.pos_mm.map(r2), px: t.px.map(r2) }).collect(),
             joints: None,
             letter: None,
+            room: room.map(|f| RoomOut { palm: f(h.palm_mm).map(r2), tips: h.tips.iter().map(|t| f(t.pos_mm).map(r2)).collect() }),
         })
         .collect();
     let wall_ms =

@@ -6,6 +6,7 @@ pub mod hub;
 pub mod leap;
 pub mod mqtt;
 pub mod pace;
+pub mod room;
 pub mod runner;
 pub mod transport;
 
@@ -70,6 +71,8 @@ pub struct ServerConfig {
     pub wait_for_cameras: bool,
     /// Publish to, and serve other nodes from, an MQTT broker; none: no MQTT.
     pub mqtt: Option<mqtt::MqttConfig>,
+    /// The sources' poses in a shared room frame, and the `room` channel.
+    pub room: room::RoomConfig,
 }
 
 impl Default for ServerConfig {
@@ -94,6 +97,7 @@ impl Default for ServerConfig {
             preview_fps: 5.0,
             wait_for_cameras: true,
             mqtt: None,
+            room: room::RoomConfig::default(),
         }
     }
 }
@@ -136,6 +140,7 @@ pub struct Running {
     server: tokio::task::JoinHandle<()>,
     leap_server: Option<tokio::task::JoinHandle<()>>,
     mqtt: Option<tokio::task::JoinHandle<()>>,
+    room: Option<tokio::task::JoinHandle<()>>,
 }
 
 impl Running {
@@ -146,8 +151,8 @@ impl Running {
         if let Some(l) = self.leap_server {
             let _ = l.await;
         }
-        if let Some(m) = self.mqtt {
-            let _ = m.await;
+        for t in [self.mqtt, self.room].into_iter().flatten() {
+            let _ = t.await;
         }
         for t in self.threads {
             let _ = tokio::task::spawn_blocking(move || t.join()).await;
@@ -238,7 +243,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
                 gestures_ms: 0.0,
             });
         }
-        let opts = runner::RunOpts { preview_fps: c.preview_fps, host: host.clone() };
+        let opts = runner::RunOpts { preview_fps: c.preview_fps, host: host.clone(), pose: c.room.pose(i as u32).copied() };
         threads.push(runner::spawn(i as u32, src, file.engine(), hub.clone(), stop.clone(), opts)?);
     }
     let (shutdown, shutdown_rx) = tokio::sync::watch::channel(false);
@@ -252,6 +257,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         max_lag: Duration::from_millis(c.client_max_lag_ms),
         leap_space: c.leap_space,
         gestures: file.gestures,
+        room_poses: c.room.sources.clone().into(),
         shutdown: shutdown_rx.clone(),
     };
     let listener = tokio::net::TcpListener::bind(addr).await.with_context(|| format!("cannot listen on {addr}"))?;
@@ -276,8 +282,9 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         Some(m) => Some(mqtt::start(m, hub.clone(), shutdown_rx.clone())?),
         None => None,
     };
+    let room = room::start(&c.room, hub.clone(), shutdown_rx.clone());
     let server = spawn_http(listener, app, shutdown_rx, "HTTP server");
-    Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server, mqtt })
+    Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server, mqtt, room })
 }
 
 /// The LeapJS endpoint on its own listener. LeapJS sends no token, so beyond loopback it

@@ -20,6 +20,8 @@ use crate::source::Source;
 pub struct RunOpts {
     pub preview_fps: f64,
     pub host: String,
+    /// The source's pose in the room frame, when it has one.
+    pub pose: Option<super::room::SourcePose>,
 }
 
 /// The last [`Ring::LEN`] times of one stage (ms), for the status's medians.
@@ -92,6 +94,7 @@ struct Runner {
     last_error: String,
     prev_buf: Vec<u8>,
     source_name: String,
+    pose: Option<super::room::SourcePose>,
     source1: String,
 }
 
@@ -129,6 +132,7 @@ impl Runner {
             last_error: String::new(),
             prev_buf: Vec::new(),
             source_name: format!("touchless:{id}@{}", opts.host),
+            pose: opts.pose,
             source1: format!("touchless@{}", opts.host),
             src,
             config,
@@ -245,6 +249,7 @@ impl Runner {
     fn publish(&mut self, t_ms: f64, done: Instant) {
         let (id, n, hub) = (self.id, self.n, &self.hub);
         let hands = self.pipeline.tracked.hands();
+        let to_room = self.pose.map(|p| move |q| p.apply(q));
         let preview_json = (n % self.preview_every == 0).then(|| {
             let (width, height, near_mm, far_mm) = preview(&self.frame, &mut self.prev_buf);
             let image = ws_json::Preview { width, height, near_mm, far_mm, depth: &self.prev_buf };
@@ -255,7 +260,8 @@ impl Runner {
             frame: n,
             t_ms,
             done,
-            hands_json: ws_json::hands_msg(id, n, t_ms, hands, |_| true).into(),
+            hands_json: ws_json::hands_msg(id, n, t_ms, hands, |_| true, to_room.as_ref().map(|f| f as &dyn Fn([f32; 3]) -> [f32; 3]))
+                .into(),
             touches_json: ws_json::touches_msg(id, n, t_ms, &self.pipeline.touches, |_| true).into(),
             preview_json,
             hands: hands.to_vec(),

@@ -23,8 +23,9 @@ use futures_util::{SinkExt, StreamExt};
 use tokio::sync::{broadcast, watch};
 use tower_http::services::ServeDir;
 
-use super::hub::Hub;
+use super::hub::{FrameMsg, Hub};
 use super::pace::Pacer;
+use super::room::ROOM_SOURCE;
 use crate::protocol::ws_json::{self, Channel, ClientMsg, Hello, Subscription};
 
 #[derive(Clone)]
@@ -40,6 +41,8 @@ pub struct AppState {
     pub leap_space: crate::protocol::leap_json::LeapSpace,
     /// The gesture configuration (its interaction box is LeapJS's).
     pub gestures: touchless_gestures::GestureConfig,
+    /// The sources' poses in the room frame (for hands encoded again for a client's filter).
+    pub room_poses: Arc<[super::room::SourcePose]>,
     pub shutdown: watch::Receiver<bool>,
 }
 
@@ -263,33 +266,21 @@ async fn json_client(socket: WebSocket, st: AppState) {
             biased;
             r = frames.recv() => match r {
                 Ok(m) => {
-                    if !sub.source_ok(m.source) {
+                    let Some([hands, touches, preview]) = frame_out(&m, &sub, &st) else {
                         continue;
-                    }
-                    if !(sub.wants(Channel::Hands) || sub.wants(Channel::Touches) || sub.wants(Channel::Preview)) {
-                        continue;
-                    }
+                    };
                     let Some(ping) = pace(&mut pacer, &st) else {
                         return;
                     };
                     if ping.is_none() {
                         continue;
                     }
-                    let f = sub.filters_users();
-                    let mut out: [Option<Message>; 4] = [None, None, None, ping];
-                    if sub.wants(Channel::Hands) {
-                        out[0] = Some(Message::Text(if f { ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u)).into() } else { m.hands_json.clone() }));
-                    }
-                    if sub.wants(Channel::Touches) {
-                        out[1] = Some(Message::Text(if f { ws_json::touches_msg(m.source, m.frame, m.t_ms, &m.touches, |u| sub.user_ok(u)).into() } else { m.touches_json.clone() }));
-                    }
-                    if sub.wants(Channel::Preview) {
-                        out[2] = m.preview_json.clone().map(Message::Text);
-                    }
-                    if !send_all(&mut tx, out, &st).await {
+                    if !send_all(&mut tx, [hands, touches, preview, ping], &st).await {
                         return;
                     }
-                    st.hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
+                    if m.source != ROOM_SOURCE {
+                        st.hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
+                    }
                 }
                 Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
                 Err(broadcast::error::RecvError::Closed) => break,
@@ -353,6 +344,41 @@ async fn json_client(socket: WebSocket, st: AppState) {
             }
         }
     }
+}
+
+/// What a frame gives a client with subscription `sub`: its hands, touches and preview
+/// messages, or the room channel's message; none when the client wants none of them.
+fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> Option<[Option<Message>; 3]> {
+    if m.source == ROOM_SOURCE {
+        return sub.wants(Channel::Room).then(|| [Some(Message::Text(m.hands_json.clone())), None, None]);
+    }
+    if !sub.source_ok(m.source) || !(sub.wants(Channel::Hands) || sub.wants(Channel::Touches) || sub.wants(Channel::Preview)) {
+        return None;
+    }
+    let f = sub.filters_users();
+    let mut out: [Option<Message>; 3] = [None, None, None];
+    if sub.wants(Channel::Hands) {
+        out[0] = Some(Message::Text(if f {
+            let pose = st.room_poses.iter().find(|p| p.source == m.source).copied();
+            let to_room = pose.map(|p| move |q| p.apply(q));
+            let to_room = to_room.as_ref().map(|f| f as &dyn Fn([f32; 3]) -> [f32; 3]);
+            ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u), to_room).into()
+        } else {
+            m.hands_json.clone()
+        }));
+    }
+    // Another node's frame whose touches never came has none to send.
+    if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
+        out[1] = Some(Message::Text(if f {
+            ws_json::touches_msg(m.source, m.frame, m.t_ms, &m.touches, |u| sub.user_ok(u)).into()
+        } else {
+            m.touches_json.clone()
+        }));
+    }
+    if sub.wants(Channel::Preview) {
+        out[2] = m.preview_json.clone().map(Message::Text);
+    }
+    Some(out)
 }
 
 /// A client's read failed: a protocol violation is counted, and an over-long message is
