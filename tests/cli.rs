@@ -456,3 +456,58 @@ fn serve_insecure_warns_and_names_the_demo_page() {
     let serving = lines.last().expect("a line");
     assert!(serving.starts_with("touchless: serving on http://0.0.0.0:") && serving.contains("demo page"), "{all}");
 }
+
+/// `eval --tracks` scores another tracker's output as it scores touchless: the truth's own
+/// tips score 100%, half of them 50% recall, and a file whose frames are out of order is
+/// refused with the line named.
+#[test]
+fn eval_scores_another_trackers_output() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let seq = dir.path().join("fam");
+    let o = touchless(&["synth", "--family", "arm-side", "--seed", "3", "--frames", "20", "--out", seq.to_str().expect("utf8")]);
+    assert!(o.status.success(), "{}", text(&o));
+    let truth = std::fs::read_to_string(seq.join("truth.jsonl")).expect("truth");
+    let tracks = dir.path().join("tracks");
+    std::fs::create_dir_all(&tracks).expect("mkdir");
+    // The scored truth tips (extended and visible), as a tracker's output; `keep` picks which.
+    let write = |keep: &dyn Fn(usize) -> bool, swap: bool| {
+        let mut lines: Vec<String> = truth
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).expect("truth JSON");
+                let mut n = 0;
+                let mut tips = Vec::new();
+                for h in v["hands"].as_array().expect("hands") {
+                    for f in 0..5 {
+                        if h["extended"][f] == true && h["visible_tips"][f] == true {
+                            if keep(n) {
+                                tips.push(serde_json::json!({"id": n, "finger": null, "pos": h["joints"][4 + 4 * f], "px": [0, 0]}));
+                            }
+                            n += 1;
+                        }
+                    }
+                }
+                let hands = serde_json::json!([{"id": 0, "side": null, "palm": [0, 0, 500], "tips": tips, "joints": null, "letter": null}]);
+                serde_json::json!({"frame": v["frame"], "t_ms": v["t_ms"], "hands": hands, "events": []}).to_string()
+            })
+            .collect();
+        if swap {
+            lines.swap(0, 1);
+        }
+        std::fs::write(tracks.join("fam.jsonl"), lines.join("\n") + "\n").expect("write");
+    };
+    let eval = || touchless(&["eval", "--no-files", "--tracks", tracks.to_str().expect("utf8"), seq.to_str().expect("utf8")]);
+    write(&|_| true, false);
+    let t = text(&eval());
+    assert!(t.contains("recall 100.0% precision 100.0%"), "{t}");
+    write(&|n| n % 2 == 0, false);
+    let o = eval();
+    let t = text(&o);
+    let recall: f64 = t.split("recall ").nth(1).and_then(|s| s.split('%').next()).and_then(|s| s.parse().ok()).expect("a recall");
+    assert!(recall > 40.0 && recall < 70.0 && t.contains("precision 100.0%"), "{t}");
+    write(&|_| true, true);
+    let o = eval();
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("fam.jsonl line 1") && t.contains("frame 1 where 0 was due"), "{t}");
+}

@@ -33,6 +33,10 @@ pub struct EvalArgs {
     /// Write no files, only print.
     #[arg(long)]
     pub no_files: bool,
+    /// Score another tracker's output instead of running touchless: `DIR/<name>.jsonl`, in
+    /// `touchless-track/1`, for each sequence folder `<name>` (fingertips and gestures only).
+    #[arg(long, value_name = "DIR")]
+    pub tracks: Option<PathBuf>,
     #[command(flatten)]
     pub config: ConfigArg,
 }
@@ -77,6 +81,66 @@ pub struct Raw {
     pub duration_ms: f64,
     pub parts: PartScorer,
     pub letters: LetterScorer,
+}
+
+/// Score `seq`: with `tracks`, the output file there; else touchless tracking it.
+fn score(seq: &str, a: &EvalArgs) -> anyhow::Result<(Report, Raw)> {
+    match &a.tracks {
+        Some(dir) => score_tracks(seq, dir),
+        None => evaluate(seq, &a.config),
+    }
+}
+
+/// Another tracker's `touchless-track/1` output for `seq`, read from `dir/<name>.jsonl` and
+/// scored as `evaluate` scores touchless (no timings).
+fn score_tracks(seq: &str, dir: &std::path::Path) -> anyhow::Result<(Report, Raw)> {
+    let reader = depth::open(seq).context("cannot open the sequence")?;
+    let m = reader.meta().clone();
+    let name = std::path::Path::new(seq.rsplit(':').next().unwrap_or(seq))
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let path = dir.join(format!("{name}.jsonl"));
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    anyhow::ensure!(lines.len() == reader.len(), "{}: {} lines for {} frames", path.display(), lines.len(), reader.len());
+    let (mut scorer, mut onsets, mut tips) = (TipScorer::default(), Vec::new(), Vec::new());
+    for (i, line) in lines.iter().enumerate() {
+        let v: serde_json::Value = serde_json::from_str(line).with_context(|| format!("{} line {}: not JSON", path.display(), i + 1))?;
+        anyhow::ensure!(v["frame"].as_u64() == Some(i as u64), "{} line {}: frame {} where {i} was due", path.display(), i + 1, v["frame"]);
+        let t_ms = v["t_ms"].as_f64().unwrap_or_else(|| reader.time_ms(i));
+        onsets.extend(v["events"].as_array().into_iter().flatten().filter_map(|e| Onset::from_json(e, t_ms)));
+        if let Some(truth) = reader.truth(i) {
+            tips.clear();
+            for h in v["hands"].as_array().into_iter().flatten() {
+                for t in h["tips"].as_array().into_iter().flatten() {
+                    let p = &t["pos"];
+                    if let (Some(x), Some(y), Some(z)) = (p[0].as_f64(), p[1].as_f64(), p[2].as_f64()) {
+                        tips.push([x, y, z]);
+                    }
+                }
+            }
+            scorer.add(truth, &tips);
+        }
+    }
+    let n = reader.len();
+    let duration_ms = if n > 0 { reader.time_ms(n - 1) - reader.time_ms(0) + 1000.0 / m.fps.max(1.0) } else { 0.0 };
+    let labels = reader.gestures().map(|g| g.to_vec());
+    let report = Report {
+        sequence: seq.to_string(),
+        format: reader.format_name(),
+        frames: n,
+        width: m.width,
+        height: m.height,
+        fingertips: (scorer.truth_tips > 0 || reader.has_truth()).then(|| scorer.report()),
+        gestures: labels.as_ref().map(|l| gscore::score(l, &onsets, duration_ms)),
+        parts: None,
+        letters: None,
+        timing: Timing { frame: None, per_hand: None, stages: BTreeMap::new(), gestures: None, mean_hands: 0.0 },
+        filter_resets: 0,
+    };
+    let raw = Raw { tips: scorer, labels, onsets, duration_ms, parts: PartScorer::default(), letters: LetterScorer::default() };
+    Ok((report, raw))
 }
 
 pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> {
@@ -162,7 +226,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         return run_pooled(&a);
     }
     let seq = a.seqs[0].clone();
-    let (report, raw) = evaluate(&seq, &a.config)?;
+    let (report, raw) = score(&seq, &a)?;
     let scorer = raw.tips;
     let dir = a.out.clone().unwrap_or_else(|| {
         let name = std::path::Path::new(seq.rsplit(':').next().unwrap_or(&seq))
@@ -317,7 +381,7 @@ fn run_pooled(a: &EvalArgs) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     let (mut labels, mut onsets, mut offset, mut any_labels) = (Vec::new(), Vec::new(), 0.0, false);
     for seq in &a.seqs {
-        let (report, raw) = evaluate(seq, &a.config)?;
+        let (report, raw) = score(seq, a)?;
         let scorer = raw.tips;
         if let Some(l) = raw.labels {
             any_labels = true;
