@@ -95,7 +95,6 @@ fn score(seq: &str, a: &EvalArgs) -> anyhow::Result<(Report, Raw)> {
 /// scored as `evaluate` scores touchless (no timings).
 fn score_tracks(seq: &str, dir: &std::path::Path) -> anyhow::Result<(Report, Raw)> {
     let reader = depth::open(seq).context("cannot open the sequence")?;
-    let m = reader.meta().clone();
     let name = std::path::Path::new(seq.rsplit(':').next().unwrap_or(seq))
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
@@ -123,7 +122,20 @@ fn score_tracks(seq: &str, dir: &std::path::Path) -> anyhow::Result<(Report, Raw
             scorer.add(truth, &tips);
         }
     }
-    let n = reader.len();
+    let (report, labels, duration_ms) = base_report(seq, reader.as_ref(), &scorer, &onsets);
+    let raw = Raw { tips: scorer, labels, onsets, duration_ms, parts: PartScorer::default(), letters: LetterScorer::default() };
+    Ok((report, raw))
+}
+
+/// What every way of scoring a sequence reports alike: the sequence, its fingertips and its
+/// gestures; the parts, letters and timings are left empty. Also the labels and duration.
+fn base_report(
+    seq: &str,
+    reader: &dyn depth::SequenceReader,
+    scorer: &TipScorer,
+    onsets: &[Onset],
+) -> (Report, Option<Vec<GestureLabel>>, f64) {
+    let (m, n) = (reader.meta(), reader.len());
     let duration_ms = if n > 0 { reader.time_ms(n - 1) - reader.time_ms(0) + 1000.0 / m.fps.max(1.0) } else { 0.0 };
     let labels = reader.gestures().map(|g| g.to_vec());
     let report = Report {
@@ -133,14 +145,13 @@ fn score_tracks(seq: &str, dir: &std::path::Path) -> anyhow::Result<(Report, Raw
         width: m.width,
         height: m.height,
         fingertips: (scorer.truth_tips > 0 || reader.has_truth()).then(|| scorer.report()),
-        gestures: labels.as_ref().map(|l| gscore::score(l, &onsets, duration_ms)),
+        gestures: labels.as_ref().map(|l| gscore::score(l, onsets, duration_ms)),
         parts: None,
         letters: None,
         timing: Timing { frame: None, per_hand: None, stages: BTreeMap::new(), gestures: None, mean_hands: 0.0 },
         filter_resets: 0,
     };
-    let raw = Raw { tips: scorer, labels, onsets, duration_ms, parts: PartScorer::default(), letters: LetterScorer::default() };
-    Ok((report, raw))
+    (report, labels, duration_ms)
 }
 
 pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> {
@@ -188,28 +199,18 @@ pub fn evaluate(seq: &str, config: &ConfigArg) -> anyhow::Result<(Report, Raw)> 
         }
     }
     let n = reader.len();
-    let duration_ms = if n > 0 { reader.time_ms(n - 1) - reader.time_ms(0) + 1000.0 / m.fps.max(1.0) } else { 0.0 };
-    let labels = reader.gestures().map(|g| g.to_vec());
     let forest = pipeline.engine.forest().is_some();
-    let report = Report {
-        sequence: seq.to_string(),
-        format: reader.format_name(),
-        frames: n,
-        width: m.width,
-        height: m.height,
-        fingertips: (scorer.truth_tips > 0 || reader.has_truth()).then(|| scorer.report()),
-        gestures: labels.as_ref().map(|l| gscore::score(l, &onsets, duration_ms)),
-        parts: (forest && labelled).then(|| parts.report()),
-        letters: (forest && letters.report().hands > 0).then(|| letters.report()),
-        timing: Timing {
-            frame: time_stat(&t[0]),
-            per_hand: time_stat(&t[per_hand]),
-            stages: Stage::ALL.iter().map(|&s| (s.name(), time_stat(&t[1 + s as usize]))).collect(),
-            gestures: time_stat(&t[gestures]),
-            mean_hands: hands_sum as f64 / n.max(1) as f64,
-        },
-        filter_resets: pipeline.engine.filter_resets(),
+    let (mut report, labels, duration_ms) = base_report(seq, reader.as_ref(), &scorer, &onsets);
+    report.parts = (forest && labelled).then(|| parts.report());
+    report.letters = (forest && letters.report().hands > 0).then(|| letters.report());
+    report.timing = Timing {
+        frame: time_stat(&t[0]),
+        per_hand: time_stat(&t[per_hand]),
+        stages: Stage::ALL.iter().map(|&s| (s.name(), time_stat(&t[1 + s as usize]))).collect(),
+        gestures: time_stat(&t[gestures]),
+        mean_hands: hands_sum as f64 / n.max(1) as f64,
     };
+    report.filter_resets = pipeline.engine.filter_resets();
     Ok((report, Raw { tips: scorer, labels, onsets, duration_ms, parts, letters }))
 }
 
