@@ -14,6 +14,9 @@
 //! - `render`: `synth:idle:clean@90`, rendered live on the engine thread, which then keeps
 //!   one of the two cores busy about half the time and competes with the transports.
 //!
+//! `io_cpu_ms/frame`: the CPU time of the server's runtime threads per frame (the transports;
+//! with `CLIENT_THREADS` unset the clients' reading is in it too).
+//!
 //! Environment: `TOUCHLESS_BENCH_MESSAGES` (messages per client, default 300, more for a
 //! profile), `CLIENT_THREADS` (default 0: the clients share the server's two-thread runtime;
 //! N: they run on a runtime of their own, as browsers are processes of their own), `CLIENT=lean`
@@ -165,16 +168,18 @@ fn main() {
     // Messages each client measures (`TOUCHLESS_BENCH_MESSAGES`, default 300).
     let per_client: usize = std::env::var("TOUCHLESS_BENCH_MESSAGES").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
     let replay = kinds.contains(&"replay").then(|| Replay::new(180));
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("runtime");
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).thread_name("server-io").enable_all().build().expect("runtime");
     println!(
-        "{:>8} {:>8} {:>10} {:>12} {:>12} {:>16} {:>16} {:>10} {:>10}",
-        "source", "clients", "messages", "median_ms", "p99_ms", "sent_median_ms", "sent_p99_ms", "dropped", "fps"
+        "{:>8} {:>8} {:>10} {:>12} {:>12} {:>16} {:>16} {:>10} {:>10} {:>14}",
+        "source", "clients", "messages", "median_ms", "p99_ms", "sent_median_ms", "sent_p99_ms", "dropped", "fps", "io_cpu_ms/frame"
     );
     // Clients on their own runtime (CLIENT_THREADS, 0 = the server's), as a browser is its own process.
     // CLIENT=lean: minimal raw-TCP WebSocket readers instead of tokio-tungstenite clients.
     let lean = std::env::var("CLIENT").is_ok_and(|c| c == "lean");
     let ct: usize = std::env::var("CLIENT_THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-    let crt = (ct > 0).then(|| tokio::runtime::Builder::new_multi_thread().worker_threads(ct).enable_all().build().expect("runtime"));
+    let crt = (ct > 0).then(|| {
+        tokio::runtime::Builder::new_multi_thread().worker_threads(ct).thread_name("client-io").enable_all().build().expect("runtime")
+    });
     let clients_handle = crt.as_ref().map(|r| r.handle().clone()).unwrap_or_else(|| rt.handle().clone());
     for (name, n) in kinds.into_iter().flat_map(|s| counts.iter().map(move |&n| (s, n))) {
         let replay = replay.clone();
@@ -243,11 +248,13 @@ fn main() {
             }
             hub.counters.send_latency.reset();
             let f0 = hub.counters.frames.load(Ordering::Relaxed);
-            let t0 = std::time::Instant::now();
+            let (t0, cpu0) = (std::time::Instant::now(), io_cpu_ms());
             for t in tasks {
                 let _ = t.await;
             }
-            let fps = (hub.counters.frames.load(Ordering::Relaxed) - f0) as f64 / t0.elapsed().as_secs_f64();
+            let frames = (hub.counters.frames.load(Ordering::Relaxed) - f0) as f64;
+            let fps = frames / t0.elapsed().as_secs_f64();
+            let io_ms = (io_cpu_ms() - cpu0) / frames.max(1.0);
             let mut v = lat.lock().map(|l| l.clone()).unwrap_or_default();
             v.sort_by(f64::total_cmp);
             let q = |p: f64| v.get(((v.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(f64::NAN);
@@ -255,7 +262,7 @@ fn main() {
             let sl = &hub.counters.send_latency;
             let sq = |p: f64| sl.quantile_us(p).map_or(f64::NAN, |u| u as f64 / 1000.0);
             println!(
-                "{:>8} {:>8} {:>10} {:>12.3} {:>12.3} {:>16} {:>16} {:>10} {:>10.1}",
+                "{:>8} {:>8} {:>10} {:>12.3} {:>12.3} {:>16} {:>16} {:>10} {:>10.1} {:>14.3}",
                 name,
                 n,
                 v.len(),
@@ -264,9 +271,30 @@ fn main() {
                 format!("<= {:.2}", sq(0.5)),
                 format!("<= {:.2}", sq(0.99)),
                 hub.counters.dropped_messages.load(Ordering::Relaxed),
-                fps
+                fps,
+                io_ms
             );
             running.stop().await;
         });
     }
+}
+
+/// CPU time (ms, user and system) the server's runtime threads (`server-io`: the transports,
+/// and the clients too unless `CLIENT_THREADS` gives them their own) have used, from
+/// `/proc/self/task/*/stat` (clock ticks of 10 ms, the kernel's usual USER_HZ).
+fn io_cpu_ms() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
+    let mut ticks = 0u64;
+    for t in tasks.flatten() {
+        let comm = std::fs::read_to_string(t.path().join("comm")).unwrap_or_default();
+        if !comm.starts_with("server-io") {
+            continue;
+        }
+        let stat = std::fs::read_to_string(t.path().join("stat")).unwrap_or_default();
+        // Fields after the parenthesised name: state is the 3rd field, utime the 14th, stime the 15th.
+        let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        ticks += f.get(11).and_then(|v| v.parse::<u64>().ok()).unwrap_or(0) + f.get(12).and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+    }
+    ticks as f64 * 10.0
 }
