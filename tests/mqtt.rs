@@ -255,3 +255,43 @@ async fn nodes_meet_on_a_tls_broker_trusting_its_ca() {
     a.stop().await;
     c.stop().await;
 }
+
+/// A client's `users` filter keeps those users of every node: of another node's two users it
+/// gets the one it asked for, and nothing of the other.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(touchless_mosquitto), ignore = "needs mosquitto (apt-get install mosquitto)")]
+async fn a_users_filter_applies_to_other_nodes_too() {
+    use futures_util::SinkExt;
+    let broker = Broker::start();
+    let a = serve::start(node(&["synth:two-users:kinect"], &broker.url(), "a", &[])).await.expect("a starts");
+    let c = serve::start(node(&["synth:idle"], &broker.url(), "c", &["a"])).await.expect("c starts");
+    let mut ws = connect(c.addr).await;
+    ws.send(Message::Text(r#"{"type":"subscribe","channels":["hands","touches"],"users":[1]}"#.into())).await.expect("send");
+    let (mut kept, mut others) = (0, 0);
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(8) {
+        let Ok(Some(Ok(Message::Text(t)))) = tokio::time::timeout(Duration::from_secs(1), ws.next()).await else { continue };
+        let v: serde_json::Value = serde_json::from_str(t.as_str()).expect("JSON");
+        let list = match v["type"].as_str() {
+            Some("hands") => &v["hands"],
+            Some("touches") => &v["touches"],
+            _ => continue,
+        };
+        // No message stands for another node without saying which.
+        assert!(v["source"].as_u64() < Some(1 << 16), "{v}");
+        if v["node"] != "a" {
+            continue;
+        }
+        for it in list.as_array().expect("list") {
+            if it["user"] == 1 {
+                kept += 1;
+            } else {
+                others += 1;
+            }
+        }
+    }
+    assert!(kept > 0, "no hand or touch of node a's user 1");
+    assert_eq!(others, 0, "other users of node a got through the filter");
+    a.stop().await;
+    c.stop().await;
+}

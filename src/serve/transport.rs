@@ -13,7 +13,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use axum::body::Bytes;
-use axum::extract::ws::{close_code, CloseFrame, Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{close_code, CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -291,8 +291,13 @@ async fn json_client(socket: WebSocket, st: AppState) {
                         continue;
                     }
                     let text = if sub.filters_users() {
-                        match ws_json::gestures_msg(m.source, m.frame, m.t_ms, &m.events, |u| sub.user_ok(u)) {
-                            Some(t) => t.into(),
+                        let t = if is_remote(m.source) {
+                            filter_users_json(&m.json, "events", &sub).filter(|(_, n)| *n > 0).map(|(t, _)| t)
+                        } else {
+                            ws_json::gestures_msg(m.source, m.frame, m.t_ms, &m.events, |u| sub.user_ok(u)).map(Into::into)
+                        };
+                        match t {
+                            Some(t) => t,
                             None => continue,
                         }
                     } else {
@@ -357,6 +362,16 @@ fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> Option<[Option<
     }
     let f = sub.filters_users();
     let mut out: [Option<Message>; 3] = [None, None, None];
+    if f && is_remote(m.source) {
+        // Another node's frame: its hands and touches are only JSON; filter that.
+        if sub.wants(Channel::Hands) {
+            out[0] = filter_users_json(&m.hands_json, "hands", sub).map(|(t, _)| Message::Text(t));
+        }
+        if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
+            out[1] = filter_users_json(&m.touches_json, "touches", sub).map(|(t, _)| Message::Text(t));
+        }
+        return Some(out);
+    }
     if sub.wants(Channel::Hands) {
         out[0] = Some(Message::Text(if f {
             let pose = st.room_poses.iter().find(|p| p.source == m.source).copied();
@@ -379,6 +394,21 @@ fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> Option<[Option<
         out[2] = m.preview_json.clone().map(Message::Text);
     }
     Some(out)
+}
+
+/// Whether a hub source id is another node's (over MQTT).
+fn is_remote(source: u32) -> bool {
+    (super::mqtt::REMOTE_SOURCE_BASE..ROOM_SOURCE).contains(&source)
+}
+
+/// Another node's message with only the items of `list` (hands, touches, events) whose
+/// `user` the subscription keeps, and how many were kept; none if it is not such a message.
+fn filter_users_json(json: &Utf8Bytes, list: &str, sub: &Subscription) -> Option<(Utf8Bytes, usize)> {
+    let mut v: serde_json::Value = serde_json::from_str(json.as_str()).ok()?;
+    let items = v.get_mut(list)?.as_array_mut()?;
+    items.retain(|it| it.get("user").and_then(|u| u.as_u64()).is_some_and(|u| sub.user_ok(u as u32)));
+    let n = items.len();
+    Some((v.to_string().into(), n))
 }
 
 /// A client's read failed: a protocol violation is counted, and an over-long message is
