@@ -173,8 +173,8 @@ function scheduleSelectionDraw() {
   redrawPending = true;
   requestAnimationFrame(drawSelection);
 }
-/** Draw a pending selection change now (the tests read the page right after it). */
-demo.flush = drawSelection;
+/** Draw pending selection and zoom changes now (the tests read the page right after it). */
+demo.flush = () => { drawSelection(); drawZoom(); };
 
 function detail(text) { $("#detail").textContent = text; }
 
@@ -404,6 +404,11 @@ tl.addEventListener("swiperight", () => page(-1));
 
 // Two-handed zoom: time scales around the midpoint between the zooming hands.
 let zoom0 = null, zoomDrawPending = false;
+function drawZoom() {
+  if (!zoomDrawPending) return;
+  zoomDrawPending = false;
+  layout(false);
+}
 const lastTouches = new Map();
 function handsMidpoint(handIds) {
   const xs = [];
@@ -421,7 +426,7 @@ function zoomTo(e, final) {
   if (!zoom0) return;
   demo.window = zoomWindow(zoom0.window, e.scale ?? 1, zoom0.at, demo.extent);
   // Redrawn once per animation frame, however many zoom events came.
-  if (!zoomDrawPending) { zoomDrawPending = true; requestAnimationFrame(() => { zoomDrawPending = false; layout(false); }); }
+  if (!zoomDrawPending) { zoomDrawPending = true; requestAnimationFrame(drawZoom); }
   if (final) { detail(`Zoom: ${demo.scale.toFixed(1)} years in view`); zoom0 = null; }
 }
 tl.addEventListener("zoommove", (ev) => zoomTo(ev.detail, false));

@@ -108,11 +108,22 @@ try {
   await check("a zoom changes the axis's span", async () => {
     const pg = await page("zoom");
     await ready(pg);
-    const ticks = () => pg.evaluate(() => [...document.querySelectorAll("#timeline .axis .tick text")].map((t) => t.textContent).join(" "));
-    const before = await ticks();
-    await waitFor(pg, () => window.demo.counts.zoom > 0 && Math.abs(Number(document.querySelector("#stage").dataset.span) - 6) > 0.3);
-    const after = await ticks();
-    if (after === before) throw new Error(`axis ticks unchanged: ${before}`);
+    // The drawn axis must be the new window's: every tick inside it, and not the ticks the
+    // page opens on (each 1 January from 1998 to 2004). Read right after drawing.
+    await waitFor(pg, () => window.demo.counts.zoom > 0 && Math.abs(window.demo.scale - 6) > 1.5);
+    const axis = await pg.evaluate(() => new Promise((resolve) => {
+      window.demo.flush();
+      const dates = [...document.querySelectorAll("#timeline .axis .tick")].map((t) => +t.__data__);
+      const [w0, w1] = window.demo.window, day = 86400000;
+      const opening = [1998, 1999, 2000, 2001, 2002, 2003, 2004].map((y) => new Date(y, 0, 1).getTime());
+      resolve({
+        n: dates.length,
+        inside: dates.every((d) => d >= w0 - day && d <= w1 + day),
+        same: dates.length === opening.length && dates.every((d, i) => d === opening[i]),
+        span: (w1 - w0) / (365.25 * day),
+      });
+    }));
+    if (axis.n < 2 || !axis.inside || axis.same) throw new Error(`axis for a ${axis.span.toFixed(2)}-year window: ${JSON.stringify(axis)}`);
     await pg.screenshot({ path: `${OUT}/explorer-zoom.png` });
   });
   await check("a push opens the menu inside the chart", async () => {
