@@ -266,15 +266,17 @@ async fn json_client(socket: WebSocket, st: AppState) {
             biased;
             r = frames.recv() => match r {
                 Ok(m) => {
-                    let Some([hands, touches, preview]) = frame_out(&m, &sub, &st) else {
+                    if !wants_frame(&m, &sub) {
                         continue;
-                    };
+                    }
                     let Some(ping) = pace(&mut pacer, &st) else {
                         return;
                     };
                     if ping.is_none() {
                         continue;
                     }
+                    // Encoded only for a frame that is sent: a slow client's dropped frames cost nothing.
+                    let [hands, touches, preview] = frame_out(&m, &sub, &st);
                     if !send_all(&mut tx, [hands, touches, preview, ping], &st).await {
                         return;
                     }
@@ -351,14 +353,19 @@ async fn json_client(socket: WebSocket, st: AppState) {
     }
 }
 
-/// What a frame gives a client with subscription `sub`: its hands, touches and preview
-/// messages, or the room channel's message; none when the client wants none of them.
-fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> Option<[Option<Message>; 3]> {
+/// Whether a client with subscription `sub` wants anything of a frame.
+fn wants_frame(m: &FrameMsg, sub: &Subscription) -> bool {
     if m.source == ROOM_SOURCE {
-        return sub.wants(Channel::Room).then(|| [Some(Message::Text(m.hands_json.clone())), None, None]);
+        return sub.wants(Channel::Room);
     }
-    if !sub.source_ok(m.source) || !(sub.wants(Channel::Hands) || sub.wants(Channel::Touches) || sub.wants(Channel::Preview)) {
-        return None;
+    sub.source_ok(m.source) && (sub.wants(Channel::Hands) || sub.wants(Channel::Touches) || sub.wants(Channel::Preview))
+}
+
+/// What a frame `wants_frame` passed gives a client with subscription `sub`: its hands,
+/// touches and preview messages, or the room channel's message.
+fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> [Option<Message>; 3] {
+    if m.source == ROOM_SOURCE {
+        return [Some(Message::Text(m.hands_json.clone())), None, None];
     }
     let f = sub.filters_users();
     let mut out: [Option<Message>; 3] = [None, None, None];
@@ -370,7 +377,7 @@ fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> Option<[Option<
         if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
             out[1] = filter_users_json(&m.touches_json, "touches", sub).map(|(t, _)| Message::Text(t));
         }
-        return Some(out);
+        return out;
     }
     if sub.wants(Channel::Hands) {
         out[0] = Some(Message::Text(if f {
@@ -393,7 +400,7 @@ fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> Option<[Option<
     if sub.wants(Channel::Preview) {
         out[2] = m.preview_json.clone().map(Message::Text);
     }
-    Some(out)
+    out
 }
 
 /// Whether a hub source id is another node's (over MQTT).
