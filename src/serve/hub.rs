@@ -200,7 +200,7 @@ impl Hub {
         put("udp_errors_total", "counter", "TUIO UDP send errors.", g(&c.udp_errors).to_string());
         put("gesture_events_total", "counter", "Gesture events emitted.", g(&c.gesture_events).to_string());
         put("mqtt_published_total", "counter", "Messages queued for the MQTT broker.", g(&c.mqtt_published).to_string());
-        put("mqtt_dropped_total", "counter", "Messages dropped because the MQTT queue was full.", g(&c.mqtt_dropped).to_string());
+        put("mqtt_dropped_total", "counter", "MQTT messages dropped (queue full or lagging).", g(&c.mqtt_dropped).to_string());
         put("uptime_seconds", "gauge", "Seconds since start.", format!("{:.1}", self.started.elapsed().as_secs_f64()));
         let sl = &c.send_latency;
         let _ = writeln!(

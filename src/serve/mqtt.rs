@@ -187,14 +187,16 @@ impl Node {
                         }
                     }
                 },
+                // Messages this task fell behind on (while it waited out an outage) are the
+                // MQTT queue's drops, not a WebSocket client's.
                 r = frames.recv() => match r {
                     Ok(m) => self.publish_frame(&m),
-                    Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&self.hub.counters.dropped_messages, n),
+                    Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&self.hub.counters.mqtt_dropped, n),
                     Err(broadcast::error::RecvError::Closed) => break,
                 },
                 r = gestures.recv() => match r {
                     Ok(m) => self.publish_gestures(&m),
-                    Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&self.hub.counters.dropped_messages, n),
+                    Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&self.hub.counters.mqtt_dropped, n),
                     Err(broadcast::error::RecvError::Closed) => break,
                 },
                 _ = shutdown.changed() => break,
