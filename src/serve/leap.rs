@@ -19,7 +19,7 @@ use tokio::sync::broadcast;
 
 use super::hub::{FrameMsg, Hub};
 use super::pace::Pacer;
-use super::transport::{pace, read_failed, send_all, ws_config, AppState};
+use super::transport::{pace, ping_msg, read_failed, send_all, ws_config, AppState, Pace};
 use crate::protocol::leap_json::{self, LeapEncoder};
 
 pub fn router(st: AppState) -> Router {
@@ -64,13 +64,13 @@ async fn client(socket: WebSocket, st: AppState, version: Option<u32>) {
             r = frames.recv() => match r {
                 Ok(m) if m.source == 0 => {
                     let ping = match pace(&mut pacer, &st) {
-                        Some(Some(ping)) => ping,
-                        Some(None) => continue,
-                        None => return,
+                        Pace::Send(ping) => ping_msg(ping),
+                        Pace::Drop => continue,
+                        Pace::Cut => return,
                     };
                     let text = enc.frame(m.frame, m.t_ms, fps, &m.hands, &st.leap_space, &st.gestures);
                     last = Some(m);
-                    if !send_all(&mut tx, [Some(Message::Text(text.into())), Some(ping), None, None], &st).await {
+                    if !send_all(&mut tx, [Some(Message::Text(text.into())), ping, None, None], &st).await {
                         return;
                     }
                 }

@@ -2,6 +2,7 @@
 //! own engine thread ([`runner`]); the transports ([`transport`]) run on tokio and read the
 //! hub's bounded channels, so no client can slow the engine or another client.
 
+pub mod fanout;
 pub mod hub;
 pub mod leap;
 pub mod mqtt;
@@ -258,8 +259,10 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         leap_space: c.leap_space,
         gestures: file.gestures,
         room_poses: c.room.sources.clone().into(),
+        fanout: fanout::Fanout::per_core(),
         shutdown: shutdown_rx.clone(),
     };
+    st.fanout.start(&st);
     let listener = tokio::net::TcpListener::bind(addr).await.with_context(|| format!("cannot listen on {addr}"))?;
     let addr = listener.local_addr()?;
     tokio::spawn(transport::udp_sender(hub.clone(), tuio1, tuio2, shutdown_rx.clone()));

@@ -1,12 +1,13 @@
 //! Transports: HTTP (`/health`, `/metrics`, `/api/status`, the web demo's files), the
 //! WebSocket JSON stream at `/ws`, TUIO over WebSocket at `/tuio` and TUIO over UDP.
 //!
-//! Each WebSocket client reads the shared broadcast channels: its queue is the channel's
-//! bound, and when it falls behind the oldest frames are dropped (counted); gesture events
-//! have a longer queue. Frames are paced by the client's own reading (`pace`): one that
-//! reads slowly gets fewer frames, each fresh, and one that has read nothing, or whose send
-//! stays blocked, for `stall_timeout` is disconnected. Client messages are size-limited; a malformed or unknown one gets an `error`
-//! message and the connection stays.
+//! The `/ws` clients are written by the fan-out's writers (`fanout`); each TUIO-over-WebSocket
+//! client reads the shared broadcast channels itself: its queue is the channel's bound, and
+//! when it falls behind the oldest frames are dropped (counted); gesture events have a longer
+//! queue. Frames are paced by the client's own reading (`pace`): one that reads slowly gets
+//! fewer frames, each fresh, and one that has read nothing, or whose send stays blocked, for
+//! `stall_timeout` is disconnected. Client messages are size-limited; a malformed or unknown
+//! one gets an `error` message and the connection stays.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -23,7 +24,8 @@ use futures_util::{SinkExt, StreamExt};
 use tokio::sync::{broadcast, watch};
 use tower_http::services::ServeDir;
 
-use super::hub::{FrameMsg, Hub};
+use super::fanout::Fanout;
+use super::hub::{FrameMsg, GestureMsg, Hub};
 use super::pace::Pacer;
 use super::room::ROOM_SOURCE;
 use crate::protocol::ws_json::{self, Channel, ClientMsg, Hello, Subscription};
@@ -43,6 +45,8 @@ pub struct AppState {
     pub gestures: touchless_gestures::GestureConfig,
     /// The sources' poses in the room frame (for hands encoded again for a client's filter).
     pub room_poses: Arc<[super::room::SourcePose]>,
+    /// The writers of the `/ws` clients.
+    pub fanout: Arc<Fanout>,
     pub shutdown: watch::Receiver<bool>,
 }
 
@@ -149,12 +153,23 @@ async fn status(State(st): State<AppState>, Query(q): Query<AuthQuery>, headers:
     .into_response()
 }
 
-async fn ws_json_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
-    if let Some(r) = refuse(&st, &q, &headers) {
+async fn ws_json_handler(State(st): State<AppState>, Query(q): Query<AuthQuery>, mut req: axum::extract::Request) -> Response {
+    if let Some(r) = refuse(&st, &q, req.headers()) {
         return r;
     }
-    let max = st.max_message_bytes;
-    ws_config(ws, max).on_upgrade(move |s| json_client(s, st))
+    let on_upgrade = req.extensions_mut().remove::<hyper::upgrade::OnUpgrade>();
+    match super::fanout::handshake(req.method(), req.headers(), on_upgrade) {
+        Ok((response, on_upgrade)) => {
+            tokio::spawn(async move {
+                match on_upgrade.await {
+                    Ok(upgraded) => json_client(upgraded, st).await,
+                    Err(e) => tracing::debug!("a WebSocket upgrade failed: {e}"),
+                }
+            });
+            response
+        }
+        Err(refusal) => refusal,
+    }
 }
 
 async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query(q): Query<AuthQuery>, headers: HeaderMap) -> Response {
@@ -173,24 +188,54 @@ pub(super) fn ws_config(ws: WebSocketUpgrade, max: usize) -> WebSocketUpgrade {
 }
 
 /// Read buffer of each WebSocket (bytes); longer messages take several reads.
-const READ_BUFFER: usize = 4096;
+pub(super) const READ_BUFFER: usize = 4096;
+
+/// What `send_all` and `read_failed` need of a WebSocket message type (axum's, and
+/// tungstenite's under the fan-out).
+pub(super) trait WsMessage: Sized {
+    fn is_ping(&self) -> bool;
+    fn is_close(&self) -> bool;
+    /// The close frame for an over-long message (code 1009).
+    fn close_too_long() -> Self;
+}
+
+impl WsMessage for Message {
+    fn is_ping(&self) -> bool {
+        matches!(self, Message::Ping(_))
+    }
+    fn is_close(&self) -> bool {
+        matches!(self, Message::Close(_))
+    }
+    fn close_too_long() -> Self {
+        Message::Close(Some(CloseFrame { code: close_code::SIZE, reason: "message too long".into() }))
+    }
+}
+
+impl WsMessage for tungstenite::Message {
+    fn is_ping(&self) -> bool {
+        matches!(self, tungstenite::Message::Ping(_))
+    }
+    fn is_close(&self) -> bool {
+        matches!(self, tungstenite::Message::Close(_))
+    }
+    fn close_too_long() -> Self {
+        use tungstenite::protocol::frame::{coding::CloseCode, CloseFrame};
+        tungstenite::Message::Close(Some(CloseFrame { code: CloseCode::Size, reason: "message too long".into() }))
+    }
+}
 
 /// Send one message with the stall timeout; `false` when the client must go.
-pub(super) async fn send(tx: &mut futures_util::stream::SplitSink<WebSocket, Message>, m: Message, st: &AppState) -> bool {
+pub(super) async fn send<M: WsMessage>(tx: &mut (impl futures_util::Sink<M> + Unpin), m: M, st: &AppState) -> bool {
     send_all(tx, [Some(m), None, None, None], st).await
 }
 
 /// Send several messages with one flush (one write for the lot), under the stall timeout.
 /// Pings are not counted as messages sent.
-pub(super) async fn send_all(
-    tx: &mut futures_util::stream::SplitSink<WebSocket, Message>,
-    msgs: [Option<Message>; 4],
-    st: &AppState,
-) -> bool {
+pub(super) async fn send_all<M: WsMessage>(tx: &mut (impl futures_util::Sink<M> + Unpin), msgs: [Option<M>; 4], st: &AppState) -> bool {
     let work = async {
         let mut n = 0;
         for m in msgs.into_iter().flatten() {
-            n += u64::from(!matches!(m, Message::Ping(_)));
+            n += u64::from(!m.is_ping());
             tx.feed(m).await?;
         }
         tx.flush().await.map(|_| n)
@@ -229,132 +274,136 @@ impl Drop for Gauge {
     }
 }
 
-/// A frame for a client paced by its reading: `Some(Some(ping))` sends it with that Ping
-/// after it, `Some(None)` drops it (counted), `None` ends a client that has read nothing for
-/// the stall timeout (counted).
-pub(super) fn pace(p: &mut Pacer, st: &AppState) -> Option<Option<Message>> {
+/// What pacing makes of a frame for one client.
+pub(super) enum Pace {
+    /// Send it, with a Ping of this payload after it when one is due.
+    Send(Option<&'static [u8]>),
+    /// Drop it (counted).
+    Drop,
+    /// The client has read nothing for the stall timeout: cut it off (counted).
+    Cut,
+}
+
+/// A frame for a client paced by its reading.
+pub(super) fn pace(p: &mut Pacer, st: &AppState) -> Pace {
     let now = Instant::now();
     if p.may_send(now) {
-        return Some(Some(Message::Ping(Bytes::from_static(p.sent(now)))));
+        return Pace::Send(p.sent(now));
     }
     if p.stalled(now, st.stall_timeout) {
         Hub::inc(&st.hub.counters.slow_disconnects, 1);
         tracing::info!("disconnected a client that read nothing for {:?}", st.stall_timeout);
-        return None;
+        return Pace::Cut;
     }
     Hub::inc(&st.hub.counters.dropped_messages, 1);
-    Some(None)
+    Pace::Drop
 }
 
-async fn json_client(socket: WebSocket, st: AppState) {
+/// A Ping message after a paced frame, when one is due.
+pub(super) fn ping_msg(ping: Option<&'static [u8]>) -> Option<Message> {
+    ping.map(|p| Message::Ping(Bytes::from_static(p)))
+}
+
+/// One `/ws` client's task: its hello, then what it sends (subscriptions, pings, Pongs);
+/// the fan-out's writers send it its frames and gesture events.
+async fn json_client(upgraded: hyper::upgrade::Upgraded, st: AppState) {
+    use tungstenite::Message as M;
     let _g = Gauge::new("ws", st.hub.clone());
-    let mut frames = st.hub.frames.subscribe();
-    let mut gestures = st.hub.gestures.subscribe();
-    let mut shutdown = st.shutdown.clone();
-    let (mut tx, mut rx) = socket.split();
+    let (conn, ws) = st.fanout.accept(upgraded, &st).await;
+    let _done = CloseOnDrop(conn.clone());
+    let (mut tx, mut rx) = ws.split();
     let descs = st.hub.descs.lock().map(|d| d.clone()).unwrap_or_default();
     let hello = serde_json::to_string(&Hello::new(&descs, st.max_message_bytes)).unwrap_or_default();
-    if !send(&mut tx, Message::Text(hello.into()), &st).await {
+    if !send(&mut tx, M::Text(hello.into()), &st).await {
         return;
     }
-    let mut sub = Subscription::default();
-    let mut pacer = Pacer::new(st.max_lag);
-    // Made once, not per wake-up: each client task wakes every frame.
+    st.fanout.serve(&conn);
+    let mut shutdown = st.shutdown.clone();
     let mut stop = std::pin::pin!(shutdown.changed());
     loop {
+        let pending = conn.has_pending();
         tokio::select! {
             biased;
-            r = frames.recv() => match r {
-                Ok(m) => {
-                    if !wants_frame(&m, &sub) {
-                        continue;
+            m = rx.next() => {
+                let reply = match m {
+                    Some(Ok(M::Text(t))) => Some(client_text(t.as_str(), &conn, &st)),
+                    Some(Ok(M::Binary(_))) => {
+                        Hub::inc(&st.hub.counters.bad_client_messages, 1);
+                        Some(ws_json::error_msg("binary messages are not understood; send JSON text"))
                     }
-                    let Some(ping) = pace(&mut pacer, &st) else {
-                        return;
-                    };
-                    if ping.is_none() {
-                        continue;
+                    Some(Ok(M::Pong(p))) => {
+                        conn.pong(&p);
+                        None
                     }
-                    // Encoded only for a frame that is sent: a slow client's dropped frames cost nothing.
-                    let [hands, touches, preview] = frame_out(&m, &sub, &st);
-                    if !send_all(&mut tx, [hands, touches, preview, ping], &st).await {
-                        return;
+                    Some(Ok(M::Close(_))) | None => break,
+                    Some(Ok(_)) => None,
+                    Some(Err(e)) => {
+                        read_failed(&e, &mut tx, &mut rx, &st).await;
+                        break;
                     }
-                    if m.source != ROOM_SOURCE {
-                        st.hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
-                    }
-                }
-                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
-                Err(broadcast::error::RecvError::Closed) => break,
-            },
-            r = gestures.recv() => match r {
-                Ok(m) => {
-                    if !sub.wants(Channel::Gestures) || !sub.source_ok(m.source) {
-                        continue;
-                    }
-                    let text = if sub.filters_users() {
-                        let t = if is_remote(m.source) {
-                            filter_users_json(&m.json, "events", &sub).filter(|(_, n)| *n > 0).map(|(t, _)| t)
-                        } else {
-                            ws_json::gestures_msg(m.source, m.frame, m.t_ms, &m.events, |u| sub.user_ok(u)).map(Into::into)
-                        };
-                        match t {
-                            Some(t) => t,
-                            None => continue,
-                        }
-                    } else {
-                        m.json.clone()
-                    };
-                    if !send(&mut tx, Message::Text(text), &st).await {
+                };
+                if let Some(r) = reply.filter(|r| !r.is_empty()) {
+                    if !send(&mut tx, M::Text(r.into()), &st).await {
                         return;
                     }
                 }
-                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&st.hub.counters.dropped_messages, n),
-                Err(broadcast::error::RecvError::Closed) => break,
-            },
-            m = rx.next() => match m {
-                Some(Ok(Message::Text(t))) => {
-                    let reply = match serde_json::from_str::<ClientMsg>(t.as_str()) {
-                        Ok(ClientMsg::Subscribe { channels, users, sources }) => {
-                            sub = Subscription { channels, users, sources };
-                            None
-                        }
-                        Ok(ClientMsg::Ping { id }) => Some(ws_json::pong_msg(id)),
-                        Err(e) => {
-                            Hub::inc(&st.hub.counters.bad_client_messages, 1);
-                            Some(ws_json::error_msg(&format!("bad message: {e}")))
-                        }
-                    };
-                    if let Some(r) = reply {
-                        if !send(&mut tx, Message::Text(r.into()), &st).await {
-                            return;
-                        }
-                    }
-                }
-                Some(Ok(Message::Binary(_))) => {
-                    Hub::inc(&st.hub.counters.bad_client_messages, 1);
-                    if !send(&mut tx, Message::Text(ws_json::error_msg("binary messages are not understood; send JSON text").into()), &st).await {
-                        return;
-                    }
-                }
-                Some(Ok(Message::Pong(p))) => pacer.pong(&p, Instant::now()),
-                Some(Ok(Message::Close(_))) | None => break,
-                Some(Ok(_)) => {}
-                Some(Err(e)) => {
-                    read_failed(&e, &mut tx, &mut rx, &st).await;
+            }
+            _ = conn.woken() => {
+                if conn.gone() {
                     break;
                 }
-            },
+            }
+            r = conn.drain(), if pending => {
+                if r.is_err() {
+                    break;
+                }
+            }
             _ = &mut stop => {
-                let _ = tx.send(Message::Close(None)).await;
+                let _ = tokio::time::timeout(st.stall_timeout, tx.send(M::Close(None))).await;
                 break;
             }
         }
     }
 }
 
+/// The writers let a client go once its task ends, however it ends.
+struct CloseOnDrop(Arc<super::fanout::Conn>);
+impl Drop for CloseOnDrop {
+    fn drop(&mut self) {
+        self.0.close();
+    }
+}
+
+/// A `/ws` client's text message: a subscription (no reply), a ping (its pong), or an error.
+fn client_text(t: &str, conn: &super::fanout::Conn, st: &AppState) -> String {
+    match serde_json::from_str::<ClientMsg>(t) {
+        Ok(ClientMsg::Subscribe { channels, users, sources }) => {
+            conn.subscribe(Subscription { channels, users, sources });
+            String::new()
+        }
+        Ok(ClientMsg::Ping { id }) => ws_json::pong_msg(id),
+        Err(e) => {
+            Hub::inc(&st.hub.counters.bad_client_messages, 1);
+            ws_json::error_msg(&format!("bad message: {e}"))
+        }
+    }
+}
+
+/// The gesture message a client with subscription `sub` gets: the shared one, or its own
+/// users' events (none when none of them is its).
+pub(super) fn gestures_for(m: &GestureMsg, sub: &Subscription) -> Option<Utf8Bytes> {
+    if !sub.filters_users() {
+        return Some(m.json.clone());
+    }
+    if is_remote(m.source) {
+        filter_users_json(&m.json, "events", sub).filter(|(_, n)| *n > 0).map(|(t, _)| t)
+    } else {
+        ws_json::gestures_msg(m.source, m.frame, m.t_ms, &m.events, |u| sub.user_ok(u)).map(Into::into)
+    }
+}
+
 /// Whether a client with subscription `sub` wants anything of a frame.
-fn wants_frame(m: &FrameMsg, sub: &Subscription) -> bool {
+pub(super) fn wants_frame(m: &FrameMsg, sub: &Subscription) -> bool {
     if m.source == ROOM_SOURCE {
         return sub.wants(Channel::Room);
     }
@@ -363,42 +412,42 @@ fn wants_frame(m: &FrameMsg, sub: &Subscription) -> bool {
 
 /// What a frame `wants_frame` passed gives a client with subscription `sub`: its hands,
 /// touches and preview messages, or the room channel's message.
-fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> [Option<Message>; 3] {
+pub(super) fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> [Option<Utf8Bytes>; 3] {
     if m.source == ROOM_SOURCE {
-        return [Some(Message::Text(m.hands_json.clone())), None, None];
+        return [Some(m.hands_json.clone()), None, None];
     }
     let f = sub.filters_users();
-    let mut out: [Option<Message>; 3] = [None, None, None];
+    let mut out: [Option<Utf8Bytes>; 3] = [None, None, None];
     if f && is_remote(m.source) {
         // Another node's frame: its hands and touches are only JSON; filter that.
         if sub.wants(Channel::Hands) {
-            out[0] = filter_users_json(&m.hands_json, "hands", sub).map(|(t, _)| Message::Text(t));
+            out[0] = filter_users_json(&m.hands_json, "hands", sub).map(|(t, _)| t);
         }
         if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
-            out[1] = filter_users_json(&m.touches_json, "touches", sub).map(|(t, _)| Message::Text(t));
+            out[1] = filter_users_json(&m.touches_json, "touches", sub).map(|(t, _)| t);
         }
         return out;
     }
     if sub.wants(Channel::Hands) {
-        out[0] = Some(Message::Text(if f {
+        out[0] = Some(if f {
             let pose = st.room_poses.iter().find(|p| p.source == m.source).copied();
             let to_room = pose.map(|p| move |q| p.apply(q));
             let to_room = to_room.as_ref().map(|f| f as &dyn Fn([f32; 3]) -> [f32; 3]);
             ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u), to_room).into()
         } else {
             m.hands_json.clone()
-        }));
+        });
     }
     // Another node's frame whose touches never came has none to send.
     if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
-        out[1] = Some(Message::Text(if f {
+        out[1] = Some(if f {
             ws_json::touches_msg(m.source, m.frame, m.t_ms, &m.touches, |u| sub.user_ok(u)).into()
         } else {
             m.touches_json.clone()
-        }));
+        });
     }
     if sub.wants(Channel::Preview) {
-        out[2] = m.preview_json.clone().map(Message::Text);
+        out[2] = m.preview_json.clone();
     }
     out
 }
@@ -421,25 +470,24 @@ fn filter_users_json(json: &Utf8Bytes, list: &str, sub: &Subscription) -> Option
 /// A client's read failed: a protocol violation is counted, and an over-long message is
 /// answered with close code 1009 (message too big). A client that just went away (a tab
 /// closed, the network dropped) sent nothing bad.
-pub(super) async fn read_failed(
-    e: &axum::Error,
-    tx: &mut futures_util::stream::SplitSink<WebSocket, Message>,
-    rx: &mut futures_util::stream::SplitStream<WebSocket>,
+pub(super) async fn read_failed<M: WsMessage, E>(
+    e: &(dyn std::error::Error + Send + Sync + 'static),
+    tx: &mut (impl futures_util::Sink<M> + Unpin),
+    rx: &mut (impl futures_util::Stream<Item = Result<M, E>> + Unpin),
     st: &AppState,
 ) {
     if is_protocol_violation(e) {
         Hub::inc(&st.hub.counters.bad_client_messages, 1);
     }
     if is_too_long(e) {
-        let frame = CloseFrame { code: close_code::SIZE, reason: "message too long".into() };
-        let _ = tokio::time::timeout(st.stall_timeout, tx.send(Message::Close(Some(frame)))).await;
+        let _ = tokio::time::timeout(st.stall_timeout, tx.send(M::close_too_long())).await;
         // Linger until the client answers the close (or half a second): a socket closed at
         // once, with the rest of the long message unread, is reset, and the client, busy
         // writing its Pong, may see the reset before the close frame.
         let _ = tokio::time::timeout(CLOSE_LINGER, async {
             while let Some(m) = rx.next().await {
                 match m {
-                    Ok(Message::Close(_)) => break,
+                    Ok(m) if m.is_close() => break,
                     Ok(_) => {}
                     Err(_) => tokio::time::sleep(CLOSE_LINGER).await,
                 }
@@ -454,9 +502,9 @@ pub(super) async fn read_failed(
 const CLOSE_LINGER: Duration = Duration::from_millis(500);
 
 /// Whether a WebSocket read error is a message or frame over the size limit.
-fn is_too_long(e: &axum::Error) -> bool {
+fn is_too_long(e: &(dyn std::error::Error + 'static)) -> bool {
     use tungstenite::error::{CapacityError, Error as WsError};
-    let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    let mut src = Some(e);
     while let Some(s) = src {
         if let Some(WsError::Capacity(c)) = s.downcast_ref::<WsError>() {
             return matches!(c, CapacityError::MessageTooLong { .. });
@@ -468,9 +516,9 @@ fn is_too_long(e: &axum::Error) -> bool {
 
 /// Whether a WebSocket read error is the client's doing (an over-long message, a malformed
 /// frame, invalid UTF-8), not its connection going away (reset, closed without a handshake).
-fn is_protocol_violation(e: &axum::Error) -> bool {
+fn is_protocol_violation(e: &(dyn std::error::Error + 'static)) -> bool {
     use tungstenite::error::{Error as WsError, ProtocolError};
-    let mut src: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    let mut src = Some(e);
     while let Some(s) = src {
         if let Some(t) = s.downcast_ref::<WsError>() {
             return !matches!(
@@ -498,12 +546,12 @@ async fn tuio_client(socket: WebSocket, st: AppState) {
             r = frames.recv() => match r {
                 Ok(m) => {
                     let ping = match pace(&mut pacer, &st) {
-                        Some(Some(ping)) => ping,
-                        Some(None) => continue,
-                        None => return,
+                        Pace::Send(ping) => ping_msg(ping),
+                        Pace::Drop => continue,
+                        Pace::Cut => return,
                     };
                     let b = |i: usize| m.tuio1.get(i).map(|b| Message::Binary(b.clone()));
-                    if !send_all(&mut tx, [b(0), b(1), b(2), Some(ping)], &st).await {
+                    if !send_all(&mut tx, [b(0), b(1), b(2), ping], &st).await {
                         return;
                     }
                 }

@@ -1,0 +1,532 @@
+//! The `/ws` JSON stream's fan-out: each frame's messages are encoded once, by the engine,
+//! and a few writer tasks (one per core) put them on every client's socket. Each writer owns
+//! a share of the clients and, per frame, makes one non-blocking vectored write of the shared
+//! buffers to each socket in turn: no task is woken per client per frame. What a full socket
+//! does not take waits in that client's own buffer, ahead of anything later, and the client's
+//! task finishes it once the socket drains.
+//!
+//! Each client's task only reads: subscriptions, pings, and the Pongs that pace it (`pace`).
+//! Its replies go through the same buffer, so every message leaves whole and in order.
+
+use std::io::{self, IoSlice};
+use std::pin::Pin;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::task::{Context, Poll, Waker};
+#[cfg(test)]
+use std::time::Duration;
+use std::time::Instant;
+
+use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
+use axum::response::{IntoResponse, Response};
+use hyper::upgrade::{OnUpgrade, Upgraded};
+use hyper_util::rt::TokioIo;
+use tokio::io::{AsyncRead, AsyncWrite, ReadBuf, ReadHalf, WriteHalf};
+use tokio::sync::{broadcast, Notify};
+
+use super::hub::{FrameMsg, GestureMsg, Hub};
+use super::pace::Pacer;
+use super::transport::{self, AppState, Pace};
+use crate::protocol::ws_json::{Channel, Subscription};
+
+/// The most a client's buffer holds (bytes) before the client is cut off as too far behind.
+/// Frames are paced well before this; gesture events are not, so this bounds a stalled one.
+const MAX_PENDING: usize = 1 << 20;
+
+type Io = TokioIo<Upgraded>;
+
+/// A WebSocket handshake's checks (RFC 6455 section 4.2.1), as axum's own: the 101 response
+/// to send and the connection to take over, or the refusal.
+pub fn handshake(method: &Method, headers: &HeaderMap, on_upgrade: Option<OnUpgrade>) -> Result<(Response, OnUpgrade), Response> {
+    let has = |name: header::HeaderName, want: &str| {
+        headers.get_all(name).iter().any(|v| v.to_str().is_ok_and(|v| v.split(',').any(|t| t.trim().eq_ignore_ascii_case(want))))
+    };
+    let refuse = |why: &'static str| Err((StatusCode::BAD_REQUEST, why).into_response());
+    if method != Method::GET {
+        return Err((StatusCode::METHOD_NOT_ALLOWED, "a WebSocket handshake is a GET").into_response());
+    }
+    if !has(header::CONNECTION, "upgrade") || !has(header::UPGRADE, "websocket") {
+        return Err((StatusCode::UPGRADE_REQUIRED, "this is a WebSocket endpoint: connect with a WebSocket client").into_response());
+    }
+    if !has(header::SEC_WEBSOCKET_VERSION, "13") {
+        return refuse("Sec-WebSocket-Version must be 13");
+    }
+    let Some(key) = headers.get(header::SEC_WEBSOCKET_KEY) else {
+        return refuse("Sec-WebSocket-Key is missing");
+    };
+    let Some(on_upgrade) = on_upgrade else {
+        return refuse("this connection cannot be upgraded");
+    };
+    let accept = tungstenite::handshake::derive_accept_key(key.as_bytes());
+    let mut r = StatusCode::SWITCHING_PROTOCOLS.into_response();
+    let h = r.headers_mut();
+    h.insert(header::CONNECTION, HeaderValue::from_static("upgrade"));
+    h.insert(header::UPGRADE, HeaderValue::from_static("websocket"));
+    if let Ok(v) = HeaderValue::from_str(&accept) {
+        h.insert(header::SEC_WEBSOCKET_ACCEPT, v);
+    }
+    Ok((r, on_upgrade))
+}
+
+/// One client's outgoing side, shared by the writers and the client's own task.
+struct Out<W = WriteHalf<Io>> {
+    io: W,
+    /// Bytes accepted and not yet written: `pending[done..]`, whole messages, in order.
+    pending: Vec<u8>,
+    done: usize,
+    pacer: Pacer,
+    sub: Subscription,
+    /// The client must go (its socket failed, or it fell too far behind).
+    gone: bool,
+}
+
+impl<W: AsyncWrite + Unpin> Out<W> {
+    /// Write what waits; `Ready` once all of it is written.
+    fn poll_drain(&mut self, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        while self.done < self.pending.len() {
+            match Pin::new(&mut self.io).poll_write(cx, &self.pending[self.done..]) {
+                Poll::Ready(Ok(0)) => return Poll::Ready(Err(io::ErrorKind::WriteZero.into())),
+                Poll::Ready(Ok(n)) => self.done += n,
+                Poll::Ready(Err(e)) => return Poll::Ready(Err(e)),
+                Poll::Pending => {
+                    // Keep the buffer from creeping: move the rest to its front now and then.
+                    if self.done > self.pending.len() / 2 {
+                        self.pending.drain(..self.done);
+                        self.done = 0;
+                    }
+                    return Poll::Pending;
+                }
+            }
+        }
+        self.pending.clear();
+        self.done = 0;
+        Poll::Ready(Ok(()))
+    }
+
+    fn has_pending(&self) -> bool {
+        self.done < self.pending.len()
+    }
+
+    /// Write `parts` (whole messages) after what waits, without waiting: what the socket does
+    /// not take now waits in `pending`. `Ok(true)` when all of it is written.
+    fn write_now(&mut self, parts: &[&[u8]]) -> io::Result<bool> {
+        let mut cx = Context::from_waker(Waker::noop());
+        let total: usize = parts.iter().map(|p| p.len()).sum();
+        let mut off = 0;
+        if !self.has_pending() {
+            while off < total {
+                let mut slices = [IoSlice::new(&[]); 8];
+                let k = slices_from(parts, off, &mut slices);
+                match Pin::new(&mut self.io).poll_write_vectored(&mut cx, &slices[..k]) {
+                    Poll::Ready(Ok(0)) => return Err(io::ErrorKind::WriteZero.into()),
+                    Poll::Ready(Ok(n)) => off += n,
+                    Poll::Ready(Err(e)) => return Err(e),
+                    Poll::Pending => break,
+                }
+            }
+            if off == total {
+                return Ok(true);
+            }
+        }
+        self.keep(parts, off)?;
+        match self.poll_drain(&mut cx) {
+            Poll::Ready(r) => r.map(|_| true),
+            Poll::Pending => Ok(false),
+        }
+    }
+
+    /// Keep `parts` from byte `off` on for later.
+    fn keep(&mut self, parts: &[&[u8]], mut off: usize) -> io::Result<()> {
+        for p in parts {
+            if off >= p.len() {
+                off -= p.len();
+                continue;
+            }
+            self.pending.extend_from_slice(&p[off..]);
+            off = 0;
+        }
+        if self.pending.len() - self.done > MAX_PENDING {
+            return Err(io::Error::other("the client is too far behind"));
+        }
+        Ok(())
+    }
+}
+
+/// The `IoSlice`s of `parts` from byte `off` on (at most `out.len()`); how many.
+fn slices_from<'a>(parts: &[&'a [u8]], mut off: usize, out: &mut [IoSlice<'a>]) -> usize {
+    let mut k = 0;
+    for p in parts {
+        if off >= p.len() {
+            off -= p.len();
+            continue;
+        }
+        if k == out.len() {
+            break;
+        }
+        out[k] = IoSlice::new(&p[off..]);
+        off = 0;
+        k += 1;
+    }
+    k
+}
+
+/// The header of an unmasked, final text frame of `len` bytes, and its length.
+fn text_head(len: usize) -> ([u8; 10], usize) {
+    let mut h = [0u8; 10];
+    h[0] = 0x81;
+    if len < 126 {
+        h[1] = len as u8;
+        (h, 2)
+    } else if len <= usize::from(u16::MAX) {
+        h[1] = 126;
+        h[2..4].copy_from_slice(&(len as u16).to_be_bytes());
+        (h, 4)
+    } else {
+        h[1] = 127;
+        h[2..10].copy_from_slice(&(len as u64).to_be_bytes());
+        (h, 10)
+    }
+}
+
+/// Every Ping frame the pacer may ask for: `0x89`, length 1, the tag.
+static PINGS: [[u8; 3]; 256] = {
+    let mut t = [[0x89, 1, 0]; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i][2] = i as u8;
+        i += 1;
+    }
+    t
+};
+
+/// One `/ws` client.
+pub struct Conn {
+    out: Mutex<Out>,
+    /// Something for the client's task: writes left over, or the client must go.
+    wake: Notify,
+    closed: AtomicBool,
+}
+
+impl Conn {
+    fn lock(&self) -> MutexGuard<'_, Out> {
+        self.out.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Write whole messages at once or leave them for the client's task; on failure the
+    /// client is marked to go.
+    fn put(&self, o: &mut Out, parts: &[&[u8]]) -> bool {
+        match o.write_now(parts) {
+            Ok(true) => true,
+            Ok(false) => {
+                self.wake.notify_one();
+                true
+            }
+            Err(e) => {
+                tracing::debug!("a client's write failed: {e}");
+                o.gone = true;
+                self.wake.notify_one();
+                false
+            }
+        }
+    }
+
+    /// One frame for this client, paced by its reading.
+    fn frame(&self, m: &FrameMsg, st: &AppState, hub: &Hub) {
+        let mut o = self.lock();
+        if o.gone || !transport::wants_frame(m, &o.sub) {
+            return;
+        }
+        let ping = match transport::pace(&mut o.pacer, st) {
+            Pace::Send(ping) => ping,
+            Pace::Drop => return,
+            Pace::Cut => {
+                o.gone = true;
+                self.wake.notify_one();
+                return;
+            }
+        };
+        let msgs = transport::frame_out(m, &o.sub, st);
+        let heads = msgs.each_ref().map(|t| t.as_ref().map(|t| text_head(t.len())));
+        let mut parts: [&[u8]; 7] = [&[]; 7];
+        let mut n = 0;
+        for (t, h) in msgs.iter().zip(&heads) {
+            if let (Some(t), Some((h, hl))) = (t, h) {
+                parts[2 * n] = &h[..*hl];
+                parts[2 * n + 1] = t.as_str().as_bytes();
+                n += 1;
+            }
+        }
+        let k = match ping {
+            Some(p) => {
+                parts[2 * n] = &PINGS[usize::from(p[0])];
+                2 * n + 1
+            }
+            None => 2 * n,
+        };
+        if self.put(&mut o, &parts[..k]) {
+            Hub::inc(&hub.counters.messages_sent, n as u64);
+            if m.source != super::room::ROOM_SOURCE {
+                hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
+            }
+        }
+    }
+
+    /// One message of gesture events, not paced: a slow client keeps its events.
+    fn gesture(&self, m: &GestureMsg, hub: &Hub) {
+        let mut o = self.lock();
+        if o.gone || !o.sub.wants(Channel::Gestures) || !o.sub.source_ok(m.source) {
+            return;
+        }
+        let Some(text) = transport::gestures_for(m, &o.sub) else {
+            return;
+        };
+        let (h, hl) = text_head(text.len());
+        if self.put(&mut o, &[&h[..hl], text.as_str().as_bytes()]) {
+            Hub::inc(&hub.counters.messages_sent, 1);
+        }
+    }
+}
+
+/// What the WebSocket layer of a client's task reads and writes: the socket's read half,
+/// and the client's shared buffer for its replies.
+pub struct ConnIo {
+    rd: ReadHalf<Io>,
+    conn: Arc<Conn>,
+}
+
+impl AsyncRead for ConnIo {
+    fn poll_read(mut self: Pin<&mut Self>, cx: &mut Context<'_>, buf: &mut ReadBuf<'_>) -> Poll<io::Result<()>> {
+        Pin::new(&mut self.rd).poll_read(cx, buf)
+    }
+}
+
+impl AsyncWrite for ConnIo {
+    fn poll_write(self: Pin<&mut Self>, _cx: &mut Context<'_>, buf: &[u8]) -> Poll<io::Result<usize>> {
+        let mut o = self.conn.lock();
+        if o.gone {
+            return Poll::Ready(Err(io::ErrorKind::BrokenPipe.into()));
+        }
+        // Taken whole, behind what the writers left: a message never interleaves another.
+        let r = o.keep(&[buf], 0).map(|_| buf.len());
+        Poll::Ready(r)
+    }
+    fn poll_flush(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        self.conn.lock().poll_drain(cx)
+    }
+    fn poll_shutdown(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        let mut o = self.conn.lock();
+        match o.poll_drain(cx) {
+            Poll::Ready(Ok(())) => Pin::new(&mut o.io).poll_shutdown(cx),
+            other => other,
+        }
+    }
+}
+
+/// The clients of one writer.
+#[derive(Default)]
+struct Share {
+    conns: Mutex<Vec<Arc<Conn>>>,
+    changed: AtomicBool,
+}
+
+/// The writers, and where a new client goes.
+pub struct Fanout {
+    shares: Vec<Arc<Share>>,
+}
+
+impl Fanout {
+    /// `writers` shares (at least one), each written by its own task once [`Fanout::start`]ed.
+    pub fn new(writers: usize) -> Arc<Fanout> {
+        Arc::new(Fanout { shares: (0..writers.max(1)).map(|_| Arc::new(Share::default())).collect() })
+    }
+
+    /// One writer per core (at most four): each core writes a share of the sockets.
+    pub fn per_core() -> Arc<Fanout> {
+        Fanout::new(std::thread::available_parallelism().map_or(1, |n| n.get()).min(4))
+    }
+
+    /// Start the writer tasks on the current runtime.
+    pub fn start(&self, st: &AppState) {
+        for s in &self.shares {
+            tokio::spawn(write_loop(s.clone(), st.clone()));
+        }
+    }
+
+    /// Take over an upgraded connection: the client's socket becomes a [`Conn`] in the
+    /// least loaded share, and a WebSocket over [`ConnIo`] for its task to read.
+    pub async fn accept(&self, upgraded: Upgraded, st: &AppState) -> (Arc<Conn>, tokio_tungstenite::WebSocketStream<ConnIo>) {
+        let (rd, wr) = tokio::io::split(TokioIo::new(upgraded));
+        let out = Out { io: wr, pending: Vec::new(), done: 0, pacer: Pacer::new(st.max_lag), sub: Subscription::default(), gone: false };
+        let conn = Arc::new(Conn { out: Mutex::new(out), wake: Notify::new(), closed: AtomicBool::new(false) });
+        let cfg = tungstenite::protocol::WebSocketConfig::default()
+            .max_message_size(Some(st.max_message_bytes))
+            .max_frame_size(Some(st.max_message_bytes))
+            .read_buffer_size(transport::READ_BUFFER);
+        let io = ConnIo { rd, conn: conn.clone() };
+        let ws = tokio_tungstenite::WebSocketStream::from_raw_socket(io, tungstenite::protocol::Role::Server, Some(cfg)).await;
+        (conn, ws)
+    }
+
+    /// Start writing frames to `conn` (after its hello).
+    pub fn serve(&self, conn: &Arc<Conn>) {
+        let share = self.shares.iter().min_by_key(|s| s.conns.lock().map(|c| c.len()).unwrap_or(usize::MAX));
+        if let Some(s) = share {
+            if let Ok(mut c) = s.conns.lock() {
+                c.push(conn.clone());
+            }
+            s.changed.store(true, Ordering::Release);
+        }
+    }
+}
+
+impl Conn {
+    /// The client's subscription changed.
+    pub fn subscribe(&self, sub: Subscription) {
+        self.lock().sub = sub;
+    }
+    pub fn pong(&self, payload: &[u8]) {
+        self.lock().pacer.pong(payload, Instant::now());
+    }
+    /// Whether the writers marked the client to go.
+    pub fn gone(&self) -> bool {
+        self.lock().gone
+    }
+    pub fn has_pending(&self) -> bool {
+        self.lock().has_pending()
+    }
+    /// Wait until the writers have something for the client's task.
+    pub async fn woken(&self) {
+        self.wake.notified().await
+    }
+    /// Write what the writers left over, with the task's own waker.
+    pub async fn drain(&self) -> io::Result<()> {
+        std::future::poll_fn(|cx| self.lock().poll_drain(cx)).await
+    }
+    /// The client's task is over: the writers let it go.
+    pub fn close(&self) {
+        self.closed.store(true, Ordering::Release);
+    }
+}
+
+/// One writer: every frame and gesture message to each client of its share.
+async fn write_loop(share: Arc<Share>, st: AppState) {
+    let hub = st.hub.clone();
+    let mut frames = hub.frames.subscribe();
+    let mut gestures = hub.gestures.subscribe();
+    let mut shutdown = st.shutdown.clone();
+    let mut conns: Vec<Arc<Conn>> = Vec::new();
+    let mut stop = std::pin::pin!(shutdown.changed());
+    loop {
+        refresh(&share, &mut conns);
+        tokio::select! {
+            biased;
+            r = frames.recv() => match r {
+                Ok(m) => conns.iter().for_each(|c| c.frame(&m, &st, &hub)),
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * conns.len() as u64),
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            r = gestures.recv() => match r {
+                Ok(m) => conns.iter().for_each(|c| c.gesture(&m, &hub)),
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * conns.len() as u64),
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            _ = &mut stop => break,
+        }
+        if conns.iter().any(|c| c.closed.load(Ordering::Acquire)) {
+            share.changed.store(true, Ordering::Release);
+        }
+    }
+}
+
+/// The writer's own list of its clients, brought up to date when clients came or went.
+fn refresh(share: &Share, conns: &mut Vec<Arc<Conn>>) {
+    if !share.changed.swap(false, Ordering::AcqRel) {
+        return;
+    }
+    if let Ok(mut all) = share.conns.lock() {
+        all.retain(|c| !c.closed.load(Ordering::Acquire));
+        conns.clone_from(&all);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tokio::io::AsyncReadExt;
+
+    #[tokio::test]
+    async fn what_a_full_socket_leaves_goes_out_later_whole_and_in_order() {
+        // A pipe that holds 64 bytes stands for a socket whose buffer is full.
+        let (wr, mut rd) = tokio::io::duplex(64);
+        let mut o = Out {
+            io: wr,
+            pending: Vec::new(),
+            done: 0,
+            pacer: Pacer::new(Duration::from_millis(250)),
+            sub: Subscription::default(),
+            gone: false,
+        };
+        let a = [b'a'; 50];
+        let b = [b'b'; 50];
+        let c = [b'c'; 30];
+        assert!(!o.write_now(&[&a, &b]).expect("write"), "64 of 100 bytes fit");
+        assert_eq!(o.pending.len() - o.done, 36);
+        // A later message queues behind the rest, even though the pipe has no room anyway.
+        assert!(!o.write_now(&[&c]).expect("write"));
+        assert_eq!(o.pending.len() - o.done, 66);
+        let mut got = Vec::new();
+        let mut buf = [0u8; 256];
+        while got.len() < 130 {
+            let k = rd.read(&mut buf).await.expect("read");
+            got.extend_from_slice(&buf[..k]);
+            std::future::poll_fn(|cx| match o.poll_drain(cx) {
+                Poll::Pending => Poll::Ready(Ok(())),
+                r => r,
+            })
+            .await
+            .expect("drain");
+        }
+        let want: Vec<u8> = a.iter().chain(&b).chain(&c).copied().collect();
+        assert_eq!(got, want);
+        assert!(!o.has_pending());
+        // With the pipe empty, a message goes at once.
+        assert!(o.write_now(&[&c]).expect("write"));
+    }
+
+    #[test]
+    fn a_client_too_far_behind_is_refused() {
+        let (wr, _rd) = tokio::io::duplex(16);
+        let mut o = Out {
+            io: wr,
+            pending: Vec::new(),
+            done: 0,
+            pacer: Pacer::new(Duration::from_millis(250)),
+            sub: Subscription::default(),
+            gone: false,
+        };
+        let big = vec![0u8; MAX_PENDING / 2];
+        assert!(o.keep(&[&big], 0).is_ok());
+        assert!(o.keep(&[&big, &big], 0).is_err());
+    }
+
+    #[test]
+    fn text_heads_follow_rfc_6455() {
+        assert_eq!(&text_head(5).0[..2], &[0x81, 5]);
+        assert_eq!(&text_head(2000).0[..4], &[0x81, 126, 0x07, 0xd0]);
+        let (h, n) = text_head(70_000);
+        assert_eq!(n, 10);
+        assert_eq!(&h[..10], &[0x81, 127, 0, 0, 0, 0, 0, 1, 0x11, 0x70]);
+        assert_eq!(PINGS[200], [0x89, 1, 200]);
+    }
+
+    #[test]
+    fn slices_start_at_the_offset() {
+        let parts: [&[u8]; 3] = [b"ab", b"cde", b"f"];
+        let mut out = [IoSlice::new(&[]); 8];
+        let k = slices_from(&parts, 3, &mut out);
+        assert_eq!(k, 2);
+        assert_eq!(&*out[0], b"de");
+        assert_eq!(&*out[1], b"f");
+        assert_eq!(slices_from(&parts, 6, &mut out), 0);
+    }
+}
