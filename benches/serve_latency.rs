@@ -202,6 +202,8 @@ struct Row {
     dropped: u64,
     fps: f64,
     io_ms: f64,
+    /// CPU time per frame of the clients' thread.
+    client_ms: f64,
     /// Bytes per frame a client received.
     frame_bytes: usize,
 }
@@ -261,7 +263,7 @@ fn floor_run(n: usize, frame_bytes: usize, per_client: usize, clients: &tokio::r
     let period = Duration::from_secs_f64(1.0 / 90.0);
     let frames = per_client as u64 + 30;
     let start = std::time::Instant::now();
-    let cpu0 = thread_cpu_ms();
+    let (cpu0, client0) = (thread_cpu_ms(), threads_cpu_ms("client-io"));
     for f in 1..=frames {
         let text = format!("{{\"type\":\"hands\",\"frame\":{f},\"pad\":\"");
         msg[4..4 + text.len()].copy_from_slice(text.as_bytes());
@@ -275,8 +277,20 @@ fn floor_run(n: usize, frame_bytes: usize, per_client: usize, clients: &tokio::r
     let io_ms = (thread_cpu_ms() - cpu0) / frames as f64;
     drop(socks);
     let (lat, bytes) = clients.block_on(collect(tasks));
+    let client_ms = (threads_cpu_ms("client-io") - client0) / frames as f64;
     let (median, p99) = quantiles(lat.clone());
-    Row { median, p99, sent_median: f64::NAN, sent_p99: f64::NAN, messages: lat.len(), dropped: 0, fps, io_ms, frame_bytes: bytes }
+    Row {
+        median,
+        p99,
+        sent_median: f64::NAN,
+        sent_p99: f64::NAN,
+        messages: lat.len(),
+        dropped: 0,
+        fps,
+        io_ms,
+        client_ms,
+        frame_bytes: bytes,
+    }
 }
 
 /// The server, fed by `replay` frames or rendering live, to `n` clients.
@@ -305,9 +319,10 @@ fn server_run(rt: &tokio::runtime::Runtime, replay: Option<Replay>, n: usize, pe
         hub.counters.send_latency.reset();
         let f0 = hub.counters.frames.load(Ordering::Relaxed);
         let d0 = hub.counters.dropped_messages.load(Ordering::Relaxed);
-        let (t0, cpu0) = (std::time::Instant::now(), io_cpu_ms());
+        let (t0, cpu0, client0) = (std::time::Instant::now(), io_cpu_ms(), threads_cpu_ms("client-io"));
         let (lat, bytes) = collect(tasks).await;
         let frames = (hub.counters.frames.load(Ordering::Relaxed) - f0) as f64;
+        let client_ms = (threads_cpu_ms("client-io") - client0) / frames.max(1.0);
         let fps = frames / t0.elapsed().as_secs_f64();
         let io_ms = (io_cpu_ms() - cpu0) / frames.max(1.0);
         let (median, p99) = quantiles(lat.clone());
@@ -316,7 +331,18 @@ fn server_run(rt: &tokio::runtime::Runtime, replay: Option<Replay>, n: usize, pe
         let sq = |p: f64| sl.quantile_us(p).map_or(f64::NAN, |u| u as f64 / 1000.0);
         let dropped = hub.counters.dropped_messages.load(Ordering::Relaxed) - d0;
         running.stop().await;
-        Row { median, p99, sent_median: sq(0.5), sent_p99: sq(0.99), messages: lat.len(), dropped, fps, io_ms, frame_bytes: bytes }
+        Row {
+            median,
+            p99,
+            sent_median: sq(0.5),
+            sent_p99: sq(0.99),
+            messages: lat.len(),
+            dropped,
+            fps,
+            io_ms,
+            client_ms,
+            frame_bytes: bytes,
+        }
     })
 }
 
@@ -363,7 +389,7 @@ fn main() {
         if pinned { "writers on core 0, clients on core 1" } else { "not pinned" }
     );
     println!(
-        "{:>8} {:>8} {:>4} {:>10} {:>10} {:>10} {:>14} {:>14} {:>9} {:>7} {:>15} {:>8}",
+        "{:>8} {:>8} {:>4} {:>10} {:>10} {:>10} {:>14} {:>14} {:>9} {:>7} {:>15} {:>15} {:>8}",
         "source",
         "clients",
         "run",
@@ -375,6 +401,7 @@ fn main() {
         "dropped",
         "fps",
         "io_cpu_ms/frame",
+        "client_ms/frame",
         "bytes"
     );
     let mut summary: Vec<(&str, usize, Vec<Row>)> = Vec::new();
@@ -393,7 +420,7 @@ fn main() {
                 }
                 let label = if run == 0 { "warm".to_string() } else { run.to_string() };
                 println!(
-                    "{:>8} {:>8} {:>4} {:>10} {:>10.3} {:>10.3} {:>14} {:>14} {:>9} {:>7.1} {:>15.3} {:>8}",
+                    "{:>8} {:>8} {:>4} {:>10} {:>10.3} {:>10.3} {:>14} {:>14} {:>9} {:>7.1} {:>15.3} {:>15.3} {:>8}",
                     kind,
                     n,
                     label,
@@ -405,6 +432,7 @@ fn main() {
                     row.dropped,
                     row.fps,
                     row.io_ms,
+                    row.client_ms,
                     row.frame_bytes
                 );
                 if run > 0 {
@@ -478,11 +506,16 @@ fn stat_ticks(stat: &str) -> u64 {
 /// transports) have used, from `/proc/self/task/*/stat` (clock ticks of 10 ms, the kernel's
 /// usual USER_HZ).
 fn io_cpu_ms() -> f64 {
+    threads_cpu_ms("server-io")
+}
+
+/// CPU time (ms) of the threads whose name starts with `prefix`.
+fn threads_cpu_ms(prefix: &str) -> f64 {
     let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
     let mut ticks = 0u64;
     for t in tasks.flatten() {
         let comm = std::fs::read_to_string(t.path().join("comm")).unwrap_or_default();
-        if !comm.starts_with("server-io") {
+        if !comm.starts_with(prefix) {
             continue;
         }
         ticks += stat_ticks(&std::fs::read_to_string(t.path().join("stat")).unwrap_or_default());

@@ -120,6 +120,52 @@ async fn a_third_node_serves_the_hands_of_two_others() {
     }
 }
 
+/// The TUIO 1.1 2Dcur bundle of a packet: its source name and its alive session ids.
+fn cursors(packet: &[u8]) -> Option<(String, Vec<i32>)> {
+    use rosc::{OscPacket, OscType};
+    let (_, OscPacket::Bundle(b)) = rosc::decoder::decode_udp(packet).ok()? else { return None };
+    let msgs: Vec<_> = b.content.iter().filter_map(|p| if let OscPacket::Message(m) = p { Some(m) } else { None }).collect();
+    if msgs.first()?.addr != "/tuio/2Dcur" {
+        return None;
+    }
+    let arg = |m: &rosc::OscMessage, i: usize| m.args.get(i).cloned();
+    let Some(OscType::String(source)) = arg(msgs[0], 1) else { return None };
+    let alive = msgs.iter().find(|m| matches!(m.args.first(), Some(OscType::String(s)) if s == "alive"))?;
+    let ids = alive.args[1..].iter().filter_map(|a| if let OscType::Int(i) = a { Some(*i) } else { None }).collect();
+    Some((source, ids))
+}
+
+/// A node serves another node's touches to its own TUIO clients, under that node's source
+/// name and with session ids of their own; when that node goes, its touches are lifted.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(touchless_mosquitto), ignore = "needs mosquitto (apt-get install mosquitto)")]
+async fn another_nodes_touches_reach_this_nodes_tuio_clients() {
+    let broker = Broker::start();
+    let udp = tokio::net::UdpSocket::bind("127.0.0.1:0").await.expect("UDP");
+    let a = serve::start(node(&["synth:swipe"], &broker.url(), "a", &[])).await.expect("a starts");
+    let mut file = node(&["synth:idle"], &broker.url(), "c", &["a"]);
+    file.server.tuio = vec![udp.local_addr().expect("addr").to_string()];
+    let c = serve::start(file).await.expect("c starts");
+    let mut buf = vec![0u8; 65536];
+    let mut recv = async |within: Duration, want: &dyn Fn(&[i32]) -> bool| {
+        let t0 = Instant::now();
+        while t0.elapsed() < within {
+            let Ok(Ok(n)) = tokio::time::timeout(Duration::from_secs(1), udp.recv(&mut buf)).await else { continue };
+            if let Some((source, ids)) = cursors(&buf[..n]).filter(|(s, _)| s == "touchless:0@a") {
+                if want(&ids) {
+                    return Some((source, ids));
+                }
+            }
+        }
+        None
+    };
+    let (_, ids) = recv(Duration::from_secs(30), &|ids| !ids.is_empty()).await.expect("node a's cursors over TUIO");
+    assert!(ids.iter().all(|&i| i >= 1 << 20), "remote session ids stay apart from local ones: {ids:?}");
+    a.stop().await;
+    assert!(recv(Duration::from_secs(5), &|ids| ids.is_empty()).await.is_some(), "node a's touches were never lifted");
+    c.stop().await;
+}
+
 /// A node that dies without a word is seen offline at once through its last will; one that
 /// stops says so itself.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

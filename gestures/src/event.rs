@@ -1,7 +1,7 @@
 //! What the gesture layer emits: gesture events and touch points.
 
 use serde::ser::{SerializeMap, Serializer};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The gesture kinds: the spec's table, plus `cursor`, the continuous pointer of the
 /// cursor-and-select gesture (its click is the `select` event).
@@ -241,7 +241,7 @@ impl Serialize for GestureEvent {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TouchPhase {
     Down,
@@ -249,8 +249,9 @@ pub enum TouchPhase {
     Up,
 }
 
-/// A fingertip as a touch point, mapped to the screen through the interaction box.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// A fingertip as a touch point, mapped to the screen through the interaction box. Read
+/// back from JSON too: a node serves another node's touches over TUIO.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Touch {
     /// The fingertip's track id.
     pub id: u32,

@@ -282,7 +282,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         None => (None, None),
     };
     let mqtt = match c.mqtt.as_ref().filter(|m| !m.url.is_empty()) {
-        Some(m) => Some(mqtt::start(m, hub.clone(), shutdown_rx.clone())?),
+        Some(m) => Some(mqtt::start(m, hub.clone(), file.gestures.touch, shutdown_rx.clone())?),
         None => None,
     };
     let room = room::start(&c.room, hub.clone(), shutdown_rx.clone());

@@ -19,7 +19,9 @@ use rumqttc::{AsyncClient, Event, EventLoop, LastWill, MqttOptions, Packet, QoS}
 use serde::{Deserialize, Serialize};
 use tokio::sync::{broadcast, watch};
 
-use super::hub::{FrameMsg, GestureMsg, Hub};
+use super::hub::{FrameMsg, GestureMsg, Hub, TuioMsg};
+use crate::protocol::tuio;
+use touchless_gestures::Touch;
 
 /// The `[server.mqtt]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -115,7 +117,13 @@ fn check_node(node: &str) -> anyhow::Result<()> {
 /// Connect to the broker (in the background: a broker that is down is retried) and start
 /// publishing, and serving the subscribed nodes. Returns the task, which ends on shutdown
 /// after publishing the node offline.
-pub fn start(cfg: &MqttConfig, hub: Arc<Hub>, shutdown: watch::Receiver<bool>) -> anyhow::Result<tokio::task::JoinHandle<()>> {
+/// `touch` maps other nodes' touches for this node's TUIO clients.
+pub fn start(
+    cfg: &MqttConfig,
+    hub: Arc<Hub>,
+    touch: touchless_gestures::config::TouchConfig,
+    shutdown: watch::Receiver<bool>,
+) -> anyhow::Result<tokio::task::JoinHandle<()>> {
     let (host, port, tls) = parse_url(&cfg.url)?;
     check_node(&cfg.node)?;
     let status_topic = format!("touchless/{}/status", cfg.node);
@@ -132,7 +140,7 @@ pub fn start(cfg: &MqttConfig, hub: Arc<Hub>, shutdown: watch::Receiver<bool>) -
         opts.set_credentials(u, pass.unwrap_or_default());
     }
     let (client, eventloop) = AsyncClient::new(opts, QUEUE);
-    let node = Node { name: cfg.node.clone(), status_topic, subscribe: cfg.subscribe.clone(), client, hub };
+    let node = Node { name: cfg.node.clone(), status_topic, subscribe: cfg.subscribe.clone(), client, hub, touch };
     Ok(tokio::spawn(node.run(eventloop, shutdown)))
 }
 
@@ -156,16 +164,20 @@ struct Node {
     subscribe: Vec<String>,
     client: AsyncClient,
     hub: Arc<Hub>,
+    touch: touchless_gestures::config::TouchConfig,
 }
 
 impl Node {
     async fn run(self, mut eventloop: EventLoop, mut shutdown: watch::Receiver<bool>) {
         let mut frames = self.hub.frames.subscribe();
         let mut gestures = self.hub.gestures.subscribe();
-        let mut remote = Remote::new(&self.name, self.hub.clone());
+        let mut remote = Remote::new(&self.name, self.hub.clone(), self.touch);
         let mut down_since: Option<Instant> = None;
+        let mut tick = tokio::time::interval(REMOTE_QUIET / 2);
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         loop {
             tokio::select! {
+                _ = tick.tick() => remote.lift_quiet(Instant::now()),
                 ev = eventloop.poll() => match ev {
                     Ok(Event::Incoming(Packet::ConnAck(_))) => {
                         if let Some(t) = down_since.take() {
@@ -264,11 +276,15 @@ struct Remote {
     ids: HashMap<(String, u32), u32>,
     /// A remote source's hands waiting for the same frame's touches.
     pending: HashMap<u32, (u64, f64, Utf8Bytes)>,
+    touch: touchless_gestures::config::TouchConfig,
+    /// Each remote source's last TUIO frame: when, its source name, its number, and whether
+    /// it had touches down.
+    last_tuio: HashMap<u32, (Instant, String, u64, bool)>,
 }
 
 impl Remote {
-    fn new(own: &str, hub: Arc<Hub>) -> Self {
-        Remote { own: own.to_string(), hub, ids: HashMap::new(), pending: HashMap::new() }
+    fn new(own: &str, hub: Arc<Hub>, touch: touchless_gestures::config::TouchConfig) -> Self {
+        Remote { own: own.to_string(), hub, ids: HashMap::new(), pending: HashMap::new(), touch, last_tuio: HashMap::new() }
     }
 
     fn handle(&mut self, topic: &str, payload: &[u8]) {
@@ -297,6 +313,7 @@ impl Remote {
             "touches" => {
                 if let Some((f, t, h)) = self.pending.remove(&id) {
                     if f == frame {
+                        self.send_tuio(id, node, source, f, &json);
                         self.send_frame(id, f, t, h, json);
                     } else {
                         self.send_frame(id, f, t, h, empty_touches(node, source, f, t));
@@ -322,6 +339,34 @@ impl Remote {
         Some(id)
     }
 
+    /// Another node's touches for this node's TUIO clients, while any listens, under the
+    /// TUIO source `touchless:SOURCE@NODE`.
+    fn send_tuio(&mut self, id: u32, node: &str, source: u32, frame: u64, touches_json: &Utf8Bytes) {
+        if self.hub.tuio.receiver_count() == 0 {
+            return;
+        }
+        let Some(touches) = remote_touches(id, touches_json.as_str()) else {
+            Hub::inc(&self.hub.counters.bad_client_messages, 1);
+            return;
+        };
+        let name = format!("touchless:{source}@{node}");
+        tuio_frame(&self.hub, &self.touch, &name, frame, &touches);
+        let down = touches.iter().any(|t| t.phase != touchless_gestures::TouchPhase::Up);
+        self.last_tuio.insert(id, (Instant::now(), name, frame, down));
+    }
+
+    /// A remote source whose frames stopped coming (its node died, or the broker went) with
+    /// touches down: a frame with none, so that TUIO clients lift them.
+    fn lift_quiet(&mut self, now: Instant) {
+        for (at, name, frame, down) in self.last_tuio.values_mut() {
+            if *down && now.saturating_duration_since(*at) > REMOTE_QUIET {
+                *frame += 1;
+                tuio_frame(&self.hub, &self.touch, name, *frame, &[]);
+                *down = false;
+            }
+        }
+    }
+
     fn send_frame(&self, id: u32, frame: u64, t_ms: f64, hands_json: Utf8Bytes, touches_json: Utf8Bytes) {
         let m = FrameMsg {
             source: id,
@@ -336,6 +381,43 @@ impl Remote {
         };
         let _ = self.hub.frames.send(Arc::new(m));
     }
+}
+
+/// How long a remote source may send nothing before its touches are lifted for TUIO clients.
+const REMOTE_QUIET: Duration = Duration::from_millis(500);
+
+/// One TUIO frame of another node's source `name` for this node's TUIO clients: TUIO 1.1
+/// cursors (2D and 3D; no blobs: a hand's extent does not travel over MQTT) and TUIO 2.0
+/// pointers.
+fn tuio_frame(hub: &Hub, cfg: &touchless_gestures::config::TouchConfig, name: &str, frame: u64, touches: &[Touch]) {
+    let fseq = frame as i32;
+    let time = rosc::OscTime::try_from(std::time::SystemTime::now()).unwrap_or(rosc::OscTime { seconds: 0, fractional: 1 });
+    let tuio1 = tuio::tuio1_bundles(&crate::track::TrackedFrame::default(), touches, fseq, name, cfg);
+    let _ = hub.tuio.send(Arc::new(TuioMsg {
+        tuio1: tuio1.into_iter().map(axum::body::Bytes::from).collect(),
+        tuio2: axum::body::Bytes::from(tuio::tuio2_bundle(touches, fseq, time, (0, 0), name, cfg)),
+    }));
+}
+
+/// Bits of a TUIO session id left to the remote source's own touch and hand ids; above them,
+/// which remote source (from 1), so that no two nodes' touches share an id, nor this node's.
+const REMOTE_ID_BITS: u32 = 20;
+
+/// Another node's touches message, read back, with its touch and hand ids moved into the
+/// range of its local source id `id`.
+fn remote_touches(id: u32, json: &str) -> Option<Vec<Touch>> {
+    #[derive(serde::Deserialize)]
+    struct Touches {
+        touches: Vec<Touch>,
+    }
+    let mut t = serde_json::from_str::<Touches>(json).ok()?.touches;
+    let base = (id - REMOTE_SOURCE_BASE + 1) << REMOTE_ID_BITS;
+    let low = (1 << REMOTE_ID_BITS) - 1;
+    for t in &mut t {
+        t.id = base | (t.id & low);
+        t.hand = base | (t.hand & low);
+    }
+    Some(t)
 }
 
 /// A remote message, checked to be a `kind` message, with `node` set on it and on each of
