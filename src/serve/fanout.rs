@@ -1,21 +1,21 @@
 //! The `/ws` JSON stream's fan-out: each frame's messages are encoded once, by the engine,
-//! and a few writer tasks (one per core) put them on every client's socket. Each writer owns
-//! a share of the clients and, per frame, makes one non-blocking vectored write of the shared
-//! buffers to each socket in turn: no task is woken per client per frame. What a full socket
-//! does not take waits in that client's own buffer, ahead of anything later, and the client's
-//! task finishes it once the socket drains.
+//! and the engine's own thread then puts them on every client's socket, as the loopback
+//! floor's one writer does: per frame, one non-blocking vectored write of the shared buffers
+//! to each socket in turn. No task is woken per client, nor any per frame. Frames from other
+//! nodes and the room channel come through the hub, and one writer task does the same for
+//! them. What a full socket does not take waits in that client's own buffer, ahead of
+//! anything later, and the client's task finishes it once the socket drains: the engine never
+//! waits on a socket.
 //!
 //! Each client's task only reads: subscriptions, pings, and the Pongs that pace it (`pace`).
 //! Its replies go through the same buffer, so every message leaves whole and in order.
 
 use std::io::{self, IoSlice};
 use std::pin::Pin;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::task::{Context, Poll, Waker};
-#[cfg(test)]
-use std::time::Duration;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -24,8 +24,9 @@ use hyper_util::rt::TokioIo;
 use tokio::io::{AsyncRead, AsyncWrite, ReadBuf, ReadHalf, WriteHalf};
 use tokio::sync::{broadcast, Notify};
 
-use super::hub::{FrameMsg, GestureMsg, Hub};
+use super::hub::{FrameMsg, GestureMsg, Hub, PreviewMsg};
 use super::pace::Pacer;
+use super::room::SourcePose;
 use super::transport::{self, AppState, Pace};
 use crate::protocol::ws_json::{Channel, Subscription};
 
@@ -231,23 +232,17 @@ impl Conn {
     }
 
     /// One frame for this client, paced by its reading.
-    fn frame(&self, m: &FrameMsg, st: &AppState, hub: &Hub) {
+    fn frame(&self, m: &FrameMsg, f: &Fanout, hub: &Hub) {
         let mut o = self.lock();
         if o.gone || !transport::wants_frame(m, &o.sub) {
             return;
         }
-        let ping = match transport::pace(&mut o.pacer, st) {
-            Pace::Send(ping) => ping,
-            Pace::Drop => return,
-            Pace::Cut => {
-                o.gone = true;
-                self.wake.notify_one();
-                return;
-            }
+        let Some(ping) = self.pace(&mut o, f, hub) else {
+            return;
         };
-        let msgs = transport::frame_out(m, &o.sub, st);
+        let msgs = transport::frame_out(m, &o.sub, &f.room_poses);
         let heads = msgs.each_ref().map(|t| t.as_ref().map(|t| text_head(t.len())));
-        let mut parts: [&[u8]; 7] = [&[]; 7];
+        let mut parts: [&[u8]; 5] = [&[]; 5];
         let mut n = 0;
         for (t, h) in msgs.iter().zip(&heads) {
             if let (Some(t), Some((h, hl))) = (t, h) {
@@ -267,6 +262,36 @@ impl Conn {
             Hub::inc(&hub.counters.messages_sent, n as u64);
             if m.source != super::room::ROOM_SOURCE {
                 hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
+            }
+        }
+    }
+
+    /// A depth preview, paced as frames are.
+    fn preview(&self, m: &PreviewMsg, f: &Fanout, hub: &Hub) {
+        let mut o = self.lock();
+        if o.gone || !o.sub.wants(Channel::Preview) || !o.sub.source_ok(m.source) {
+            return;
+        }
+        let Some(ping) = self.pace(&mut o, f, hub) else {
+            return;
+        };
+        let (h, hl) = text_head(m.json.len());
+        let ping: &[u8] = ping.map_or(&[], |p| &PINGS[usize::from(p[0])]);
+        if self.put(&mut o, &[&h[..hl], m.json.as_str().as_bytes(), ping]) {
+            Hub::inc(&hub.counters.messages_sent, 1);
+        }
+    }
+
+    /// Whether a paced message goes (with the Ping due after it); a stalled client is marked
+    /// to go.
+    fn pace(&self, o: &mut Out, f: &Fanout, hub: &Hub) -> Option<Option<&'static [u8]>> {
+        match transport::pace_within(&mut o.pacer, f.stall_timeout, hub) {
+            Pace::Send(ping) => Some(ping),
+            Pace::Drop => None,
+            Pace::Cut => {
+                o.gone = true;
+                self.wake.notify_one();
+                None
             }
         }
     }
@@ -322,38 +347,37 @@ impl AsyncWrite for ConnIo {
     }
 }
 
-/// The clients of one writer.
-#[derive(Default)]
-struct Share {
+/// The `/ws` clients, and what writing to them needs.
+pub struct Fanout {
     conns: Mutex<Vec<Arc<Conn>>>,
-    changed: AtomicBool,
+    /// Bumped whenever a client comes or goes, so that writers refresh their lists.
+    generation: AtomicU64,
+    stall_timeout: Duration,
+    /// The sources' poses in the room frame (for hands encoded again for a client's filter).
+    room_poses: Arc<[SourcePose]>,
 }
 
-/// The writers, and where a new client goes.
-pub struct Fanout {
-    shares: Vec<Arc<Share>>,
+/// One writer's own list of the clients, brought up to date when clients came or went (an
+/// allocation only then).
+#[derive(Default)]
+pub struct Clients {
+    generation: u64,
+    conns: Vec<Arc<Conn>>,
 }
 
 impl Fanout {
-    /// `writers` shares (at least one), each written by its own task once [`Fanout::start`]ed.
-    pub fn new(writers: usize) -> Arc<Fanout> {
-        Arc::new(Fanout { shares: (0..writers.max(1)).map(|_| Arc::new(Share::default())).collect() })
+    pub fn new(stall_timeout: Duration, room_poses: Arc<[SourcePose]>) -> Arc<Fanout> {
+        Arc::new(Fanout { conns: Mutex::new(Vec::new()), generation: AtomicU64::new(1), stall_timeout, room_poses })
     }
 
-    /// One writer per core (at most four): each core writes a share of the sockets.
-    pub fn per_core() -> Arc<Fanout> {
-        Fanout::new(std::thread::available_parallelism().map_or(1, |n| n.get()).min(4))
+    /// Start the writer task of frames that no engine of this node writes itself (other
+    /// nodes', the room channel's) on the current runtime.
+    pub fn start(self: &Arc<Self>, st: &AppState) {
+        tokio::spawn(write_loop(self.clone(), st.clone()));
     }
 
-    /// Start the writer tasks on the current runtime.
-    pub fn start(&self, st: &AppState) {
-        for s in &self.shares {
-            tokio::spawn(write_loop(s.clone(), st.clone()));
-        }
-    }
-
-    /// Take over an upgraded connection: the client's socket becomes a [`Conn`] in the
-    /// least loaded share, and a WebSocket over [`ConnIo`] for its task to read.
+    /// Take over an upgraded connection: the client's socket becomes a [`Conn`], and a
+    /// WebSocket over [`ConnIo`] for its task to read.
     pub async fn accept(&self, upgraded: Upgraded, st: &AppState) -> (Arc<Conn>, tokio_tungstenite::WebSocketStream<ConnIo>) {
         let (rd, wr) = tokio::io::split(TokioIo::new(upgraded));
         let out = Out { io: wr, pending: Vec::new(), done: 0, pacer: Pacer::new(st.max_lag), sub: Subscription::default(), gone: false };
@@ -369,13 +393,47 @@ impl Fanout {
 
     /// Start writing frames to `conn` (after its hello).
     pub fn serve(&self, conn: &Arc<Conn>) {
-        let share = self.shares.iter().min_by_key(|s| s.conns.lock().map(|c| c.len()).unwrap_or(usize::MAX));
-        if let Some(s) = share {
-            if let Ok(mut c) = s.conns.lock() {
-                c.push(conn.clone());
-            }
-            s.changed.store(true, Ordering::Release);
+        if let Ok(mut c) = self.conns.lock() {
+            c.push(conn.clone());
         }
+        self.generation.fetch_add(1, Ordering::Release);
+    }
+
+    /// The client of `conn` is gone: the writers let it go.
+    pub fn remove(&self, conn: &Conn) {
+        conn.closed.store(true, Ordering::Release);
+        self.generation.fetch_add(1, Ordering::Release);
+    }
+
+    /// Bring a writer's list up to date.
+    fn refresh(&self, mine: &mut Clients) {
+        let g = self.generation.load(Ordering::Acquire);
+        if g == mine.generation {
+            return;
+        }
+        if let Ok(mut all) = self.conns.lock() {
+            all.retain(|c| !c.closed.load(Ordering::Acquire));
+            mine.conns.clone_from(&all);
+            mine.generation = g;
+        }
+    }
+
+    /// Write one frame to every client that wants it, paced by each one's reading.
+    pub fn frame(&self, mine: &mut Clients, m: &FrameMsg, hub: &Hub) {
+        self.refresh(mine);
+        mine.conns.iter().for_each(|c| c.frame(m, self, hub));
+    }
+
+    /// Write one gesture message to every client that wants it.
+    pub fn gesture(&self, mine: &mut Clients, m: &GestureMsg, hub: &Hub) {
+        self.refresh(mine);
+        mine.conns.iter().for_each(|c| c.gesture(m, hub));
+    }
+
+    /// Write one depth preview to every client that wants it, paced.
+    pub fn preview(&self, mine: &mut Clients, m: &PreviewMsg, hub: &Hub) {
+        self.refresh(mine);
+        mine.conns.iter().for_each(|c| c.preview(m, self, hub));
     }
 }
 
@@ -402,50 +460,39 @@ impl Conn {
     pub async fn drain(&self) -> io::Result<()> {
         std::future::poll_fn(|cx| self.lock().poll_drain(cx)).await
     }
-    /// The client's task is over: the writers let it go.
-    pub fn close(&self) {
-        self.closed.store(true, Ordering::Release);
-    }
 }
 
-/// One writer: every frame and gesture message to each client of its share.
-async fn write_loop(share: Arc<Share>, st: AppState) {
+/// Whether a hub source id is one this node's engines write themselves.
+fn local(source: u32) -> bool {
+    source < super::mqtt::REMOTE_SOURCE_BASE
+}
+
+/// The writer of the frames and gesture messages no engine of this node writes: other
+/// nodes' (over MQTT) and the room channel's.
+async fn write_loop(f: Arc<Fanout>, st: AppState) {
     let hub = st.hub.clone();
     let mut frames = hub.frames.subscribe();
     let mut gestures = hub.gestures.subscribe();
     let mut shutdown = st.shutdown.clone();
-    let mut conns: Vec<Arc<Conn>> = Vec::new();
+    let mut mine = Clients::default();
     let mut stop = std::pin::pin!(shutdown.changed());
     loop {
-        refresh(&share, &mut conns);
         tokio::select! {
             biased;
             r = frames.recv() => match r {
-                Ok(m) => conns.iter().for_each(|c| c.frame(&m, &st, &hub)),
-                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * conns.len() as u64),
+                Ok(m) if !local(m.source) => f.frame(&mut mine, &m, &hub),
+                Ok(_) => {}
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * mine.conns.len() as u64),
                 Err(broadcast::error::RecvError::Closed) => break,
             },
             r = gestures.recv() => match r {
-                Ok(m) => conns.iter().for_each(|c| c.gesture(&m, &hub)),
-                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * conns.len() as u64),
+                Ok(m) if !local(m.source) => f.gesture(&mut mine, &m, &hub),
+                Ok(_) => {}
+                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * mine.conns.len() as u64),
                 Err(broadcast::error::RecvError::Closed) => break,
             },
             _ = &mut stop => break,
         }
-        if conns.iter().any(|c| c.closed.load(Ordering::Acquire)) {
-            share.changed.store(true, Ordering::Release);
-        }
-    }
-}
-
-/// The writer's own list of its clients, brought up to date when clients came or went.
-fn refresh(share: &Share, conns: &mut Vec<Arc<Conn>>) {
-    if !share.changed.swap(false, Ordering::AcqRel) {
-        return;
-    }
-    if let Ok(mut all) = share.conns.lock() {
-        all.retain(|c| !c.closed.load(Ordering::Acquire));
-        conns.clone_from(&all);
     }
 }
 

@@ -25,10 +25,18 @@ pub struct FrameMsg {
     pub done: Instant,
     pub hands_json: Utf8Bytes,
     pub touches_json: Utf8Bytes,
-    pub preview_json: Option<Utf8Bytes>,
     /// For clients that filter by user: the data to encode again.
     pub hands: Vec<TrackedHand>,
     pub touches: Vec<Touch>,
+}
+
+/// A depth preview of one source's frame, encoded after the frame's own messages are written
+/// (it is the largest, and no client of the hands should wait for it); only `/ws` clients
+/// get it.
+#[derive(Debug)]
+pub struct PreviewMsg {
+    pub source: u32,
+    pub json: Utf8Bytes,
 }
 
 /// One frame of one source in TUIO, encoded after the JSON frame is published (so the

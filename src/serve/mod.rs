@@ -209,6 +209,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
     anyhow::ensure!(!sources.is_empty(), "no source: give --source or server.sources");
     let (tuio1, tuio2) = (resolve(&c.tuio)?, resolve(&c.tuio2)?);
     let hub = hub::Hub::new(c.client_queue_frames, c.client_queue_gestures);
+    let ws_fanout = fanout::Fanout::new(Duration::from_millis(c.stall_timeout_ms), c.room.sources.clone().into());
     let stop = Arc::new(AtomicBool::new(false));
     let mut threads = Vec::new();
     let host = addr.ip().to_string();
@@ -244,7 +245,12 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
                 gestures_ms: 0.0,
             });
         }
-        let opts = runner::RunOpts { preview_fps: c.preview_fps, host: host.clone(), pose: c.room.pose(i as u32).copied() };
+        let opts = runner::RunOpts {
+            preview_fps: c.preview_fps,
+            host: host.clone(),
+            pose: c.room.pose(i as u32).copied(),
+            fanout: ws_fanout.clone(),
+        };
         threads.push(runner::spawn(i as u32, src, file.engine(), hub.clone(), stop.clone(), opts)?);
     }
     let (shutdown, shutdown_rx) = tokio::sync::watch::channel(false);
@@ -259,7 +265,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         leap_space: c.leap_space,
         gestures: file.gestures,
         room_poses: c.room.sources.clone().into(),
-        fanout: fanout::Fanout::per_core(),
+        fanout: ws_fanout,
         shutdown: shutdown_rx.clone(),
     };
     st.fanout.start(&st);

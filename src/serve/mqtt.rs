@@ -368,17 +368,8 @@ impl Remote {
     }
 
     fn send_frame(&self, id: u32, frame: u64, t_ms: f64, hands_json: Utf8Bytes, touches_json: Utf8Bytes) {
-        let m = FrameMsg {
-            source: id,
-            frame,
-            t_ms,
-            done: Instant::now(),
-            hands_json,
-            touches_json,
-            preview_json: None,
-            hands: Vec::new(),
-            touches: Vec::new(),
-        };
+        let m =
+            FrameMsg { source: id, frame, t_ms, done: Instant::now(), hands_json, touches_json, hands: Vec::new(), touches: Vec::new() };
         let _ = self.hub.frames.send(Arc::new(m));
     }
 }

@@ -148,7 +148,6 @@ pub fn start(cfg: &RoomConfig, hub: Arc<Hub>, mut shutdown: watch::Receiver<bool
                         done: Instant::now(),
                         hands_json: json,
                         touches_json: Utf8Bytes::from_static(""),
-                        preview_json: None,
                         hands: Vec::new(),
                         touches: Vec::new(),
                     };

@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 use axum::body::Bytes;
 use rosc::OscTime;
 
-use super::hub::{FrameMsg, GestureMsg, Hub, SourceState, TuioMsg};
+use super::fanout::{Clients, Fanout};
+use super::hub::{FrameMsg, GestureMsg, Hub, PreviewMsg, SourceState, TuioMsg};
 use crate::depth::DepthFrame;
 use crate::engine::{EngineConfig, Stage};
 use crate::pipeline::Pipeline;
@@ -22,6 +23,8 @@ pub struct RunOpts {
     pub host: String,
     /// The source's pose in the room frame, when it has one.
     pub pose: Option<super::room::SourcePose>,
+    /// The `/ws` clients, which the engine thread writes its own frames to.
+    pub fanout: Arc<Fanout>,
 }
 
 /// The last [`Ring::LEN`] times of one stage (ms), for the status's medians.
@@ -96,6 +99,9 @@ struct Runner {
     source_name: String,
     pose: Option<super::room::SourcePose>,
     source1: String,
+    fanout: Arc<Fanout>,
+    /// This thread's list of the `/ws` clients.
+    clients: Clients,
 }
 
 /// What reading a frame gave.
@@ -134,6 +140,8 @@ impl Runner {
             source_name: format!("touchless:{id}@{}", opts.host),
             pose: opts.pose,
             source1: format!("touchless@{}", opts.host),
+            fanout: opts.fanout.clone(),
+            clients: Clients::default(),
             src,
             config,
             hub,
@@ -245,16 +253,11 @@ impl Runner {
         }
     }
 
-    /// The frame's JSON messages (hands, touches, a preview now and then) and its gestures.
+    /// The frame's JSON messages (hands, touches), its gestures, then now and then a preview.
     fn publish(&mut self, t_ms: f64, done: Instant) {
         let (id, n, hub) = (self.id, self.n, &self.hub);
         let hands = self.pipeline.tracked.hands();
         let to_room = self.pose.map(|p| move |q| p.apply(q));
-        let preview_json = (n % self.preview_every == 0).then(|| {
-            let (width, height, near_mm, far_mm) = preview(&self.frame, &mut self.prev_buf);
-            let image = ws_json::Preview { width, height, near_mm, far_mm, depth: &self.prev_buf };
-            ws_json::preview_msg(id, n, t_ms, &image).into()
-        });
         let msg = FrameMsg {
             source: id,
             frame: n,
@@ -263,7 +266,6 @@ impl Runner {
             hands_json: ws_json::hands_msg(id, n, t_ms, hands, |_| true, to_room.as_ref().map(|f| f as &dyn Fn([f32; 3]) -> [f32; 3]))
                 .into(),
             touches_json: ws_json::touches_msg(id, n, t_ms, &self.pipeline.touches, |_| true).into(),
-            preview_json,
             hands: hands.to_vec(),
             touches: self.pipeline.touches.clone(),
         };
@@ -273,11 +275,23 @@ impl Runner {
                 slot.store(ns, std::sync::atomic::Ordering::Relaxed);
             }
         }
-        let _ = hub.frames.send(Arc::new(msg));
+        // The other transports (LeapJS, MQTT, the room) wake first; then this thread writes
+        // the frame to the `/ws` clients itself, as the loopback floor's one writer does.
+        let msg = Arc::new(msg);
+        let _ = hub.frames.send(msg.clone());
+        self.fanout.frame(&mut self.clients, &msg, hub);
         let events = &self.pipeline.events;
         if let Some(json) = ws_json::gestures_msg(id, n, t_ms, events, |_| true) {
             Hub::inc(&hub.counters.gesture_events, events.len() as u64);
-            let _ = hub.gestures.send(Arc::new(GestureMsg { source: id, frame: n, t_ms, json: json.into(), events: events.clone() }));
+            let g = Arc::new(GestureMsg { source: id, frame: n, t_ms, json: json.into(), events: events.clone() });
+            let _ = hub.gestures.send(g.clone());
+            self.fanout.gesture(&mut self.clients, &g, hub);
+        }
+        if n % self.preview_every == 0 {
+            let (width, height, near_mm, far_mm) = preview(&self.frame, &mut self.prev_buf);
+            let image = ws_json::Preview { width, height, near_mm, far_mm, depth: &self.prev_buf };
+            let p = PreviewMsg { source: id, json: ws_json::preview_msg(id, n, t_ms, &image).into() };
+            self.fanout.preview(&mut self.clients, &p, hub);
         }
     }
 

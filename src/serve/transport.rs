@@ -286,16 +286,21 @@ pub(super) enum Pace {
 
 /// A frame for a client paced by its reading.
 pub(super) fn pace(p: &mut Pacer, st: &AppState) -> Pace {
+    pace_within(p, st.stall_timeout, &st.hub)
+}
+
+/// A frame for a client paced by its reading, cut off once stalled for `stall`.
+pub(super) fn pace_within(p: &mut Pacer, stall: Duration, hub: &Hub) -> Pace {
     let now = Instant::now();
     if p.may_send(now) {
         return Pace::Send(p.sent(now));
     }
-    if p.stalled(now, st.stall_timeout) {
-        Hub::inc(&st.hub.counters.slow_disconnects, 1);
-        tracing::info!("disconnected a client that read nothing for {:?}", st.stall_timeout);
+    if p.stalled(now, stall) {
+        Hub::inc(&hub.counters.slow_disconnects, 1);
+        tracing::info!("disconnected a client that read nothing for {stall:?}");
         return Pace::Cut;
     }
-    Hub::inc(&st.hub.counters.dropped_messages, 1);
+    Hub::inc(&hub.counters.dropped_messages, 1);
     Pace::Drop
 }
 
@@ -310,7 +315,7 @@ async fn json_client(upgraded: hyper::upgrade::Upgraded, st: AppState) {
     use tungstenite::Message as M;
     let _g = Gauge::new("ws", st.hub.clone());
     let (conn, ws) = st.fanout.accept(upgraded, &st).await;
-    let _done = CloseOnDrop(conn.clone());
+    let _done = CloseOnDrop(conn.clone(), st.fanout.clone());
     let (mut tx, mut rx) = ws.split();
     let descs = st.hub.descs.lock().map(|d| d.clone()).unwrap_or_default();
     let hello = serde_json::to_string(&Hello::new(&descs, st.max_message_bytes)).unwrap_or_default();
@@ -367,10 +372,10 @@ async fn json_client(upgraded: hyper::upgrade::Upgraded, st: AppState) {
 }
 
 /// The writers let a client go once its task ends, however it ends.
-struct CloseOnDrop(Arc<super::fanout::Conn>);
+struct CloseOnDrop(Arc<super::fanout::Conn>, Arc<Fanout>);
 impl Drop for CloseOnDrop {
     fn drop(&mut self) {
-        self.0.close();
+        self.1.remove(&self.0);
     }
 }
 
@@ -407,17 +412,17 @@ pub(super) fn wants_frame(m: &FrameMsg, sub: &Subscription) -> bool {
     if m.source == ROOM_SOURCE {
         return sub.wants(Channel::Room);
     }
-    sub.source_ok(m.source) && (sub.wants(Channel::Hands) || sub.wants(Channel::Touches) || sub.wants(Channel::Preview))
+    sub.source_ok(m.source) && (sub.wants(Channel::Hands) || sub.wants(Channel::Touches))
 }
 
-/// What a frame `wants_frame` passed gives a client with subscription `sub`: its hands,
-/// touches and preview messages, or the room channel's message.
-pub(super) fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> [Option<Utf8Bytes>; 3] {
+/// What a frame `wants_frame` passed gives a client with subscription `sub`: its hands and
+/// touches messages, or the room channel's message.
+pub(super) fn frame_out(m: &FrameMsg, sub: &Subscription, room_poses: &[super::room::SourcePose]) -> [Option<Utf8Bytes>; 2] {
     if m.source == ROOM_SOURCE {
-        return [Some(m.hands_json.clone()), None, None];
+        return [Some(m.hands_json.clone()), None];
     }
     let f = sub.filters_users();
-    let mut out: [Option<Utf8Bytes>; 3] = [None, None, None];
+    let mut out: [Option<Utf8Bytes>; 2] = [None, None];
     if f && is_remote(m.source) {
         // Another node's frame: its hands and touches are only JSON; filter that.
         if sub.wants(Channel::Hands) {
@@ -430,7 +435,7 @@ pub(super) fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> [Opt
     }
     if sub.wants(Channel::Hands) {
         out[0] = Some(if f {
-            let pose = st.room_poses.iter().find(|p| p.source == m.source).copied();
+            let pose = room_poses.iter().find(|p| p.source == m.source).copied();
             let to_room = pose.map(|p| move |q| p.apply(q));
             let to_room = to_room.as_ref().map(|f| f as &dyn Fn([f32; 3]) -> [f32; 3]);
             ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u), to_room).into()
@@ -445,9 +450,6 @@ pub(super) fn frame_out(m: &FrameMsg, sub: &Subscription, st: &AppState) -> [Opt
         } else {
             m.touches_json.clone()
         });
-    }
-    if sub.wants(Channel::Preview) {
-        out[2] = m.preview_json.clone();
     }
     out
 }
