@@ -174,6 +174,22 @@ async fn a_killed_node_is_seen_offline_through_its_last_will() {
     let broker = Broker::start();
     let (client, mut events) = AsyncClient::new(MqttOptions::new("watcher", "127.0.0.1", broker.port), 16);
     client.subscribe("touchless/k/status", QoS::AtLeastOnce).await.expect("subscribe");
+    // The event loop runs on its own: its poll is not cancel-safe, so a timeout around it
+    // could lose a message half read. The statuses come through a channel instead.
+    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+    let watcher = tokio::spawn(async move {
+        loop {
+            match events.poll().await {
+                Ok(Event::Incoming(Packet::Publish(p))) => {
+                    if tx.send(p.payload).is_err() {
+                        break;
+                    }
+                }
+                Ok(_) => {}
+                Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+            }
+        }
+    });
     let mut node = Command::new(env!("CARGO_BIN_EXE_touchless"))
         .args(["serve", "--source", "synth:idle", "--http", "127.0.0.1:0", "--no-tuio", "--no-leap"])
         .args(["--mqtt", &broker.url(), "--mqtt-node", "k"])
@@ -184,9 +200,9 @@ async fn a_killed_node_is_seen_offline_through_its_last_will() {
     let deadline = Instant::now() + Duration::from_secs(40);
     let mut killed_at = None;
     while Instant::now() < deadline {
-        let Ok(ev) = tokio::time::timeout(Duration::from_millis(500), events.poll()).await else { continue };
-        if let Ok(Event::Incoming(Packet::Publish(p))) = ev {
-            let v: serde_json::Value = serde_json::from_slice(&p.payload).expect("status JSON");
+        let Ok(Some(payload)) = tokio::time::timeout(Duration::from_millis(500), rx.recv()).await else { continue };
+        {
+            let v: serde_json::Value = serde_json::from_slice(&payload).expect("status JSON");
             assert_eq!(v["node"], "k");
             statuses.push(v["online"].as_bool().expect("online"));
             if v["online"] == true && killed_at.is_none() {
@@ -201,6 +217,7 @@ async fn a_killed_node_is_seen_offline_through_its_last_will() {
     // Whatever happened above, no node is left running.
     let _ = node.kill();
     let _ = node.wait();
+    watcher.abort();
     assert_eq!(statuses, [true, false], "online, then offline by the will");
     assert!(killed_at.expect("killed").elapsed() < Duration::from_secs(15), "the will came late");
 }

@@ -168,37 +168,25 @@ struct Node {
 }
 
 impl Node {
-    async fn run(self, mut eventloop: EventLoop, mut shutdown: watch::Receiver<bool>) {
+    async fn run(self, eventloop: EventLoop, mut shutdown: watch::Receiver<bool>) {
         let mut frames = self.hub.frames.subscribe();
         let mut gestures = self.hub.gestures.subscribe();
         let mut remote = Remote::new(&self.name, self.hub.clone(), self.touch);
-        let mut down_since: Option<Instant> = None;
+        // The event loop runs in a task of its own: its poll is not cancel-safe (a poll
+        // dropped while connecting makes it connect again, and the broker then takes the
+        // first session over and sends its will), so it is never raced against the rest.
+        let (tx, mut events) = tokio::sync::mpsc::channel(QUEUE);
+        let pump = tokio::spawn(pump(eventloop, tx));
         let mut tick = tokio::time::interval(REMOTE_QUIET / 2);
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         loop {
             tokio::select! {
-                _ = tick.tick() => remote.lift_quiet(Instant::now()),
-                ev = eventloop.poll() => match ev {
-                    Ok(Event::Incoming(Packet::ConnAck(_))) => {
-                        if let Some(t) = down_since.take() {
-                            tracing::info!("MQTT: connected again after {:.1} s", t.elapsed().as_secs_f64());
-                        }
-                        self.on_connect();
-                    }
-                    Ok(Event::Incoming(Packet::Publish(p))) => remote.handle(&p.topic, &p.payload),
-                    Ok(_) => {}
-                    Err(e) => {
-                        if down_since.is_none() {
-                            tracing::warn!("MQTT: broker unreachable ({e}); retrying every second");
-                            down_since = Some(Instant::now());
-                        }
-                        // The next poll reconnects; wait a little first, but keep up with shutdown.
-                        tokio::select! {
-                            _ = tokio::time::sleep(Duration::from_secs(1)) => {}
-                            _ = shutdown.changed() => break,
-                        }
-                    }
+                ev = events.recv() => match ev {
+                    Some(FromBroker::Connected) => self.on_connect(),
+                    Some(FromBroker::Publish(p)) => remote.handle(&p.topic, &p.payload),
+                    None => break,
                 },
+                _ = tick.tick() => remote.lift_quiet(Instant::now()),
                 // Messages this task fell behind on (while it waited out an outage) are the
                 // MQTT queue's drops, not a WebSocket client's.
                 r = frames.recv() => match r {
@@ -214,7 +202,7 @@ impl Node {
                 _ = shutdown.changed() => break,
             }
         }
-        self.go_offline(eventloop).await;
+        self.go_offline(pump).await;
     }
 
     /// (Re)connected: the status, retained, and the subscriptions (the session is clean).
@@ -254,17 +242,54 @@ impl Node {
     }
 
     /// Say this node is going, as the last will would, and disconnect cleanly.
-    async fn go_offline(self, mut eventloop: EventLoop) {
+    async fn go_offline(self, mut pump: tokio::task::JoinHandle<()>) {
         let _ = self.client.try_publish(&self.status_topic, QoS::AtLeastOnce, true, status_json(&self.name, false, &self.hub));
         let _ = self.client.try_disconnect();
-        let _ = tokio::time::timeout(Duration::from_secs(2), async {
-            while let Ok(ev) = eventloop.poll().await {
-                if matches!(ev, Event::Outgoing(rumqttc::Outgoing::Disconnect)) {
+        if tokio::time::timeout(Duration::from_secs(2), &mut pump).await.is_err() {
+            pump.abort();
+        }
+    }
+}
+
+/// What the MQTT connection brings `Node::run`.
+enum FromBroker {
+    /// (Re)connected.
+    Connected,
+    Publish(rumqttc::Publish),
+}
+
+/// Drive the MQTT connection until the client disconnects or `Node::run` is gone. A broker
+/// that is down is retried every second.
+async fn pump(mut eventloop: EventLoop, tx: tokio::sync::mpsc::Sender<FromBroker>) {
+    let mut down_since: Option<Instant> = None;
+    loop {
+        match eventloop.poll().await {
+            Ok(Event::Incoming(Packet::ConnAck(_))) => {
+                if let Some(t) = down_since.take() {
+                    tracing::info!("MQTT: connected again after {:.1} s", t.elapsed().as_secs_f64());
+                }
+                if tx.send(FromBroker::Connected).await.is_err() {
                     break;
                 }
             }
-        })
-        .await;
+            Ok(Event::Incoming(Packet::Publish(p))) => {
+                if tx.send(FromBroker::Publish(p)).await.is_err() {
+                    break;
+                }
+            }
+            Ok(Event::Outgoing(rumqttc::Outgoing::Disconnect)) => break,
+            Ok(_) => {}
+            Err(e) => {
+                if down_since.is_none() {
+                    tracing::warn!("MQTT: broker unreachable ({e}); retrying every second");
+                    down_since = Some(Instant::now());
+                }
+                if tx.is_closed() {
+                    break;
+                }
+                tokio::time::sleep(Duration::from_secs(1)).await;
+            }
+        }
     }
 }
 
