@@ -25,8 +25,10 @@
 //!
 //! Also printed: the server-side part (engine → written to each client's socket), from the
 //! server's `touchless_send_latency_seconds` histogram, as the bucket bound the median and
-//! p99 fall in; `io_cpu_ms/frame`, the CPU time per frame of the server's runtime threads
-//! (the transports), or of the floor's writer thread.
+//! p99 fall in; `io_cpu_ms/frame`, the transports' CPU time per frame: the server's runtime
+//! threads', plus the median time its engine thread spends publishing a frame (encoding the
+//! messages and writing them to the `/ws` clients, which never waits), or the floor's writer
+//! thread's; `client_ms/frame`, the clients' thread's.
 //!
 //! Environment: `TOUCHLESS_BENCH_MESSAGES` (messages per client, default 300),
 //! `TOUCHLESS_BENCH_RUNS` (runs per count and source after the warm-up, default 3),
@@ -324,7 +326,10 @@ fn server_run(rt: &tokio::runtime::Runtime, replay: Option<Replay>, n: usize, pe
         let frames = (hub.counters.frames.load(Ordering::Relaxed) - f0) as f64;
         let client_ms = (threads_cpu_ms("client-io") - client0) / frames.max(1.0);
         let fps = frames / t0.elapsed().as_secs_f64();
-        let io_ms = (io_cpu_ms() - cpu0) / frames.max(1.0);
+        // The engine thread's part: encoding and writing, which never waits on a socket, so
+        // its time is CPU time.
+        let publish_ms = hub.sources.lock().ok().and_then(|s| s.first().map(|s| s.publish_ms)).unwrap_or(0.0);
+        let io_ms = (io_cpu_ms() - cpu0) / frames.max(1.0) + publish_ms;
         let (median, p99) = quantiles(lat.clone());
         // Server side: engine → written to the socket (histogram bucket bounds).
         let sl = &hub.counters.send_latency;

@@ -1,11 +1,11 @@
 //! The `/ws` JSON stream's fan-out: each frame's messages are encoded once, by the engine,
 //! and the engine's own thread then puts them on every client's socket, as the loopback
 //! floor's one writer does: per frame, one non-blocking vectored write of the shared buffers
-//! to each socket in turn. No task is woken per client, nor any per frame. Frames from other
-//! nodes and the room channel come through the hub, and one writer task does the same for
-//! them. What a full socket does not take waits in that client's own buffer, ahead of
-//! anything later, and the client's task finishes it once the socket drains: the engine never
-//! waits on a socket.
+//! to each socket in turn. No task is woken per client, nor any per frame. Other nodes'
+//! frames (from the MQTT task) and the room channel's (from the room task) are written the
+//! same way by the task that makes them. What a full socket does not take waits in that
+//! client's own buffer, ahead of anything later, and the client's task finishes it once the
+//! socket drains: no writer ever waits on a socket.
 //!
 //! Each client's task only reads: subscriptions, pings, and the Pongs that pace it (`pace`).
 //! Its replies go through the same buffer, so every message leaves whole and in order.
@@ -22,7 +22,7 @@ use axum::response::{IntoResponse, Response};
 use hyper::upgrade::{OnUpgrade, Upgraded};
 use hyper_util::rt::TokioIo;
 use tokio::io::{AsyncRead, AsyncWrite, ReadBuf, ReadHalf, WriteHalf};
-use tokio::sync::{broadcast, Notify};
+use tokio::sync::Notify;
 
 use super::hub::{FrameMsg, GestureMsg, Hub, PreviewMsg};
 use super::pace::Pacer;
@@ -232,7 +232,9 @@ impl Conn {
     }
 
     /// One frame for this client, paced by its reading.
-    fn frame(&self, m: &FrameMsg, f: &Fanout, hub: &Hub) {
+    /// `wire` is the frame's hands and touches messages as they go on the wire, for the
+    /// clients that take both as they are.
+    fn frame(&self, m: &FrameMsg, wire: &Wire, f: &Fanout, hub: &Hub) {
         let mut o = self.lock();
         if o.gone || !transport::wants_frame(m, &o.sub) {
             return;
@@ -240,6 +242,16 @@ impl Conn {
         let Some(ping) = self.pace(&mut o, f, hub) else {
             return;
         };
+        let ping: &[u8] = ping.map_or(&[], |p| &PINGS[usize::from(p[0])]);
+        let plain =
+            m.source != super::room::ROOM_SOURCE && !o.sub.filters_users() && o.sub.wants(Channel::Hands) && o.sub.wants(Channel::Touches);
+        if plain {
+            if self.put(&mut o, &[&wire.bytes, ping]) {
+                Hub::inc(&hub.counters.messages_sent, wire.messages);
+                hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
+            }
+            return;
+        }
         let msgs = transport::frame_out(m, &o.sub, &f.room_poses);
         let heads = msgs.each_ref().map(|t| t.as_ref().map(|t| text_head(t.len())));
         let mut parts: [&[u8]; 5] = [&[]; 5];
@@ -251,14 +263,8 @@ impl Conn {
                 n += 1;
             }
         }
-        let k = match ping {
-            Some(p) => {
-                parts[2 * n] = &PINGS[usize::from(p[0])];
-                2 * n + 1
-            }
-            None => 2 * n,
-        };
-        if self.put(&mut o, &parts[..k]) {
+        parts[2 * n] = ping;
+        if self.put(&mut o, &parts[..2 * n + 1]) {
             Hub::inc(&hub.counters.messages_sent, n as u64);
             if m.source != super::room::ROOM_SOURCE {
                 hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
@@ -352,35 +358,63 @@ pub struct Fanout {
     conns: Mutex<Vec<Arc<Conn>>>,
     /// Bumped whenever a client comes or goes, so that writers refresh their lists.
     generation: AtomicU64,
+    /// Clients accepted so far.
+    accepted: AtomicU64,
     stall_timeout: Duration,
     /// The sources' poses in the room frame (for hands encoded again for a client's filter).
     room_poses: Arc<[SourcePose]>,
 }
 
 /// One writer's own list of the clients, brought up to date when clients came or went (an
-/// allocation only then).
+/// allocation only then), and its buffer for a frame's messages.
 #[derive(Default)]
 pub struct Clients {
     generation: u64,
     conns: Vec<Arc<Conn>>,
+    wire: Wire,
+}
+
+/// A frame's hands and touches messages, framed for the wire once for every client that
+/// takes them unfiltered: each such client's write is this buffer (and its Ping, when due).
+#[derive(Default)]
+struct Wire {
+    bytes: Vec<u8>,
+    messages: u64,
+}
+
+impl Wire {
+    fn set(&mut self, m: &FrameMsg) {
+        self.bytes.clear();
+        self.messages = 0;
+        for t in [&m.hands_json, &m.touches_json].into_iter().filter(|t| !t.is_empty()) {
+            let (h, hl) = text_head(t.len());
+            self.bytes.extend_from_slice(&h[..hl]);
+            self.bytes.extend_from_slice(t.as_str().as_bytes());
+            self.messages += 1;
+        }
+    }
 }
 
 impl Fanout {
     pub fn new(stall_timeout: Duration, room_poses: Arc<[SourcePose]>) -> Arc<Fanout> {
-        Arc::new(Fanout { conns: Mutex::new(Vec::new()), generation: AtomicU64::new(1), stall_timeout, room_poses })
-    }
-
-    /// Start the writer task of frames that no engine of this node writes itself (other
-    /// nodes', the room channel's) on the current runtime.
-    pub fn start(self: &Arc<Self>, st: &AppState) {
-        tokio::spawn(write_loop(self.clone(), st.clone()));
+        Arc::new(Fanout {
+            conns: Mutex::new(Vec::new()),
+            generation: AtomicU64::new(1),
+            accepted: AtomicU64::new(0),
+            stall_timeout,
+            room_poses,
+        })
     }
 
     /// Take over an upgraded connection: the client's socket becomes a [`Conn`], and a
     /// WebSocket over [`ConnIo`] for its task to read.
     pub async fn accept(&self, upgraded: Upgraded, st: &AppState) -> (Arc<Conn>, tokio_tungstenite::WebSocketStream<ConnIo>) {
         let (rd, wr) = tokio::io::split(TokioIo::new(upgraded));
-        let out = Out { io: wr, pending: Vec::new(), done: 0, pacer: Pacer::new(st.max_lag), sub: Subscription::default(), gone: false };
+        // Successive clients' Pings 37 ms apart (modulo `PING_EVERY`): their Pongs spread
+        // over the frames.
+        let k = self.accepted.fetch_add(1, Ordering::Relaxed);
+        let pacer = Pacer::with_phase(st.max_lag, Duration::from_millis(37 * k), Instant::now());
+        let out = Out { io: wr, pending: Vec::new(), done: 0, pacer, sub: Subscription::default(), gone: false };
         let conn = Arc::new(Conn { out: Mutex::new(out), wake: Notify::new(), closed: AtomicBool::new(false) });
         let cfg = tungstenite::protocol::WebSocketConfig::default()
             .max_message_size(Some(st.max_message_bytes))
@@ -421,7 +455,12 @@ impl Fanout {
     /// Write one frame to every client that wants it, paced by each one's reading.
     pub fn frame(&self, mine: &mut Clients, m: &FrameMsg, hub: &Hub) {
         self.refresh(mine);
-        mine.conns.iter().for_each(|c| c.frame(m, self, hub));
+        if mine.conns.is_empty() {
+            return;
+        }
+        mine.wire.set(m);
+        let wire = &mine.wire;
+        mine.conns.iter().for_each(|c| c.frame(m, wire, self, hub));
     }
 
     /// Write one gesture message to every client that wants it.
@@ -459,40 +498,6 @@ impl Conn {
     /// Write what the writers left over, with the task's own waker.
     pub async fn drain(&self) -> io::Result<()> {
         std::future::poll_fn(|cx| self.lock().poll_drain(cx)).await
-    }
-}
-
-/// Whether a hub source id is one this node's engines write themselves.
-fn local(source: u32) -> bool {
-    source < super::mqtt::REMOTE_SOURCE_BASE
-}
-
-/// The writer of the frames and gesture messages no engine of this node writes: other
-/// nodes' (over MQTT) and the room channel's.
-async fn write_loop(f: Arc<Fanout>, st: AppState) {
-    let hub = st.hub.clone();
-    let mut frames = hub.frames.subscribe();
-    let mut gestures = hub.gestures.subscribe();
-    let mut shutdown = st.shutdown.clone();
-    let mut mine = Clients::default();
-    let mut stop = std::pin::pin!(shutdown.changed());
-    loop {
-        tokio::select! {
-            biased;
-            r = frames.recv() => match r {
-                Ok(m) if !local(m.source) => f.frame(&mut mine, &m, &hub),
-                Ok(_) => {}
-                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * mine.conns.len() as u64),
-                Err(broadcast::error::RecvError::Closed) => break,
-            },
-            r = gestures.recv() => match r {
-                Ok(m) if !local(m.source) => f.gesture(&mut mine, &m, &hub),
-                Ok(_) => {}
-                Err(broadcast::error::RecvError::Lagged(n)) => Hub::inc(&hub.counters.dropped_messages, n * mine.conns.len() as u64),
-                Err(broadcast::error::RecvError::Closed) => break,
-            },
-            _ = &mut stop => break,
-        }
     }
 }
 

@@ -146,6 +146,8 @@ pub struct SourceStatus {
     pub fingertips_ms: f64,
     pub track_ms: f64,
     pub gestures_ms: f64,
+    /// Encoding the frame's messages and writing them to the `/ws` clients.
+    pub publish_ms: f64,
 }
 
 /// Frames whose publish time is remembered, per source (for latency measurement).
@@ -232,6 +234,7 @@ impl Hub {
                     ("fingertips", s.fingertips_ms),
                     ("track", s.track_ms),
                     ("gestures", s.gestures_ms),
+                    ("publish", s.publish_ms),
                 ] {
                     let _ = writeln!(out, "touchless_stage_ms{{source=\"{}\",stage=\"{stage}\"}} {v:.4}", s.id);
                 }

@@ -243,6 +243,7 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
                 fingertips_ms: 0.0,
                 track_ms: 0.0,
                 gestures_ms: 0.0,
+                publish_ms: 0.0,
             });
         }
         let opts = runner::RunOpts {
@@ -268,7 +269,6 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         fanout: ws_fanout,
         shutdown: shutdown_rx.clone(),
     };
-    st.fanout.start(&st);
     let listener = tokio::net::TcpListener::bind(addr).await.with_context(|| format!("cannot listen on {addr}"))?;
     let addr = listener.local_addr()?;
     tokio::spawn(transport::udp_sender(hub.clone(), tuio1, tuio2, shutdown_rx.clone()));
@@ -288,10 +288,10 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         None => (None, None),
     };
     let mqtt = match c.mqtt.as_ref().filter(|m| !m.url.is_empty()) {
-        Some(m) => Some(mqtt::start(m, hub.clone(), file.gestures.touch, shutdown_rx.clone())?),
+        Some(m) => Some(mqtt::start(m, hub.clone(), st.fanout.clone(), file.gestures.touch, shutdown_rx.clone())?),
         None => None,
     };
-    let room = room::start(&c.room, hub.clone(), shutdown_rx.clone());
+    let room = room::start(&c.room, hub.clone(), st.fanout.clone(), shutdown_rx.clone());
     let server = spawn_http(listener, app, shutdown_rx, "HTTP server");
     Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server, mqtt, room })
 }

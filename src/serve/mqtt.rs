@@ -19,6 +19,7 @@ use rumqttc::{AsyncClient, Event, EventLoop, LastWill, MqttOptions, Packet, QoS}
 use serde::{Deserialize, Serialize};
 use tokio::sync::{broadcast, watch};
 
+use super::fanout::{Clients, Fanout};
 use super::hub::{FrameMsg, GestureMsg, Hub, TuioMsg};
 use crate::protocol::tuio;
 use touchless_gestures::Touch;
@@ -121,6 +122,7 @@ fn check_node(node: &str) -> anyhow::Result<()> {
 pub fn start(
     cfg: &MqttConfig,
     hub: Arc<Hub>,
+    fanout: Arc<Fanout>,
     touch: touchless_gestures::config::TouchConfig,
     shutdown: watch::Receiver<bool>,
 ) -> anyhow::Result<tokio::task::JoinHandle<()>> {
@@ -140,7 +142,7 @@ pub fn start(
         opts.set_credentials(u, pass.unwrap_or_default());
     }
     let (client, eventloop) = AsyncClient::new(opts, QUEUE);
-    let node = Node { name: cfg.node.clone(), status_topic, subscribe: cfg.subscribe.clone(), client, hub, touch };
+    let node = Node { name: cfg.node.clone(), status_topic, subscribe: cfg.subscribe.clone(), client, hub, fanout, touch };
     Ok(tokio::spawn(node.run(eventloop, shutdown)))
 }
 
@@ -164,6 +166,8 @@ struct Node {
     subscribe: Vec<String>,
     client: AsyncClient,
     hub: Arc<Hub>,
+    /// Where other nodes' frames go to this node's `/ws` clients.
+    fanout: Arc<Fanout>,
     touch: touchless_gestures::config::TouchConfig,
 }
 
@@ -171,7 +175,7 @@ impl Node {
     async fn run(self, eventloop: EventLoop, mut shutdown: watch::Receiver<bool>) {
         let mut frames = self.hub.frames.subscribe();
         let mut gestures = self.hub.gestures.subscribe();
-        let mut remote = Remote::new(&self.name, self.hub.clone(), self.touch);
+        let mut remote = Remote::new(&self.name, self.hub.clone(), self.fanout.clone(), self.touch);
         // The event loop runs in a task of its own: its poll is not cancel-safe (a poll
         // dropped while connecting makes it connect again, and the broker then takes the
         // first session over and sends its will), so it is never raced against the rest.
@@ -302,14 +306,17 @@ struct Remote {
     /// A remote source's hands waiting for the same frame's touches.
     pending: HashMap<u32, (u64, f64, Utf8Bytes)>,
     touch: touchless_gestures::config::TouchConfig,
+    fanout: Arc<Fanout>,
+    clients: Clients,
     /// Each remote source's last TUIO frame: when, its source name, its number, and whether
     /// it had touches down.
     last_tuio: HashMap<u32, (Instant, String, u64, bool)>,
 }
 
 impl Remote {
-    fn new(own: &str, hub: Arc<Hub>, touch: touchless_gestures::config::TouchConfig) -> Self {
-        Remote { own: own.to_string(), hub, ids: HashMap::new(), pending: HashMap::new(), touch, last_tuio: HashMap::new() }
+    fn new(own: &str, hub: Arc<Hub>, fanout: Arc<Fanout>, touch: touchless_gestures::config::TouchConfig) -> Self {
+        let (ids, pending, last_tuio) = (HashMap::new(), HashMap::new(), HashMap::new());
+        Remote { own: own.to_string(), hub, ids, pending, touch, fanout, clients: Clients::default(), last_tuio }
     }
 
     fn handle(&mut self, topic: &str, payload: &[u8]) {
@@ -346,7 +353,9 @@ impl Remote {
                 }
             }
             _ => {
-                let _ = self.hub.gestures.send(Arc::new(GestureMsg { source: id, frame, t_ms, json, events: Vec::new() }));
+                let g = Arc::new(GestureMsg { source: id, frame, t_ms, json, events: Vec::new() });
+                self.fanout.gesture(&mut self.clients, &g, &self.hub);
+                let _ = self.hub.gestures.send(g);
             }
         }
     }
@@ -392,10 +401,12 @@ impl Remote {
         }
     }
 
-    fn send_frame(&self, id: u32, frame: u64, t_ms: f64, hands_json: Utf8Bytes, touches_json: Utf8Bytes) {
+    fn send_frame(&mut self, id: u32, frame: u64, t_ms: f64, hands_json: Utf8Bytes, touches_json: Utf8Bytes) {
         let m =
             FrameMsg { source: id, frame, t_ms, done: Instant::now(), hands_json, touches_json, hands: Vec::new(), touches: Vec::new() };
-        let _ = self.hub.frames.send(Arc::new(m));
+        let m = Arc::new(m);
+        self.fanout.frame(&mut self.clients, &m, &self.hub);
+        let _ = self.hub.frames.send(m);
     }
 }
 

@@ -73,6 +73,13 @@ impl Pacer {
         Pacer { max_lag, unread: VecDeque::with_capacity(MAX_UNREAD), pings_out: 0, last_ping: None, next: 0, behind: false }
     }
 
+    /// A pacer whose first Ping waits `phase` (modulo [`PING_EVERY`]): clients that connect
+    /// together then answer on different frames, not all on one.
+    pub fn with_phase(max_lag: Duration, phase: Duration, now: Instant) -> Self {
+        let wait = Duration::from_nanos((phase.as_nanos() % PING_EVERY.as_nanos()) as u64);
+        Pacer { last_ping: now.checked_sub(PING_EVERY - wait), ..Pacer::new(max_lag) }
+    }
+
     /// Whether a frame may go now; `false` drops it. Frames no Ping covers yet do not hold
     /// the next one back: the next one's Ping will tell.
     pub fn may_send(&self, now: Instant) -> bool {
@@ -189,6 +196,18 @@ mod tests {
         assert!(p.sent(t0 + 400 * MS).is_some());
         assert!(!p.may_send(t0 + 401 * MS), "frame 1 left 391 ms ago");
         assert!(p.stalled(t0 + 3011 * MS, 3000 * MS));
+    }
+
+    #[test]
+    fn a_phase_delays_the_first_ping() {
+        let t0 = Instant::now() + Duration::from_secs(1);
+        let mut p = Pacer::with_phase(250 * MS, 30 * MS, t0);
+        assert!(p.sent(t0).is_none());
+        assert!(p.sent(t0 + 20 * MS).is_none());
+        assert!(p.sent(t0 + 31 * MS).is_some(), "the first Ping comes 30 ms in");
+        let mut q = Pacer::with_phase(250 * MS, PING_EVERY + 30 * MS, t0);
+        assert!(q.sent(t0 + 20 * MS).is_none(), "the phase is taken modulo PING_EVERY");
+        assert!(q.sent(t0 + 31 * MS).is_some());
     }
 
     #[test]

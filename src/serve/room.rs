@@ -120,7 +120,13 @@ struct RoomHand {
 }
 
 /// Start the room task when some source has a pose.
-pub fn start(cfg: &RoomConfig, hub: Arc<Hub>, mut shutdown: watch::Receiver<bool>) -> Option<tokio::task::JoinHandle<()>> {
+/// The room channel's messages go to the `/ws` clients through `fanout`.
+pub fn start(
+    cfg: &RoomConfig,
+    hub: Arc<Hub>,
+    fanout: Arc<super::fanout::Fanout>,
+    mut shutdown: watch::Receiver<bool>,
+) -> Option<tokio::task::JoinHandle<()>> {
     if cfg.sources.is_empty() {
         return None;
     }
@@ -128,6 +134,7 @@ pub fn start(cfg: &RoomConfig, hub: Arc<Hub>, mut shutdown: watch::Receiver<bool
     Some(tokio::spawn(async move {
         let mut frames = hub.frames.subscribe();
         let mut latest: HashMap<u32, (Instant, Vec<Seen>)> = HashMap::new();
+        let mut clients = super::fanout::Clients::default();
         let mut tick = tokio::time::interval(period);
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         loop {
@@ -151,7 +158,7 @@ pub fn start(cfg: &RoomConfig, hub: Arc<Hub>, mut shutdown: watch::Receiver<bool
                         hands: Vec::new(),
                         touches: Vec::new(),
                     };
-                    let _ = hub.frames.send(Arc::new(m));
+                    fanout.frame(&mut clients, &m, &hub);
                 }
                 _ = shutdown.changed() => break,
             }

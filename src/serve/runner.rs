@@ -89,8 +89,9 @@ struct Runner {
     source_range: Option<f32>,
     frame: DepthFrame,
     preview_every: u64,
-    /// The whole engine, segment, fingertips, tracking (association and smoothing), gestures.
-    times: [Ring; 5],
+    /// The whole engine, segment, fingertips, tracking (association and smoothing), gestures,
+    /// and publishing (encoding the frame's messages and writing them to the `/ws` clients).
+    times: [Ring; 6],
     n: u64,
     /// When the frame at source time `.1` (ms) was due, for pacing.
     clock: Option<(Instant, f64)>,
@@ -132,7 +133,7 @@ impl Runner {
             source_range: info.min_range_mm,
             frame: DepthFrame::new(info.width, info.height, info.depth_scale_mm as f32),
             preview_every: ((fps / opts.preview_fps.max(0.1)).round() as u64).max(1),
-            times: [Ring::new(); 5],
+            times: [Ring::new(); 6],
             n: 0,
             clock: None,
             last_error: String::new(),
@@ -174,6 +175,7 @@ impl Runner {
             self.keep_times();
             self.publish(t_ms, done);
             self.publish_tuio();
+            self.times[5].push(done.elapsed().as_secs_f64() * 1000.0);
             Hub::inc(&self.hub.counters.frames, 1);
             self.n += 1;
             if self.n % 15 == 1 {
@@ -323,6 +325,7 @@ impl Runner {
             s.fingertips_ms = med[2];
             s.track_ms = med[3];
             s.gestures_ms = med[4];
+            s.publish_ms = med[5];
         });
         self.last_error.clear();
     }
