@@ -82,6 +82,10 @@ struct Out<W = WriteHalf<Io>> {
 }
 
 impl<W: AsyncWrite + Unpin> Out<W> {
+    fn new(io: W, pacer: Pacer) -> Self {
+        Out { io, pending: Vec::new(), done: 0, pacer, sub: Subscription::default(), gone: false }
+    }
+
     /// Write what waits; `Ready` once all of it is written.
     fn poll_drain(&mut self, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
         while self.done < self.pending.len() {
@@ -414,7 +418,7 @@ impl Fanout {
         // over the frames.
         let k = self.accepted.fetch_add(1, Ordering::Relaxed);
         let pacer = Pacer::with_phase(st.max_lag, Duration::from_millis(37 * k), Instant::now());
-        let out = Out { io: wr, pending: Vec::new(), done: 0, pacer, sub: Subscription::default(), gone: false };
+        let out = Out::new(wr, pacer);
         let conn = Arc::new(Conn { out: Mutex::new(out), wake: Notify::new(), closed: AtomicBool::new(false) });
         let cfg = tungstenite::protocol::WebSocketConfig::default()
             .max_message_size(Some(st.max_message_bytes))
@@ -510,14 +514,7 @@ mod tests {
     async fn what_a_full_socket_leaves_goes_out_later_whole_and_in_order() {
         // A pipe that holds 64 bytes stands for a socket whose buffer is full.
         let (wr, mut rd) = tokio::io::duplex(64);
-        let mut o = Out {
-            io: wr,
-            pending: Vec::new(),
-            done: 0,
-            pacer: Pacer::new(Duration::from_millis(250)),
-            sub: Subscription::default(),
-            gone: false,
-        };
+        let mut o = Out::new(wr, Pacer::new(Duration::from_millis(250)));
         let a = [b'a'; 50];
         let b = [b'b'; 50];
         let c = [b'c'; 30];
@@ -548,14 +545,7 @@ mod tests {
     #[test]
     fn a_client_too_far_behind_is_refused() {
         let (wr, _rd) = tokio::io::duplex(16);
-        let mut o = Out {
-            io: wr,
-            pending: Vec::new(),
-            done: 0,
-            pacer: Pacer::new(Duration::from_millis(250)),
-            sub: Subscription::default(),
-            gone: false,
-        };
+        let mut o = Out::new(wr, Pacer::new(Duration::from_millis(250)));
         let big = vec![0u8; MAX_PENDING / 2];
         assert!(o.keep(&[&big], 0).is_ok());
         assert!(o.keep(&[&big, &big], 0).is_err());
