@@ -25,10 +25,15 @@ use tokio::io::{AsyncRead, AsyncWrite, ReadBuf, ReadHalf, WriteHalf};
 use tokio::sync::Notify;
 
 use super::hub::{FrameMsg, GestureMsg, Hub, PreviewMsg};
-use super::pace::Pacer;
+use super::hub::{REMOTE_SOURCE_BASE, ROOM_SOURCE};
+use super::pace::{pace_within, Pace, Pacer};
 use super::room::SourcePose;
-use super::transport::{self, AppState, Pace};
-use crate::protocol::ws_json::{Channel, Subscription};
+use axum::extract::ws::Utf8Bytes;
+
+use crate::protocol::ws_json::{self, Channel, Subscription};
+
+/// Read buffer of each WebSocket (bytes); longer messages take several reads.
+pub(super) const READ_BUFFER: usize = 4096;
 
 /// The most a client's buffer holds (bytes) before the client is cut off as too far behind.
 /// Frames are paced well before this; gesture events are not, so this bounds a stalled one.
@@ -240,15 +245,14 @@ impl Conn {
     /// clients that take both as they are.
     fn frame(&self, m: &FrameMsg, wire: &Wire, f: &Fanout, hub: &Hub) {
         let mut o = self.lock();
-        if o.gone || !transport::wants_frame(m, &o.sub) {
+        if o.gone || !wants_frame(m, &o.sub) {
             return;
         }
         let Some(ping) = self.pace(&mut o, f, hub) else {
             return;
         };
         let ping: &[u8] = ping.map_or(&[], |p| &PINGS[usize::from(p[0])]);
-        let plain =
-            m.source != super::room::ROOM_SOURCE && !o.sub.filters_users() && o.sub.wants(Channel::Hands) && o.sub.wants(Channel::Touches);
+        let plain = m.source != ROOM_SOURCE && !o.sub.filters_users() && o.sub.wants(Channel::Hands) && o.sub.wants(Channel::Touches);
         if plain {
             if self.put(&mut o, &[&wire.bytes, ping]) {
                 Hub::inc(&hub.counters.messages_sent, wire.messages);
@@ -256,7 +260,7 @@ impl Conn {
             }
             return;
         }
-        let msgs = transport::frame_out(m, &o.sub, &f.room_poses);
+        let msgs = frame_out(m, &o.sub, &f.room_poses);
         let heads = msgs.each_ref().map(|t| t.as_ref().map(|t| text_head(t.len())));
         let mut parts: [&[u8]; 5] = [&[]; 5];
         let mut n = 0;
@@ -270,7 +274,7 @@ impl Conn {
         parts[2 * n] = ping;
         if self.put(&mut o, &parts[..2 * n + 1]) {
             Hub::inc(&hub.counters.messages_sent, n as u64);
-            if m.source != super::room::ROOM_SOURCE {
+            if m.source != ROOM_SOURCE {
                 hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
             }
         }
@@ -295,7 +299,7 @@ impl Conn {
     /// Whether a paced message goes (with the Ping due after it); a stalled client is marked
     /// to go.
     fn pace(&self, o: &mut Out, f: &Fanout, hub: &Hub) -> Option<Option<&'static [u8]>> {
-        match transport::pace_within(&mut o.pacer, f.stall_timeout, hub) {
+        match pace_within(&mut o.pacer, f.stall_timeout, hub) {
             Pace::Send(ping) => Some(ping),
             Pace::Drop => None,
             Pace::Cut => {
@@ -312,7 +316,7 @@ impl Conn {
         if o.gone || !o.sub.wants(Channel::Gestures) || !o.sub.source_ok(m.source) {
             return;
         }
-        let Some(text) = transport::gestures_for(m, &o.sub) else {
+        let Some(text) = gestures_for(m, &o.sub) else {
             return;
         };
         let (h, hl) = text_head(text.len());
@@ -412,18 +416,23 @@ impl Fanout {
 
     /// Take over an upgraded connection: the client's socket becomes a [`Conn`], and a
     /// WebSocket over [`ConnIo`] for its task to read.
-    pub async fn accept(&self, upgraded: Upgraded, st: &AppState) -> (Arc<Conn>, tokio_tungstenite::WebSocketStream<ConnIo>) {
+    pub async fn accept(
+        &self,
+        upgraded: Upgraded,
+        max_lag: Duration,
+        max_message_bytes: usize,
+    ) -> (Arc<Conn>, tokio_tungstenite::WebSocketStream<ConnIo>) {
         let (rd, wr) = tokio::io::split(TokioIo::new(upgraded));
         // Successive clients' Pings 37 ms apart (modulo `PING_EVERY`): their Pongs spread
         // over the frames.
         let k = self.accepted.fetch_add(1, Ordering::Relaxed);
-        let pacer = Pacer::with_phase(st.max_lag, Duration::from_millis(37 * k), Instant::now());
+        let pacer = Pacer::with_phase(max_lag, Duration::from_millis(37 * k), Instant::now());
         let out = Out::new(wr, pacer);
         let conn = Arc::new(Conn { out: Mutex::new(out), wake: Notify::new(), closed: AtomicBool::new(false) });
         let cfg = tungstenite::protocol::WebSocketConfig::default()
-            .max_message_size(Some(st.max_message_bytes))
-            .max_frame_size(Some(st.max_message_bytes))
-            .read_buffer_size(transport::READ_BUFFER);
+            .max_message_size(Some(max_message_bytes))
+            .max_frame_size(Some(max_message_bytes))
+            .read_buffer_size(READ_BUFFER);
         let io = ConnIo { rd, conn: conn.clone() };
         let ws = tokio_tungstenite::WebSocketStream::from_raw_socket(io, tungstenite::protocol::Role::Server, Some(cfg)).await;
         (conn, ws)
@@ -503,6 +512,81 @@ impl Conn {
     pub async fn drain(&self) -> io::Result<()> {
         std::future::poll_fn(|cx| self.lock().poll_drain(cx)).await
     }
+}
+
+/// The gesture message a client with subscription `sub` gets: the shared one, or its own
+/// users' events (none when none of them is its).
+fn gestures_for(m: &GestureMsg, sub: &Subscription) -> Option<Utf8Bytes> {
+    if !sub.filters_users() {
+        return Some(m.json.clone());
+    }
+    if is_remote(m.source) {
+        filter_users_json(&m.json, "events", sub).filter(|(_, n)| *n > 0).map(|(t, _)| t)
+    } else {
+        ws_json::gestures_msg(m.source, m.frame, m.t_ms, &m.events, |u| sub.user_ok(u)).map(Into::into)
+    }
+}
+
+/// Whether a client with subscription `sub` wants anything of a frame.
+fn wants_frame(m: &FrameMsg, sub: &Subscription) -> bool {
+    if m.source == ROOM_SOURCE {
+        return sub.wants(Channel::Room);
+    }
+    sub.source_ok(m.source) && (sub.wants(Channel::Hands) || sub.wants(Channel::Touches))
+}
+
+/// What a frame `wants_frame` passed gives a client with subscription `sub`: its hands and
+/// touches messages, or the room channel's message.
+fn frame_out(m: &FrameMsg, sub: &Subscription, room_poses: &[SourcePose]) -> [Option<Utf8Bytes>; 2] {
+    if m.source == ROOM_SOURCE {
+        return [Some(m.hands_json.clone()), None];
+    }
+    let f = sub.filters_users();
+    let mut out: [Option<Utf8Bytes>; 2] = [None, None];
+    if f && is_remote(m.source) {
+        // Another node's frame: its hands and touches are only JSON; filter that.
+        if sub.wants(Channel::Hands) {
+            out[0] = filter_users_json(&m.hands_json, "hands", sub).map(|(t, _)| t);
+        }
+        if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
+            out[1] = filter_users_json(&m.touches_json, "touches", sub).map(|(t, _)| t);
+        }
+        return out;
+    }
+    if sub.wants(Channel::Hands) {
+        out[0] = Some(if f {
+            let pose = room_poses.iter().find(|p| p.source == m.source).copied();
+            let to_room = pose.map(|p| move |q| p.apply(q));
+            let to_room = to_room.as_ref().map(|f| f as &dyn Fn([f32; 3]) -> [f32; 3]);
+            ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u), to_room).into()
+        } else {
+            m.hands_json.clone()
+        });
+    }
+    // Another node's frame whose touches never came has none to send.
+    if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
+        out[1] = Some(if f {
+            ws_json::touches_msg(m.source, m.frame, m.t_ms, &m.touches, |u| sub.user_ok(u)).into()
+        } else {
+            m.touches_json.clone()
+        });
+    }
+    out
+}
+
+/// Whether a hub source id is another node's (over MQTT).
+fn is_remote(source: u32) -> bool {
+    (REMOTE_SOURCE_BASE..ROOM_SOURCE).contains(&source)
+}
+
+/// Another node's message with only the items of `list` (hands, touches, events) whose
+/// `user` the subscription keeps, and how many were kept; none if it is not such a message.
+fn filter_users_json(json: &Utf8Bytes, list: &str, sub: &Subscription) -> Option<(Utf8Bytes, usize)> {
+    let mut v: serde_json::Value = serde_json::from_str(json.as_str()).ok()?;
+    let items = v.get_mut(list)?.as_array_mut()?;
+    items.retain(|it| it.get("user").and_then(|u| u.as_u64()).is_some_and(|u| sub.user_ok(u as u32)));
+    let n = items.len();
+    Some((v.to_string().into(), n))
 }
 
 #[cfg(test)]

@@ -150,6 +150,14 @@ pub struct SourceStatus {
     pub publish_ms: f64,
 }
 
+/// Source ids of other nodes' frames in this node's hub start here (this node's own sources
+/// are numbered from 0), so they are never published again.
+pub const REMOTE_SOURCE_BASE: u32 = 1 << 16;
+
+/// The room channel's messages carry this source id; only clients subscribed to `room` get
+/// them.
+pub const ROOM_SOURCE: u32 = u32::MAX;
+
 /// Frames whose publish time is remembered, per source (for latency measurement).
 pub const DONE_RING: usize = 1024;
 

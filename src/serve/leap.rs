@@ -18,8 +18,9 @@ use futures_util::{SinkExt, StreamExt};
 use tokio::sync::broadcast;
 
 use super::hub::{FrameMsg, Hub};
+use super::pace::Pace;
 use super::pace::Pacer;
-use super::transport::{pace, ping_msg, read_failed, send_all, ws_config, AppState, Pace};
+use super::transport::{pace, ping_msg, read_failed, send_all, ws_config, AppState};
 use crate::protocol::leap_json::{self, LeapEncoder};
 
 pub fn router(st: AppState) -> Router {

@@ -291,7 +291,10 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         Some(m) => Some(mqtt::start(m, hub.clone(), st.fanout.clone(), file.gestures.touch, shutdown_rx.clone())?),
         None => None,
     };
-    let room = room::start(&c.room, hub.clone(), st.fanout.clone(), shutdown_rx.clone());
+    let room = {
+        let (fanout, h, mut clients) = (st.fanout.clone(), hub.clone(), fanout::Clients::default());
+        room::start(&c.room, hub.clone(), move |m| fanout.frame(&mut clients, m, &h), shutdown_rx.clone())
+    };
     let server = spawn_http(listener, app, shutdown_rx, "HTTP server");
     Ok(Running { addr, leap_addr, stop, shutdown, hub, threads, server, leap_server, mqtt, room })
 }

@@ -49,9 +49,7 @@ impl Default for MqttConfig {
     }
 }
 
-/// Source ids of other nodes' frames in this node's hub start here (this node's own sources
-/// are numbered from 0), so they are never published again.
-pub const REMOTE_SOURCE_BASE: u32 = 1 << 16;
+pub use super::hub::REMOTE_SOURCE_BASE;
 /// The most remote sources one node serves.
 const MAX_REMOTE_SOURCES: usize = 256;
 /// Requests queued for the broker before new ones are dropped.

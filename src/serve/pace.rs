@@ -22,6 +22,8 @@
 //! cut off.
 
 use std::collections::VecDeque;
+
+use super::hub::Hub;
 use std::time::{Duration, Instant};
 
 /// Frames sent and not yet read that one client may hold (fewer than the 256 Ping tags).
@@ -132,6 +134,31 @@ impl Pacer {
     pub fn stalled(&self, now: Instant, limit: Duration) -> bool {
         self.pings_out > 0 && self.unread.front().is_some_and(|u| now.saturating_duration_since(u.at) > limit)
     }
+}
+
+/// What pacing makes of a frame for one client.
+pub enum Pace {
+    /// Send it, with a Ping of this payload after it when one is due.
+    Send(Option<&'static [u8]>),
+    /// Drop it (counted).
+    Drop,
+    /// The client has read nothing for the stall timeout: cut it off (counted).
+    Cut,
+}
+
+/// A frame for a client paced by its reading, cut off once stalled for `stall`.
+pub fn pace_within(p: &mut Pacer, stall: Duration, hub: &Hub) -> Pace {
+    let now = Instant::now();
+    if p.may_send(now) {
+        return Pace::Send(p.sent(now));
+    }
+    if p.stalled(now, stall) {
+        Hub::inc(&hub.counters.slow_disconnects, 1);
+        tracing::info!("disconnected a client that read nothing for {stall:?}");
+        return Pace::Cut;
+    }
+    Hub::inc(&hub.counters.dropped_messages, 1);
+    Pace::Drop
 }
 
 #[cfg(test)]

@@ -64,9 +64,7 @@ impl RoomConfig {
     }
 }
 
-/// Messages of the `room` channel go on the frames' channel under this source id, so every
-/// client task already waits on them; only clients subscribed to `room` send them.
-pub const ROOM_SOURCE: u32 = u32::MAX;
+pub use super::hub::ROOM_SOURCE;
 
 /// A source's hands older than this are gone from the room.
 const STALE: Duration = Duration::from_millis(250);
@@ -120,11 +118,11 @@ struct RoomHand {
 }
 
 /// Start the room task when some source has a pose.
-/// The room channel's messages go to the `/ws` clients through `fanout`.
+/// The room channel's messages go to the `/ws` clients through `send`.
 pub fn start(
     cfg: &RoomConfig,
     hub: Arc<Hub>,
-    fanout: Arc<super::fanout::Fanout>,
+    mut send: impl FnMut(&FrameMsg) + Send + 'static,
     mut shutdown: watch::Receiver<bool>,
 ) -> Option<tokio::task::JoinHandle<()>> {
     if cfg.sources.is_empty() {
@@ -134,7 +132,6 @@ pub fn start(
     Some(tokio::spawn(async move {
         let mut frames = hub.frames.subscribe();
         let mut latest: HashMap<u32, (Instant, Vec<Seen>)> = HashMap::new();
-        let mut clients = super::fanout::Clients::default();
         let mut tick = tokio::time::interval(period);
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         loop {
@@ -158,7 +155,7 @@ pub fn start(
                         hands: Vec::new(),
                         touches: Vec::new(),
                     };
-                    fanout.frame(&mut clients, &m, &hub);
+                    send(&m);
                 }
                 _ = shutdown.changed() => break,
             }

@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use axum::body::Bytes;
-use axum::extract::ws::{close_code, CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{close_code, CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -25,10 +25,9 @@ use tokio::sync::{broadcast, watch};
 use tower_http::services::ServeDir;
 
 use super::fanout::Fanout;
-use super::hub::{FrameMsg, GestureMsg, Hub};
-use super::pace::Pacer;
-use super::room::ROOM_SOURCE;
-use crate::protocol::ws_json::{self, Channel, ClientMsg, Hello, Subscription};
+use super::hub::Hub;
+use super::pace::{Pace, Pacer};
+use crate::protocol::ws_json::{self, ClientMsg, Hello, Subscription};
 
 #[derive(Clone)]
 pub struct AppState {
@@ -184,11 +183,8 @@ async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query
 /// whole buffer on every poll of the read half, which each client task does on every frame it
 /// sends, and the default 128 KiB made that the server's largest per-client cost.
 pub(super) fn ws_config(ws: WebSocketUpgrade, max: usize) -> WebSocketUpgrade {
-    ws.max_message_size(max).max_frame_size(max).read_buffer_size(READ_BUFFER)
+    ws.max_message_size(max).max_frame_size(max).read_buffer_size(super::fanout::READ_BUFFER)
 }
-
-/// Read buffer of each WebSocket (bytes); longer messages take several reads.
-pub(super) const READ_BUFFER: usize = 4096;
 
 /// What `send_all` and `read_failed` need of a WebSocket message type (axum's, and
 /// tungstenite's under the fan-out).
@@ -274,34 +270,9 @@ impl Drop for Gauge {
     }
 }
 
-/// What pacing makes of a frame for one client.
-pub(super) enum Pace {
-    /// Send it, with a Ping of this payload after it when one is due.
-    Send(Option<&'static [u8]>),
-    /// Drop it (counted).
-    Drop,
-    /// The client has read nothing for the stall timeout: cut it off (counted).
-    Cut,
-}
-
 /// A frame for a client paced by its reading.
 pub(super) fn pace(p: &mut Pacer, st: &AppState) -> Pace {
-    pace_within(p, st.stall_timeout, &st.hub)
-}
-
-/// A frame for a client paced by its reading, cut off once stalled for `stall`.
-pub(super) fn pace_within(p: &mut Pacer, stall: Duration, hub: &Hub) -> Pace {
-    let now = Instant::now();
-    if p.may_send(now) {
-        return Pace::Send(p.sent(now));
-    }
-    if p.stalled(now, stall) {
-        Hub::inc(&hub.counters.slow_disconnects, 1);
-        tracing::info!("disconnected a client that read nothing for {stall:?}");
-        return Pace::Cut;
-    }
-    Hub::inc(&hub.counters.dropped_messages, 1);
-    Pace::Drop
+    super::pace::pace_within(p, st.stall_timeout, &st.hub)
 }
 
 /// A Ping message after a paced frame, when one is due.
@@ -314,7 +285,7 @@ pub(super) fn ping_msg(ping: Option<&'static [u8]>) -> Option<Message> {
 async fn json_client(upgraded: hyper::upgrade::Upgraded, st: AppState) {
     use tungstenite::Message as M;
     let _g = Gauge::new("ws", st.hub.clone());
-    let (conn, ws) = st.fanout.accept(upgraded, &st).await;
+    let (conn, ws) = st.fanout.accept(upgraded, st.max_lag, st.max_message_bytes).await;
     let _done = CloseOnDrop(conn.clone(), st.fanout.clone());
     let (mut tx, mut rx) = ws.split();
     let descs = st.hub.descs.lock().map(|d| d.clone()).unwrap_or_default();
@@ -392,81 +363,6 @@ fn client_text(t: &str, conn: &super::fanout::Conn, st: &AppState) -> String {
             ws_json::error_msg(&format!("bad message: {e}"))
         }
     }
-}
-
-/// The gesture message a client with subscription `sub` gets: the shared one, or its own
-/// users' events (none when none of them is its).
-pub(super) fn gestures_for(m: &GestureMsg, sub: &Subscription) -> Option<Utf8Bytes> {
-    if !sub.filters_users() {
-        return Some(m.json.clone());
-    }
-    if is_remote(m.source) {
-        filter_users_json(&m.json, "events", sub).filter(|(_, n)| *n > 0).map(|(t, _)| t)
-    } else {
-        ws_json::gestures_msg(m.source, m.frame, m.t_ms, &m.events, |u| sub.user_ok(u)).map(Into::into)
-    }
-}
-
-/// Whether a client with subscription `sub` wants anything of a frame.
-pub(super) fn wants_frame(m: &FrameMsg, sub: &Subscription) -> bool {
-    if m.source == ROOM_SOURCE {
-        return sub.wants(Channel::Room);
-    }
-    sub.source_ok(m.source) && (sub.wants(Channel::Hands) || sub.wants(Channel::Touches))
-}
-
-/// What a frame `wants_frame` passed gives a client with subscription `sub`: its hands and
-/// touches messages, or the room channel's message.
-pub(super) fn frame_out(m: &FrameMsg, sub: &Subscription, room_poses: &[super::room::SourcePose]) -> [Option<Utf8Bytes>; 2] {
-    if m.source == ROOM_SOURCE {
-        return [Some(m.hands_json.clone()), None];
-    }
-    let f = sub.filters_users();
-    let mut out: [Option<Utf8Bytes>; 2] = [None, None];
-    if f && is_remote(m.source) {
-        // Another node's frame: its hands and touches are only JSON; filter that.
-        if sub.wants(Channel::Hands) {
-            out[0] = filter_users_json(&m.hands_json, "hands", sub).map(|(t, _)| t);
-        }
-        if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
-            out[1] = filter_users_json(&m.touches_json, "touches", sub).map(|(t, _)| t);
-        }
-        return out;
-    }
-    if sub.wants(Channel::Hands) {
-        out[0] = Some(if f {
-            let pose = room_poses.iter().find(|p| p.source == m.source).copied();
-            let to_room = pose.map(|p| move |q| p.apply(q));
-            let to_room = to_room.as_ref().map(|f| f as &dyn Fn([f32; 3]) -> [f32; 3]);
-            ws_json::hands_msg(m.source, m.frame, m.t_ms, &m.hands, |u| sub.user_ok(u), to_room).into()
-        } else {
-            m.hands_json.clone()
-        });
-    }
-    // Another node's frame whose touches never came has none to send.
-    if sub.wants(Channel::Touches) && !m.touches_json.is_empty() {
-        out[1] = Some(if f {
-            ws_json::touches_msg(m.source, m.frame, m.t_ms, &m.touches, |u| sub.user_ok(u)).into()
-        } else {
-            m.touches_json.clone()
-        });
-    }
-    out
-}
-
-/// Whether a hub source id is another node's (over MQTT).
-fn is_remote(source: u32) -> bool {
-    (super::mqtt::REMOTE_SOURCE_BASE..ROOM_SOURCE).contains(&source)
-}
-
-/// Another node's message with only the items of `list` (hands, touches, events) whose
-/// `user` the subscription keeps, and how many were kept; none if it is not such a message.
-fn filter_users_json(json: &Utf8Bytes, list: &str, sub: &Subscription) -> Option<(Utf8Bytes, usize)> {
-    let mut v: serde_json::Value = serde_json::from_str(json.as_str()).ok()?;
-    let items = v.get_mut(list)?.as_array_mut()?;
-    items.retain(|it| it.get("user").and_then(|u| u.as_u64()).is_some_and(|u| sub.user_ok(u as u32)));
-    let n = items.len();
-    Some((v.to_string().into(), n))
 }
 
 /// A client's read failed: a protocol violation is counted, and an over-long message is
