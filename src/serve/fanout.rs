@@ -17,6 +17,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::task::{Context, Poll, Waker};
 use std::time::{Duration, Instant};
 
+use axum::extract::ws::Utf8Bytes;
 use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode};
 use axum::response::{IntoResponse, Response};
 use hyper::upgrade::{OnUpgrade, Upgraded};
@@ -28,8 +29,6 @@ use super::hub::{FrameMsg, GestureMsg, Hub, PreviewMsg};
 use super::hub::{REMOTE_SOURCE_BASE, ROOM_SOURCE};
 use super::pace::{pace_within, Pace, Pacer};
 use super::room::SourcePose;
-use axum::extract::ws::Utf8Bytes;
-
 use crate::protocol::ws_json::{self, Channel, Subscription};
 
 /// Read buffer of each WebSocket (bytes); longer messages take several reads.
@@ -224,7 +223,7 @@ impl Conn {
 
     /// Write whole messages at once or leave them for the client's task; on failure the
     /// client is marked to go.
-    fn put(&self, o: &mut Out, parts: &[&[u8]]) -> bool {
+    fn put(&self, o: &mut Out, parts: &[&[u8]], hub: &Hub) -> bool {
         match o.write_now(parts) {
             Ok(true) => true,
             Ok(false) => {
@@ -232,6 +231,10 @@ impl Conn {
                 true
             }
             Err(e) => {
+                if e.kind() == io::ErrorKind::Other {
+                    // Its buffer passed MAX_PENDING: a client that stopped reading.
+                    Hub::inc(&hub.counters.slow_disconnects, 1);
+                }
                 tracing::debug!("a client's write failed: {e}");
                 o.gone = true;
                 self.wake.notify_one();
@@ -254,7 +257,7 @@ impl Conn {
         let ping: &[u8] = ping.map_or(&[], |p| &PINGS[usize::from(p[0])]);
         let plain = m.source != ROOM_SOURCE && !o.sub.filters_users() && o.sub.wants(Channel::Hands) && o.sub.wants(Channel::Touches);
         if plain {
-            if self.put(&mut o, &[&wire.bytes, ping]) {
+            if self.put(&mut o, &[&wire.bytes, ping], hub) {
                 Hub::inc(&hub.counters.messages_sent, wire.messages);
                 hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
             }
@@ -272,7 +275,7 @@ impl Conn {
             }
         }
         parts[2 * n] = ping;
-        if self.put(&mut o, &parts[..2 * n + 1]) {
+        if self.put(&mut o, &parts[..2 * n + 1], hub) {
             Hub::inc(&hub.counters.messages_sent, n as u64);
             if m.source != ROOM_SOURCE {
                 hub.counters.send_latency.record(m.done.elapsed().as_micros() as u64);
@@ -291,7 +294,7 @@ impl Conn {
         };
         let (h, hl) = text_head(m.json.len());
         let ping: &[u8] = ping.map_or(&[], |p| &PINGS[usize::from(p[0])]);
-        if self.put(&mut o, &[&h[..hl], m.json.as_str().as_bytes(), ping]) {
+        if self.put(&mut o, &[&h[..hl], m.json.as_str().as_bytes(), ping], hub) {
             Hub::inc(&hub.counters.messages_sent, 1);
         }
     }
@@ -320,7 +323,7 @@ impl Conn {
             return;
         };
         let (h, hl) = text_head(text.len());
-        if self.put(&mut o, &[&h[..hl], text.as_str().as_bytes()]) {
+        if self.put(&mut o, &[&h[..hl], text.as_str().as_bytes()], hub) {
             Hub::inc(&hub.counters.messages_sent, 1);
         }
     }
