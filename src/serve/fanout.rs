@@ -38,6 +38,18 @@ pub(super) const READ_BUFFER: usize = 4096;
 /// Frames are paced well before this; gesture events are not, so this bounds a stalled one.
 const MAX_PENDING: usize = 1 << 20;
 
+/// The error of a client whose buffer passed [`MAX_PENDING`].
+#[derive(Debug)]
+struct TooFarBehind;
+
+impl std::fmt::Display for TooFarBehind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the client is more than {MAX_PENDING} bytes behind")
+    }
+}
+
+impl std::error::Error for TooFarBehind {}
+
 type Io = TokioIo<Upgraded>;
 
 /// A WebSocket handshake's checks (RFC 6455 section 4.2.1), as axum's own: the 101 response
@@ -124,7 +136,7 @@ impl<W: AsyncWrite + Unpin> Out<W> {
         let mut off = 0;
         if !self.has_pending() {
             while off < total {
-                let mut slices = [IoSlice::new(&[]); 8];
+                let mut slices = [IoSlice::new(&[]); MAX_PARTS];
                 let k = slices_from(parts, off, &mut slices);
                 match Pin::new(&mut self.io).poll_write_vectored(&mut cx, &slices[..k]) {
                     Poll::Ready(Ok(0)) => return Err(io::ErrorKind::WriteZero.into()),
@@ -145,24 +157,26 @@ impl<W: AsyncWrite + Unpin> Out<W> {
     }
 
     /// Keep `parts` from byte `off` on for later.
-    fn keep(&mut self, parts: &[&[u8]], mut off: usize) -> io::Result<()> {
-        for p in parts {
-            if off >= p.len() {
-                off -= p.len();
-                continue;
-            }
-            self.pending.extend_from_slice(&p[off..]);
-            off = 0;
+    fn keep(&mut self, parts: &[&[u8]], off: usize) -> io::Result<()> {
+        let mut slices = [IoSlice::new(&[]); MAX_PARTS];
+        let k = slices_from(parts, off, &mut slices);
+        for s in &slices[..k] {
+            self.pending.extend_from_slice(s);
         }
         if self.pending.len() - self.done > MAX_PENDING {
-            return Err(io::Error::other("the client is too far behind"));
+            return Err(io::Error::other(TooFarBehind));
         }
         Ok(())
     }
 }
 
+/// The most parts one write takes: a frame's hands and touches messages, each a header and a
+/// body, and a Ping.
+const MAX_PARTS: usize = 5;
+
 /// The `IoSlice`s of `parts` from byte `off` on (at most `out.len()`); how many.
 fn slices_from<'a>(parts: &[&'a [u8]], mut off: usize, out: &mut [IoSlice<'a>]) -> usize {
+    debug_assert!(parts.len() <= out.len(), "{} parts for {} slices", parts.len(), out.len());
     let mut k = 0;
     for p in parts {
         if off >= p.len() {
@@ -231,8 +245,7 @@ impl Conn {
                 true
             }
             Err(e) => {
-                if e.kind() == io::ErrorKind::Other {
-                    // Its buffer passed MAX_PENDING: a client that stopped reading.
+                if e.get_ref().is_some_and(|e| e.is::<TooFarBehind>()) {
                     Hub::inc(&hub.counters.slow_disconnects, 1);
                 }
                 tracing::debug!("a client's write failed: {e}");
@@ -254,7 +267,6 @@ impl Conn {
         let Some(ping) = self.pace(&mut o, f, hub) else {
             return;
         };
-        let ping: &[u8] = ping.map_or(&[], |p| &PINGS[usize::from(p[0])]);
         let plain = m.source != ROOM_SOURCE && !o.sub.filters_users() && o.sub.wants(Channel::Hands) && o.sub.wants(Channel::Touches);
         if plain {
             if self.put(&mut o, &[&wire.bytes, ping], hub) {
@@ -265,7 +277,7 @@ impl Conn {
         }
         let msgs = frame_out(m, &o.sub, &f.room_poses);
         let heads = msgs.each_ref().map(|t| t.as_ref().map(|t| text_head(t.len())));
-        let mut parts: [&[u8]; 5] = [&[]; 5];
+        let mut parts: [&[u8]; MAX_PARTS] = [&[]; MAX_PARTS];
         let mut n = 0;
         for (t, h) in msgs.iter().zip(&heads) {
             if let (Some(t), Some((h, hl))) = (t, h) {
@@ -293,17 +305,16 @@ impl Conn {
             return;
         };
         let (h, hl) = text_head(m.json.len());
-        let ping: &[u8] = ping.map_or(&[], |p| &PINGS[usize::from(p[0])]);
         if self.put(&mut o, &[&h[..hl], m.json.as_str().as_bytes(), ping], hub) {
             Hub::inc(&hub.counters.messages_sent, 1);
         }
     }
 
-    /// Whether a paced message goes (with the Ping due after it); a stalled client is marked
-    /// to go.
-    fn pace(&self, o: &mut Out, f: &Fanout, hub: &Hub) -> Option<Option<&'static [u8]>> {
+    /// Whether a paced message goes, with the Ping frame to write after it (empty when none
+    /// is due); a stalled client is marked to go.
+    fn pace(&self, o: &mut Out, f: &Fanout, hub: &Hub) -> Option<&'static [u8]> {
         match pace_within(&mut o.pacer, f.stall_timeout, hub) {
-            Pace::Send(ping) => Some(ping),
+            Pace::Send(ping) => Some(ping.map_or(&[], |p| &PINGS[usize::from(p[0])])),
             Pace::Drop => None,
             Pace::Cut => {
                 o.gone = true;
@@ -651,7 +662,7 @@ mod tests {
     #[test]
     fn slices_start_at_the_offset() {
         let parts: [&[u8]; 3] = [b"ab", b"cde", b"f"];
-        let mut out = [IoSlice::new(&[]); 8];
+        let mut out = [IoSlice::new(&[]); MAX_PARTS];
         let k = slices_from(&parts, 3, &mut out);
         assert_eq!(k, 2);
         assert_eq!(&*out[0], b"de");

@@ -1,6 +1,7 @@
 //! `touchless serve`: sources → engine threads → [`hub`] → transports. Each source has its
-//! own engine thread ([`runner`]); the transports ([`transport`]) run on tokio and read the
-//! hub's bounded channels, so no client can slow the engine or another client.
+//! own engine thread ([`runner`]), which also writes its frames to the `/ws` clients without
+//! ever waiting on a socket ([`fanout`]); the other transports ([`transport`]) run on tokio
+//! and read the hub's bounded channels, so no client can slow the engine or another client.
 
 pub mod fanout;
 pub mod hub;
@@ -265,7 +266,6 @@ pub async fn start_with_sources(file: ServeFile, sources: Vec<Box<dyn source::So
         max_lag: Duration::from_millis(c.client_max_lag_ms),
         leap_space: c.leap_space,
         gestures: file.gestures,
-        room_poses: c.room.sources.clone().into(),
         fanout: ws_fanout,
         shutdown: shutdown_rx.clone(),
     };

@@ -1,8 +1,8 @@
 //! Transports: HTTP (`/health`, `/metrics`, `/api/status`, the web demo's files), the
 //! WebSocket JSON stream at `/ws`, TUIO over WebSocket at `/tuio` and TUIO over UDP.
 //!
-//! The `/ws` clients are written by the fan-out's writers (`fanout`); each TUIO-over-WebSocket
-//! client reads the shared broadcast channels itself: its queue is the channel's bound, and
+//! The `/ws` clients are written by the threads that make the frames (`fanout`); each
+//! TUIO-over-WebSocket and LeapJS client reads the shared broadcast channels itself: its queue is the channel's bound, and
 //! when it falls behind the oldest frames are dropped (counted); gesture events have a longer
 //! queue. Frames are paced by the client's own reading (`pace`): one that reads slowly gets
 //! fewer frames, each fresh, and one that has read nothing, or whose send stays blocked, for
@@ -42,9 +42,7 @@ pub struct AppState {
     pub leap_space: crate::protocol::leap_json::LeapSpace,
     /// The gesture configuration (its interaction box is LeapJS's).
     pub gestures: touchless_gestures::GestureConfig,
-    /// The sources' poses in the room frame (for hands encoded again for a client's filter).
-    pub room_poses: Arc<[super::room::SourcePose]>,
-    /// The writers of the `/ws` clients.
+    /// The `/ws` clients.
     pub fanout: Arc<Fanout>,
     pub shutdown: watch::Receiver<bool>,
 }
@@ -180,8 +178,9 @@ async fn tuio_ws_handler(ws: WebSocketUpgrade, State(st): State<AppState>, Query
 }
 
 /// The message limit, and a read buffer sized for client messages: tungstenite zeroes the
-/// whole buffer on every poll of the read half, which each client task does on every frame it
-/// sends, and the default 128 KiB made that the server's largest per-client cost.
+/// whole buffer on every poll of the read half, which a TUIO or LeapJS client's task does on
+/// every frame it sends, and the default 128 KiB made that the server's largest per-client
+/// cost.
 pub(super) fn ws_config(ws: WebSocketUpgrade, max: usize) -> WebSocketUpgrade {
     ws.max_message_size(max).max_frame_size(max).read_buffer_size(super::fanout::READ_BUFFER)
 }
@@ -302,7 +301,7 @@ async fn json_client(upgraded: hyper::upgrade::Upgraded, st: AppState) {
             biased;
             m = rx.next() => {
                 let reply = match m {
-                    Some(Ok(M::Text(t))) => Some(client_text(t.as_str(), &conn, &st)),
+                    Some(Ok(M::Text(t))) => client_text(t.as_str(), &conn, &st),
                     Some(Ok(M::Binary(_))) => {
                         Hub::inc(&st.hub.counters.bad_client_messages, 1);
                         Some(ws_json::error_msg("binary messages are not understood; send JSON text"))
@@ -318,7 +317,7 @@ async fn json_client(upgraded: hyper::upgrade::Upgraded, st: AppState) {
                         break;
                     }
                 };
-                if let Some(r) = reply.filter(|r| !r.is_empty()) {
+                if let Some(r) = reply {
                     if !send(&mut tx, M::Text(r.into()), &st).await {
                         return;
                     }
@@ -351,16 +350,16 @@ impl Drop for CloseOnDrop {
 }
 
 /// A `/ws` client's text message: a subscription (no reply), a ping (its pong), or an error.
-fn client_text(t: &str, conn: &super::fanout::Conn, st: &AppState) -> String {
+fn client_text(t: &str, conn: &super::fanout::Conn, st: &AppState) -> Option<String> {
     match serde_json::from_str::<ClientMsg>(t) {
         Ok(ClientMsg::Subscribe { channels, users, sources }) => {
             conn.subscribe(Subscription { channels, users, sources });
-            String::new()
+            None
         }
-        Ok(ClientMsg::Ping { id }) => ws_json::pong_msg(id),
+        Ok(ClientMsg::Ping { id }) => Some(ws_json::pong_msg(id)),
         Err(e) => {
             Hub::inc(&st.hub.counters.bad_client_messages, 1);
-            ws_json::error_msg(&format!("bad message: {e}"))
+            Some(ws_json::error_msg(&format!("bad message: {e}")))
         }
     }
 }
