@@ -473,6 +473,56 @@ fn empty_touches(node: &str, source: u32, frame: u64, t_ms: f64) -> Utf8Bytes {
 mod tests {
     use super::*;
 
+    /// A TUIO 1.1 2Dcur bundle's alive session ids and its fseq.
+    fn alive_and_fseq(bundle: &[u8]) -> (Vec<i32>, i32) {
+        use rosc::{OscPacket, OscType};
+        let (_, OscPacket::Bundle(b)) = rosc::decoder::decode_udp(bundle).expect("OSC") else { panic!("a bundle") };
+        let (mut alive, mut fseq) = (Vec::new(), -1);
+        for p in b.content {
+            let OscPacket::Message(m) = p else { continue };
+            match m.args.first() {
+                Some(OscType::String(s)) if s == "alive" => {
+                    alive = m.args[1..].iter().filter_map(|a| a.clone().int()).collect();
+                }
+                Some(OscType::String(s)) if s == "fseq" => fseq = m.args[1].clone().int().expect("fseq"),
+                _ => {}
+            }
+        }
+        (alive, fseq)
+    }
+
+    #[tokio::test]
+    async fn a_quiet_remote_sources_touches_are_lifted_for_tuio_clients() {
+        let hub = Hub::new(8, 8);
+        let mut tuio = hub.tuio.subscribe();
+        let mut r = Remote::new("c", hub.clone(), Fanout::new(Duration::from_secs(3), Vec::new().into()), Default::default());
+        let t = Touch {
+            id: 3,
+            hand: 1,
+            user: 0,
+            phase: touchless_gestures::TouchPhase::Move,
+            x: 0.5,
+            y: 0.5,
+            z: 0.5,
+            pos_mm: [0.0, 0.0, 600.0],
+            vx: 0.0,
+            vy: 0.0,
+            vz: 0.0,
+            accel: 0.0,
+        };
+        let json = serde_json::json!({"type": "touches", "source": 0, "frame": 7, "t_ms": 0.0, "touches": [t]}).to_string();
+        r.send_tuio(REMOTE_SOURCE_BASE, "a", 0, 7, &json.into());
+        let (alive, fseq) = alive_and_fseq(&tuio.try_recv().expect("a TUIO frame").tuio1[0]);
+        assert_eq!((alive, fseq), (vec![(1 << REMOTE_ID_BITS) | 3], 7), "the id moved above this node's own");
+        r.lift_quiet(Instant::now());
+        assert!(tuio.try_recv().is_err(), "not quiet yet");
+        r.lift_quiet(Instant::now() + REMOTE_QUIET + Duration::from_millis(50));
+        let (alive, fseq) = alive_and_fseq(&tuio.try_recv().expect("the lifting frame").tuio1[0]);
+        assert_eq!((alive, fseq), (vec![], 8));
+        r.lift_quiet(Instant::now() + 2 * REMOTE_QUIET);
+        assert!(tuio.try_recv().is_err(), "lifted once");
+    }
+
     #[test]
     fn urls_name_host_and_port_or_say_what_is_wrong() {
         assert_eq!(parse_url("mqtt://127.0.0.1:1884").expect("valid"), ("127.0.0.1".into(), 1884, false));
