@@ -65,7 +65,8 @@ pub fn run(a: SynthArgs) -> anyhow::Result<()> {
             outln!("{name:<16} {desc}");
         }
         for (name, desc) in FAMILIES {
-            outln!("{name:<16} family: {desc}");
+            let only = if touchless::synth::family::MEASURE_ONLY.contains(&name) { " (measured only)" } else { "" };
+            outln!("{name:<16} family: {desc}{only}");
         }
         return Ok(());
     }

@@ -9,8 +9,8 @@ use crate::synth::sensor::{Profile, SensorKind, SensorModel};
 use crate::synth::Synth;
 
 /// Families kept out of the default training set, for measuring on scenes the forest never
-/// saw: an arm from above, a second person, clutter, and children's hand proportions.
-pub const HELD_OUT: [&str; 4] = ["arm-top", "second-person", "clutter", "children"];
+/// saw.
+pub use crate::synth::family::MEASURE_ONLY as HELD_OUT;
 
 /// `count` frames, one per rendered scene, cycling through `families` and the two sensor
 /// models (time-of-flight, and the Kinect with its measured profile); each scene's seed and

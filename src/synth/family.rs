@@ -33,6 +33,13 @@ pub const FAMILIES: [(&str, &str); 12] = [
     ("letters", "the 24 static ASL letters, each signer's own variation"),
 ];
 
+/// The families that are only ever measured: no forest is trained on them and no rule or
+/// setting is chosen by looking at them, so their figures say how the tracker does on
+/// scenes it was not made for. Each stands for a failure seen on independent data: an arm
+/// from the top of the image, a forearm ending in view, a second person, clutter, and
+/// children's hands. `docs/scene-families.md` keeps the record.
+pub const MEASURE_ONLY: [&str; 5] = ["arm-top", "forearm-in-view", "second-person", "clutter", "children"];
+
 /// The smooth union the families draw hands with (mm): it joins fingers held together.
 pub const BLEND_MM: f32 = 8.0;
 
