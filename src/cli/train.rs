@@ -128,14 +128,19 @@ pub struct ForestArgs {
     /// Pixels drawn per training frame (class-balanced).
     #[arg(long, default_value_t = 600)]
     pub pixels: usize,
-    /// Families to train on (comma-separated); by default every family but the held-out ones
-    /// (arm-top, second-person, clutter, children).
+    /// Families to train on (comma-separated); by default every family but those only ever
+    /// measured (docs/scene-families.md).
     #[arg(long, value_delimiter = ',')]
     pub families: Vec<String>,
     /// Frames rendered per group to measure on (held-out families; trained families with
     /// other seeds).
     #[arg(long, default_value_t = 200)]
     pub test_frames: usize,
+    /// Turn each training frame that shows no letter by a random angle within ±ROLL degrees
+    /// about the optical axis, so that hands at any turn in the image are learnt (0: as
+    /// rendered). Test frames are never turned.
+    #[arg(long, default_value_t = 180.0)]
+    pub roll: f32,
 }
 
 pub fn run(a: TrainArgs) -> anyhow::Result<()> {
@@ -162,7 +167,7 @@ pub fn run(a: TrainArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let started = std::time::Instant::now();
-    let frames = data::render(&train_fams, a.frames, a.seed).map_err(anyhow::Error::msg)?;
+    let frames = data::render_rolled(&train_fams, a.frames, a.seed, a.roll).map_err(anyhow::Error::msg)?;
     let rendered = started.elapsed().as_secs_f64();
     let bar = indicatif::ProgressBar::new(cfg.trees as u64);
     bar.set_message(format!("training {} trees on {} frames", cfg.trees, frames.len()));
