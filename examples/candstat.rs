@@ -26,6 +26,7 @@ fn main() -> anyhow::Result<()> {
         let mut seg = Segmenter::new(cfg.segment);
         let mut s = Segmentation::default();
         let mut det = Detector::new(cfg.fingertips);
+        det.set_forest(touchless::forest::stage::shipped().filter(|_| cfg.forest.enabled));
         let mut obs: Vec<HandObservation> = Vec::new();
         let mut f = DepthFrame::new(m.width, m.height, m.depth_scale_mm as f32);
         for i in 0..r.len() {

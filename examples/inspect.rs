@@ -2,7 +2,8 @@
 //! `cargo run --example inspect -- SEQ FRAME OUT.png`.
 //! Grey: depth; blue tint: blob; red tint: forearm nodes; white ring: palm circle;
 //! candidates: green tip, red fist, blue wrist, magenta forearm, yellow weak, cyan
-//! duplicate, orange border; white crosses: truth tips (extended and visible).
+//! duplicate, orange border, dark green not distal (the forest's labels); white crosses:
+//! truth tips (extended and visible).
 //! The segmenter is fresh for the frame (no body seen before); with `WARM=1` it first sees
 //! the frames before it, as `touchless track` does. `TL_CONFIG=FILE` reads an engine
 //! configuration; `EXITS=1` prints each blob's exit pixels; `GEO=FILE` appends each node's
@@ -63,6 +64,7 @@ fn main() -> anyhow::Result<()> {
         }
     };
     let mut det = Detector::new(cfg.fingertips);
+    det.set_forest(touchless::forest::stage::shipped().filter(|_| cfg.forest.enabled));
     let mut obs: Vec<HandObservation> = Vec::new();
     println!("body {:?} cut {} blobs {}", s.body_mm, s.cut_mm, s.blobs.len());
     for b in s.blobs.clone() {
@@ -125,6 +127,7 @@ fn main() -> anyhow::Result<()> {
                     Verdict::Border => [255, 128, 0],
                     Verdict::Surplus => [128, 128, 128],
                     Verdict::TooNear => [128, 0, 255],
+                    Verdict::NotDistal => [0, 110, 0],
                 };
                 put(&mut rgb, c.px[0], c.px[1], col, 1);
                 println!(

@@ -159,11 +159,14 @@ pub struct Engine {
 
 impl Engine {
     pub fn new(config: EngineConfig) -> Self {
+        let parts = PartStage::new(config.forest);
+        let mut detector = Detector::new(config.fingertips);
+        detector.set_forest(parts.shared());
         Engine {
             config,
             segmenter: Segmenter::new(config.segment),
-            detector: Detector::new(config.fingertips),
-            parts: PartStage::new(config.forest),
+            detector,
+            parts,
             hands: HandTracker::new(config.track),
             users: Users::default(),
             tips: TipTracker::new(config.track),
@@ -241,6 +244,7 @@ impl Engine {
     /// Label hands with `forest` instead of the shipped model (when `[forest]` is enabled).
     pub fn set_forest(&mut self, forest: std::sync::Arc<Forest>) {
         self.parts.set_forest(forest);
+        self.detector.set_forest(self.parts.shared());
     }
 
     /// The forest labelling hands, if any.

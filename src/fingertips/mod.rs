@@ -51,17 +51,22 @@ pub mod palm;
 pub mod reject;
 pub mod settings;
 
-/// Extrema one search can return: `candidates` (at most 16) and the forearm extrema it
-/// does not count.
-pub const MAX_EXTREMA: usize = 16 + geodesic::MAX_SKIPPED;
+/// Extrema one search counts at most (`candidates`; every one with the labels verdict).
+pub const MAX_CANDIDATES: usize = 16;
+
+/// Extrema one search can return: `candidates` and the forearm extrema it does not count.
+pub const MAX_EXTREMA: usize = MAX_CANDIDATES + geodesic::MAX_SKIPPED;
 
 /// How near the image's edge a palm cut by it lies (mm at its depth): about a palm's width.
 const EDGE_REACH_MM: f32 = 50.0;
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
 use crate::depth::{DepthMm, Intrinsics};
 pub use crate::estimate::{HandEstimate, HandFacts, Tip};
+use crate::forest::Forest;
 use crate::segment::{Blob, Segmentation};
 pub use settings::FingertipSettings;
 
@@ -71,6 +76,9 @@ pub use settings::FingertipSettings;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(from = "FingertipSettings", into = "FingertipSettings")]
 pub struct FingertipConfig {
+    /// What makes a geodesic extremum a fingertip: the hand-part forest's labels under it
+    /// (when the engine has a forest; [`reject::LABEL_PROMINENCE_MM`]) or the rules alone.
+    pub verdict: TipVerdict,
     /// Spacing of the working grid (mm).
     pub grid_pitch_mm: f32,
     /// A grid with a node per lattice point whose spacing at the hand is below this (mm)
@@ -333,6 +341,7 @@ impl FingertipConfig {
     /// Every parameter's value: the configuration file's defaults, and the fixed values of
     /// the rest.
     pub const DEFAULT: FingertipConfig = FingertipConfig {
+        verdict: TipVerdict::Labels,
         grid_pitch_mm: 3.0,
         quincunx_mm: 5.0,
         candidates: 7,
@@ -419,6 +428,20 @@ impl FingertipConfig {
     }
 }
 
+/// What judges a geodesic extremum (`[fingertips] verdict`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TipVerdict {
+    /// The forest's labels: an extremum is a tip where they say a finger's distal segment,
+    /// and forearm where they say forearm. The geodesic search then looks further (down to
+    /// extrema a finger's breadth from every earlier one), since the labels, not the
+    /// extremum's prominence, tell a fingertip from a bump on the outline.
+    Labels,
+    /// The geometric rules of thesis chapter 3 alone (fist sphere, wrist penalty, forearm,
+    /// prominence, fingers held together), with no forest.
+    Rules,
+}
+
 /// Why an extremum was or was not kept.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -438,6 +461,8 @@ pub enum Verdict {
     /// A sixth tip: a hand has five fingers, and the five found first (the furthest from
     /// every earlier source) are kept.
     Surplus,
+    /// The forest labels it neither a distal segment nor the forearm (`TipVerdict::Labels`).
+    NotDistal,
 }
 
 /// One geodesic extremum and its verdict.
@@ -497,6 +522,8 @@ pub(crate) struct View<'a> {
     pub k: &'a Intrinsics,
     pub width: u32,
     pub height: u32,
+    /// The segmentation's far cut for this blob (mm): deeper readings are not the hand.
+    pub cut_mm: f32,
 }
 
 /// Euclidean distance (mm).
@@ -578,6 +605,8 @@ pub struct Detector {
     pub(crate) arms: Vec<u8>,
     /// Time spent per sub-stage in the last call (grid+split, geodesic, rejection+refine), ns.
     pub last_ns: [u64; 3],
+    /// The hand-part forest the labels verdict reads (`TipVerdict::Labels`).
+    forest: Option<Arc<Forest>>,
 }
 
 impl Detector {
@@ -600,7 +629,18 @@ impl Detector {
             source_label: Vec::new(),
             arms: Vec::new(),
             last_ns: [0; 3],
+            forest: None,
         }
+    }
+
+    /// Judge extrema by `forest`'s labels (with `TipVerdict::Labels`); `None`: by the rules.
+    pub fn set_forest(&mut self, forest: Option<Arc<Forest>>) {
+        self.forest = forest;
+    }
+
+    /// The forest the verdict reads, when it reads one.
+    pub(crate) fn labels(&self) -> Option<&Forest> {
+        self.forest.as_deref().filter(|_| self.config.verdict == TipVerdict::Labels)
     }
 
     /// Detect the palm and fingertips of every hand in `blob` (one per arm: hands that
@@ -626,7 +666,7 @@ impl Detector {
             return;
         }
         let exits = seg.exits.get(blob.exit_range.0 as usize..blob.exit_range.1 as usize).unwrap_or(&[]);
-        let view = View { z, k, width: seg.width, height: seg.height };
+        let view = View { z, k, width: seg.width, height: seg.height, cut_mm: blob.cut_mm };
         if palm::build(self, view, blob, pixels, exits).is_none() {
             return;
         }
@@ -695,9 +735,13 @@ impl Detector {
         let t2 = std::time::Instant::now();
         // Extrema only get weaker as sources are added: the search stops at the first that is
         // too weak to be a finger.
-        let weakest = reject::prominence_mm(&self.config, split);
+        let (count, weakest) = if self.labels().is_some() && !split.partial {
+            (MAX_CANDIDATES, reject::LABEL_PROMINENCE_MM)
+        } else {
+            (self.config.candidates, reject::prominence_mm(&self.config, split))
+        };
         let on_arm = reject::forearm_test(&self.grid, split, view.k);
-        self.geo.run(&self.grid, split.centre, self.config.candidates, weakest, &mut self.extrema, on_arm);
+        self.geo.run(&self.grid, split.centre, count, weakest, &mut self.extrema, on_arm);
         let t3 = std::time::Instant::now();
         reject::classify(self, split, view, o);
         (o.hand.palm_mm, o.hand.palm_px) = palm::palm_point(&self.grid, arm, split, self.config.palm_point_radii);

@@ -3,6 +3,8 @@
 use super::palm::Split;
 use super::{dist3, Candidate, Detector, HandObservation, Tip, Verdict, View};
 use crate::depth::{DepthMm, Intrinsics};
+use crate::forest::{Forest, Image, PARTS};
+use crate::hand::part;
 
 /// Palm radii below this are taken as this (mm): a palm so small is a measuring error.
 const MIN_RADIUS_MM: f32 = 5.0;
@@ -11,6 +13,52 @@ const MIN_RADIUS_MM: f32 = 5.0;
 const REFINE_REACH_MM: f32 = 12.0;
 /// Readings within this depth of a tip are its finger's (mm).
 const FINGER_DEPTH_MM: f32 = 15.0;
+
+/// With the labels verdict, the geodesic search goes on down to extrema this far (mm) from
+/// every earlier source: about a finger's breadth (a child's 13 mm, an adult's 18-20), so
+/// that the tips of fingers held together, a breadth apart along the hand's end, are each
+/// looked at.
+pub const LABEL_PROMINENCE_MM: f32 = 15.0;
+
+/// A candidate's patch of labelled pixels: (2 × `LABEL_PATCH_PX` + 1)² pixels round it.
+const LABEL_PATCH_PX: i32 = 1;
+
+/// The share of a candidate's patch the forest must call forearm for it to be forearm.
+const FOREARM_SHARE: f32 = 0.5;
+
+/// The share of a candidate's patch the forest must call distal for it to be a tip. Below
+/// half: a forest trained on hands at every turn spreads a fingertip's votes over the
+/// distal and middle segments of neighbouring fingers. Much lower admits the tips of curled
+/// fingers, which are distal too (no fist sphere sorts them out: it also drops extended
+/// fingers of hands whose palm the Kinect's fattened outline widens).
+const TIP_SHARE: f32 = 0.4;
+
+/// What the forest's labels say of the extremum at image point `px`: `None` where they
+/// call it a distal segment (a tip, unless it repeats one), else the verdict.
+fn label_verdict(forest: &Forest, view: &View<'_>, px: [f32; 2]) -> Option<Verdict> {
+    let img = Image {
+        depth: view.z.raw(),
+        width: view.width as usize,
+        height: view.height as usize,
+        scale_mm: view.z.scale(),
+        fx: view.k.fx as f32,
+        fy: view.k.fy as f32,
+        far_mm: view.cut_mm,
+    };
+    let mut scores = [0u32; PARTS];
+    forest.patch_scores(&img, px[0].round() as i32, px[1].round() as i32, LABEL_PATCH_PX, &mut scores);
+    let total = scores.iter().sum::<u32>() as f32;
+    let distal = (0..5).map(|f| scores[part::digit(f, 2) as usize]).sum::<u32>() as f32;
+    if total <= 0.0 {
+        Some(Verdict::NotDistal)
+    } else if scores[part::FOREARM as usize] as f32 >= FOREARM_SHARE * total {
+        Some(Verdict::Forearm)
+    } else if distal < TIP_SHARE * total {
+        Some(Verdict::NotDistal)
+    } else {
+        None
+    }
+}
 
 /// The geodesic distance (to the nearest earlier source) below which an extremum is too
 /// weak to be a finger (mm).
@@ -178,6 +226,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
     let prominence = prominence_mm(&cfg, split);
     let pitch_mm = g.node_step_px() * centre[2].max(1.0) / k.fx as f32;
     let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
+    let labels = det.forest.as_deref().filter(|_| cfg.verdict == super::TipVerdict::Labels);
     let (visit, seen) = (&mut det.scratch_visit, &mut det.scratch_seen);
     for ex in det.extrema.iter() {
         let pos = g.node_pos[ex.node];
@@ -203,7 +252,18 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
         } else {
             dist3(pos, centre) <= beta || neck > m.neck_max || knuckle || curled
         };
-        let verdict = if fist {
+        let labelled = labels.map(|f| label_verdict(f, &view, px));
+        let verdict = if let Some(v) = labelled.flatten() {
+            v
+        } else if labelled.is_some() {
+            if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
+                Verdict::Duplicate
+            } else if out.hand.tips.len() >= 5 {
+                Verdict::Surplus
+            } else {
+                Verdict::Tip
+            }
+        } else if fist {
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
             Verdict::Forearm
@@ -232,7 +292,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
             finish_tip(g, &cfg, path, pos, &m, view, out);
         }
     }
-    if cfg.fused_ratio > 0.0 && !split.partial && out.hand.tips.len() < 5 {
+    if cfg.fused_ratio > 0.0 && !split.partial && out.hand.tips.len() < 5 && labels.is_none() {
         fused_tips(det, split, &m, view, out);
     }
     let g = &det.grid;
@@ -404,7 +464,7 @@ fn finish_tip(
     view: View<'_>,
     out: &mut HandObservation,
 ) {
-    let View { z, k, width, height } = view;
+    let View { z, k, width, height, .. } = view;
     let back = back_point(path, &g.node_pos, pos, cfg.finger_axis_mm).unwrap_or(m.centre);
     // On a quincunx the finger's end can lie a lattice point beyond its last node: the
     // window reaches one stride further.
@@ -537,7 +597,7 @@ pub(super) fn runs_off(tip: Tip, z: DepthMm<'_>, width: u32, height: u32, k: &In
 
 /// Move a grid tip to the full-resolution blob pixel furthest along the finger.
 fn refine(stride: u32, tip: [f32; 3], back: [f32; 3], view: View<'_>) -> Tip {
-    let View { z, k, width, height } = view;
+    let View { z, k, width, height, .. } = view;
     let mut dir = [tip[0] - back[0], tip[1] - back[1], tip[2] - back[2]];
     let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
     let Some([tu, tv]) = k.image_from_camera(tip) else { return Tip { pos_mm: tip, px: [0.0, 0.0], strength: 0.0, finger: None } };
@@ -662,7 +722,7 @@ fn furthest_connected(pos: &[[f32; 3]], ok: &[bool], (c0, ww): (usize, i32), alo
 /// a low-noise sensor the pixel's own depth is the surface, and the neighbours lie a little
 /// further back on the rounded fingertip).
 fn steady_depth(best: ([f32; 3], [f32; 2]), view: View<'_>) -> [f32; 3] {
-    let View { z, k, width, height } = view;
+    let View { z, k, width, height, .. } = view;
     let (w, h) = (width as i32, height as i32);
     const DEPTH_RADIUS_PX: i32 = 1;
     const WINDOW: usize = ((2 * DEPTH_RADIUS_PX + 1) * (2 * DEPTH_RADIUS_PX + 1)) as usize;

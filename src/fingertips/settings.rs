@@ -13,6 +13,8 @@ const D: FingertipConfig = FingertipConfig::DEFAULT;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FingertipSettings {
+    /// What makes an extremum a tip: "labels" (the forest's) or "rules".
+    pub verdict: super::TipVerdict,
     /// The sensor's minimum range (mm); 0: from the sequence or the camera.
     pub sensor_min_mm: f32,
     /// Geodesic extrema looked at per hand (1-16).
@@ -155,6 +157,7 @@ impl Default for EdgeSettings {
 impl From<FingertipConfig> for FingertipSettings {
     fn from(c: FingertipConfig) -> Self {
         FingertipSettings {
+            verdict: c.verdict,
             sensor_min_mm: c.sensor_min_mm,
             candidates: c.candidates,
             tip_depth_mm: c.tip_depth_mm,
@@ -208,6 +211,7 @@ impl From<FingertipSettings> for FingertipConfig {
     fn from(s: FingertipSettings) -> Self {
         let (g, a, p, r, e) = (s.grid, s.arms, s.palm, s.reject, s.edge);
         FingertipConfig {
+            verdict: s.verdict,
             sensor_min_mm: s.sensor_min_mm,
             candidates: s.candidates,
             tip_depth_mm: s.tip_depth_mm,
@@ -308,7 +312,7 @@ impl FingertipSettings {
 
     /// How many keys the tables have (the sub-tables' keys counted one by one), kept to at
     /// most 39: every other parameter is fixed in `FingertipConfig::DEFAULT`.
-    pub const KEYS: usize = 5 + 5 + 5 + 6 + 9 + 4;
+    pub const KEYS: usize = 6 + 5 + 5 + 6 + 9 + 4;
 }
 
 const _: () = assert!(FingertipSettings::KEYS <= 39);

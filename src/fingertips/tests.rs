@@ -1732,3 +1732,63 @@ fn two_hands_held_together_are_two_hands() {
     });
     assert_eq!(split, 0, "frames where one hand was taken for two");
 }
+
+/// Recall and precision (within 10 mm) of the engine's tracked tips over `script`
+/// rendered on the measured Kinect model, with the verdict `verdict`.
+fn kinect_tips(script: &crate::synth::script::Script, verdict: TipVerdict) -> (f64, f64) {
+    use crate::synth::sensor::Profile;
+    let sensor = SensorModel { profile: Profile::Measured, ..SensorModel::new(SensorKind::Kinect) };
+    let mut s = Synth::new(script.clone(), sensor, 3).expect("renders");
+    let mut cfg = crate::engine::EngineConfig::default();
+    cfg.fingertips.verdict = verdict;
+    let mut e = crate::engine::Engine::new(cfg);
+    let (mut d, mut l, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    let mut out = crate::track::TrackedFrame::default();
+    let (mut truths, mut found, mut right) = (0, 0, 0);
+    for i in 0..s.frames() {
+        let truth = s.render_frame(i, &mut d, &mut l, &mut p);
+        let f = DepthFrame { width: sensor.width, height: sensor.height, raw: d.clone(), scale_mm: 1.0 };
+        e.process(&f, &sensor.intrinsics, i as f64 * 33.3, &mut out);
+        let mut tips: Vec<[f64; 3]> = truth.hands.iter().flat_map(|h| h.scored_tips().map(|(_, t)| t)).collect();
+        truths += tips.len();
+        for t in out.hands().iter().flat_map(|h| h.tips.iter()) {
+            found += 1;
+            let p = t.pos_mm.map(f64::from);
+            let near = |q: &[f64; 3]| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
+            if let Some(k) = tips.iter().position(|q| near(q) <= 10.0) {
+                tips.swap_remove(k);
+                right += 1;
+            }
+        }
+    }
+    assert!(truths > 100, "{truths} truth tips");
+    (right as f64 / truths as f64, right as f64 / found.max(1) as f64)
+}
+
+/// An open hand 1.3 m from the Kinect (its measured model), its fingers held together, blended into one surface
+/// as real fingers held together are: a mitten with bumps, in which the rules' prominence
+/// test sees one finger or two. With the forest's labels the search goes on to extrema a
+/// finger's breadth apart and keeps those labelled distal, so it finds the fingers held
+/// together, and most of what it finds is a tip.
+#[test]
+fn the_forests_labels_find_the_tips_of_fingers_held_together() {
+    let script = crate::synth::script::Script::parse(
+        r#"name = "flat-far"
+duration_ms = 2000
+[scene]
+blend_mm = 8.0
+body = false
+[[hands]]
+id = 0
+side = "right"
+keys = [ { t_ms = 0, pos = [0, 0, 250], rot = [0, 0, 0], shape = "flat" },
+         { t_ms = 1000, pos = [30, -20, 260], rot = [8, 0, 0], shape = "flat" },
+         { t_ms = 2000, pos = [0, 0, 250], rot = [0, 0, 0], shape = "flat" } ]
+"#,
+    )
+    .expect("script");
+    let (rules_recall, rules_precision) = kinect_tips(&script, TipVerdict::Rules);
+    let (recall, precision) = kinect_tips(&script, TipVerdict::Labels);
+    assert!(recall >= rules_recall + 0.25, "recall {recall:.2} with the labels, {rules_recall:.2} with the rules");
+    assert!(precision >= 0.9, "precision {precision:.2} with the labels, {rules_precision:.2} with the rules");
+}

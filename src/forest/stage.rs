@@ -96,6 +96,11 @@ impl PartStage {
         self.forest = self.config.enabled.then_some(forest);
     }
 
+    /// The stage's forest, shared (the fingertip stage reads its labels too).
+    pub fn shared(&self) -> Option<Arc<Forest>> {
+        self.forest.clone()
+    }
+
     pub fn forest(&self) -> Option<&Forest> {
         self.forest.as_deref()
     }
