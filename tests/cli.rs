@@ -257,10 +257,10 @@ fn a_missing_path_names_its_error_once() {
 fn one_configuration_file_serves_every_command_and_a_bad_one_is_one_line() {
     let dir = tempfile::tempdir().expect("tmp");
     let cfg = dir.path().join("c.toml");
-    fs::write(&cfg, "[server]\nhttp = \"127.0.0.1:7001\"\n\n[fingertips.reject]\nfist_factor = 2.2\n").expect("cfg");
+    fs::write(&cfg, "[server]\nhttp = \"127.0.0.1:7001\"\n\n[fingertips.arms]\nsecond_arm_mm = 52.0\n").expect("cfg");
     let o = touchless(&["config", "--config", cfg.to_str().expect("utf8")]);
     assert!(o.status.success(), "a [server] table is not refused: {}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("fist_factor = 2.2"), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("second_arm_mm = 52.0"), "{}", text(&o));
     fs::write(&cfg, "[track]\ntip_gate_mm = 40.0\n\n[fingertips]\nfist_factr = 2.0\n").expect("cfg");
     let o = touchless(&["config", "--config", cfg.to_str().expect("utf8")]);
     assert_eq!(o.status.code(), Some(1));

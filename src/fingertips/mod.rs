@@ -432,8 +432,9 @@ impl FingertipConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TipVerdict {
-    /// The forest's labels: an extremum is a tip where they say a finger's distal segment,
-    /// and forearm where they say forearm. The geodesic search then looks further (down to
+    /// The forest's labels: an extremum is a tip where they say a finger's distal segment
+    /// and it is the furthest point from the palm centre round it, and forearm where they
+    /// say forearm. The geodesic search then looks further (down to
     /// extrema a finger's breadth from every earlier one), since the labels, not the
     /// extremum's prominence, tell a fingertip from a bump on the outline.
     Labels,

@@ -255,6 +255,11 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
         let labelled = labels.map(|f| label_verdict(f, &view, px));
         let verdict = if let Some(v) = labelled.flatten() {
             v
+        } else if labelled.is_some() && !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
+            // Labelled distal but not the furthest point from the palm centre round it, as
+            // a fingertip is: a point on the side of a finger near its tip, or the knuckle
+            // of a curled finger.
+            Verdict::Weak
         } else if labelled.is_some() {
             if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
                 Verdict::Duplicate

@@ -17,18 +17,17 @@ pub struct FingertipSettings {
     pub verdict: super::TipVerdict,
     /// The sensor's minimum range (mm); 0: from the sequence or the camera.
     pub sensor_min_mm: f32,
-    /// Geodesic extrema looked at per hand (1-16).
-    pub candidates: usize,
     /// How far behind the surface point found each tip is reported (mm, at most 20).
     pub tip_depth_mm: f32,
     /// Tips of one hand closer than this are one tip (mm).
     pub merge_mm: f32,
     /// Tips of two hands closer than this are one tip (mm); 0 keeps both.
     pub cross_hand_merge_mm: f32,
+    /// The finger's direction, for refining its tip, is taken from this far back (mm).
+    pub finger_axis_mm: f32,
     pub grid: GridSettings,
     pub arms: ArmSettings,
     pub palm: PalmSettings,
-    pub reject: RejectSettings,
     pub edge: EdgeSettings,
 }
 
@@ -44,8 +43,6 @@ pub struct GridSettings {
     pub speck_mm: f32,
     /// A pixel this far between its neighbours' depths is a flying pixel (mm); 0 off.
     pub flying_mm: f32,
-    /// Neighbours whose depths differ by more than this lie on different surfaces (mm); 0 off.
-    pub surface_jump_mm: f32,
 }
 
 /// `[fingertips.arms]`: where arms leave the hand's blob.
@@ -56,12 +53,8 @@ pub struct ArmSettings {
     pub gap_mm: f32,
     /// An arm's exit is at least this long (mm).
     pub min_exit_mm: f32,
-    /// Boundary nodes this close to the segmentation's cut are exits too (mm); 0 off.
-    pub deep_exit_mm: f32,
     /// A far end this far from the exit and as deep is a second arm's (mm); 0 off.
     pub second_arm_mm: f32,
-    /// A branch this much longer than one hand allows is a second hand's (mm); 0 off.
-    pub fork_mm: f32,
 }
 
 /// `[fingertips.palm]`: the palm centre and the forearm.
@@ -76,36 +69,6 @@ pub struct PalmSettings {
     pub split_factor: f32,
     /// The fingertip search may cross this much forearm below the wrist (mm).
     pub wrist_band_mm: f32,
-    /// A palm narrower than this (half-width, mm) is no hand; 0 off.
-    pub min_palm_mm: f32,
-    /// The reported palm is the mean of the nearly widest nodes within this many palm radii
-    /// of the widest; 0 reports the widest node.
-    pub point_radii: f32,
-}
-
-/// `[fingertips.reject]`: which extrema are fingertips.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RejectSettings {
-    /// Wrist path-penalty threshold θ (thesis eq. 3.10).
-    pub wrist_threshold: f32,
-    /// The fist sphere's radius in palm radii (thesis β)...
-    pub fist_factor: f32,
-    /// ...or in forearm half-widths, where the forearm is seen.
-    pub fist_arm_factor: f32,
-    /// An extremum lies this many palm radii (geodesically) from every earlier one.
-    pub prominence_factor: f32,
-    /// An extremum is the furthest point from the palm centre within this radius (mm).
-    pub extremity_mm: f32,
-    /// Along the last `neck_mm` of its path a finger stays narrower than `neck_factor` palm
-    /// radii.
-    pub neck_mm: f32,
-    pub neck_factor: f32,
-    /// Fingers held together: a local end whose way round to the nearest tip is this many
-    /// times the straight distance is a tip too; 0 off.
-    pub fused_ratio: f32,
-    /// The finger's direction, for refining its tip, is taken from this far back (mm).
-    pub finger_axis_mm: f32,
 }
 
 /// `[fingertips.edge]`: hands the image's edge or the sensor's range cuts.
@@ -114,13 +77,9 @@ pub struct RejectSettings {
 pub struct EdgeSettings {
     /// On fingers reaching in from the image's edge, a tip lies this far from the edge (mm).
     pub piece_tip_mm: f32,
-    /// A palm narrower than this near the edge is one the edge cuts (half-width, mm); 0 off.
-    pub edge_palm_min_mm: f32,
     /// Readings within this of the sensor's minimum range are the rim of a hole it cut (mm);
     /// 0 off.
     pub near_band_mm: f32,
-    /// A tip more than this behind that range is on the arm (mm); 0 off.
-    pub near_reach_mm: f32,
 }
 
 impl Default for FingertipSettings {
@@ -143,11 +102,6 @@ impl Default for PalmSettings {
         FingertipSettings::from(D).palm
     }
 }
-impl Default for RejectSettings {
-    fn default() -> Self {
-        FingertipSettings::from(D).reject
-    }
-}
 impl Default for EdgeSettings {
     fn default() -> Self {
         FingertipSettings::from(D).edge
@@ -159,49 +113,19 @@ impl From<FingertipConfig> for FingertipSettings {
         FingertipSettings {
             verdict: c.verdict,
             sensor_min_mm: c.sensor_min_mm,
-            candidates: c.candidates,
             tip_depth_mm: c.tip_depth_mm,
             merge_mm: c.merge_mm,
             cross_hand_merge_mm: c.cross_hand_merge_mm,
-            grid: GridSettings {
-                pitch_mm: c.grid_pitch_mm,
-                quincunx_mm: c.quincunx_mm,
-                speck_mm: c.speck_mm,
-                flying_mm: c.flying_mm,
-                surface_jump_mm: c.surface_jump_mm,
-            },
-            arms: ArmSettings {
-                gap_mm: c.arm_gap_mm,
-                min_exit_mm: c.min_arm_exit_mm,
-                deep_exit_mm: c.deep_exit_mm,
-                second_arm_mm: c.second_arm_mm,
-                fork_mm: c.fork_mm,
-            },
+            finger_axis_mm: c.finger_axis_mm,
+            grid: GridSettings { pitch_mm: c.grid_pitch_mm, quincunx_mm: c.quincunx_mm, speck_mm: c.speck_mm, flying_mm: c.flying_mm },
+            arms: ArmSettings { gap_mm: c.arm_gap_mm, min_exit_mm: c.min_arm_exit_mm, second_arm_mm: c.second_arm_mm },
             palm: PalmSettings {
                 back_mm: c.palm_back_mm,
                 reach_mm: c.palm_reach_mm,
                 split_factor: c.split_factor,
                 wrist_band_mm: c.wrist_band_mm,
-                min_palm_mm: c.min_palm_mm,
-                point_radii: c.palm_point_radii,
             },
-            reject: RejectSettings {
-                wrist_threshold: c.wrist_threshold,
-                fist_factor: c.fist_factor,
-                fist_arm_factor: c.fist_arm_factor,
-                prominence_factor: c.prominence_factor,
-                extremity_mm: c.extremity_mm,
-                neck_mm: c.neck_mm,
-                neck_factor: c.neck_factor,
-                fused_ratio: c.fused_ratio,
-                finger_axis_mm: c.finger_axis_mm,
-            },
-            edge: EdgeSettings {
-                piece_tip_mm: c.piece_tip_mm,
-                edge_palm_min_mm: c.edge_palm_min_mm,
-                near_band_mm: c.near_band_mm,
-                near_reach_mm: c.near_reach_mm,
-            },
+            edge: EdgeSettings { piece_tip_mm: c.piece_tip_mm, near_band_mm: c.near_band_mm },
         }
     }
 }
@@ -209,11 +133,10 @@ impl From<FingertipConfig> for FingertipSettings {
 impl From<FingertipSettings> for FingertipConfig {
     /// The detector's parameters: these settings over [`FingertipConfig::DEFAULT`].
     fn from(s: FingertipSettings) -> Self {
-        let (g, a, p, r, e) = (s.grid, s.arms, s.palm, s.reject, s.edge);
+        let (g, a, p, e) = (s.grid, s.arms, s.palm, s.edge);
         FingertipConfig {
             verdict: s.verdict,
             sensor_min_mm: s.sensor_min_mm,
-            candidates: s.candidates,
             tip_depth_mm: s.tip_depth_mm,
             merge_mm: s.merge_mm,
             cross_hand_merge_mm: s.cross_hand_merge_mm,
@@ -221,31 +144,16 @@ impl From<FingertipSettings> for FingertipConfig {
             quincunx_mm: g.quincunx_mm,
             speck_mm: g.speck_mm,
             flying_mm: g.flying_mm,
-            surface_jump_mm: g.surface_jump_mm,
             arm_gap_mm: a.gap_mm,
             min_arm_exit_mm: a.min_exit_mm,
-            deep_exit_mm: a.deep_exit_mm,
             second_arm_mm: a.second_arm_mm,
-            fork_mm: a.fork_mm,
             palm_back_mm: p.back_mm,
             palm_reach_mm: p.reach_mm,
             split_factor: p.split_factor,
             wrist_band_mm: p.wrist_band_mm,
-            min_palm_mm: p.min_palm_mm,
-            palm_point_radii: p.point_radii,
-            wrist_threshold: r.wrist_threshold,
-            fist_factor: r.fist_factor,
-            fist_arm_factor: r.fist_arm_factor,
-            prominence_factor: r.prominence_factor,
-            extremity_mm: r.extremity_mm,
-            neck_mm: r.neck_mm,
-            neck_factor: r.neck_factor,
-            fused_ratio: r.fused_ratio,
-            finger_axis_mm: r.finger_axis_mm,
+            finger_axis_mm: s.finger_axis_mm,
             piece_tip_mm: e.piece_tip_mm,
-            edge_palm_min_mm: e.edge_palm_min_mm,
             near_band_mm: e.near_band_mm,
-            near_reach_mm: e.near_reach_mm,
             ..D
         }
     }
@@ -254,45 +162,27 @@ impl From<FingertipSettings> for FingertipConfig {
 impl FingertipSettings {
     /// Check every value; the error names the first bad key and its value.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if !(1..=16).contains(&self.candidates) {
-            return Err(ConfigError::invalid("fingertips.candidates", self.candidates, "must be 1..=16"));
-        }
-        let (g, a, p, r, e) = (&self.grid, &self.arms, &self.palm, &self.reject, &self.edge);
+        let (g, a, p, e) = (&self.grid, &self.arms, &self.palm, &self.edge);
         non_negative(&[
             ("fingertips.sensor_min_mm", self.sensor_min_mm),
             ("fingertips.tip_depth_mm", self.tip_depth_mm),
             ("fingertips.merge_mm", self.merge_mm),
             ("fingertips.cross_hand_merge_mm", self.cross_hand_merge_mm),
+            ("fingertips.finger_axis_mm", self.finger_axis_mm),
             ("fingertips.grid.pitch_mm", g.pitch_mm),
             ("fingertips.grid.quincunx_mm", g.quincunx_mm),
             ("fingertips.grid.speck_mm", g.speck_mm),
             ("fingertips.grid.flying_mm", g.flying_mm),
-            ("fingertips.grid.surface_jump_mm", g.surface_jump_mm),
             ("fingertips.arms.gap_mm", a.gap_mm),
             ("fingertips.arms.min_exit_mm", a.min_exit_mm),
-            ("fingertips.arms.deep_exit_mm", a.deep_exit_mm),
             ("fingertips.arms.second_arm_mm", a.second_arm_mm),
-            ("fingertips.arms.fork_mm", a.fork_mm),
             ("fingertips.palm.back_mm[0]", p.back_mm[0]),
             ("fingertips.palm.back_mm[1]", p.back_mm[1]),
             ("fingertips.palm.reach_mm", p.reach_mm),
             ("fingertips.palm.split_factor", p.split_factor),
             ("fingertips.palm.wrist_band_mm", p.wrist_band_mm),
-            ("fingertips.palm.min_palm_mm", p.min_palm_mm),
-            ("fingertips.palm.point_radii", p.point_radii),
-            ("fingertips.reject.wrist_threshold", r.wrist_threshold),
-            ("fingertips.reject.fist_factor", r.fist_factor),
-            ("fingertips.reject.fist_arm_factor", r.fist_arm_factor),
-            ("fingertips.reject.prominence_factor", r.prominence_factor),
-            ("fingertips.reject.extremity_mm", r.extremity_mm),
-            ("fingertips.reject.neck_mm", r.neck_mm),
-            ("fingertips.reject.neck_factor", r.neck_factor),
-            ("fingertips.reject.fused_ratio", r.fused_ratio),
-            ("fingertips.reject.finger_axis_mm", r.finger_axis_mm),
             ("fingertips.edge.piece_tip_mm", e.piece_tip_mm),
-            ("fingertips.edge.edge_palm_min_mm", e.edge_palm_min_mm),
             ("fingertips.edge.near_band_mm", e.near_band_mm),
-            ("fingertips.edge.near_reach_mm", e.near_reach_mm),
         ])?;
         if g.pitch_mm < 0.5 {
             return Err(ConfigError::invalid("fingertips.grid.pitch_mm", g.pitch_mm, "must be at least 0.5"));
@@ -311,11 +201,12 @@ impl FingertipSettings {
     }
 
     /// How many keys the tables have (the sub-tables' keys counted one by one), kept to at
-    /// most 39: every other parameter is fixed in `FingertipConfig::DEFAULT`.
-    pub const KEYS: usize = 6 + 5 + 5 + 6 + 9 + 4;
+    /// most 20: every other parameter is fixed in `FingertipConfig::DEFAULT`, among them
+    /// those only the rules verdict reads (the forest's labels make them redundant).
+    pub const KEYS: usize = 6 + 4 + 3 + 4 + 2;
 }
 
-const _: () = assert!(FingertipSettings::KEYS <= 39);
+const _: () = assert!(FingertipSettings::KEYS <= 20);
 
 #[cfg(test)]
 mod tests {
@@ -333,13 +224,14 @@ mod tests {
     fn a_bad_value_names_its_key_and_value() {
         let s: FingertipSettings = toml::from_str("[palm]\nreach_mm = -3.0\n").expect("parses");
         assert_eq!(s.validate().expect_err("negative").to_string(), "fingertips.palm.reach_mm = -3: must be a non-negative number");
-        let s: FingertipSettings = toml::from_str("candidates = 40\n").expect("parses");
-        assert!(s.validate().expect_err("too many").to_string().starts_with("fingertips.candidates = 40"));
         let e = toml::from_str::<FingertipSettings>("[palm]\nreach = 3.0\n").expect_err("unknown key");
         assert!(e.to_string().contains("reach"), "{e}");
         // A key set in a sub-table reaches the detector, the rest stay at their defaults.
-        let s: FingertipSettings = toml::from_str("[reject]\nfist_factor = 2.5\n").expect("parses");
+        let s: FingertipSettings = toml::from_str("[arms]\nsecond_arm_mm = 50.0\n").expect("parses");
         let c = FingertipConfig::from(s);
-        assert_eq!((c.fist_factor, c.fork_mm), (2.5, FingertipConfig::DEFAULT.fork_mm));
+        assert_eq!((c.second_arm_mm, c.fork_mm), (50.0, FingertipConfig::DEFAULT.fork_mm));
+        // What only the rules verdict reads is fixed, not a key.
+        let e = toml::from_str::<FingertipSettings>("[reject]\nfist_factor = 2.5\n").expect_err("no such table");
+        assert!(e.to_string().contains("reject"), "{e}");
     }
 }
