@@ -70,9 +70,33 @@ fn bench(c: &mut Criterion) {
                 black_box(n)
             })
         });
-        let mut e = Engine::new(EngineConfig::default());
+        // The same with the forest's labels judging the extrema (the default verdict).
+        let mut det = Detector::new(FingertipConfig::default());
+        det.set_forest(touchless::forest::stage::shipped());
+        g.bench_function(format!("fingertips-labels-all-hands/{label}"), |b| {
+            b.iter(|| {
+                j = (j + 1) % segs.len();
+                let (s, z) = &segs[j];
+                let mut n = 0;
+                for blob in &s.blobs {
+                    det.run(s, z.depth_mm(), &k, blob, &mut obs, &mut n);
+                }
+                black_box(n)
+            })
+        });
+        let mut rules = EngineConfig::default();
+        rules.fingertips.verdict = touchless::fingertips::TipVerdict::Rules;
+        let mut e = Engine::new(rules);
         let mut out = TrackedFrame::default();
         let mut t = 0;
+        g.bench_function(format!("engine-frame-rules/{label}"), |b| {
+            b.iter(|| {
+                t += 1;
+                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
+                black_box(out.hands().len())
+            })
+        });
+        let mut e = Engine::new(EngineConfig::default());
         g.bench_function(format!("engine-frame/{label}"), |b| {
             b.iter(|| {
                 t += 1;

@@ -252,22 +252,24 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
         } else {
             dist3(pos, centre) <= beta || neck > m.neck_max || knuckle || curled
         };
-        let labelled = labels.map(|f| label_verdict(f, &view, px));
-        let verdict = if let Some(v) = labelled.flatten() {
-            v
-        } else if labelled.is_some() && !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
-            // Labelled distal but not the furthest point from the palm centre round it, as
-            // a fingertip is: a point on the side of a finger near its tip, or the knuckle
-            // of a curled finger.
-            Verdict::Weak
-        } else if labelled.is_some() {
-            if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
-                Verdict::Duplicate
-            } else if out.hand.tips.len() >= 5 {
+        // With the labels, the cheap tests first: the forest is asked only of extrema that
+        // could still be a tip.
+        let labelled = labels.map(|f| {
+            if out.hand.tips.len() >= 5 {
                 Verdict::Surplus
+            } else if !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
+                // Not the furthest point from the palm centre round it, as a fingertip is:
+                // a point on the side of a finger near its tip, or a curled finger's
+                // knuckle (both labelled distal too).
+                Verdict::Weak
+            } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
+                Verdict::Duplicate
             } else {
-                Verdict::Tip
+                label_verdict(f, &view, px).unwrap_or(Verdict::Tip)
             }
+        });
+        let verdict = if let Some(v) = labelled {
+            v
         } else if fist {
             Verdict::Fist
         } else if toward_arm || on_forearm(g, ex.node) {
