@@ -25,7 +25,7 @@ fn main() -> anyhow::Result<()> {
         }
         let mut times = Vec::new();
         for _ in 0..reps {
-            let mut e = Engine::new(config.clone().for_sensor(m.min_range_mm()));
+            let mut e = Engine::new(config.for_sensor(m.min_range_mm()));
             let mut out = TrackedFrame::default();
             for (f, t) in &frames {
                 let t0 = std::time::Instant::now();

@@ -67,9 +67,9 @@ pub fn render_rolled(families: &[&str], count: usize, seed: u64, roll_deg: f32) 
 /// Turn a depth image and its labels by `angle` (radians) about the principal point `c`,
 /// nearest neighbour: the image a camera rolled by `angle` about its optical axis sees (the
 /// depth of each point is unchanged). What turns in from outside the image is background.
-fn roll(depth: &mut Vec<u16>, labels: &mut Vec<u8>, width: usize, c: [f32; 2], angle: f32) {
+fn roll(depth: &mut [u16], labels: &mut [u8], width: usize, c: [f32; 2], angle: f32) {
     let height = depth.len() / width.max(1);
-    let (src_d, src_l) = (depth.clone(), labels.clone());
+    let (src_d, src_l) = (depth.to_vec(), labels.to_vec());
     let (sin, cos) = angle.sin_cos();
     for v in 0..height {
         for u in 0..width {
