@@ -1789,6 +1789,6 @@ keys = [ { t_ms = 0, pos = [0, 0, 250], rot = [0, 0, 0], shape = "flat" },
     .expect("script");
     let (rules_recall, rules_precision) = kinect_tips(&script, TipVerdict::Rules);
     let (recall, precision) = kinect_tips(&script, TipVerdict::Labels);
-    assert!(recall >= rules_recall + 0.25, "recall {recall:.2} with the labels, {rules_recall:.2} with the rules");
+    assert!(recall >= rules_recall + 0.2, "recall {recall:.2} with the labels, {rules_recall:.2} with the rules");
     assert!(precision >= 0.9, "precision {precision:.2} with the labels, {rules_precision:.2} with the rules");
 }

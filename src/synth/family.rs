@@ -18,7 +18,7 @@ use crate::depth::Side;
 use crate::hand::{HandShape, LETTERS, SHAPE_NAMES};
 
 /// Names and one-line descriptions, in the order `synth --list` prints them.
-pub const FAMILIES: [(&str, &str); 12] = [
+pub const FAMILIES: [(&str, &str); 13] = [
     ("arm-bottom", "one hand, its forearm entering from the bottom of the image, the body behind"),
     ("arm-side", "the forearm entering from the left or the right side of the image"),
     ("arm-top", "the hand hanging down, its forearm entering from the top of the image"),
@@ -30,15 +30,17 @@ pub const FAMILIES: [(&str, &str); 12] = [
     ("second-person", "a second person beside or behind the user"),
     ("clutter", "a cup, a chair back and a monitor edge round the hand"),
     ("children", "children's hands (scale 0.65-0.85)"),
+    ("image-edges", "the hand near the image's left, right or top edge, its fingers reaching it"),
     ("letters", "the 24 static ASL letters, each signer's own variation"),
 ];
 
 /// The families that are only ever measured: no forest is trained on them and no rule or
 /// setting is chosen by looking at them, so their figures say how the tracker does on
 /// scenes it was not made for. Each stands for a failure seen on independent data: an arm
-/// from the top of the image, a forearm ending in view, a second person, clutter, and
-/// children's hands. `docs/scene-families.md` keeps the record.
-pub const MEASURE_ONLY: [&str; 5] = ["arm-top", "forearm-in-view", "second-person", "clutter", "children"];
+/// from the top of the image, a forearm ending in view, a second person, clutter,
+/// children's hands, and fingers at the image's edge. `docs/scene-families.md` keeps the
+/// record.
+pub const MEASURE_ONLY: [&str; 6] = ["arm-top", "forearm-in-view", "second-person", "clutter", "children", "image-edges"];
 
 /// The smooth union the families draw hands with (mm): it joins fingers held together.
 pub const BLEND_MM: f32 = 8.0;
@@ -125,6 +127,19 @@ pub fn family(name: &str, sensor: &SensorModel, seed: u64) -> Option<Script> {
             script.users.push(User { x_mm: x, depth_mm: Some(z) });
         }
         "clutter" => script.props = clutter(&mut rng, depth, sensor),
+        "image-edges" => {
+            // The palm 85-100% of the way to the left or right edge (the hand cut by
+            // it), or lifted until the fingers reach the top edge.
+            let (hx, hy) = ((sensor.width as f64 / 2.0 / sensor.intrinsics.fx) as f32 * depth, half_height(sensor, depth));
+            let edge = rng.random_range(0..3);
+            for k in &mut script.hands[0].keys {
+                match edge {
+                    0 => k.pos[0] = -rng.random_range(0.85..1.0) * hx,
+                    1 => k.pos[0] = rng.random_range(0.85..1.0) * hx,
+                    _ => k.pos[1] -= rng.random_range(0.7..0.95) * hy,
+                }
+            }
+        }
         _ => {}
     }
     Some(script)
@@ -260,6 +275,10 @@ mod tests {
             assert!(f("letters").hands[0].keys.iter().all(|k| k.shape.len() == 1));
             let roll = f("arm-side").hands[0].keys[0].rot[0].abs();
             assert!((40.0..=120.0).contains(&roll), "arm-side roll {roll}");
+            // Near a side edge (the Kinect's half-width is at least 270 mm at 0.5 m) or lifted
+            // to the top one.
+            let keys = f("image-edges").hands[0].keys.clone();
+            assert!(keys.iter().all(|k| k.pos[0].abs() > 150.0) || keys.iter().all(|k| k.pos[1] < -80.0), "{keys:?}");
         }
     }
 }
