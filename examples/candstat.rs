@@ -1,4 +1,5 @@
-//! Features of every candidate the detector judged a tip, one line per candidate, with
+//! Features of every candidate the detector judged a tip or asked the forest about (its
+//! verdict and the forest's part shares last), one line per candidate, with
 //! whether a scored truth tip lies within 10 mm (`TP`) or not (`FP`, with the nearest truth
 //! finger's straightness): `cargo run --release --example candstat -- SEQ...`.
 use touchless::depth::{self, DepthFrame};
@@ -38,7 +39,7 @@ fn main() -> anyhow::Result<()> {
                 det.run(&s, f.depth_mm(), &m.intrinsics, &b, &mut obs, &mut n);
                 for o in &obs[..n] {
                     let ntips = o.hand.tips.len();
-                    for c in o.candidates.iter().filter(|c| c.verdict == Verdict::Tip) {
+                    for c in o.candidates.iter().filter(|c| c.verdict == Verdict::Tip || c.part_shares.iter().sum::<f32>() > 0.0) {
                         let mut best = (f64::INFINITY, false, 0usize, f64::NAN);
                         if let Some(t) = &truth {
                             for h in &t.hands {
@@ -63,7 +64,7 @@ fn main() -> anyhow::Result<()> {
                         }
                         let tp = best.0 <= 10.0 && best.1;
                         println!(
-                            "{} {} {} geo {:.1} cen {:.1} euc {:.1} neck {:.1} pen {:.2} pr {:.1} ar {:.1} dz {:.1} hz {:.1} ext {:.1} n {} part {} near {:.1} fin {} st {:.3} cos {:.2}",
+                            "{} {} {} geo {:.1} cen {:.1} euc {:.1} neck {:.1} pen {:.2} pr {:.1} ar {:.1} dz {:.1} hz {:.1} ext {:.1} n {} part {} near {:.1} fin {} st {:.3} cos {:.2} {:?} shares {:.3} {:.3} {:.3} {:.3} {:.3}",
                             seq.rsplit('/').next().unwrap_or(""),
                             i,
                             if tp { "TP" } else { "FP" },
@@ -85,7 +86,13 @@ fn main() -> anyhow::Result<()> {
                             o.arm_dir_px.map_or(9.0, |a| {
                                 let (dx, dy) = (c.px[0] - o.hand.palm_px[0], c.px[1] - o.hand.palm_px[1]);
                                 -(dx * a[0] + dy * a[1]) / (dx * dx + dy * dy).sqrt().max(1e-3)
-                            })
+                            }),
+                            c.verdict,
+                            c.part_shares[0],
+                            c.part_shares[1],
+                            c.part_shares[2],
+                            c.part_shares[3],
+                            c.part_shares[4]
                         );
                     }
                 }

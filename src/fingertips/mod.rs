@@ -478,6 +478,9 @@ pub struct Candidate {
     pub from_centre_mm: f32,
     pub euclid_mm: f32,
     pub neck_mm: f32,
+    /// The forest's votes over the candidate's patch, as shares: forearm, palm, and the
+    /// proximal, middle and distal segments of any finger (zeros where it was not asked).
+    pub part_shares: [f32; 5],
     pub verdict: Verdict,
 }
 

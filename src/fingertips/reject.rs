@@ -34,8 +34,9 @@ const FOREARM_SHARE: f32 = 0.5;
 const TIP_SHARE: f32 = 0.4;
 
 /// What the forest's labels say of the extremum at image point `px`: `None` where they
-/// call it a distal segment (a tip, unless it repeats one), else the verdict.
-fn label_verdict(forest: &Forest, view: &View<'_>, px: [f32; 2]) -> Option<Verdict> {
+/// call it a distal segment (a tip), else the verdict; and the patch's shares
+/// ([`Candidate::part_shares`]).
+fn label_verdict(forest: &Forest, view: &View<'_>, px: [f32; 2]) -> (Option<Verdict>, [f32; 5]) {
     let img = Image {
         depth: view.z.raw(),
         width: view.width as usize,
@@ -48,8 +49,17 @@ fn label_verdict(forest: &Forest, view: &View<'_>, px: [f32; 2]) -> Option<Verdi
     let mut scores = [0u32; PARTS];
     forest.patch_scores(&img, px[0].round() as i32, px[1].round() as i32, LABEL_PATCH_PX, &mut scores);
     let total = scores.iter().sum::<u32>() as f32;
-    let distal = (0..5).map(|f| scores[part::digit(f, 2) as usize]).sum::<u32>() as f32;
-    if total <= 0.0 {
+    let segment = |k: usize| (0..5).map(|f| scores[part::digit(f, k) as usize]).sum::<u32>() as f32;
+    let distal = segment(2);
+    let share = |x: f32| if total > 0.0 { x / total } else { 0.0 };
+    let shares = [
+        share(scores[part::FOREARM as usize] as f32),
+        share(scores[part::PALM as usize] as f32),
+        share(segment(0)),
+        share(segment(1)),
+        share(distal),
+    ];
+    let verdict = if total <= 0.0 {
         Some(Verdict::NotDistal)
     } else if scores[part::FOREARM as usize] as f32 >= FOREARM_SHARE * total {
         Some(Verdict::Forearm)
@@ -57,7 +67,8 @@ fn label_verdict(forest: &Forest, view: &View<'_>, px: [f32; 2]) -> Option<Verdi
         Some(Verdict::NotDistal)
     } else {
         None
-    }
+    };
+    (verdict, shares)
 }
 
 /// The geodesic distance (to the nearest earlier source) below which an extremum is too
@@ -254,6 +265,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
         };
         // With the labels, the cheap tests first: the forest is asked only of extrema that
         // could still be a tip.
+        let mut part_shares = [0.0; 5];
         let labelled = labels.map(|f| {
             if out.hand.tips.len() >= 5 {
                 Verdict::Surplus
@@ -265,7 +277,9 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
             } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
                 Verdict::Duplicate
             } else {
-                label_verdict(f, &view, px).unwrap_or(Verdict::Tip)
+                let (v, shares) = label_verdict(f, &view, px);
+                part_shares = shares;
+                v.unwrap_or(Verdict::Tip)
             }
         });
         let verdict = if let Some(v) = labelled {
@@ -293,6 +307,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
             from_centre_mm,
             euclid_mm: dist3(pos, centre),
             neck_mm: neck,
+            part_shares,
             verdict,
         });
         if verdict == Verdict::Tip {
@@ -388,6 +403,7 @@ fn fused_tips(det: &mut Detector, split: &Split, m: &Measures, view: View<'_>, o
             from_centre_mm: dc,
             euclid_mm: dist3(pos, centre),
             neck_mm: neck,
+            part_shares: [0.0; 5],
             verdict: Verdict::Tip,
         });
         finish_tip(g, &cfg, path, pos, m, view, out);
