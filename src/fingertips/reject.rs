@@ -71,6 +71,34 @@ fn label_verdict(forest: &Forest, view: &View<'_>, px: [f32; 2]) -> (Option<Verd
     (verdict, shares)
 }
 
+/// The labels verdict on the extremum at grid node `node`, with the forest's part shares
+/// under it where the forest was asked: the cheap tests first, so it is asked only of
+/// extrema that could still be a tip.
+fn labelled(
+    forest: &Forest,
+    view: &View<'_>,
+    (geo, g): (&super::geodesic::Geodesic, &super::Grid),
+    cfg: &super::FingertipConfig,
+    node: usize,
+    out: &HandObservation,
+    (visit, seen): (&mut Vec<u32>, &mut Vec<u32>),
+) -> (Verdict, [f32; 5]) {
+    let pos = g.node_pos[node];
+    if out.hand.tips.len() >= 5 {
+        (Verdict::Surplus, [0.0; 5])
+    } else if !geo.is_extremity(g, node, cfg.extremity_mm, visit, seen) {
+        // Not the furthest point from the palm centre round it, as a fingertip is: a point
+        // on the side of a finger near its tip, or a curled finger's knuckle (both labelled
+        // distal too).
+        (Verdict::Weak, [0.0; 5])
+    } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
+        (Verdict::Duplicate, [0.0; 5])
+    } else {
+        let (v, shares) = label_verdict(forest, view, g.node_px[node]);
+        (v.unwrap_or(Verdict::Tip), shares)
+    }
+}
+
 /// The geodesic distance (to the nearest earlier source) below which an extremum is too
 /// weak to be a finger (mm).
 pub(super) fn prominence_mm(cfg: &super::FingertipConfig, split: &Split) -> f32 {
@@ -195,6 +223,22 @@ impl Measures {
 
     /// A curling finger (`FingertipConfig::curl_path_ratio`): near the palm, at the end of a
     /// surface path much longer than the straight line.
+    /// Whether the extremum at `pos` (with its finger's `neck` and its geodesic distance
+    /// from the palm centre) is a curled finger's, for the rules verdict. Fingers reaching
+    /// in from the border (a partial split) have no palm to measure a fist by: a finger is
+    /// narrow. They have no forearm or wrist either, so the rules' later tests pass them (no
+    /// arm direction, no forearm node, no wrist ellipse).
+    fn fist(&self, cfg: &super::FingertipConfig, split: &Split, pos: [f32; 3], neck: f32, from_centre_mm: f32) -> bool {
+        if split.partial {
+            neck > cfg.piece_neck_mm || beyond(cfg.piece_recede_mm, pos[2], self.centre[2])
+        } else {
+            dist3(pos, self.centre) <= self.beta
+                || neck > self.neck_max
+                || self.knuckle(cfg, pos, neck)
+                || self.curled(cfg, pos, from_centre_mm)
+        }
+    }
+
     fn curled(&self, cfg: &super::FingertipConfig, pos: [f32; 3], from_centre_mm: f32) -> bool {
         let d = dist3(pos, self.centre);
         self.curl > 0.0 && d < cfg.curl_reach_radii * self.r && from_centre_mm > self.curl * d
@@ -233,7 +277,7 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
     let cfg = det.config;
     let g = &det.grid;
     let m = Measures::new(&cfg, g, split, z, width, k);
-    let (centre, cpx, beta) = (m.centre, m.cpx, m.beta);
+    let (centre, cpx) = (m.centre, m.cpx);
     let prominence = prominence_mm(&cfg, split);
     let pitch_mm = g.node_step_px() * centre[2].max(1.0) / k.fx as f32;
     let ahead = ((12.0 / pitch_mm).round() as usize).max(1);
@@ -247,48 +291,21 @@ pub(super) fn classify(det: &mut Detector, split: &Split, view: View<'_>, out: &
             .wrist
             .map_or(0.0, |w| wrist_penalty(path, &g.node_pos, &g.node_px, w, cfg.depth_rise_mm, ahead, split.arm_dir.map(|d| (cpx, d))));
         let neck = neck_radius(path, &g.node_pos, &g.node_radius, cfg.neck_mm);
-        let toward_arm = points_at_arm(split, cpx, m.r_px, px);
+        let from_centre_mm = det.geo.from_centre.get(ex.node).copied().unwrap_or(0.0);
         // A wrist extremum lies at the wrist, on the arm's side of the palm centre. A thumb
         // held up beside the hand starts at the palm's base, so its path crosses the wrist
         // ellipse going deeper too, but it ends on the far side.
-        let arm_side = !cfg.wrist_arm_side || along_arm(split, cpx, px).is_none_or(|a| a > 0.0);
-        let knuckle = m.knuckle(&cfg, pos, neck);
-        let from_centre_mm = det.geo.from_centre.get(ex.node).copied().unwrap_or(0.0);
-        let curled = m.curled(&cfg, pos, from_centre_mm);
-        // Fingers reaching in from the border (a partial split) have no palm to measure a
-        // fist by: a finger is narrow. They have no forearm or wrist either, so the tests
-        // below pass them (no arm direction, no forearm node, no wrist ellipse).
-        let fist = if split.partial {
-            neck > cfg.piece_neck_mm || beyond(cfg.piece_recede_mm, pos[2], centre[2])
-        } else {
-            dist3(pos, centre) <= beta || neck > m.neck_max || knuckle || curled
-        };
-        // With the labels, the cheap tests first: the forest is asked only of extrema that
-        // could still be a tip.
+        let arm_side = || !cfg.wrist_arm_side || along_arm(split, cpx, px).is_none_or(|a| a > 0.0);
         let mut part_shares = [0.0; 5];
-        let labelled = labels.map(|f| {
-            if out.hand.tips.len() >= 5 {
-                Verdict::Surplus
-            } else if !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
-                // Not the furthest point from the palm centre round it, as a fingertip is:
-                // a point on the side of a finger near its tip, or a curled finger's
-                // knuckle (both labelled distal too).
-                Verdict::Weak
-            } else if out.candidates.iter().any(|c| c.verdict == Verdict::Tip && dist3(c.pos_mm, pos) < cfg.merge_mm) {
-                Verdict::Duplicate
-            } else {
-                let (v, shares) = label_verdict(f, &view, px);
-                part_shares = shares;
-                v.unwrap_or(Verdict::Tip)
-            }
-        });
-        let verdict = if let Some(v) = labelled {
+        let verdict = if let Some(f) = labels {
+            let v;
+            (v, part_shares) = labelled(f, &view, (&det.geo, g), &cfg, ex.node, out, (&mut *visit, &mut *seen));
             v
-        } else if fist {
+        } else if m.fist(&cfg, split, pos, neck, from_centre_mm) {
             Verdict::Fist
-        } else if toward_arm || on_forearm(g, ex.node) {
+        } else if points_at_arm(split, cpx, m.r_px, px) || on_forearm(g, ex.node) {
             Verdict::Forearm
-        } else if penalty >= cfg.wrist_threshold && arm_side {
+        } else if penalty >= cfg.wrist_threshold && arm_side() {
             Verdict::Wrist
         } else if ex.distance_mm < prominence || !det.geo.is_extremity(g, ex.node, cfg.extremity_mm, visit, seen) {
             Verdict::Weak

@@ -253,19 +253,17 @@ impl Forest {
     }
 
     /// The part scores of the pixels with a reading on the hand in the square of half-side
-    /// `r` round (`u`, `v`), summed over the trees and the pixels into `out`; how many
-    /// pixels that is. The fingertip stage asks this of each candidate tip.
-    pub fn patch_scores(&self, img: &Image, u: i32, v: i32, r: i32, out: &mut [u32; PARTS]) -> u32 {
+    /// `r` round (`u`, `v`), summed over the trees and the pixels into `out`. The fingertip
+    /// stage asks this of each candidate tip.
+    pub fn patch_scores(&self, img: &Image, u: i32, v: i32, r: i32, out: &mut [u32; PARTS]) {
         *out = [0; PARTS];
         let raw = img.raw();
-        let mut n = 0;
         for y in v - r..=v + r {
             for x in u - r..=u + r {
                 if x < 0 || y < 0 || x as usize >= img.width || y as usize >= img.height {
                     continue;
                 }
                 let Some((pu, pv, s)) = img.at(y as usize * img.width + x as usize) else { continue };
-                n += 1;
                 for t in 0..self.trees() {
                     let l = self.leaf(t, &raw, pu, pv, s);
                     for (o, &p) in out.iter_mut().zip(self.leaf_parts(l)) {
@@ -274,7 +272,6 @@ impl Forest {
                 }
             }
         }
-        n
     }
 
     /// Pixel `i`'s part (equation 4.5), 0 where it has no reading on the hand.
