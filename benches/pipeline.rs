@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 use touchless::depth::{DepthFrame, Intrinsics};
 use touchless::engine::{Engine, EngineConfig};
-use touchless::fingertips::{Detector, FingertipConfig, HandObservation};
+use touchless::fingertips::{Detector, FingertipConfig, HandObservation, TipVerdict};
 use touchless::segment::{SegmentConfig, Segmentation, Segmenter};
 use touchless::synth::sensor::SensorKind;
 use touchless::track::TrackedFrame;
@@ -56,77 +56,55 @@ fn bench(c: &mut Criterion) {
             seg.run(f, &k, &mut s);
             segs.push((s, f));
         }
-        let mut det = Detector::new(FingertipConfig::default());
+        // The rules alone, then the forest's labels judging the extrema (the default).
         let mut obs: Vec<HandObservation> = Vec::new();
         let mut j = 0;
-        g.bench_function(format!("fingertips-all-hands/{label}"), |b| {
-            b.iter(|| {
-                j = (j + 1) % segs.len();
-                let (s, z) = &segs[j];
-                let mut n = 0;
-                for blob in &s.blobs {
-                    det.run(s, z.depth_mm(), &k, blob, &mut obs, &mut n);
-                }
-                black_box(n)
-            })
-        });
-        // The same with the forest's labels judging the extrema (the default verdict).
-        let mut det = Detector::new(FingertipConfig::default());
-        det.set_forest(touchless::forest::stage::shipped());
-        g.bench_function(format!("fingertips-labels-all-hands/{label}"), |b| {
-            b.iter(|| {
-                j = (j + 1) % segs.len();
-                let (s, z) = &segs[j];
-                let mut n = 0;
-                for blob in &s.blobs {
-                    det.run(s, z.depth_mm(), &k, blob, &mut obs, &mut n);
-                }
-                black_box(n)
-            })
-        });
-        let mut rules = EngineConfig::default();
-        rules.fingertips.verdict = touchless::fingertips::TipVerdict::Rules;
-        let mut e = Engine::new(rules);
+        for (name, forest) in [("fingertips-all-hands", None), ("fingertips-labels-all-hands", touchless::forest::stage::shipped())] {
+            let mut det = Detector::new(FingertipConfig::default());
+            det.set_forest(forest);
+            g.bench_function(format!("{name}/{label}"), |b| {
+                b.iter(|| {
+                    j = (j + 1) % segs.len();
+                    let (s, z) = &segs[j];
+                    let mut n = 0;
+                    for blob in &s.blobs {
+                        det.run(s, z.depth_mm(), &k, blob, &mut obs, &mut n);
+                    }
+                    black_box(n)
+                })
+            });
+        }
+        // The whole engine: with the rules alone, as it ships, with one cut for every hand,
+        // and with the finer segmentation lattice (`segment.lattice_px` 2, the default
+        // before session 16) and the palm rule that went with it.
+        let engines = [
+            (
+                "engine-frame-rules",
+                EngineConfig { fingertips: FingertipConfig { verdict: TipVerdict::Rules, ..Default::default() }, ..Default::default() },
+            ),
+            ("engine-frame", EngineConfig::default()),
+            ("engine-frame-one-cut", EngineConfig { segment: one_cut, ..Default::default() }),
+            (
+                "engine-frame-lattice-2",
+                EngineConfig {
+                    segment: SegmentConfig { lattice_px: 2, ..Default::default() },
+                    fingertips: FingertipConfig { palm_first: 0.0, ..Default::default() },
+                    ..Default::default()
+                },
+            ),
+        ];
         let mut out = TrackedFrame::default();
         let mut t = 0;
-        g.bench_function(format!("engine-frame-rules/{label}"), |b| {
-            b.iter(|| {
-                t += 1;
-                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
-                black_box(out.hands().len())
-            })
-        });
-        let mut e = Engine::new(EngineConfig::default());
-        g.bench_function(format!("engine-frame/{label}"), |b| {
-            b.iter(|| {
-                t += 1;
-                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
-                black_box(out.hands().len())
-            })
-        });
-        let mut e = Engine::new(EngineConfig { segment: one_cut, ..EngineConfig::default() });
-        g.bench_function(format!("engine-frame-one-cut/{label}"), |b| {
-            b.iter(|| {
-                t += 1;
-                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
-                black_box(out.hands().len())
-            })
-        });
-        // The finer segmentation lattice (`segment.lattice_px` 2, the default before session
-        // 16), with the palm rule that went with it.
-        let fine = EngineConfig {
-            segment: SegmentConfig { lattice_px: 2, ..Default::default() },
-            fingertips: touchless::fingertips::FingertipConfig { palm_first: 0.0, ..Default::default() },
-            ..EngineConfig::default()
-        };
-        let mut e = Engine::new(fine);
-        g.bench_function(format!("engine-frame-lattice-2/{label}"), |b| {
-            b.iter(|| {
-                t += 1;
-                e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
-                black_box(out.hands().len())
-            })
-        });
+        for (name, cfg) in engines {
+            let mut e = Engine::new(cfg);
+            g.bench_function(format!("{name}/{label}"), |b| {
+                b.iter(|| {
+                    t += 1;
+                    e.process(black_box(&fs[t % fs.len()]), &k, t as f64 * 33.3, &mut out);
+                    black_box(out.hands().len())
+                })
+            });
+        }
     }
     g.finish();
 }
