@@ -75,8 +75,8 @@ fn bench(c: &mut Criterion) {
             });
         }
         // The whole engine: with the rules alone, as it ships, with one cut for every hand,
-        // and with the finer segmentation lattice (`segment.lattice_px` 2, the default
-        // before session 16) and the palm rule that went with it.
+        // and with the finer segmentation lattice (`segment.lattice_px` 2) and the palm rule
+        // that goes with it.
         let engines = [
             (
                 "engine-frame-rules",
